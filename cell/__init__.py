@@ -1,0 +1,1 @@
+"""The simulated assembly cell: a pymunk SCARA robot, sensors, elementary operations, faults."""

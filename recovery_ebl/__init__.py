@@ -1,0 +1,1 @@
+"""The execution supervisor: dispatch, monitor, diagnose, recover, learn from the tutor."""

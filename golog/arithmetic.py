@@ -1,0 +1,178 @@
+"""Evaluating arithmetic expressions for ``is/2`` and the comparisons."""
+
+from __future__ import annotations
+
+import math
+
+from golog.errors import evaluation_error, instantiation_error, type_error
+from golog.terms import Struct, Var, deref
+
+
+def _int_div(a, b):
+    if not isinstance(a, int) or not isinstance(b, int):
+        raise type_error("integer", a if not isinstance(a, int) else b)
+    if b == 0:
+        raise evaluation_error("zero_divisor")
+    quotient = abs(a) // abs(b)
+    return quotient if (a >= 0) == (b >= 0) else -quotient
+
+
+def _divide(a, b):
+    if b == 0:
+        raise evaluation_error("zero_divisor")
+    if isinstance(a, int) and isinstance(b, int) and a % b == 0:
+        return a // b
+    return a / b
+
+
+def _mod(a, b):
+    if not isinstance(a, int) or not isinstance(b, int):
+        raise type_error("integer", a if not isinstance(a, int) else b)
+    if b == 0:
+        raise evaluation_error("zero_divisor")
+    return a % b
+
+
+def _rem(a, b):
+    return a - _int_div(a, b) * b
+
+
+def _floor_div(a, b):
+    if not isinstance(a, int) or not isinstance(b, int):
+        raise type_error("integer", a if not isinstance(a, int) else b)
+    if b == 0:
+        raise evaluation_error("zero_divisor")
+    return a // b
+
+
+def _power(a, b):
+    if isinstance(a, int) and isinstance(b, int) and b >= 0:
+        return a ** b
+    return float(a) ** b
+
+
+def _integer_only(function):
+    def checked(*values):
+        for value in values:
+            if not isinstance(value, int):
+                raise type_error("integer", value)
+        return function(*values)
+
+    return checked
+
+
+def _sqrt(a):
+    if a < 0:
+        raise evaluation_error("undefined")
+    return math.sqrt(a)
+
+
+def _log(a):
+    if a <= 0:
+        raise evaluation_error("undefined")
+    return math.log(a)
+
+
+BINARY = {
+    "+": lambda a, b: a + b,
+    "-": lambda a, b: a - b,
+    "*": lambda a, b: a * b,
+    "/": _divide,
+    "//": _int_div,
+    "div": _floor_div,
+    "mod": _mod,
+    "rem": _rem,
+    "min": min,
+    "max": max,
+    "**": _power,
+    "^": _power,
+    "atan2": math.atan2,
+    "atan": math.atan2,
+    ">>": _integer_only(lambda a, b: a >> b),
+    "<<": _integer_only(lambda a, b: a << b),
+    "/\\": _integer_only(lambda a, b: a & b),
+    "\\/": _integer_only(lambda a, b: a | b),
+    "xor": _integer_only(lambda a, b: a ^ b),
+    "log": lambda a, b: math.log(b) / math.log(a),
+    "copysign": math.copysign,
+}
+
+UNARY = {
+    "-": lambda a: -a,
+    "+": lambda a: a,
+    "abs": abs,
+    "sign": lambda a: (a > 0) - (a < 0) if isinstance(a, int) else math.copysign(1.0, a) if a else 0.0,
+    "sqrt": _sqrt,
+    "sin": math.sin,
+    "cos": math.cos,
+    "tan": math.tan,
+    "asin": math.asin,
+    "acos": math.acos,
+    "atan": math.atan,
+    "exp": math.exp,
+    "log": _log,
+    "float": float,
+    "integer": lambda a: int(round(a)),
+    "float_integer_part": lambda a: float(math.trunc(a)),
+    "float_fractional_part": lambda a: a - math.trunc(a),
+    "truncate": math.trunc,
+    "round": lambda a: int(math.floor(a + 0.5)) if a >= 0 else -int(math.floor(-a + 0.5)),
+    "ceiling": math.ceil,
+    "floor": math.floor,
+    "\\": _integer_only(lambda a: ~a),
+    "msb": _integer_only(lambda a: a.bit_length() - 1),
+}
+
+CONSTANTS = {"pi": math.pi, "e": math.e, "inf": math.inf, "nan": math.nan, "max_tagged_integer": (1 << 60) - 1,
+             "epsilon": 2.220446049250313e-16, "random": None}
+
+
+def evaluate(term):
+    """The value of an arithmetic expression."""
+    term = deref(term)
+    if type(term) is int or type(term) is float:
+        return term
+    if isinstance(term, Var):
+        raise instantiation_error()
+    if isinstance(term, Struct):
+        args = term.args
+        if len(args) == 2:
+            function = BINARY.get(term.name)
+            if function is not None:
+                return _checked(function, evaluate(args[0]), evaluate(args[1]))
+        elif len(args) == 1:
+            function = UNARY.get(term.name)
+            if function is not None:
+                return _checked(function, evaluate(args[0]))
+        raise type_error("evaluable", Struct("/", (term.name, len(args))))
+    if isinstance(term, str):
+        if term in CONSTANTS and CONSTANTS[term] is not None:
+            return CONSTANTS[term]
+        if term == "[]":
+            raise type_error("evaluable", term)
+        raise type_error("evaluable", Struct("/", (term, 0)))
+    raise type_error("evaluable", term)
+
+
+def _checked(function, *values):
+    try:
+        return function(*values)
+    except ZeroDivisionError:
+        raise evaluation_error("zero_divisor") from None
+    except (OverflowError, ValueError):
+        raise evaluation_error("undefined") from None
+
+
+def compare_numbers(op: str, a, b) -> bool:
+    x, y = evaluate(a), evaluate(b)
+    if op == "<":
+        return x < y
+    if op == ">":
+        return x > y
+    if op == "=<":
+        return x <= y
+    if op == ">=":
+        return x >= y
+    if op == "=:=":
+        return x == y
+    return x != y

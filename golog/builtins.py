@@ -1,0 +1,774 @@
+"""Built-in predicates of the solver (type tests, arithmetic, term construction, lists,
+all-solutions, the database, output). List utilities written in Prolog are in library.pl."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+from golog.arithmetic import compare_numbers, evaluate
+from golog.errors import PrologError, domain_error, instantiation_error, permission_error, type_error
+from golog.terms import (NIL, String, Struct, Var, deref, is_ground, list_items, make_list, rename,
+                         resolve, same_term, term_variables)
+from golog.writer import term_to_text
+
+# standard order of terms
+
+
+def _order_class(term) -> int:
+    if isinstance(term, Var):
+        return 0
+    if isinstance(term, (int, float)):
+        return 1
+    if isinstance(term, str):
+        return 3
+    if isinstance(term, String):
+        return 4
+    return 5
+
+
+def compare_terms(a, b) -> int:
+    """-1, 0 or 1 by the standard order of terms."""
+    stack = [(a, b)]
+    while stack:
+        x, y = stack.pop()
+        x, y = deref(x), deref(y)
+        if x is y:
+            continue
+        cx, cy = _order_class(x), _order_class(y)
+        if cx != cy:
+            return -1 if cx < cy else 1
+        if cx == 0:
+            return -1 if x.id < y.id else 1
+        if cx == 1:
+            if x != y:
+                return -1 if x < y else 1
+            if type(x) is not type(y):
+                return -1 if isinstance(x, float) else 1
+            continue
+        if cx == 3:
+            if x != y:
+                return -1 if x < y else 1
+            continue
+        if cx == 4:
+            if x.value != y.value:
+                return -1 if x.value < y.value else 1
+            continue
+        if len(x.args) != len(y.args):
+            return -1 if len(x.args) < len(y.args) else 1
+        if x.name != y.name:
+            return -1 if x.name < y.name else 1
+        stack.extend(reversed(list(zip(x.args, y.args))))
+    return 0
+
+
+sort_key = functools.cmp_to_key(compare_terms)
+
+
+def _text_of(term, what: str = "atom") -> str:
+    term = deref(term)
+    if isinstance(term, Var):
+        raise instantiation_error()
+    if isinstance(term, str):
+        return term
+    if isinstance(term, String):
+        return term.value
+    if isinstance(term, (int, float)) and not isinstance(term, bool):
+        return term_to_text(term)
+    raise type_error(what, term)
+
+
+def _proper_list(term) -> list:
+    items = list_items(term)
+    if items is None:
+        if isinstance(deref(term), Var):
+            raise instantiation_error()
+        raise type_error("list", term)
+    return items
+
+
+def _callable(term):
+    term = deref(term)
+    if isinstance(term, Var):
+        raise instantiation_error()
+    if not isinstance(term, (str, Struct)):
+        raise type_error("callable", term)
+    return term
+
+
+def _integer(term):
+    term = deref(term)
+    if isinstance(term, Var):
+        raise instantiation_error()
+    if not isinstance(term, int) or isinstance(term, bool):
+        raise type_error("integer", term)
+    return term
+
+
+def _parse_number(text: str):
+    from golog.reader import GologSyntaxError, read_term
+
+    try:
+        value = read_term(text)
+    except GologSyntaxError:
+        return None
+    return value if isinstance(value, (int, float)) else None
+
+
+def install(engine) -> None:
+    from golog.engine import install_controls
+
+    install_controls(engine)
+    d = engine.define
+
+    # control and type tests
+    d("true", 0, lambda e: True)
+    d("otherwise", 0, lambda e: True)
+    d("fail", 0, lambda e: False)
+    d("false", 0, lambda e: False)
+    d("var", 1, lambda e, x: isinstance(deref(x), Var))
+    d("nonvar", 1, lambda e, x: not isinstance(deref(x), Var))
+    d("atom", 1, lambda e, x: isinstance(deref(x), str))
+    d("number", 1, lambda e, x: isinstance(deref(x), (int, float)))
+    d("integer", 1, lambda e, x: isinstance(deref(x), int))
+    d("float", 1, lambda e, x: isinstance(deref(x), float))
+    d("atomic", 1, lambda e, x: isinstance(deref(x), (str, int, float, String)))
+    d("compound", 1, lambda e, x: isinstance(deref(x), Struct))
+    d("callable", 1, lambda e, x: isinstance(deref(x), (str, Struct)))
+    d("is_list", 1, lambda e, x: list_items(x) is not None)
+    d("string", 1, lambda e, x: isinstance(deref(x), String))
+    d("ground", 1, lambda e, x: is_ground(x))
+
+    # unification and comparison
+    d("=", 2, lambda e, a, b: e.unify(a, b))
+    d("\\=", 2, lambda e, a, b: not _unifiable(e, a, b))
+    d("unify_with_occurs_check", 2, _unify_occurs)
+    d("==", 2, lambda e, a, b: same_term(a, b))
+    d("\\==", 2, lambda e, a, b: not same_term(a, b))
+    d("@<", 2, lambda e, a, b: compare_terms(a, b) < 0)
+    d("@>", 2, lambda e, a, b: compare_terms(a, b) > 0)
+    d("@=<", 2, lambda e, a, b: compare_terms(a, b) <= 0)
+    d("@>=", 2, lambda e, a, b: compare_terms(a, b) >= 0)
+    d("compare", 3, lambda e, o, a, b: e.unify(o, "<=>"[compare_terms(a, b) + 1]))
+
+    # arithmetic
+    d("is", 2, lambda e, x, expr: e.unify(x, evaluate(expr)))
+    for op in ("<", ">", "=<", ">=", "=:=", "=\\="):
+        d(op, 2, functools.partial(lambda op, e, a, b: compare_numbers(op, a, b), op))
+    d("succ", 2, _succ)
+    d("plus", 3, _plus)
+    d("between", 3, _between, deterministic=False)
+
+    # terms
+    d("functor", 3, _functor)
+    d("arg", 3, _arg, deterministic=False)
+    d("=..", 2, _univ)
+    d("copy_term", 2, lambda e, a, b: e.unify(b, rename(resolve(a))))
+    d("term_variables", 2, lambda e, t, vs: e.unify(vs, make_list(term_variables(t))))
+
+    # atoms and strings
+    d("atom_codes", 2, lambda e, a, l: _text_convert(e, a, l, lambda s: [ord(c) for c in s],
+                                                        lambda xs: "".join(chr(_integer(c)) for c in xs)))
+    d("atom_chars", 2, lambda e, a, l: _text_convert(e, a, l, list, lambda xs: "".join(_text_of(c) for c in xs)))
+    d("char_code", 2, _char_code)
+    d("atom_length", 2, lambda e, a, n: e.unify(n, len(_text_of(a))))
+    d("string_length", 2, lambda e, a, n: e.unify(n, len(_text_of(a, "string"))))
+    d("atom_concat", 3, _atom_concat, deterministic=False)
+    d("atom_number", 2, _atom_number)
+    d("number_codes", 2, _number_codes)
+    d("atom_string", 2, _atom_string)
+    d("string_concat", 3, lambda e, a, b, c: e.unify(c, String(_text_of(a) + _text_of(b))))
+    d("term_to_atom", 2, _term_to_atom)
+    d("upcase_atom", 2, lambda e, a, b: e.unify(b, _text_of(a).upper()))
+    d("downcase_atom", 2, lambda e, a, b: e.unify(b, _text_of(a).lower()))
+    d("atomic_list_concat", 2, lambda e, l, a: e.unify(a, "".join(_text_of(x) for x in _proper_list(l))))
+    d("atomic_list_concat", 3, _atomic_list_concat)
+
+    # lists
+    d("length", 2, _length, deterministic=False)
+    d("msort", 2, lambda e, l, s: e.unify(s, make_list(sorted(_proper_list(l), key=sort_key))))
+    d("sort", 2, lambda e, l, s: e.unify(s, make_list(_dedup(sorted(_proper_list(l), key=sort_key)))))
+    d("predsort", 3, _predsort)
+    d("keysort", 2, _keysort)
+
+    # all solutions
+    d("findall", 3, lambda e, t, g, l: e.unify(l, make_list(_findall(e, t, g))))
+    d("findall", 4, lambda e, t, g, l, tail: e.unify(l, make_list(_findall(e, t, g), tail)))
+    d("forall", 2, _forall)
+    d("all", 3, _all)
+    d("aggregate_all", 3, _aggregate_all)
+    d("bagof", 3, lambda e, t, g, l: _bagof(e, t, g, l, False), deterministic=False)
+    d("setof", 3, lambda e, t, g, l: _bagof(e, t, g, l, True), deterministic=False)
+
+    # database
+    d("assert", 1, lambda e, c: _assert(e, c, True))
+    d("assertz", 1, lambda e, c: _assert(e, c, True))
+    d("asserta", 1, lambda e, c: _assert(e, c, False))
+    d("retract", 1, _retract, deterministic=False)
+    d("retractall", 1, _retractall)
+    d("clause", 2, _clause, deterministic=False)
+    d("dynamic", 1, _dynamic)
+    d("discontiguous", 1, lambda e, spec: True)
+    d("abolish", 1, _abolish)
+    d("current_predicate", 1, _current_predicate, deterministic=False)
+
+    # output
+    d("write", 1, lambda e, t: _out(e, term_to_text(t, quoted=False)))
+    d("print", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
+    d("writeq", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
+    d("write_canonical", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
+    d("writeln", 1, lambda e, t: _out(e, term_to_text(t, quoted=False) + "\n"))
+    d("nl", 0, lambda e: _out(e, "\n"))
+    d("tab", 1, lambda e, n: _out(e, " " * evaluate(n)))
+    d("format", 1, lambda e, f: _out(e, _format(_text_of(f), [])))
+    d("format", 2, lambda e, f, a: _out(e, _format(_text_of(f), _format_args(a))))
+    d("format", 3, _format_to)
+
+    library = Path(__file__).with_name("library.pl").read_text()
+    from golog.reader import Clause, parse
+
+    for item in parse(library, "golog/library.pl"):
+        assert isinstance(item, Clause)
+        engine.add_clause(Struct(":-", (item.head, item.body)))
+
+
+def _unifiable(engine, a, b) -> bool:
+    from golog.terms import bind_unify, undo
+
+    mark = len(engine.trail)
+    try:
+        return bind_unify(a, b, engine.trail)
+    finally:
+        undo(engine.trail, mark)
+
+
+def _unify_occurs(engine, a, b) -> bool:
+    from golog.terms import bind_unify, undo
+
+    mark = len(engine.trail)
+    if bind_unify(a, b, engine.trail, occurs_check=True):
+        return True
+    undo(engine.trail, mark)
+    return False
+
+
+def _succ(engine, a, b):
+    a, b = deref(a), deref(b)
+    if isinstance(a, int):
+        if a < 0:
+            raise type_error("not_less_than_zero", a)
+        return engine.unify(b, a + 1)
+    n = _integer(b)
+    if n <= 0:
+        if n < 0:
+            raise type_error("not_less_than_zero", n)
+        return False
+    return engine.unify(a, n - 1)
+
+
+def _plus(engine, a, b, c):
+    a, b, c = deref(a), deref(b), deref(c)
+    if isinstance(c, Var):
+        return engine.unify(c, evaluate(a) + evaluate(b))
+    if isinstance(b, Var):
+        return engine.unify(b, evaluate(c) - evaluate(a))
+    return engine.unify(a, evaluate(c) - evaluate(b))
+
+
+def _between(engine, low, high, x):
+    low = _integer(low)
+    high = deref(high)
+    if high in ("inf", "infinite"):
+        high = None
+    else:
+        high = _integer(high)
+    x = deref(x)
+    if isinstance(x, int):
+        if low <= x and (high is None or x <= high):
+            yield True
+        return
+    if not isinstance(x, Var):
+        raise type_error("integer", x)
+    value = low
+    while high is None or value <= high:
+        if engine.unify(x, value):
+            yield True
+        value += 1
+
+
+def _functor(engine, term, name, arity):
+    term = deref(term)
+    if isinstance(term, Var):
+        name, arity = deref(name), _integer(arity)
+        if arity == 0:
+            return engine.unify(term, name)
+        if isinstance(name, Var):
+            raise instantiation_error()
+        if not isinstance(name, str):
+            raise type_error("atomic" if isinstance(name, Struct) else "atom", name)
+        return engine.unify(term, Struct(name, tuple(Var() for _ in range(arity))))
+    if isinstance(term, Struct):
+        return engine.unify(name, term.name) and engine.unify(arity, len(term.args))
+    return engine.unify(name, term) and engine.unify(arity, 0)
+
+
+def _arg(engine, n, term, value):
+    term = deref(term)
+    if not isinstance(term, Struct):
+        raise type_error("compound", term)
+    n = deref(n)
+    if isinstance(n, int):
+        if 1 <= n <= len(term.args) and engine.unify(value, term.args[n - 1]):
+            yield True
+        return
+    for i, arg in enumerate(term.args, start=1):
+        if engine.unify(n, i) and engine.unify(value, arg):
+            yield True
+
+
+def _univ(engine, term, parts):
+    term = deref(term)
+    if isinstance(term, Struct):
+        return engine.unify(parts, make_list([term.name, *term.args]))
+    if not isinstance(term, Var):
+        return engine.unify(parts, make_list([term]))
+    items = _proper_list(parts)
+    if not items:
+        raise domain_error("non_empty_list", NIL)
+    head = deref(items[0])
+    if len(items) == 1:
+        return engine.unify(term, head)
+    if not isinstance(head, str):
+        raise type_error("atom", head)
+    return engine.unify(term, Struct(head, tuple(items[1:])))
+
+
+def _text_convert(engine, atom, listed, to_items, from_items):
+    atom = deref(atom)
+    if not isinstance(atom, Var):
+        return engine.unify(listed, make_list(to_items(_text_of(atom))))
+    return engine.unify(atom, from_items(_proper_list(listed)))
+
+
+def _char_code(engine, char, code):
+    char = deref(char)
+    if isinstance(char, str):
+        if len(char) != 1:
+            raise type_error("character", char)
+        return engine.unify(code, ord(char))
+    return engine.unify(char, chr(_integer(code)))
+
+
+def _atom_concat(engine, a, b, c):
+    a, b = deref(a), deref(b)
+    if not isinstance(a, Var) and not isinstance(b, Var):
+        if engine.unify(c, _text_of(a) + _text_of(b)):
+            yield True
+        return
+    whole = _text_of(c)
+    for i in range(len(whole) + 1):
+        if engine.unify(a, whole[:i]) and engine.unify(b, whole[i:]):
+            yield True
+
+
+def _atom_number(engine, atom, number):
+    atom = deref(atom)
+    if isinstance(atom, Var):
+        number = deref(number)
+        if isinstance(number, Var):
+            raise instantiation_error()
+        return engine.unify(atom, term_to_text(number))
+    value = _parse_number(_text_of(atom))
+    return value is not None and engine.unify(number, value)
+
+
+def _number_codes(engine, number, codes):
+    number = deref(number)
+    if not isinstance(number, Var):
+        return engine.unify(codes, make_list([ord(c) for c in term_to_text(number)]))
+    text = "".join(chr(_integer(c)) for c in _proper_list(codes))
+    value = _parse_number(text)
+    if value is None:
+        raise PrologError(Struct("error", (Struct("syntax_error", ("illegal_number",)), Var())))
+    return engine.unify(number, value)
+
+
+def _atom_string(engine, atom, string):
+    atom = deref(atom)
+    if not isinstance(atom, Var):
+        return engine.unify(string, String(_text_of(atom)))
+    return engine.unify(atom, _text_of(string, "string"))
+
+
+def _term_to_atom(engine, term, atom):
+    term = deref(term)
+    if not isinstance(term, Var):
+        return engine.unify(atom, term_to_text(term))
+    from golog.reader import read_term
+
+    return engine.unify(term, read_term(_text_of(atom)))
+
+
+def _atomic_list_concat(engine, items, separator, atom):
+    separator = _text_of(separator)
+    listed = list_items(items)
+    if listed is not None and all(not isinstance(deref(x), Var) for x in listed):
+        return engine.unify(atom, separator.join(_text_of(x) for x in listed))
+    if not separator:
+        raise instantiation_error()
+    return engine.unify(items, make_list(_text_of(atom).split(separator)))
+
+
+def _length(engine, listed, n):
+    items, tail = [], deref(listed)
+    while isinstance(tail, Struct) and tail.name == "." and len(tail.args) == 2:
+        items.append(tail.args[0])
+        tail = deref(tail.args[1])
+    if tail == NIL:
+        if engine.unify(n, len(items)):
+            yield True
+        return
+    if not isinstance(tail, Var):
+        raise type_error("list", listed)
+    n = deref(n)
+    if isinstance(n, int):
+        if n >= len(items) and engine.unify(tail, make_list([Var() for _ in range(n - len(items))])):
+            yield True
+        return
+    extra = 0
+    while True:
+        if engine.unify(tail, make_list([Var() for _ in range(extra)])) and engine.unify(n, len(items) + extra):
+            yield True
+        extra += 1
+
+
+def _dedup(items: list) -> list:
+    result = []
+    for item in items:
+        if not result or compare_terms(result[-1], item) != 0:
+            result.append(item)
+    return result
+
+
+def _predsort(engine, pred, listed, sorted_):
+    def order(a, b):
+        o = Var()
+        for _ in engine.sub_solutions(Struct("call", (pred, o, a, b))):
+            value = deref(o)
+            return {"<": -1, "=": 0, ">": 1}[value]
+        raise PrologError(Struct("error", (Struct("failed", (pred,)), Var())))
+
+    items = sorted(_proper_list(listed), key=functools.cmp_to_key(order))
+    result = []
+    for item in items:
+        if not result or order(result[-1], item) != 0:
+            result.append(item)
+    return engine.unify(sorted_, make_list(result))
+
+
+def _keysort(engine, listed, sorted_):
+    pairs = []
+    for item in _proper_list(listed):
+        item = deref(item)
+        if not (isinstance(item, Struct) and item.name == "-" and len(item.args) == 2):
+            raise type_error("pair", item)
+        pairs.append(item)
+    pairs.sort(key=lambda p: sort_key(p.args[0]))
+    return engine.unify(sorted_, make_list(pairs))
+
+
+def _findall(engine, template, goal) -> list:
+    goal = _callable(goal)
+    return [rename(resolve(template)) for _ in engine.sub_solutions(goal)]
+
+
+def _forall(engine, condition, action) -> bool:
+    _callable(action)
+    for _ in engine.sub_solutions(condition):
+        if not _succeeds(engine, action):
+            return False
+    return True
+
+
+def _succeeds(engine, goal) -> bool:
+    for _ in engine.sub_solutions(goal):
+        return True
+    return False
+
+
+def _conjunction_of(goals):
+    """A list of goals as their conjunction (seed 001 writes conditions as lists)."""
+    items = list_items(goals)
+    if items is None:
+        return goals
+    result = "true"
+    for goal in reversed(items):
+        result = goal if result == "true" else Struct(",", (goal, result))
+    return result
+
+
+def universal_goal(goal):
+    """The goal that ``all/3`` proves for one element: an implication ``[Conds] -> [Concls]``
+    holds when every solution of the conditions satisfies the conclusions."""
+    goal = deref(goal)
+    if isinstance(goal, Struct) and goal.name == "->" and len(goal.args) == 2:
+        condition, conclusion = (_conjunction_of(g) for g in goal.args)
+        return Struct("forall", (condition, conclusion))
+    return _conjunction_of(goal)
+
+
+def _all(engine, variable, listed, goal) -> bool:
+    """``all(X, List, Goal)``: Goal holds for every element X of List (seed 001, Figure 6)."""
+    checked = universal_goal(goal)
+    for item in _proper_list(listed):
+        instance = rename(resolve(Struct("-", (variable, checked))))
+        if not engine.unify(instance.args[0], item):
+            return False
+        ok = _succeeds(engine, instance.args[1])
+        if not ok:
+            return False
+    return True
+
+
+def _aggregate_all(engine, spec, goal, result) -> bool:
+    spec = deref(spec)
+    if spec == "count":
+        return engine.unify(result, sum(1 for _ in engine.sub_solutions(goal)))
+    if not isinstance(spec, Struct) or len(spec.args) != 1:
+        raise domain_error("aggregate_spec", spec)
+    values = _findall(engine, spec.args[0], goal)
+    if spec.name == "count":
+        return engine.unify(result, len(values))
+    if spec.name == "bag":
+        return engine.unify(result, make_list(values))
+    if spec.name == "set":
+        return engine.unify(result, make_list(_dedup(sorted(values, key=sort_key))))
+    numbers = [evaluate(v) for v in values]
+    if spec.name == "sum":
+        return engine.unify(result, sum(numbers))
+    if spec.name == "max":
+        return bool(numbers) and engine.unify(result, max(numbers))
+    if spec.name == "min":
+        return bool(numbers) and engine.unify(result, min(numbers))
+    raise domain_error("aggregate_spec", spec)
+
+
+def _bagof(engine, template, goal, result, as_set: bool):
+    goal = deref(goal)
+    existential = {id(v) for v in term_variables(template)}
+    while isinstance(goal, Struct) and goal.name == "^" and len(goal.args) == 2:
+        existential |= {id(v) for v in term_variables(goal.args[0])}
+        goal = deref(goal.args[1])
+    witness_vars = [v for v in term_variables(goal) if id(v) not in existential]
+    witness = make_list(witness_vars)
+    pairs = _findall(engine, Struct("-", (witness, template)), goal)
+    if not pairs:
+        return
+    groups: list[tuple] = []
+    for pair in pairs:
+        key, value = pair.args
+        for group in groups:
+            if _variant_key(group[0], key):
+                group[1].append(value)
+                break
+        else:
+            groups.append((key, [value]))
+    if witness_vars:
+        groups.sort(key=lambda g: sort_key(g[0]))
+    for key, values in groups:
+        if as_set:
+            values = _dedup(sorted(values, key=sort_key))
+        if engine.unify(witness, key) and engine.unify(result, make_list(values)):
+            yield True
+
+
+def _variant_key(a, b) -> bool:
+    from golog.terms import variant
+
+    return variant(a, b)
+
+
+def _clause_parts(clause):
+    clause = deref(clause)
+    if isinstance(clause, Struct) and clause.name == ":-" and len(clause.args) == 2:
+        return deref(clause.args[0]), clause.args[1]
+    return clause, "true"
+
+
+def _user_procedure(engine, head, create: bool):
+    head = _callable(head)
+    name, arity = (head, 0) if isinstance(head, str) else (head.name, len(head.args))
+    proc = engine.procedures.get((name, arity))
+    if proc is None:
+        if not create:
+            return None
+        proc = engine.procedure(name, arity)
+    from golog.engine import USER
+
+    if proc.kind != USER:
+        raise permission_error("modify", "static_procedure", Struct("/", (name, arity)))
+    return proc
+
+
+def _assert(engine, clause, at_end: bool) -> bool:
+    head, _ = _clause_parts(clause)
+    proc = _user_procedure(engine, head, create=True)
+    proc.dynamic = True
+    engine.add_clause(clause, at_end)
+    return True
+
+
+def _retract(engine, clause):
+    head, body = _clause_parts(clause)
+    proc = _user_procedure(engine, head, create=False)
+    if proc is None:
+        return
+    for entry in list(proc.clauses):
+        stored = rename(Struct(":-", (entry.head, entry.body)))
+        if engine.unify(Struct(":-", (head, body)), stored):
+            engine.remove_clause(proc, entry)
+            yield True
+            return
+
+
+def _retractall(engine, head) -> bool:
+    proc = _user_procedure(engine, head, create=True)
+    proc.dynamic = True
+    from golog.terms import bind_unify, undo
+
+    keep = []
+    for entry in proc.clauses:
+        mark = len(engine.trail)
+        if not bind_unify(head, rename(entry.head), engine.trail):
+            keep.append(entry)
+        undo(engine.trail, mark)
+    proc.clauses = keep
+    proc.changed()
+    return True
+
+
+def _clause(engine, head, body):
+    proc = _user_procedure(engine, head, create=False)
+    if proc is None:
+        return
+    for entry in list(proc.clauses):
+        stored = rename(Struct("-", (entry.head, entry.body)))
+        if engine.unify(head, stored.args[0]) and engine.unify(body, stored.args[1]):
+            yield True
+
+
+def _indicators(spec):
+    spec = deref(spec)
+    if isinstance(spec, Struct) and spec.name in (",", ".") and len(spec.args) == 2:
+        if spec.name == ".":
+            for item in _proper_list(spec):
+                yield from _indicators(item)
+        else:
+            yield from _indicators(spec.args[0])
+            yield from _indicators(spec.args[1])
+        return
+    if isinstance(spec, Struct) and spec.name == "/" and len(spec.args) == 2:
+        name, arity = deref(spec.args[0]), deref(spec.args[1])
+        if isinstance(name, str) and isinstance(arity, int):
+            yield name, arity
+            return
+    raise type_error("predicate_indicator", spec)
+
+
+def _dynamic(engine, spec) -> bool:
+    from golog.engine import USER
+
+    for name, arity in _indicators(spec):
+        proc = engine.procedure(name, arity)
+        if proc.kind != USER:
+            raise permission_error("modify", "static_procedure", Struct("/", (name, arity)))
+        proc.dynamic = True
+    return True
+
+
+def _abolish(engine, spec) -> bool:
+    for name, arity in _indicators(spec):
+        proc = _user_procedure(engine, Struct(name, tuple(Var() for _ in range(arity))) if arity else name, True)
+        proc.clauses = []
+        proc.changed()
+    return True
+
+
+def _current_predicate(engine, spec):
+    spec = deref(spec)
+    name, arity = (spec.args if isinstance(spec, Struct) and spec.name == "/" else (Var(), Var()))
+    from golog.engine import USER
+
+    for (pname, parity), proc in sorted(engine.procedures.items()):
+        if proc.kind == USER and proc.clauses and not pname.startswith("$"):
+            if engine.unify(Struct("/", (name, arity)), Struct("/", (pname, parity))):
+                yield True
+
+
+def _out(engine, text: str) -> bool:
+    engine.write(text)
+    return True
+
+
+def _format_args(args) -> list:
+    items = list_items(args)
+    return items if items is not None else [args]
+
+
+def _format(fmt: str, args: list) -> str:
+    out, i, args = [], 0, list(args)
+
+    def take():
+        if not args:
+            raise PrologError(Struct("error", (Struct("format", (String("not enough arguments"),)), Var())))
+        return args.pop(0)
+
+    while i < len(fmt):
+        char = fmt[i]
+        if char != "~":
+            out.append(char)
+            i += 1
+            continue
+        i += 1
+        number = ""
+        while i < len(fmt) and fmt[i].isdigit():
+            number += fmt[i]
+            i += 1
+        directive = fmt[i] if i < len(fmt) else ""
+        i += 1
+        if directive == "w":
+            out.append(term_to_text(take(), quoted=False))
+        elif directive in ("q", "p"):
+            out.append(term_to_text(take(), quoted=True))
+        elif directive == "a":
+            out.append(_text_of(take()))
+        elif directive == "d":
+            value = evaluate(take())
+            if not isinstance(value, int):
+                raise type_error("integer", value)
+            out.append(str(value))
+        elif directive == "f":
+            out.append(f"{float(evaluate(take())):.{int(number) if number else 6}f}")
+        elif directive == "e":
+            out.append(f"{float(evaluate(take())):e}")
+        elif directive == "s":
+            out.append("".join(chr(_integer(c)) for c in _proper_list(take())))
+        elif directive == "n":
+            out.append("\n" * (int(number) if number else 1))
+        elif directive == "~":
+            out.append("~")
+        elif directive == "t" or directive == "|" or directive == "+":
+            pass
+        else:
+            raise domain_error("format_directive", "~" + directive)
+    return "".join(out)
+
+
+def _format_to(engine, sink, fmt, args) -> bool:
+    sink = deref(sink)
+    text = _format(_text_of(fmt), _format_args(args))
+    if isinstance(sink, Struct) and len(sink.args) == 1 and sink.name in ("atom", "string", "codes"):
+        value = {"atom": text, "string": String(text), "codes": make_list([ord(c) for c in text])}[sink.name]
+        return engine.unify(sink.args[0], value)
+    raise domain_error("output_sink", sink)
+

@@ -1,0 +1,161 @@
+"""Compiling clauses into Python functions.
+
+A clause ``H :- B1, ..., Bn`` becomes a function ``try_clause(args, trail, cont, cb)`` that
+unifies the head with the call's arguments (binding destructively, recording bindings on
+``trail``) and returns the new continuation ``(proc, args, cb, (..., cont))`` with the body
+goals pushed, or None when the head does not match. The generated source only ever refers to
+the clause's constants and procedures by index (``K[i]``, ``P[i]``): no text of the knowledge
+base is ever evaluated.
+"""
+
+from __future__ import annotations
+
+from golog.terms import Struct, Var, bind_unify, deref, is_ground
+
+
+class _Emitter:
+    def __init__(self):
+        self.lines: list[str] = []
+        self.constants: list = []
+        self.procedures: list = []
+        self.names: dict[int, str] = {}   # id(Var) -> local name
+        self.counter = 0
+
+    def emit(self, depth: int, line: str) -> None:
+        self.lines.append("    " * depth + line)
+
+    def const(self, value) -> str:
+        self.constants.append(value)
+        return f"K[{len(self.constants) - 1}]"
+
+    def proc(self, procedure) -> str:
+        self.procedures.append(procedure)
+        return f"P[{len(self.procedures) - 1}]"
+
+    def local(self, prefix: str) -> str:
+        self.counter += 1
+        return f"{prefix}{self.counter}"
+
+
+def _deref_lines(em: _Emitter, depth: int, x: str) -> None:
+    em.emit(depth, f"while type({x}) is Var:")
+    em.emit(depth + 1, f"_r = {x}.ref")
+    em.emit(depth + 1, "if _r is None: break")
+    em.emit(depth + 1, f"{x} = _r")
+
+
+def _build(em: _Emitter, term, depth: int) -> str:
+    """An expression that builds ``term``, creating first-occurrence variables beforehand."""
+    term = deref(term)
+    if isinstance(term, Var):
+        name = em.names.get(id(term))
+        if name is None:
+            name = em.names[id(term)] = em.local("v")
+            em.emit(depth, f"{name} = Var({term.name!r})" if _plain_name(term.name) else f"{name} = Var()")
+        return name
+    if isinstance(term, Struct):
+        if is_ground(term):
+            return em.const(term)
+        parts = [_build(em, a, depth) for a in term.args]
+        return f"Struct({em.const(term.name)}, ({', '.join(parts)},))"
+    return em.const(term)
+
+
+def _plain_name(name) -> bool:
+    return isinstance(name, str) and name.isidentifier()
+
+
+def _head_arg(em: _Emitter, term, x: str, depth: int) -> None:
+    """Code that unifies the clause term ``term`` with the runtime term held in local ``x``."""
+    term = deref(term)
+    if isinstance(term, Var):
+        name = em.names.get(id(term))
+        if name is None:
+            em.names[id(term)] = x
+        else:
+            em.emit(depth, f"if not unify({name}, {x}, trail): return None")
+        return
+    _deref_lines(em, depth, x)
+    if not isinstance(term, Struct):
+        k = em.const(term)
+        em.emit(depth, f"if type({x}) is Var:")
+        em.emit(depth + 1, f"{x}.ref = {k}; trail.append({x})")
+        em.emit(depth, f"elif type({x}) is not type({k}) or {x} != {k}: return None")
+        return
+    # Both branches below must bind the same locals: write mode first creates every variable
+    # that first occurs inside ``term``; read mode assigns them from the runtime subterms.
+    before = set(em.names)
+    saved = dict(em.names)
+    em.emit(depth, f"if type({x}) is Var:")
+    built = _build(em, term, depth + 1)
+    em.emit(depth + 1, f"{x}.ref = {built}; trail.append({x})")
+    write_names = em.names
+    em.names = saved
+    name_k = em.const(term.name)
+    em.emit(depth, f"elif type({x}) is Struct and {x}.name == {name_k} and len({x}.args) == {len(term.args)}:")
+    subs = [em.local("s") for _ in term.args]
+    em.emit(depth + 1, f"{', '.join(subs)}{',' if len(subs) == 1 else ''} = {x}.args")
+    for sub, arg in zip(subs, term.args):
+        _head_arg(em, arg, sub, depth + 1)
+    # Align locals: a variable first seen here may have different names in the two branches.
+    for key, read_name in em.names.items():
+        write_name = write_names.get(key)
+        if key not in before and write_name is not None and write_name != read_name:
+            em.emit(depth + 1, f"{write_name} = {read_name}")
+    em.names = {**em.names, **{k: v for k, v in write_names.items() if k not in before}}
+    em.emit(depth, "else: return None")
+
+
+def flatten_conjunction(body) -> list:
+    """The goals of a body ``A, (B, C)`` as ``[A, B, C]``; ``true`` is dropped."""
+    goals, stack = [], [body]
+    while stack:
+        goal = deref(stack.pop())
+        if isinstance(goal, Struct) and goal.name == "," and len(goal.args) == 2:
+            stack.append(goal.args[1])
+            stack.append(goal.args[0])
+        elif goal != "true":
+            goals.append(goal)
+    return goals
+
+
+def compile_clause(head, body, resolve_procedure, call_procedure):
+    """The Python function for clause ``head :- body``.
+
+    ``resolve_procedure(name, arity)`` gives the procedure object for a body goal;
+    ``call_procedure`` is the procedure of ``call/1`` used for variable goals.
+    """
+    em = _Emitter()
+    head = deref(head)
+    args = head.args if isinstance(head, Struct) else ()
+    em.emit(0, "def try_clause(args, trail, cont, cb):")
+    if args:
+        locals_ = [f"a{i}" for i in range(len(args))]
+        em.emit(1, f"{', '.join(locals_)}{',' if len(args) == 1 else ''} = args")
+        for local, arg in zip(locals_, args):
+            _head_arg(em, arg, local, 1)
+    goals = flatten_conjunction(body)
+    frames = []
+    for goal in goals:
+        if isinstance(goal, Var):
+            frames.append((em.proc(call_procedure), f"({_build(em, goal, 1)},)"))
+            continue
+        name, goal_args = (goal, ()) if isinstance(goal, str) else (goal.name, goal.args)
+        if not isinstance(goal, (str, Struct)):
+            from golog.errors import type_error
+
+            raise type_error("callable", goal)
+        proc = em.proc(resolve_procedure(name, len(goal_args)))
+        built = [_build(em, a, 1) for a in goal_args]
+        frames.append((proc, "(" + "".join(f"{b}, " for b in built) + ")"))
+    expression = "cont"
+    for proc, built in reversed(frames):
+        expression = f"({proc}, {built}, cb, {expression})"
+    em.emit(1, f"return {expression}")
+    namespace = {"Var": Var, "Struct": Struct, "unify": bind_unify,
+                 "K": tuple(em.constants), "P": tuple(em.procedures)}
+    source = "\n".join(em.lines)
+    exec(compile(source, "<golog clause>", "exec"), namespace)  # noqa: S102 - generated code
+    function = namespace["try_clause"]
+    function.source = source
+    return function

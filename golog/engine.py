@@ -1,0 +1,467 @@
+"""The solver: a backtracking SLD machine over compiled clauses and built-in predicates.
+
+The machine keeps its continuation as a linked list of frames ``(proc, args, cut_barrier,
+next)`` and its choicepoints on an explicit stack, so deep recursion never grows the Python
+stack, and answers come one at a time from a generator.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Callable, Iterator
+
+from golog.compiler import compile_clause
+from golog.errors import PrologError, existence_error, instantiation_error, permission_error, type_error
+from golog.terms import NIL, String, Struct, Var, bind_unify, deref, rename, resolve, undo
+
+# Procedure kinds
+USER, DETERMINISTIC, NONDETERMINISTIC, CONTROL = range(4)
+# Choicepoint kinds
+_CLAUSES, _GENERATOR, _ALTERNATIVE, _CATCH, _REACTIVATE, _DEAD = range(6)
+
+
+class Procedure:
+    """A predicate: user clauses, a Python built-in, or a control construct of the machine."""
+
+    __slots__ = ("name", "arity", "kind", "clauses", "function", "dynamic", "_index", "_all")
+
+    def __init__(self, name: str, arity: int, kind: int = USER, function: Callable | None = None):
+        self.name, self.arity, self.kind, self.function = name, arity, kind, function
+        self.clauses: list[ClauseEntry] = []
+        self.dynamic = False
+        self._index: dict | None = None
+        self._all: list = []
+
+    @property
+    def indicator(self) -> Struct:
+        return Struct("/", (self.name, self.arity))
+
+    @property
+    def defined(self) -> bool:
+        return self.kind != USER or bool(self.clauses) or self.dynamic
+
+    def changed(self) -> None:
+        self._index = None
+
+    def candidates(self, first) -> list:
+        """The compiled clauses whose first argument can match ``first`` (dereferenced)."""
+        index = self._index
+        if index is None:
+            index = self._build_index()
+        if type(first) is Var:
+            return self._all
+        key = first if type(first) is str else \
+            (first.name, len(first.args)) if type(first) is Struct else (type(first), first)
+        found = index.get(key)
+        return found if found is not None else index[None]
+
+    def _build_index(self) -> dict:
+        self._all = [c.function for c in self.clauses]
+        keys = {c.key for c in self.clauses if c.key is not None}
+        index = {key: [c.function for c in self.clauses if c.key is None or c.key == key] for key in keys}
+        index[None] = [c.function for c in self.clauses if c.key is None]
+        self._index = index
+        return index
+
+
+class ClauseEntry:
+    """One stored clause: its terms (for listing and ``clause/2``) and its compiled function."""
+
+    __slots__ = ("head", "body", "function", "key")
+
+    def __init__(self, head, body, function, key):
+        self.head, self.body, self.function, self.key = head, body, function, key
+
+
+def first_argument_key(head):
+    head = deref(head)
+    if not isinstance(head, Struct):
+        return None
+    first = deref(head.args[0])
+    if isinstance(first, Var):
+        return None
+    if isinstance(first, str):
+        return first
+    if isinstance(first, Struct):
+        return (first.name, len(first.args))
+    return (type(first), first)
+
+
+def goal_parts(goal) -> tuple[str, tuple]:
+    goal = deref(goal)
+    if isinstance(goal, str):
+        return goal, ()
+    if isinstance(goal, Struct):
+        return goal.name, goal.args
+    if isinstance(goal, Var):
+        raise instantiation_error()
+    raise type_error("callable", goal)
+
+
+class Engine:
+    """A Prolog database and the machine that proves goals against it."""
+
+    def __init__(self, output=None):
+        self.procedures: dict[tuple[str, int], Procedure] = {}
+        self.trail: list[Var] = []
+        self.output = output if output is not None else sys.stdout
+        #: Called as ``fallback(name, args)`` for a goal with no definition; returns a
+        #: generator of solutions, or None to raise the usual existence error.
+        self.fallback: Callable | None = None
+        self.inferences = 0
+        from golog import builtins
+
+        builtins.install(self)
+
+    # database
+    def procedure(self, name: str, arity: int) -> Procedure:
+        key = (name, arity)
+        proc = self.procedures.get(key)
+        if proc is None:
+            proc = self.procedures[key] = Procedure(name, arity)
+        return proc
+
+    def define(self, name: str, arity: int, function: Callable, deterministic: bool = True) -> None:
+        """Register a Python built-in: ``function(engine, *args)`` returns a bool when
+        deterministic, else an iterator that yields once per solution."""
+        proc = self.procedure(name, arity)
+        proc.kind = DETERMINISTIC if deterministic else NONDETERMINISTIC
+        proc.function = function
+
+    def define_control(self, name: str, arity: int) -> Procedure:
+        proc = self.procedure(name, arity)
+        proc.kind = CONTROL
+        return proc
+
+    def _compile(self, head, body):
+        return compile_clause(head, body, self.procedure, self.procedure("call", 1))
+
+    def add_clause(self, clause, at_end: bool = True) -> None:
+        """Add ``Head :- Body`` (or a fact) to the database."""
+        clause = rename(resolve(clause))
+        head, body = clause, "true"
+        if isinstance(clause, Struct) and clause.name == ":-" and len(clause.args) == 2:
+            head, body = clause.args
+        head = deref(head)
+        name, args = goal_parts(head)
+        proc = self.procedure(name, len(args))
+        if proc.kind != USER:
+            raise permission_error("modify", "static_procedure", proc.indicator)
+        entry = ClauseEntry(head, body, self._compile(head, body), first_argument_key(head))
+        if at_end:
+            proc.clauses.append(entry)
+        else:
+            proc.clauses.insert(0, entry)
+        proc.changed()
+
+    def remove_clause(self, proc: Procedure, entry: ClauseEntry) -> None:
+        proc.clauses = [c for c in proc.clauses if c is not entry]
+        proc.changed()
+
+    # solving
+    def solve(self, goal, depth_limit: int | None = None) -> Iterator[bool]:
+        """Prove ``goal``; yields once per solution with the bindings in place, and undoes
+        them when the generator is exhausted or closed."""
+        mark = len(self.trail)
+        try:
+            name, args = goal_parts(goal)
+            yield from self._run(self.procedure(name, len(args)), args)
+        finally:
+            undo(self.trail, mark)
+
+    def once(self, goal) -> bool:
+        """True when ``goal`` has a solution; its bindings stay in place."""
+        for _ in self._run(*self._resolved(goal)):
+            return True
+        return False
+
+    def _resolved(self, goal):
+        name, args = goal_parts(goal)
+        return self.procedure(name, len(args)), args
+
+    def _run(self, proc: Procedure, args: tuple) -> Iterator[bool]:
+        trail = self.trail
+        chps: list[list] = []
+        cont = (proc, args, 0, _END)
+        while True:
+            try:
+                while cont is not _END:
+                    proc, args, cb, cont = cont
+                    kind = proc.kind
+                    if kind == USER:
+                        self.inferences += 1
+                        if not proc.clauses:
+                            cont = self._backtrack(chps) if proc.dynamic else \
+                                self._undefined(proc, args, chps, cont)
+                            if cont is _FAILED:
+                                return
+                            continue
+                        if args:
+                            first = args[0]
+                            while type(first) is Var:
+                                ref = first.ref
+                                if ref is None:
+                                    break
+                                first = ref
+                            clauses = proc.candidates(first)
+                        else:
+                            clauses = proc.candidates(None)
+                        mark = len(trail)
+                        height = len(chps)
+                        count = len(clauses)
+                        for i in range(count):
+                            new = clauses[i](args, trail, cont, height)
+                            if new is not None:
+                                if i + 1 < count:
+                                    chps.append([_CLAUSES, mark, args, clauses, i + 1, cont, height])
+                                cont = new
+                                break
+                            undo(trail, mark)
+                        else:
+                            cont = self._backtrack(chps)
+                            if cont is _FAILED:
+                                return
+                    elif kind == DETERMINISTIC:
+                        mark = len(trail)
+                        if not proc.function(self, *args):
+                            undo(trail, mark)
+                            cont = self._backtrack(chps)
+                            if cont is _FAILED:
+                                return
+                    elif kind == NONDETERMINISTIC:
+                        mark = len(trail)
+                        generator = iter(proc.function(self, *args))
+                        chps.append([_GENERATOR, mark, generator, cont])
+                        cont = self._next_from_generator(chps)
+                        if cont is _FAILED:
+                            return
+                    else:
+                        cont = _CONTROLS[proc.name, proc.arity](self, args, cb, cont, chps)
+                        if cont is _FAILED:
+                            cont = self._backtrack(chps)
+                            if cont is _FAILED:
+                                return
+                yield True
+                cont = self._backtrack(chps)
+                if cont is _FAILED:
+                    return
+            except PrologError as error:
+                cont = self._handle(error, chps)
+            except RecursionError:
+                raise PrologError(Struct("error", (Struct("resource_error", ("memory",)), Var()))) from None
+
+    def _undefined(self, proc, args, chps, cont):
+        if self.fallback is not None:
+            solutions = self.fallback(proc.name, args)
+            if solutions is not None:
+                chps.append([_GENERATOR, len(self.trail), iter(solutions), cont])
+                return self._next_from_generator(chps)
+        raise existence_error("procedure", proc.indicator)
+
+    def _next_from_generator(self, chps):
+        entry = chps[-1]
+        _, mark, generator, cont = entry
+        undo(self.trail, mark)
+        for _ in generator:
+            return cont
+        chps.pop()
+        return self._backtrack(chps)
+
+    def _backtrack(self, chps):
+        trail = self.trail
+        while chps:
+            entry = chps[-1]
+            kind = entry[0]
+            undo(trail, entry[1])
+            if kind == _CLAUSES:
+                _, mark, args, clauses, start, cont, height = entry
+                count = len(clauses)
+                for i in range(start, count):
+                    new = clauses[i](args, trail, cont, height)
+                    if new is not None:
+                        if i + 1 < count:
+                            entry[4] = i + 1
+                        else:
+                            chps.pop()
+                        return new
+                    undo(trail, mark)
+                chps.pop()
+            elif kind == _GENERATOR:
+                for _ in entry[2]:
+                    return entry[3]
+                chps.pop()
+            elif kind == _ALTERNATIVE:
+                chps.pop()
+                _, _, proc, args, cb, cont = entry
+                return (proc, args, cb, cont)
+            elif kind == _REACTIVATE:
+                entry[2][6] = True
+                chps.pop()
+            else:  # a catch frame or a disabled alternative
+                chps.pop()
+        return _FAILED
+
+    def _handle(self, error: PrologError, chps):
+        ball = error.term
+        while chps:
+            entry = chps.pop()
+            if entry[0] == _CATCH and entry[6]:
+                undo(self.trail, entry[1])
+                mark = len(self.trail)
+                if bind_unify(entry[2], ball, self.trail):
+                    _, _, _, recovery, cb, cont, _ = entry
+                    proc, args = self._resolved(recovery)
+                    return (proc, args, cb, cont)
+                undo(self.trail, mark)
+            elif entry[0] == _GENERATOR:
+                close = getattr(entry[2], "close", None)
+                if close:
+                    close()
+        raise error
+
+    # helpers for built-ins
+    def sub_solutions(self, goal) -> Iterator[bool]:
+        """Solutions of ``goal`` in a sub-machine (findall, forall, ...); bindings are undone."""
+        mark = len(self.trail)
+        try:
+            yield from self._run(*self._resolved(goal))
+        finally:
+            undo(self.trail, mark)
+
+    def unify(self, a, b) -> bool:
+        """Unify, keeping the bindings on success and undoing partial ones on failure."""
+        mark = len(self.trail)
+        if bind_unify(a, b, self.trail):
+            return True
+        undo(self.trail, mark)
+        return False
+
+    def write(self, text: str) -> None:
+        self.output.write(text)
+
+
+_FAILED = object()
+#: The empty continuation: reaching it is a solution.
+_END = ("$end",)
+
+
+# control constructs: each takes (engine, args, cb, cont, chps) and returns the new continuation
+
+def _call_goal(engine: Engine, goal, cont, barrier):
+    proc, args = engine._resolved(goal)
+    return (proc, args, barrier, cont)
+
+
+def _conjunction(engine, args, cb, cont, chps):
+    first, second = args
+    proc2, args2 = engine._resolved(second)
+    proc1, args1 = engine._resolved(first)
+    return (proc1, args1, cb, (proc2, args2, cb, cont))
+
+
+def _disjunction(engine, args, cb, cont, chps):
+    left, right = deref(args[0]), args[1]
+    proc_r, args_r = engine._resolved(right)
+    height = len(chps)
+    if isinstance(left, Struct) and len(left.args) == 2 and left.name in ("->", "*->"):
+        condition, then = left.args
+        entry = [_ALTERNATIVE, len(engine.trail), proc_r, args_r, cb, cont]
+        chps.append(entry)
+        proc_t, args_t = engine._resolved(then)
+        if left.name == "->":
+            after = (_CUT_TO, (height,), cb, (proc_t, args_t, cb, cont))
+        else:
+            after = (_SOFT_CUT, (entry,), cb, (proc_t, args_t, cb, cont))
+        return _call_goal(engine, condition, after, len(chps))
+    chps.append([_ALTERNATIVE, len(engine.trail), proc_r, args_r, cb, cont])
+    return _call_goal(engine, left, cont, cb)
+
+
+def _if_then(engine, args, cb, cont, chps):
+    return _disjunction(engine, (Struct("->", args), "fail"), cb, cont, chps)
+
+
+def _soft_if_then(engine, args, cb, cont, chps):
+    return _disjunction(engine, (Struct("*->", args), "fail"), cb, cont, chps)
+
+
+def _negation(engine, args, cb, cont, chps):
+    height = len(chps)
+    chps.append([_ALTERNATIVE, len(engine.trail), engine.procedure("true", 0), (), cb, cont])
+    after = (_CUT_TO, (height,), cb, (engine.procedure("fail", 0), (), cb, _END))
+    return _call_goal(engine, args[0], after, len(chps))
+
+
+def _cut(engine, args, cb, cont, chps):
+    del chps[cb:]
+    return cont
+
+
+def _cut_to(engine, args, cb, cont, chps):
+    del chps[args[0]:]
+    return cont
+
+
+def _soft_cut(engine, args, cb, cont, chps):
+    args[0][0] = _DEAD
+    return cont
+
+
+def _call(engine, args, cb, cont, chps):
+    goal = deref(args[0])
+    if len(args) > 1:
+        name, goal_args = goal_parts(goal)
+        goal = Struct(name, tuple(goal_args) + tuple(args[1:]))
+    return _call_goal(engine, goal, cont, len(chps))
+
+
+def _catch(engine, args, cb, cont, chps):
+    goal, catcher, recovery = args
+    entry = [_CATCH, len(engine.trail), catcher, recovery, cb, cont, True]
+    chps.append(entry)
+    return _call_goal(engine, goal, (_EXIT_CATCH, (entry,), cb, cont), len(chps))
+
+
+def _exit_catch(engine, args, cb, cont, chps):
+    entry = args[0]
+    entry[6] = False
+    chps.append([_REACTIVATE, len(engine.trail), entry])
+    return cont
+
+
+def _throw(engine, args, cb, cont, chps):
+    ball = deref(args[0])
+    if isinstance(ball, Var):
+        raise instantiation_error()
+    raise PrologError(rename(resolve(ball)))
+
+
+_CUT_TO = Procedure("$cut_to", 1, CONTROL)
+_SOFT_CUT = Procedure("$soft_cut", 1, CONTROL)
+_EXIT_CATCH = Procedure("$exit_catch", 1, CONTROL)
+
+_CONTROLS = {
+    (",", 2): _conjunction,
+    (";", 2): _disjunction,
+    ("|", 2): _disjunction,
+    ("->", 2): _if_then,
+    ("*->", 2): _soft_if_then,
+    ("\\+", 1): _negation,
+    ("not", 1): _negation,
+    ("!", 0): _cut,
+    ("$cut_to", 1): _cut_to,
+    ("$soft_cut", 1): _soft_cut,
+    ("$exit_catch", 1): _exit_catch,
+    ("catch", 3): _catch,
+    ("throw", 1): _throw,
+    **{("call", n): _call for n in range(1, 9)},
+}
+
+
+def install_controls(engine: Engine) -> None:
+    for name, arity in _CONTROLS:
+        if not name.startswith("$"):
+            engine.define_control(name, arity)
+
+
+__all__ = ["Engine", "Procedure", "PrologError", "String", "NIL"]

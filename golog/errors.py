@@ -1,0 +1,82 @@
+"""Prolog exceptions as Python exceptions, with ISO-style error terms."""
+
+from __future__ import annotations
+
+from golog.terms import Struct, Var, resolve
+
+
+class PrologError(Exception):
+    """A Prolog exception; ``term`` is the thrown ball."""
+
+    def __init__(self, term):
+        self.term = resolve(term)
+        super().__init__(describe(self.term))
+
+
+def _error(formal, context=None) -> PrologError:
+    return PrologError(Struct("error", (formal, context if context is not None else Var())))
+
+
+def instantiation_error() -> PrologError:
+    return _error("instantiation_error")
+
+
+def type_error(expected: str, culprit) -> PrologError:
+    return _error(Struct("type_error", (expected, culprit)))
+
+
+def domain_error(domain: str, culprit) -> PrologError:
+    return _error(Struct("domain_error", (domain, culprit)))
+
+
+def existence_error(kind: str, what) -> PrologError:
+    return _error(Struct("existence_error", (kind, what)))
+
+
+def evaluation_error(what: str) -> PrologError:
+    return _error(Struct("evaluation_error", (what,)))
+
+
+def representation_error(what: str) -> PrologError:
+    return _error(Struct("representation_error", (what,)))
+
+
+def permission_error(action: str, kind: str, what) -> PrologError:
+    return _error(Struct("permission_error", (action, kind, what)))
+
+
+def golog_error(message: str, *culprits) -> PrologError:
+    """An error of the frame engine: ``error(golog_error(Message, Culprits), _)``."""
+    from golog.terms import String, make_list
+
+    return _error(Struct("golog_error", (String(message), make_list(culprits))))
+
+
+def describe(ball) -> str:
+    """A readable sentence for an error term."""
+    from golog.terms import String, deref, list_items
+    from golog.writer import term_to_text
+
+    ball = deref(ball)
+    if isinstance(ball, Struct) and ball.name == "error" and len(ball.args) == 2:
+        formal = deref(ball.args[0])
+        if formal == "instantiation_error":
+            return "instantiation error: an argument is unbound where a value is needed"
+        if isinstance(formal, Struct):
+            args = [deref(a) for a in formal.args]
+            text = [term_to_text(a) for a in args]
+            if formal.name == "type_error":
+                return f"type error: expected {text[0]}, found {text[1]}"
+            if formal.name == "domain_error":
+                return f"domain error: {text[1]} is not in the domain {text[0]}"
+            if formal.name == "existence_error":
+                return f"existence error: unknown {text[0]} {text[1]}"
+            if formal.name == "evaluation_error":
+                return f"evaluation error: {text[0]}"
+            if formal.name == "permission_error":
+                return f"permission error: cannot {text[0]} {text[1]} {text[2]}"
+            if formal.name == "golog_error":
+                message = args[0].value if isinstance(args[0], String) else text[0]
+                return message
+        return "error: " + term_to_text(formal)
+    return "unhandled exception: " + term_to_text(ball)

@@ -1,0 +1,324 @@
+"""Prolog terms: atoms, numbers, strings, variables, compound terms and lists.
+
+Atoms are Python ``str``; integers and floats are Python numbers; strings written in double
+quotes are :class:`String`; compound terms are :class:`Struct`; a list is the usual chain of
+``'.'/2`` cells ending in the atom ``'[]'``. Variables are :class:`Var` objects that the solver
+binds destructively (their ``ref``); everything else is immutable.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Iterable, Iterator
+
+NIL = "[]"
+CONS = "."
+
+_fresh_ids = itertools.count()
+
+
+class Var:
+    """A logic variable; ``ref`` is the term it is bound to, or None while unbound."""
+
+    __slots__ = ("ref", "name", "id")
+
+    def __init__(self, name: str | None = None):
+        self.ref = None
+        self.name = name
+        self.id = next(_fresh_ids)
+
+    def __repr__(self) -> str:
+        value = deref(self)
+        if isinstance(value, Var):
+            return value.name or f"_G{value.id}"
+        return repr(value)
+
+
+class String:
+    """A double-quoted Prolog string."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value: str):
+        self.value = value
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, String) and other.value == self.value
+
+    def __hash__(self) -> int:
+        return hash(("String", self.value))
+
+    def __repr__(self) -> str:
+        return f"String({self.value!r})"
+
+
+class Struct:
+    """A compound term ``name(args...)``."""
+
+    __slots__ = ("name", "args")
+
+    def __init__(self, name: str, args: tuple):
+        self.name = name
+        self.args = args
+
+    @property
+    def indicator(self) -> tuple[str, int]:
+        return (self.name, len(self.args))
+
+    def __eq__(self, other) -> bool:
+        """Structural equality of the dereferenced terms (variables by identity)."""
+        return isinstance(other, Struct) and same_term(self, other)
+
+    def __hash__(self) -> int:
+        return hash((self.name, len(self.args)))
+
+    def __repr__(self) -> str:
+        from golog.writer import term_to_text
+
+        return term_to_text(self, quoted=True)
+
+
+Term = object  # str | int | float | String | Var | Struct
+
+
+def deref(term):
+    """Follow variable bindings until an unbound variable or a non-variable term."""
+    while isinstance(term, Var):
+        ref = term.ref
+        if ref is None:
+            return term
+        term = ref
+    return term
+
+
+def is_atom(term) -> bool:
+    return isinstance(term, str)
+
+
+def is_number(term) -> bool:
+    return isinstance(term, (int, float)) and not isinstance(term, bool)
+
+
+def is_callable(term) -> bool:
+    return isinstance(term, (str, Struct))
+
+
+def make(name: str, *args) -> Struct | str:
+    """``make('f', a, b)`` is ``f(a, b)``; with no arguments, the atom itself."""
+    return Struct(name, tuple(args)) if args else name
+
+
+def make_list(items: Iterable, tail=NIL):
+    """A Prolog list of ``items`` ending in ``tail``."""
+    result = tail
+    for item in reversed(list(items)):
+        result = Struct(CONS, (item, result))
+    return result
+
+
+def iter_list(term) -> Iterator:
+    """The elements of a proper list; raises ValueError on a partial or improper list."""
+    term = deref(term)
+    while isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
+        yield term.args[0]
+        term = deref(term.args[1])
+    if term != NIL:
+        raise ValueError("not a proper list")
+
+
+def list_items(term) -> list | None:
+    """The elements of a proper list, or None when ``term`` is not one."""
+    try:
+        return list(iter_list(term))
+    except ValueError:
+        return None
+
+
+def resolve(term):
+    """A copy of ``term`` with every bound variable replaced by its value."""
+    term = deref(term)
+    if isinstance(term, Struct):
+        stack = [(term, [], 0)]
+        while True:
+            node, done, index = stack[-1]
+            if index == len(node.args):
+                stack.pop()
+                built = Struct(node.name, tuple(done))
+                if not stack:
+                    return built
+                stack[-1][1].append(built)
+                continue
+            stack[-1] = (node, done, index + 1)
+            child = deref(node.args[index])
+            if isinstance(child, Struct):
+                stack.append((child, [], 0))
+            else:
+                done.append(child)
+    return term
+
+
+def term_variables(term) -> list[Var]:
+    """The distinct unbound variables of ``term``, depth-first left to right."""
+    seen: dict[int, Var] = {}
+    stack = [term]
+    while stack:
+        t = deref(stack.pop())
+        if isinstance(t, Var):
+            seen.setdefault(id(t), t)
+        elif isinstance(t, Struct):
+            stack.extend(reversed(t.args))
+    return list(seen.values())
+
+
+def is_ground(term) -> bool:
+    stack = [term]
+    while stack:
+        t = deref(stack.pop())
+        if isinstance(t, Var):
+            return False
+        if isinstance(t, Struct):
+            stack.extend(t.args)
+    return True
+
+
+def rename(term, mapping: dict | None = None):
+    """A copy of ``term`` with fresh variables (renaming apart); ``mapping`` old id -> new Var."""
+    mapping = {} if mapping is None else mapping
+
+    def copy(t):
+        t = deref(t)
+        if isinstance(t, Var):
+            new = mapping.get(id(t))
+            if new is None:
+                new = mapping[id(t)] = Var(t.name)
+            return new
+        if isinstance(t, Struct):
+            return Struct(t.name, tuple(copy(a) for a in t.args))
+        return t
+
+    return _without_recursion_limit(copy, term)
+
+
+def _without_recursion_limit(function, term):
+    """Run a recursive term walk; long lists are walked along their spine iteratively."""
+    term = deref(term)
+    if isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
+        heads = []
+        while isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
+            heads.append(function(term.args[0]))
+            term = deref(term.args[1])
+        return make_list(heads, function(term))
+    return function(term)
+
+
+def same_term(a, b) -> bool:
+    """``a == b`` in Prolog's sense: identical up to bindings, variables compared by identity."""
+    stack = [(a, b)]
+    while stack:
+        x, y = stack.pop()
+        x, y = deref(x), deref(y)
+        if x is y:
+            continue
+        if isinstance(x, Struct):
+            if not isinstance(y, Struct) or x.name != y.name or len(x.args) != len(y.args):
+                return False
+            stack.extend(zip(x.args, y.args))
+        elif isinstance(x, Var) or isinstance(y, Var):
+            return False
+        elif type(x) is not type(y) or x != y:
+            return False
+    return True
+
+
+def variant(a, b) -> bool:
+    """True when ``a`` and ``b`` are equal up to a consistent renaming of variables."""
+    left: dict[int, int] = {}
+    right: dict[int, int] = {}
+    stack = [(a, b)]
+    while stack:
+        x, y = stack.pop()
+        x, y = deref(x), deref(y)
+        if isinstance(x, Var) and isinstance(y, Var):
+            if left.setdefault(id(x), id(y)) != id(y) or right.setdefault(id(y), id(x)) != id(x):
+                return False
+        elif isinstance(x, Struct) and isinstance(y, Struct):
+            if x.name != y.name or len(x.args) != len(y.args):
+                return False
+            stack.extend(zip(x.args, y.args))
+        elif isinstance(x, (Var, Struct)) or isinstance(y, (Var, Struct)):
+            return False
+        elif type(x) is not type(y) or x != y:
+            return False
+    return True
+
+
+def occurs_in(var: Var, term) -> bool:
+    stack = [term]
+    while stack:
+        t = deref(stack.pop())
+        if t is var:
+            return True
+        if isinstance(t, Struct):
+            stack.extend(t.args)
+    return False
+
+
+def bind_unify(a, b, trail: list, occurs_check: bool = False) -> bool:
+    """Unify destructively, recording bound variables on ``trail``; False leaves partial bindings
+    on the trail for the caller to undo."""
+    stack = [(a, b)]
+    while stack:
+        x, y = stack.pop()
+        x, y = deref(x), deref(y)
+        if x is y:
+            continue
+        if isinstance(x, Var):
+            if occurs_check and occurs_in(x, y):
+                return False
+            x.ref = y
+            trail.append(x)
+        elif isinstance(y, Var):
+            if occurs_check and occurs_in(y, x):
+                return False
+            y.ref = x
+            trail.append(y)
+        elif isinstance(x, Struct):
+            if not isinstance(y, Struct) or x.name != y.name or len(x.args) != len(y.args):
+                return False
+            stack.extend(zip(x.args, y.args))
+        elif type(x) is not type(y) or x != y:
+            return False
+    return True
+
+
+def undo(trail: list, mark: int) -> None:
+    """Unbind every variable recorded on ``trail`` after position ``mark``."""
+    while len(trail) > mark:
+        trail.pop().ref = None
+
+
+def unify(a, b, occurs_check: bool = False) -> dict[Var, object] | None:
+    """The most general unifier of ``a`` and ``b`` as a substitution, or None.
+
+    The terms are left unbound afterwards; apply the result with :func:`substitute`.
+    """
+    trail: list = []
+    try:
+        if not bind_unify(a, b, trail, occurs_check):
+            return None
+        return {var: resolve(var.ref) for var in trail}
+    finally:
+        undo(trail, 0)
+
+
+def substitute(term, substitution: dict):
+    """``term`` with the variables of ``substitution`` replaced by their values."""
+    trail: list = []
+    for var, value in substitution.items():
+        if deref(var) is var:
+            var.ref = value
+            trail.append(var)
+    try:
+        return resolve(term)
+    finally:
+        undo(trail, 0)

@@ -1,0 +1,159 @@
+"""Writing terms back in Prolog syntax that the reader parses to an equal term."""
+
+from __future__ import annotations
+
+import re
+
+from golog.operators import OPERATORS, infix, prefix
+from golog.terms import CONS, NIL, String, Struct, Var, deref
+
+_LETTER_ATOM = re.compile(r"[a-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)*\Z")
+_SYMBOL_ATOM = re.compile(r"[#$&*+\-./:<=>?@^~\\]+\Z")
+_SOLO = {"[]", "!", "{}", ";"}
+_NO_SPACE_INFIX = {"^", "**"}
+
+
+def atom_text(name: str, quoted: bool = True, operand: bool = True) -> str:
+    """An atom as it must be written to read back as the same atom."""
+    if not quoted or not operand:
+        return name
+    is_operator = name in OPERATORS or name == "|"
+    if name in _SOLO and name != ";":
+        return name
+    if (_LETTER_ATOM.match(name) or _SYMBOL_ATOM.match(name)) and not (operand and is_operator) \
+            and not name.endswith("."):
+        return name
+    escaped = name.replace("\\", "\\\\").replace("'", "\\'").replace("\n", "\\n").replace("\t", "\\t")
+    return f"'{escaped}'"
+
+
+class _Namer:
+    """Gives each distinct unbound variable of one printed term a distinct name."""
+
+    def __init__(self, names: dict | None = None):
+        self.by_id: dict[int, str] = {}
+        self.taken: set[str] = set()
+        if names:
+            for var, name in names.items():
+                self.by_id[id(var)] = name
+                self.taken.add(name)
+
+    def name(self, var: Var, singleton: bool) -> str:
+        known = self.by_id.get(id(var))
+        if known is not None:
+            return known
+        base = var.name or f"_G{var.id}"
+        if base == "_" or (singleton and base.startswith("_")):
+            base = "_" if singleton else f"_G{var.id}"
+            if base == "_":
+                return "_"
+        name, suffix = base, 1
+        while name in self.taken:
+            suffix += 1
+            name = f"{base}_{suffix}"
+        self.taken.add(name)
+        self.by_id[id(var)] = name
+        return name
+
+
+def _count_vars(term, counts: dict[int, int]) -> None:
+    stack = [term]
+    while stack:
+        t = deref(stack.pop())
+        if isinstance(t, Var):
+            counts[id(t)] = counts.get(id(t), 0) + 1
+        elif isinstance(t, Struct):
+            stack.extend(t.args)
+
+
+class Writer:
+    """Formats terms; ``quoted`` writes atoms and strings so that they read back unchanged."""
+
+    def __init__(self, quoted: bool = True, names: dict | None = None):
+        self.quoted = quoted
+        self.namer = _Namer(names)
+        self.counts: dict[int, int] = {}
+
+    def text(self, term, priority: int = 1200) -> str:
+        _count_vars(term, self.counts)
+        return self._write(term, priority)
+
+    def _write(self, term, priority: int) -> str:
+        term = deref(term)
+        if isinstance(term, Var):
+            return self.namer.name(term, self.counts.get(id(term), 0) <= 1)
+        if isinstance(term, str):
+            text = atom_text(term, self.quoted)
+            if not self.quoted and term in OPERATORS and priority < 1200:
+                return text
+            return text
+        if isinstance(term, bool):
+            raise TypeError("booleans are not Prolog terms")
+        if isinstance(term, int):
+            return str(term)
+        if isinstance(term, float):
+            return repr(term) if term == term and term not in (float("inf"), float("-inf")) else \
+                ("inf" if term > 0 else "nan" if term != term else "-inf")
+        if isinstance(term, String):
+            if not self.quoted:
+                return term.value
+            escaped = term.value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+            return f'"{escaped}"'
+        if isinstance(term, Struct):
+            return self._write_struct(term, priority)
+        raise TypeError(f"not a Prolog term: {term!r}")
+
+    def _write_struct(self, term: Struct, priority: int) -> str:
+        name, args = term.name, term.args
+        if name == CONS and len(args) == 2:
+            return self._write_list(term)
+        if name == "{}" and len(args) == 1:
+            return "{" + self._write(args[0], 1200) + "}"
+        if len(args) == 2 and (op := infix(name)):
+            op_priority, kind = op
+            left_max = op_priority if kind == "yfx" else op_priority - 1
+            right_max = op_priority if kind == "xfy" else op_priority - 1
+            left = self._write(args[0], left_max)
+            right = self._write(args[1], right_max)
+            symbol = atom_text(name, self.quoted, operand=False)
+            if name == ",":
+                text = f"{left}, {right}"
+            elif name in _NO_SPACE_INFIX:
+                text = f"{left}{symbol}{right}"
+            else:
+                text = f"{left} {symbol} {right}"
+            return f"({text})" if op_priority > priority else text
+        if len(args) == 1 and (op := prefix(name)) and not _is_number(deref(args[0])):
+            op_priority, kind = op
+            operand_max = op_priority if kind == "fy" else op_priority - 1
+            operand = self._write(args[0], operand_max)
+            symbol = atom_text(name, self.quoted, operand=False)
+            joiner = " " if (symbol[-1].isalpha() or not operand[:1].isalnum() or name == "\\+") else ""
+            if operand.startswith("("):
+                joiner = " "
+            text = f"{symbol}{joiner}{operand}"
+            return f"({text})" if op_priority > priority else text
+        functor = atom_text(name, self.quoted)
+        return functor + "(" + ", ".join(self._write(a, 999) for a in args) + ")"
+
+    def _write_list(self, term) -> str:
+        items = []
+        while True:
+            items.append(self._write(term.args[0], 999))
+            tail = deref(term.args[1])
+            if isinstance(tail, Struct) and tail.name == CONS and len(tail.args) == 2:
+                term = tail
+                continue
+            break
+        if tail == NIL:
+            return "[" + ", ".join(items) + "]"
+        return "[" + ", ".join(items) + "|" + self._write(tail, 999) + "]"
+
+
+def _is_number(term) -> bool:
+    return isinstance(term, (int, float)) and not isinstance(term, bool)
+
+
+def term_to_text(term, quoted: bool = True, names: dict | None = None, priority: int = 1200) -> str:
+    """``term`` in Prolog syntax; ``names`` maps variables to the names to print them with."""
+    return Writer(quoted, names).text(term, priority)

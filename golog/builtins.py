@@ -291,8 +291,10 @@ def _between(engine, low, high, x):
         raise type_error("integer", x)
     value = low
     while high is None or value <= high:
+        mark = len(engine.trail)
         if engine.unify(x, value):
             yield True
+            engine.undo(mark)
         value += 1
 
 
@@ -322,8 +324,10 @@ def _arg(engine, n, term, value):
             yield True
         return
     for i, arg in enumerate(term.args, start=1):
+        mark = len(engine.trail)
         if engine.unify(n, i) and engine.unify(value, arg):
             yield True
+        engine.undo(mark)
 
 
 def _univ(engine, term, parts):
@@ -367,8 +371,10 @@ def _atom_concat(engine, a, b, c):
         return
     whole = _text_of(c)
     for i in range(len(whole) + 1):
+        mark = len(engine.trail)
         if engine.unify(a, whole[:i]) and engine.unify(b, whole[i:]):
             yield True
+        engine.undo(mark)
 
 
 def _atom_number(engine, atom, number):
@@ -437,8 +443,10 @@ def _length(engine, listed, n):
         return
     extra = 0
     while True:
+        mark = len(engine.trail)
         if engine.unify(tail, make_list([Var() for _ in range(extra)])) and engine.unify(n, len(items) + extra):
             yield True
+        engine.undo(mark)
         extra += 1
 
 
@@ -578,8 +586,10 @@ def _bagof(engine, template, goal, result, as_set: bool):
     for key, values in groups:
         if as_set:
             values = _dedup(sorted(values, key=sort_key))
+        mark = len(engine.trail)
         if engine.unify(witness, key) and engine.unify(result, make_list(values)):
             yield True
+        engine.undo(mark)
 
 
 def _variant_key(a, b) -> bool:
@@ -653,8 +663,10 @@ def _clause(engine, head, body):
         return
     for entry in list(proc.clauses):
         stored = rename(Struct("-", (entry.head, entry.body)))
+        mark = len(engine.trail)
         if engine.unify(head, stored.args[0]) and engine.unify(body, stored.args[1]):
             yield True
+        engine.undo(mark)
 
 
 def _indicators(spec):
@@ -701,8 +713,10 @@ def _current_predicate(engine, spec):
 
     for (pname, parity), proc in sorted(engine.procedures.items()):
         if proc.kind == USER and proc.clauses and not pname.startswith("$"):
+            mark = len(engine.trail)
             if engine.unify(Struct("/", (name, arity)), Struct("/", (pname, parity))):
                 yield True
+            engine.undo(mark)
 
 
 def _out(engine, text: str) -> bool:

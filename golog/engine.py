@@ -229,9 +229,8 @@ class Engine:
                             if cont is _FAILED:
                                 return
                     elif kind == NONDETERMINISTIC:
-                        mark = len(trail)
                         generator = iter(proc.function(self, *args))
-                        chps.append([_GENERATOR, mark, generator, cont])
+                        chps.append([_GENERATOR, len(trail), generator, cont])
                         cont = self._next_from_generator(chps)
                         if cont is _FAILED:
                             return
@@ -259,11 +258,12 @@ class Engine:
         raise existence_error("procedure", proc.indicator)
 
     def _next_from_generator(self, chps):
+        """Resume the generator on top of the choicepoint stack; it undoes its own bindings
+        between solutions, the machine only what the continuation bound after a solution."""
         entry = chps[-1]
-        _, mark, generator, cont = entry
-        undo(self.trail, mark)
-        for _ in generator:
-            return cont
+        for _ in entry[2]:
+            entry[1] = len(self.trail)
+            return entry[3]
         chps.pop()
         return self._backtrack(chps)
 
@@ -288,6 +288,7 @@ class Engine:
                 chps.pop()
             elif kind == _GENERATOR:
                 for _ in entry[2]:
+                    entry[1] = len(trail)
                     return entry[3]
                 chps.pop()
             elif kind == _ALTERNATIVE:
@@ -327,6 +328,9 @@ class Engine:
             yield from self._run(*self._resolved(goal))
         finally:
             undo(self.trail, mark)
+
+    def undo(self, mark: int) -> None:
+        undo(self.trail, mark)
 
     def unify(self, a, b) -> bool:
         """Unify, keeping the bindings on success and undoing partial ones on failure."""

@@ -143,10 +143,10 @@ class _Builder(Transformer):
         return FrameDef(name, list(slots), keyword.line)
 
     def frame_name(self, token):
-        return _atom_text(token)
+        return _atom_text(str(token))
 
     def slot_entry(self, key, *values):
-        name = key.value.rstrip()[:-1].rstrip()
+        name = str(key).rstrip()[:-1].rstrip()
         return SlotDef(_atom_text(name), list(values), key.line)
 
     def value(self, term):
@@ -158,22 +158,22 @@ class _Builder(Transformer):
 
     # terms
     def infix(self, left, op, right):
-        return Struct(op.value, (left, right))
+        return Struct(str(op), (left, right))
 
     def prefix(self, op, operand):
         if op.type == "MINUS" and isinstance(operand, (int, float)) and not isinstance(operand, bool) \
                 and getattr(self, "_last_number_pos", None) == op.end_pos:
             return -operand
-        return Struct(op.value, (operand,))
+        return Struct(str(op), (operand,))
 
     def atom(self, token):
-        return token.value
+        return str(token)
 
     def quoted_atom(self, token):
-        return _atom_text(token.value)
+        return _atom_text(str(token))
 
     def operator_atom(self, token):
-        return token.value
+        return str(token)
 
     def cut(self):
         return "!"
@@ -223,7 +223,7 @@ class _Builder(Transformer):
         return term
 
     def compound(self, functor, *args):
-        return Struct(_atom_text(functor.value[:-1]), args)
+        return Struct(_atom_text(str(functor)[:-1]), args)
 
 
 _GRAMMAR = Path(__file__).with_name("grammar.lark").read_text()

@@ -75,7 +75,15 @@ class Writer:
         self.counts: dict[int, int] = {}
 
     def text(self, term, priority: int = 1200) -> str:
+        """``term`` as text; its variables are counted first, so singletons print as ``_``."""
+        self.prepare(term)
+        return self._write(term, priority)
+
+    def prepare(self, term) -> None:
         _count_vars(term, self.counts)
+
+    def write(self, term, priority: int = 1200) -> str:
+        """A part of a term already passed to :meth:`prepare`."""
         return self._write(term, priority)
 
     def _write(self, term, priority: int) -> str:

@@ -1,0 +1,173 @@
+"""The Golog primitives as built-in predicates, so that knowledge can be written as ``:-``
+directives in the original style and changed from the frame browser."""
+
+from __future__ import annotations
+
+import functools
+
+from golog.errors import golog_error, instantiation_error
+from golog.frames import FrameError
+from golog.terms import Var, deref, list_items, make_list
+
+
+def _frame_errors(function):
+    @functools.wraps(function)
+    def wrapped(*args):
+        try:
+            return function(*args)
+        except FrameError as error:
+            raise golog_error(str(error)) from None
+
+    return wrapped
+
+
+def _frame_errors_in_generator(function):
+    @functools.wraps(function)
+    def wrapped(*args):
+        try:
+            yield from function(*args)
+        except FrameError as error:
+            raise golog_error(str(error)) from None
+
+    return wrapped
+
+
+def _list(term) -> list:
+    items = list_items(term)
+    if items is None:
+        if isinstance(deref(term), Var):
+            raise instantiation_error()
+        raise golog_error("expected a list of values")
+    return items
+
+
+def install(kb) -> None:
+    store, engine = kb.frames, kb.engine
+
+    def det(name, arity, function):
+        engine.define(name, arity, _frame_errors(function))
+
+    def nondet(name, arity, function):
+        engine.define(name, arity, _frame_errors_in_generator(function), deterministic=False)
+
+    def unify_solutions(pairs):
+        for target, value in pairs:
+            mark = len(engine.trail)
+            if engine.unify(target, value):
+                yield True
+            engine.undo(mark)
+
+    det("new_frame", 1, lambda e, f: store.new_frame(f) is not None)
+    det("delete_frame", 1, lambda e, f: store.delete_frame(f) or True)
+    nondet("frame", 1, lambda e, f: unify_solutions((f, name) for name in list(store.frames)))
+    det("frame_exists", 1, lambda e, f: store.exists(f))
+    det("new_slot", 2, lambda e, f, s: store.new_slot(f, s) or True)
+    det("new_slot", 3, lambda e, f, s, v: store.new_slot(f, s, v) or True)
+    det("delete_slot", 2, lambda e, f, s: store.delete_slot(f, s) or True)
+    det("new_value", 3, lambda e, f, s, v: store.new_value(f, s, v))
+    det("add_value", 3, lambda e, f, s, v: store.add_value(f, s, v))
+    det("new_values", 3, lambda e, f, s, vs: store.new_values(f, s, _list(vs), replace=True))
+    det("add_values", 3, lambda e, f, s, vs: store.new_values(f, s, _list(vs), replace=False))
+    det("delete_value", 3, lambda e, f, s, v: store.delete_value(f, s, v))
+    det("delete_values", 2, lambda e, f, s: store.delete_values(f, s))
+
+    def get_value(e, f, s, v):
+        value = store.get_value(f, s)
+        return value is not None and e.unify(v, value)
+
+    def get_values(e, f, s, vs):
+        values = store.get_values(f, s)
+        return values is not None and e.unify(vs, make_list(values))
+
+    det("get_value", 3, get_value)
+    det("get_values", 3, get_values)
+    det("get_local_slots", 2, lambda e, f, l: e.unify(l, make_list(store.local_slots(f))))
+    det("get_all_slots", 2, lambda e, f, l: e.unify(l, make_list([s for s, _ in store.all_slots(f)])))
+    det("slot_origin", 3, lambda e, f, s, o: e.unify(o, _origin(store, f, s)))
+
+    def is_a(e, f, c):
+        f = deref(f)
+        frames = [f] if isinstance(f, str) else list(store.frames)
+        for name in frames:
+            for ancestor in _ancestors(store, name):
+                mark = len(e.trail)
+                if e.unify(f, name) and e.unify(c, ancestor):
+                    yield True
+                e.undo(mark)
+
+    nondet("is_a", 2, is_a)
+
+    det("new_relation", 4, lambda e, r, t, sr, i: store.new_relation(r, t, sr, i) is not None)
+    det("delete_relation", 1, lambda e, r: store.delete_relation(r) or True)
+
+    def relation(e, r, t, sr, i):
+        for rel in list(store.relations.values()):
+            mark = len(e.trail)
+            if e.unify(r, rel.name) and e.unify(t, "transitive" if rel.transitive else "intransitive") \
+                    and e.unify(sr, rel.restriction.to_term()) and e.unify(i, rel.inverse or "nil"):
+                yield True
+            e.undo(mark)
+
+    nondet("relation", 4, relation)
+    det("new_demon", 6, lambda e, f, s, p, a, w, x: store.new_demon(f, s, p, a, w, x, replace=True) or True)
+    det("add_demon", 6, lambda e, f, s, p, a, w, x: store.new_demon(f, s, p, a, w, x, replace=False) or True)
+    det("remove_demons", 2, lambda e, f, s: store.remove_demons(f, s) or True)
+    det("enable_demons", 0, lambda e: setattr(store, "demons_enabled", True) or True)
+    det("disable_demons", 0, lambda e: setattr(store, "demons_enabled", False) or True)
+
+    nondet("call_method", 2, lambda e, f, s: store.call_method(f, s, []))
+    nondet("call_method", 3, lambda e, f, s, args: store.call_method(f, s, _list(args)))
+    for n in range(4):
+        nondet(f"call_method_{n}", 2 + n, lambda e, f, s, *args: store.call_method(f, s, list(args)))
+
+    def show_frame(e, f):
+        e.write(kb.show_frame(f) + "\n")
+        return True
+
+    det("show_frame", 1, show_frame)
+    def load(e, path):
+        from golog.kb import LoadError
+        from golog.reader import GologSyntaxError
+
+        try:
+            kb.load(_path(path))
+        except (LoadError, GologSyntaxError) as error:
+            raise golog_error(str(error)) from None
+        return True
+
+    def save(e, path):
+        try:
+            kb.save(_path(path))
+        except OSError as error:
+            raise golog_error(f"cannot save {_path(path)}: {error.strerror}") from None
+        return True
+
+    det("save_knowledge_base", 1, save)
+    det("load_knowledge_base", 1, load)
+    det("consult", 1, load)
+
+
+def _path(term) -> str:
+    from golog.builtins import _text_of
+
+    return _text_of(term)
+
+
+def _origin(store, frame, slot):
+    for name, origin in store.all_slots(frame):
+        if name == deref(slot):
+            return origin
+    raise FrameError(f"frame {deref(frame)} has no slot {deref(slot)}")
+
+
+def _ancestors(store, name: str) -> list[str]:
+    """The frame and every frame it reaches through ``isa``, nearest first."""
+    result, queue = [], [name]
+    while queue:
+        current = queue.pop(0)
+        if current in result or current not in store.frames:
+            continue
+        result.append(current)
+        queue.extend(v for v in store.frames[current].slots.get("isa", ()) if isinstance(v, str))
+    return result
+

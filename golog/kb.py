@@ -1,0 +1,326 @@
+"""A knowledge base: frames and clauses, loaded from and saved to text."""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Callable, Iterator
+
+from golog.engine import Engine
+from golog.errors import PrologError, describe
+from golog.frames import Demon, FrameError, FrameStore
+from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, Reader
+from golog.show import frame_text
+from golog.terms import Struct, Var, deref, list_items, make_list, resolve, term_variables
+from golog.writer import Writer, atom_text, term_to_text
+
+
+class LoadError(Exception):
+    """A file that could not be loaded; the knowledge base is as it was before."""
+
+    def __init__(self, filename: str, line: int, message: str):
+        self.filename, self.line, self.message = filename, line, message
+        super().__init__(f"{filename}:{line}: {message}")
+
+
+class KnowledgeBase:
+    """Frames (a :class:`FrameStore`) and Prolog clauses (an :class:`Engine`) together.
+
+    Frames and slots are visible to the solver as facts ``Slot(Frame, Value)``, and the Golog
+    primitives (``new_frame``, ``get_value``, ``call_method``, ...) are built-in predicates.
+    """
+
+    def __init__(self, output=None):
+        self.engine = Engine(output)
+        self.frames = FrameStore(call=self._call_procedure)
+        self.reader = Reader()
+        self.procedures: dict[str, Callable] = {}
+        self.warnings: list[str] = []
+        self._system = set(self.engine.procedures)
+        self.engine.fallback = self._slot_facts
+        from golog import frame_builtins
+
+        frame_builtins.install(self)
+        self._system = set(self.engine.procedures)
+
+    # procedures for methods and demons
+    def register(self, name: str, function: Callable) -> None:
+        """Make ``function(kb, *args)`` callable by name as a method or demon; it returns a
+        bool, or an iterable that yields once per solution."""
+        self.procedures[name] = function
+
+    def _call_procedure(self, name: str, args: tuple) -> Iterator[bool]:
+        function = self.procedures.get(name)
+        if function is None:
+            yield from self.engine.sub_solutions(Struct(name, tuple(args)) if args else name)
+            return
+        result = function(self, *args)
+        if isinstance(result, bool) or result is None:
+            if result:
+                yield True
+        else:
+            yield from result
+
+    # the solver's view of frames
+    def _slot_facts(self, name: str, args: tuple):
+        if len(args) != 2 or name not in self.frames.slot_names():
+            return None
+        return self._slot_solutions(name, *args)
+
+    def _slot_solutions(self, slot: str, frame, value):
+        frame = deref(frame)
+        names = [frame] if isinstance(frame, str) else list(self.frames.frames) if isinstance(frame, Var) else []
+        for name in names:
+            if name not in self.frames.frames:
+                continue
+            try:
+                values = self.frames.get_values(name, slot)
+            except FrameError as error:
+                raise _prolog(error) from None
+            for item in values or ():
+                mark = len(self.engine.trail)
+                if self.engine.unify(frame, name) and self.engine.unify(value, item):
+                    yield True
+                self.engine.undo(mark)
+
+    # queries
+    def query(self, text: str) -> Iterator[dict]:
+        """The answers to a query as dictionaries from variable names to (resolved) values."""
+        parsed = self.reader.read_query(text)
+        for _ in self.engine.solve(parsed.goal):
+            yield {name: resolve(var) for name, var in parsed.variables.items()}
+
+    def ask(self, goal) -> bool:
+        """True when the goal (a term or text) has a solution."""
+        if isinstance(goal, str) and not goal.isidentifier():
+            goal = self.reader.read_query(goal).goal
+        for _ in self.engine.solve(goal):
+            return True
+        return False
+
+    def add_clause(self, clause) -> None:
+        if isinstance(clause, str):
+            clause = self.reader.read_term(clause)
+        self.engine.add_clause(clause)
+
+    # frames
+    def get_value(self, frame: str, slot: str):
+        return self.frames.get_value(frame, slot)
+
+    def get_values(self, frame: str, slot: str) -> list | None:
+        return self.frames.get_values(frame, slot)
+
+    def show_frame(self, name: str) -> str:
+        return frame_text(self.frames.frame(name))
+
+    # loading
+    def load(self, path: str | os.PathLike) -> None:
+        """Load a file of clauses, ``:-`` directives and frame definitions."""
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as error:
+            raise LoadError(str(path), 0, f"cannot read: {error.strerror}") from None
+        self.load_text(text, str(path))
+
+    def load_text(self, text: str, filename: str = "<text>") -> None:
+        """Load knowledge-base text; on any error nothing of it stays loaded."""
+        items = self.reader.parse(text, filename)
+        saved = self._clause_snapshot()
+        try:
+            with self.frames.transaction():
+                self._load_items(items, filename)
+        except BaseException:
+            self._restore_clauses(saved)
+            raise
+
+    def _load_items(self, items: list, filename: str) -> None:
+        defined: dict[str, int] = {}
+        for item in items:
+            if isinstance(item, FrameDef):
+                if item.name in defined:
+                    raise LoadError(filename, item.line, f"frame {item.name} is defined twice "
+                                                         f"(first at line {defined[item.name]})")
+                defined[item.name] = item.line
+        pending: list[FrameDef] = []
+        for item in items:
+            if isinstance(item, FrameDef):
+                pending.append(item)
+                continue
+            self._define_frames(pending, filename)
+            pending = []
+            if isinstance(item, Clause):
+                self._guard(filename, item.line, self.engine.add_clause, Struct(":-", (item.head, item.body)))
+            else:
+                self._run_directive(item, filename)
+        self._define_frames(pending, filename)
+
+    def _guard(self, filename: str, line: int, function, *args):
+        try:
+            return function(*args)
+        except (FrameError, PrologError) as error:
+            raise LoadError(filename, line, str(error)) from None
+
+    def _run_directive(self, item: Directive | Query, filename: str) -> None:
+        try:
+            ok = self.engine.once(item.goal)
+        except (FrameError, PrologError) as error:
+            raise LoadError(filename, item.line, f"directive {term_to_text(item.goal)}: {error}") from None
+        if not ok:
+            warning = f"{filename}:{item.line}: warning: directive failed: {term_to_text(item.goal)}"
+            self.warnings.append(warning)
+            print(warning, file=sys.stderr)
+
+    def _define_frames(self, definitions: list[FrameDef], filename: str) -> None:
+        """Frames of one block of definitions: all are created before any slot is filled, so
+        they may refer to each other; inverses are completed last."""
+        store = self.frames
+        for definition in definitions:
+            if store.exists(definition.name):
+                self._guard(filename, definition.line, store.delete_frame, definition.name)
+            self._guard(filename, definition.line, store.new_frame, definition.name)
+        for definition in definitions:
+            frame = store.frames[definition.name]
+            for slot in definition.slots:
+                if slot.name == "demons":
+                    for demon in slot.values:
+                        self._guard(filename, slot.line, self._define_demon, definition.name, demon)
+                    continue
+                if slot.name in frame.slots:
+                    raise LoadError(filename, slot.line, f"frame {definition.name} lists slot {slot.name} twice")
+                self._guard(filename, slot.line, self._define_slot, frame, slot.name, slot.values)
+        for definition in definitions:
+            self._guard(filename, definition.line, self._complete_inverses, store.frames[definition.name])
+
+    def _define_slot(self, frame, slot: str, values: list) -> None:
+        store = self.frames
+        relation = store.relations.get(slot)
+        if relation is not None:
+            for value in values:
+                target = deref(value)
+                if not (isinstance(target, str) and target in store.frames):
+                    raise FrameError(f"{frame.name}.{slot}: {term_to_text(target)} is not a frame "
+                                     f"({slot} is a relation, its values must be frames)")
+                if slot == "isa" and store.specialises(target, frame.name):
+                    raise FrameError(f"{frame.name} isa {target} would make a cycle in isa")
+        store._set_values(frame, slot, [deref(v) if relation else v for v in values])
+
+    def _complete_inverses(self, frame) -> None:
+        store = self.frames
+        for slot, values in list(frame.slots.items()):
+            relation = store.relations.get(slot)
+            if relation is None or relation.inverse is None:
+                continue
+            for target in values:
+                other = store.frames[target]
+                back = other.slots.get(relation.inverse, [])
+                if frame.name not in back:
+                    store._set_values(other, relation.inverse, back + [frame.name])
+
+    def _define_demon(self, frame: str, term) -> None:
+        term = deref(term)
+        if not (isinstance(term, Struct) and term.name == "demon" and len(term.args) == 5):
+            raise FrameError(f"demons are written demon(Slot, Procedure, Access, When, Effect), "
+                             f"not {term_to_text(term)}")
+        slot, procedure, access, when, effect = term.args
+        self.frames.new_demon(frame, slot, procedure, access, when, effect, replace=False)
+
+    def _clause_snapshot(self) -> dict:
+        return {key: (list(proc.clauses), proc.dynamic) for key, proc in self.engine.procedures.items()}
+
+    def _restore_clauses(self, saved: dict) -> None:
+        for key, proc in list(self.engine.procedures.items()):
+            clauses, dynamic = saved.get(key, ([], False))
+            if proc.clauses != clauses or proc.dynamic != dynamic:
+                proc.clauses, proc.dynamic = clauses, dynamic
+                proc.changed()
+
+    # saving
+    def user_procedures(self):
+        return [p for key, p in self.engine.procedures.items() if key not in self._system and (p.clauses or p.dynamic)]
+
+    def to_text(self) -> str:
+        """The whole knowledge base as text that :meth:`load_text` reads back equal."""
+        parts = ["% Golog knowledge base"]
+        relations = [r for r in self.frames.relations.values() if not r.implicit]
+        if relations:
+            parts.append("\n".join(
+                f":- new_relation({atom_text(r.name)}, {'transitive' if r.transitive else 'intransitive'}, "
+                f"{term_to_text(r.restriction.to_term())}, {atom_text(r.inverse) if r.inverse else 'nil'})."
+                for r in relations))
+        parts.extend(frame_text(frame) for frame in self.frames.frames.values())
+        clauses = []
+        for proc in self.user_procedures():
+            if proc.dynamic:
+                clauses.append(f":- dynamic {atom_text(proc.name)}/{proc.arity}.")
+            for entry in proc.clauses:
+                clauses.append(clause_text(entry.head, entry.body))
+        if clauses:
+            parts.append("\n".join(clauses))
+        if not self.frames.demons_enabled:
+            parts.append(":- disable_demons.")
+        return "\n\n".join(parts) + "\n"
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the knowledge base to ``path`` atomically."""
+        write_atomically(Path(path), self.to_text())
+
+    def snapshot(self) -> tuple:
+        """A comparable picture of the knowledge base (for equality after a round trip)."""
+        relations = tuple(sorted((r.name, r.transitive, r.restriction, r.inverse)
+                                 for r in self.frames.relations.values()))
+        frames = tuple((f.name, tuple((s, tuple(_canonical(v) for v in vs)) for s, vs in f.slots.items()),
+                        tuple((s, tuple(ds)) for s, ds in f.demons.items()))
+                       for f in self.frames.frames.values())
+        clauses = tuple((p.name, p.arity, p.dynamic,
+                         tuple(_canonical(Struct(":-", (c.head, c.body))) for c in p.clauses))
+                        for p in self.user_procedures())
+        return relations, frames, clauses
+
+
+def clause_text(head, body) -> str:
+    """A clause as text, one body goal per line."""
+    writer = Writer()
+    body = deref(body)
+    writer.prepare(Struct(":-", (head, body)))
+    if body == "true":
+        return writer.write(head, 1199) + "."
+    goals = []
+    while isinstance(body, Struct) and body.name == "," and len(body.args) == 2:
+        goals.append(writer.write(body.args[0], 999))
+        body = deref(body.args[1])
+    goals.append(writer.write(body, 999))
+    return writer.write(head, 1199) + " :-\n    " + ",\n    ".join(goals) + "."
+
+
+def _canonical(term) -> str:
+    variables = term_variables(term)
+    return term_to_text(term, names={v: f"_{i}" for i, v in enumerate(variables)})
+
+
+def _prolog(error: FrameError) -> PrologError:
+    from golog.errors import golog_error
+
+    return golog_error(str(error))
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Replace ``path`` with ``text`` so that a crash leaves either the old or the new file."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+__all__ = ["KnowledgeBase", "LoadError", "GologSyntaxError", "FrameError", "PrologError", "Demon",
+           "describe", "make_list", "list_items"]

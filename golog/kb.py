@@ -38,6 +38,7 @@ class KnowledgeBase:
         self.reader = Reader()
         self.procedures: dict[str, Callable] = {}
         self.warnings: list[str] = []
+        self._loading: list[Path] = []    # files being loaded, innermost last
         self._system = set(self.engine.procedures)
         self.engine.fallback = self._slot_facts
         from golog import frame_builtins
@@ -119,11 +120,17 @@ class KnowledgeBase:
     def load(self, path: str | os.PathLike) -> None:
         """Load a file of clauses, ``:-`` directives and frame definitions."""
         path = Path(path)
+        if not path.is_absolute() and self._loading:   # relative to the file that loads it
+            path = self._loading[-1].parent / path
         try:
             text = path.read_text()
         except OSError as error:
             raise LoadError(str(path), 0, f"cannot read: {error.strerror}") from None
-        self.load_text(text, str(path))
+        self._loading.append(path)
+        try:
+            self.load_text(text, str(path))
+        finally:
+            self._loading.pop()
 
     def load_text(self, text: str, filename: str = "<text>") -> None:
         """Load knowledge-base text; on any error nothing of it stays loaded."""

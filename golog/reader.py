@@ -179,7 +179,7 @@ class _Builder(Transformer):
         return "!"
 
     def var(self, token):
-        name = token.value
+        name = str(token)
         if name == "_":
             return Var("_")
         existing = self.scope.get(name)

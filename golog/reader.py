@@ -94,8 +94,26 @@ class _OperatorTokens:
 
     always_accept = ("NAME", "SYMBOL", "FUNCTOR_WS")
 
+    def __init__(self):
+        self.item_lines: list[int] = []   # the line where each item starts, in order
+
     def process(self, stream):
+        starting, depth = True, 0
         for token in stream:
+            if starting:
+                self.item_lines.append(token.line)
+                starting = False
+            if token.type == "END" and depth == 0:
+                starting = True
+            elif token.type == "LBRACE":
+                depth += 1
+            elif token.type == "RBRACE":
+                depth -= 1
+                starting = depth == 0 and self._in_frame
+            if token.type == "FRAME_KW":
+                self._in_frame = True
+            elif starting:
+                self._in_frame = False
             if token.type in ("NAME", "SYMBOL"):
                 kind = TOKEN_TYPES.get(token.value)
                 yield Token.new_borrow_pos(kind, token.value, token) if kind else token
@@ -116,9 +134,10 @@ class _OperatorTokens:
 class _Builder(Transformer):
     """Builds terms and items while the LALR parser reduces."""
 
-    def __init__(self):
+    def __init__(self, item_lines: list[int]):
         super().__init__()
         self.scope: dict[str, Var] = {}
+        self.item_lines = item_lines
 
     def _close_scope(self) -> dict[str, Var]:
         scope, self.scope = self.scope, {}
@@ -126,20 +145,19 @@ class _Builder(Transformer):
 
     # items
     def clause(self, term, _end):
-        self._close_scope()
+        scope = self._close_scope()
+        line = self.item_lines.pop(0) if self.item_lines else _end.line
+        if isinstance(term, Struct) and len(term.args) == 1 and term.name in (":-", "?-"):
+            if term.name == ":-":
+                return Directive(term.args[0], line)
+            return Query(term.args[0], {n: v for n, v in scope.items() if not n.startswith("_")}, line)
         if isinstance(term, Struct) and term.name == ":-" and len(term.args) == 2:
-            return Clause(term.args[0], term.args[1], _end.line)
-        return Clause(term, "true", _end.line)
-
-    def directive(self, neck, goal, _end):
-        self._close_scope()
-        return Directive(goal, neck.line)
-
-    def query(self, mark, goal, _end):
-        variables = {n: v for n, v in self._close_scope().items() if not n.startswith("_")}
-        return Query(goal, variables, mark.line)
+            return Clause(term.args[0], term.args[1], line)
+        return Clause(term, "true", line)
 
     def frame(self, keyword, name, *slots):
+        if self.item_lines:
+            self.item_lines.pop(0)
         return FrameDef(name, list(slots), keyword.line)
 
     def frame_name(self, token):
@@ -233,13 +251,17 @@ class Reader:
     """Parses knowledge-base text; one instance is reusable (the parser is built once)."""
 
     def __init__(self):
-        self._builder = _Builder()
-        self._parser = Lark(_GRAMMAR, parser="lalr", lexer="basic", postlex=_OperatorTokens(),
-                            transformer=self._builder, maybe_placeholders=False)
+        postlex = _OperatorTokens()
+        postlex._in_frame = False
+        self._builder = _Builder(postlex.item_lines)
+        self._postlex = postlex
+        self._parser = Lark(_GRAMMAR, parser="lalr", lexer="basic", postlex=postlex,
+                            transformer=self._builder, maybe_placeholders=False, propagate_positions=True)
 
     def parse(self, text: str, filename: str = "<text>") -> list:
         """All items of ``text``: Clause, Directive, Query and FrameDef objects."""
         self._builder.scope = {}
+        self._postlex.item_lines = self._builder.item_lines = []
         try:
             return self._parser.parse(text)
         except UnexpectedInput as error:
@@ -248,9 +270,13 @@ class Reader:
     def read_term(self, text: str, filename: str = "<text>"):
         """One term; a final full stop is optional."""
         items = self.parse(_with_full_stop(text), filename)
-        if len(items) != 1 or not isinstance(items[0], Clause):
+        if len(items) != 1 or isinstance(items[0], FrameDef):
             raise GologSyntaxError("expected exactly one term", filename, 1, 1, text.splitlines()[0] if text else "")
         item = items[0]
+        if isinstance(item, Directive):
+            return Struct(":-", (item.goal,))
+        if isinstance(item, Query):
+            return Struct("?-", (item.goal,))
         return item.head if item.body == "true" else Struct(":-", (item.head, item.body))
 
     def read_query(self, text: str, filename: str = "<query>") -> Query:
@@ -293,7 +319,7 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> GologSynt
 
 
 _NICE = {"END": "'.'", "RPAR": "')'", "RSQB": "']'", "RBRACE": "'}'", "COMMA": "','",
-         "SLOT_KEY": "a slot name", "BAR": "'|'"}
+         "BAR": "'|'"}
 
 
 def _describe_expected(expected) -> str:

@@ -300,13 +300,17 @@ def undo(trail: list, mark: int) -> None:
 def unify(a, b, occurs_check: bool = False) -> dict[Var, object] | None:
     """The most general unifier of ``a`` and ``b`` as a substitution, or None.
 
-    The terms are left unbound afterwards; apply the result with :func:`substitute`.
+    The terms are left unbound afterwards; apply the result with :func:`substitute`. With the
+    occurs check the values are fully resolved; without it a binding may be cyclic (``X = f(X)``),
+    so the substitution is returned in triangular form (values may mention other bound variables).
     """
     trail: list = []
     try:
         if not bind_unify(a, b, trail, occurs_check):
             return None
-        return {var: resolve(var.ref) for var in trail}
+        if occurs_check:
+            return {var: resolve(var.ref) for var in trail}
+        return {var: var.ref for var in trail}
     finally:
         undo(trail, 0)
 

@@ -23,6 +23,10 @@ def atom_text(name: str, quoted: bool = True, operand: bool = True) -> str:
     if (_LETTER_ATOM.match(name) or _SYMBOL_ATOM.match(name)) and not (operand and is_operator) \
             and not name.endswith("."):
         return name
+    return _quote(name)
+
+
+def _quote(name: str) -> str:
     escaped = name.replace("\\", "\\\\").replace("'", "\\'").replace("\n", "\\n").replace("\t", "\\t")
     return f"'{escaped}'"
 
@@ -141,7 +145,7 @@ class Writer:
                 joiner = " "
             text = f"{symbol}{joiner}{operand}"
             return f"({text})" if op_priority > priority else text
-        functor = atom_text(name, self.quoted)
+        functor = name if not self.quoted or _LETTER_ATOM.match(name) else _quote(name)
         return functor + "(" + ", ".join(self._write(a, 999) for a in args) + ")"
 
     def _write_list(self, term) -> str:

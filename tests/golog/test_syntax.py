@@ -1,0 +1,112 @@
+"""Reading and writing text: round trips, the seed's figures, errors that point at the text."""
+
+import random
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, parse, read_term
+from golog.terms import String, Struct, Var, list_items, variant
+from golog.writer import term_to_text
+
+from .strategies import terms
+
+
+@settings(max_examples=500, deadline=None)
+@given(terms())
+def test_written_terms_read_back_equal(term):
+    text = term_to_text(term)
+    assert variant(read_term(text), term), text
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("X is Y + 1 * 2 - -3", "is(X, '-'('+'(Y, '*'(1, 2)), -3))"),
+    ("a :- b, c ; d -> e", "':-'(a, ';'(','(b, c), '->'(d, e)))"),
+    ("\\+ a, b", "','((\\+ a), b)"),
+    ("- 1", "'-'(1)"),
+    ("-1", "-1"),
+    ("a - -1", "'-'(a, -1)"),
+    ("2 ^ 3 ^ 4", "'^'(2, '^'(3, 4))"),
+    ("1 - 2 - 3", "'-'('-'(1, 2), 3)"),
+    ("transfer^op_implementation", "'^'(transfer, op_implementation)"),
+    ("o#21", "'o#21'"),
+    ("[a, b|T]", "'.'(a, '.'(b, T))"),
+    ("{a, b}", "'{}'(','(a, b))"),
+    ("f((a :- b), (c, d))", "f(':-'(a, b), ','(c, d))"),
+    ("X = \"it's\"", "'='(X, \"it's\")"),
+    ("0'a + 0x1F", "'+'(97, 31)"),
+    ("all(C, L, [a(C)] -> [b(C)])", "all(C, L, '->'('.'(a(C), []), '.'(b(C), [])))"),
+])
+def test_operators_and_special_syntax(text, expected):
+    assert variant(read_term(text), _canonical(expected))
+
+
+def _canonical(text):
+    """Parse a term written in canonical form with the same reader."""
+    return read_term(text)
+
+
+def test_a_functor_may_be_separated_from_its_arguments_by_white_space():
+    assert variant(read_term("assemble_component\n  (R, T)"), read_term("assemble_component(R, T)"))
+    # but an operator followed by a parenthesis stays an operator
+    assert variant(read_term("X is (1 + 2)"), Struct("is", (Var("X"), Struct("+", (1, 2)))))
+
+
+def test_items_of_a_file():
+    items = parse(":- dynamic foo/1.\nfoo(1).\nbar(X) :- foo(X).\n?- bar(Y).\nFrame: f {\nisa: g\n}\n")
+    assert [type(i) for i in items] == [Directive, Clause, Clause, Query, FrameDef]
+    assert items[3].variables.keys() == {"Y"}
+    assert items[4].name == "f" and items[4].slots[0].name == "isa"
+
+
+def test_variables_are_scoped_per_clause_and_per_slot_value():
+    items = parse("p(X) :- q(X).\nr(X).\nFrame: f {\ns: g(X), h(X)\n}\n")
+    first, second = items[0], items[1]
+    assert first.head.args[0] is first.body.args[0]
+    assert first.head.args[0] is not second.head.args[0]
+    g, h = items[2].slots[0].values
+    assert g.args[0] is not h.args[0]
+
+
+@pytest.mark.parametrize("text, line, column, fragment", [
+    ("foo(a.\n", 1, 6, "foo(a."),
+    ("ok.\nfoo(,).\n", 2, 5, "foo(,)."),
+    ("ok.\nbad(X Y).\n", 2, 7, "bad(X Y)."),
+    ("a :- b\n", 1, 7, "a :- b"),
+    ("Frame: f {\nisa g h\n}\n", 2, 1, "isa g h"),
+    ("p :- X = 'unterminated.\n", 1, 10, "p :- X = 'unterminated."),
+])
+def test_syntax_errors_name_line_and_column_and_show_the_line(text, line, column, fragment):
+    with pytest.raises(GologSyntaxError) as caught:
+        parse(text, "kb.golog")
+    error = caught.value
+    assert (error.filename, error.line) == ("kb.golog", line)
+    assert error.column == column
+    assert fragment in str(error) and f"kb.golog:{line}:{column}" in str(error)
+
+
+SAMPLES = [
+    "p(X, Y) :- q(X, [a, b|T]), \\+ r(Y), X is Y * 2 + 1, !.\n",
+    ":- new_relation(isa, transitive, exclusion([subtypes]), subtypes).\n",
+    "Frame: sony {\nisa: robot\ntcp: [0, 0, -80, 0]\nlabel: 'SRX-4CH', \"s\"\n}\n",
+    "?- findall(X, member(X, [1,2,3]), L).\n",
+]
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_mutated_text_gives_only_our_syntax_errors(seed):
+    rng = random.Random(seed)
+    text = list(rng.choice(SAMPLES))
+    for _ in range(rng.randint(1, 4)):
+        position = rng.randrange(len(text))
+        action = rng.random()
+        if action < 0.4:
+            del text[position]
+        elif action < 0.8:
+            text.insert(position, rng.choice("()[]{},.;:|'\"%\\-+ \nXa0#"))
+        else:
+            text[position] = rng.choice("()[]{},.;'\"a ")
+    try:
+        parse("".join(text), "fuzz.golog")
+    except GologSyntaxError as error:
+        assert error.filename == "fuzz.golog" and error.line >= 1

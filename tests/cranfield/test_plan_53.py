@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from golog.kb import KnowledgeBase
 from golog.terms import Struct, deref, list_items, make_list, rename, resolve
@@ -140,6 +142,42 @@ class HandInterpreter:
         for index, step in enumerate(plan, start=1):
             state = self.apply(state, step, index)
         return state
+
+    def applicable(self, state: dict) -> dict[str, dict]:
+        """Every ground operation applicable in ``state``, with the state it leads to.  Info is
+        solved once per operator; the variables it leaves free are bound by matching the
+        positive Delete and Keep preconditions against the state."""
+        present = {(deref(fact).name, len(deref(fact).args)) for fact in state.values()}
+        facts = make_list(list(state.values()))
+        found = {}
+        for partial in self._info_groundings():
+            head, keep, delete, add = list_items(rename(partial))
+            conditions = list_items(delete) + list_items(keep)
+            positive = [c for c in conditions if not _is_test(c)]
+            if any((deref(c).name, len(deref(c).args)) not in present for c in positive):
+                continue
+            ordered = positive + [c for c in conditions if _is_test(c)]
+            for _ in self.kb.engine.solve(conjunction([on_state(c, facts) for c in ordered])):
+                removed = {text(resolve(fact)) for fact in list_items(delete)}
+                added = {text(fact): fact for fact in (resolve(f) for f in list_items(add))}
+                found[text(resolve(head))] = {**{k: v for k, v in state.items() if k not in removed}, **added}
+        return found
+
+    def _info_groundings(self) -> list:
+        if not hasattr(self, "_groundings"):
+            self._groundings = []
+            for answer in self.kb.query("isa(Operator, tasklevel_operator)"):
+                head, info, keep, delete, add = list_items(
+                    rename(self.kb.get_value(answer["Operator"], "op_functionality")))
+                for _ in self.kb.engine.solve(conjunction(list_items(info))):
+                    self._groundings.append(rename(resolve(make_list([head, keep, delete, add]))))
+        return self._groundings
+
+
+def _is_test(condition) -> bool:
+    """Negations and universal conditions only test the state; they bind nothing."""
+    condition = deref(condition)
+    return isinstance(condition, Struct) and condition.name in ("not", "\\+", "all")
 
 
 def facts(terms) -> dict:
@@ -278,3 +316,83 @@ def test_elementary_expansion_of_the_plan_runs_on_the_world_model():
     assert kb.get_value("sony_scara", "current_arm_pos") == kb.get_value("toolp_3", "tp_depart")
     assert all(kb.get_value(f"gp_{i}", "current_part") == "nil" for i in (1, 2, 3))
     assert elementary == 4 * (53 - 1 - 3 - 3 - 2) + 1 + 3 + 3 + 2   # station visits are 4 operations
+
+
+@pytest.fixture(scope="module")
+def interpreter(kb) -> HandInterpreter:
+    return HandInterpreter(kb)
+
+
+def test_each_plan_step_is_among_the_applicable_operations(interpreter, problem):
+    initial, _ = problem
+    state, branching = initial, []
+    for step in PLAN_53:
+        successors = interpreter.applicable(state)
+        key = text(interpreter.kb.reader.read_term(step))
+        assert key in successors, step
+        following = interpreter.apply(state, step)
+        assert successors[key] == following
+        branching.append(len(successors))
+        state = following
+    # the seed reports an average branching factor of 9; along this plan the model gives 8.4
+    # (examples/cranfield/README.md quotes this figure)
+    assert round(sum(branching) / len(branching), 1) == 8.4
+
+
+def _count(state: dict, prefix: str) -> int:
+    return sum(1 for key in state if key.startswith(prefix))
+
+
+def check_invariants(kb: KnowledgeBase, state: dict) -> None:
+    """What must hold in every reachable state of the cell."""
+    objects = [key[len("object_in_robot("):].split(",")[0] for key in state if key.startswith("object_in_robot(")]
+    assert ("robot_free(sony_scara)" in state) != bool(objects) and len(objects) <= 1
+    assert ("no_tool_attached(sony_scara)" in state) + _count(state, "current_tool(sony_scara,") == 1
+    for i in (1, 2, 3):
+        assert _count(state, f"tool_in_magazine(gp_{i},") + _count(state, f"current_tool(sony_scara, gp_{i})") == 1
+        assert (f"toolplace_empty(toolp_{i})" in state) + sum(
+            f"tool_in_magazine(gp_{j}, toolp_{i})" in state for j in (1, 2, 3)) == 1
+    assert ("no_pallet_available(pal_sys)" in state) + _count(state, "pallet_available(") == 1
+    for feeder in ("feeder_sp", "feeder_cb"):
+        assert (f"no_part_available_in_feeder({feeder})" in state) + sum(
+            key.startswith("part_available_in_feeder(") and key.endswith(f", {feeder})") for key in state) == 1
+        assert sum(key.startswith(f"next_object_name({feeder},") for key in state) == 1
+    assert ("fixture_available(fix_1)" in state) + ("fixture_with_product(fix_1, cranfield_benchmark)" in state) == 1
+    places = Counter()
+    for key in state:
+        for prefix in ("part_in_pallet(", "object_in_robot(", "part_available_in_feeder(", "object_on_table("):
+            if key.startswith(prefix):
+                places[key[len(prefix):].split(",")[0].rstrip(")")] += 1
+        if key.startswith("represented_by("):
+            places[key.split(", ")[1].rstrip(")")] += 1
+    assert all(count == 1 for count in places.values()), places
+    assembled = {key.split("(")[1].split(",")[0] for key in state if key.startswith("assembled(")}
+    for component in assembled:
+        assert set(kb.get_values(component, "previous_mates")) <= assembled, component
+        assert _count(state, f"represented_by({component},") == 1
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(choices=st.lists(st.integers(min_value=0, max_value=10**6), min_size=5, max_size=30))
+def test_random_walks_keep_the_cell_consistent(interpreter, problem, choices):
+    state, _ = problem
+    check_invariants(interpreter.kb, state)
+    for choice in choices:
+        successors = interpreter.applicable(state)
+        assert successors, "a state of the cell with no applicable operation"
+        state = successors[sorted(successors)[choice % len(successors)]]
+        check_invariants(interpreter.kb, state)
+
+
+def test_the_invariants_catch_an_operator_that_forgets_an_effect(problem):
+    broken = KnowledgeBase()
+    broken.load(ENTRY)
+    functionality = list_items(broken.get_value("get_tool", "op_functionality"))
+    add = [fact for fact in list_items(functionality[4]) if deref(fact).name != "toolplace_empty"]
+    broken.frames.new_value("get_tool", "op_functionality", make_list(functionality[:4] + [make_list(add)]))
+    initial, _ = problem
+    state = HandInterpreter(broken).run(initial, PLAN_53[:2])      # set the fixture, get gp_1
+    with pytest.raises(AssertionError):
+        check_invariants(broken, state)
+    check_invariants(broken, initial)

@@ -1,0 +1,462 @@
+"""The frame browser: a Prolog top level over a knowledge base, with commands to browse frames.
+
+Input is either a query (``?- goal.``, the ``?-`` optional, over several lines until the final
+full stop), answered with its bindings and ``Yes`` or ``No`` as in seed 001's Figures 6 and 7,
+or a command starting with ``:`` (see :data:`HELP`). At a terminal the browser prompts, asks
+after each answer whether to look for another, completes frame and command names and keeps a
+history; reading from a pipe it prints only the answers, all of them up to a limit.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import glob
+import os
+import shlex
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator, TextIO
+
+from golog.errors import PrologError
+from golog.frames import FrameError, FrameStore
+from golog.kb import KnowledgeBase, LoadError
+from golog.reader import Directive, GologSyntaxError, Query
+from golog.terms import Struct, Var, deref
+from golog.writer import Writer, term_to_text
+
+#: Answers printed for one query when reading from a pipe.
+ANSWER_LIMIT = 20
+HISTORY_FILE = Path("~/.golog_history")
+PROMPT, CONTINUATION = "?- ", "|    "
+#: Width of a value column in ``:slots`` before it is cut short.
+VALUE_WIDTH = 60
+_INCOMPLETE = "unexpected end of text"
+
+HELP = """\
+Queries
+  ?- Goal.            prove Goal; the ?- is optional, a query may span several lines
+                      up to its final full stop. Answers print as X = value, then Yes or No.
+                      At a terminal, type ; (then Enter) for another answer, Enter to stop.
+                      From a pipe, every answer is printed (at most {limit}), each but the
+                      last followed by ;
+  ?- show_frame(F).   print frame F as a definition that loads back
+Commands
+  :tree [FRAME]       the taxonomy below FRAME (frames whose isa is FRAME, recursively);
+                      without FRAME, every root. A frame with several parents is listed under
+                      each; its subtree is shown once and marked (see above) elsewhere
+  :slots FRAME        every slot FRAME has, the frame it is inherited from, and its values
+  :frames [PATTERN]   the frame names matching a shell pattern (e.g. *gripper*)
+  :load FILE...       load knowledge-base files
+  :save FILE          save the whole knowledge base to FILE (atomically)
+  :help               this text
+  :quit               leave (as do end of input and halt.)"""
+
+
+@dataclass(frozen=True)
+class Command:
+    usage: str
+    run: Callable[[str], None]
+
+
+class Browser:
+    """A read-answer loop over ``kb``: input lines from ``stdin``, answers to ``stdout``, error
+    messages to ``stderr``. ``interactive`` turns on the prompts and the question after each
+    answer; ``use_readline`` (only sensible at a terminal) turns on completion and history."""
+
+    def __init__(self, kb: KnowledgeBase, stdin: TextIO, stdout: TextIO, stderr: TextIO,
+                 interactive: bool = False, use_readline: bool = False,
+                 answer_limit: int = ANSWER_LIMIT, source: str = "<stdin>"):
+        self.kb, self.stdin, self.out, self.err = kb, stdin, stdout, stderr
+        self.interactive, self.answer_limit, self.source = interactive, answer_limit, source
+        self.readline = _load_readline() if use_readline else None
+        self.kb.engine.output = stdout
+        self.line_number = 0
+        self.finished = False
+        self.commands: dict[str, Command] = {
+            "tree": Command(":tree [FRAME]", self.show_tree),
+            "slots": Command(":slots FRAME", self.show_slots),
+            "frames": Command(":frames [PATTERN]", self.list_frames),
+            "load": Command(":load FILE...", self.load),
+            "save": Command(":save FILE", self.save),
+            "help": Command(":help", self.help),
+            "quit": Command(":quit", self.quit),
+        }
+
+    # the loop
+    def run(self) -> int:
+        """Read and answer until end of input or ``:quit``; the exit status (always 0)."""
+        if self.readline is not None:
+            self._start_readline()
+        try:
+            if self.interactive:
+                self._say(f"Golog frame browser: {len(self.kb.frames.frames)} frames. "
+                          f"Type :help for help, :quit to leave.")
+            self._loop()
+        finally:
+            if self.readline is not None:
+                self._save_history()
+        return 0
+
+    def _loop(self) -> None:
+        pending: list[str] = []
+        first_line = 0
+        while not self.finished:
+            try:
+                line = self._read_line(CONTINUATION if pending else PROMPT)
+            except KeyboardInterrupt:
+                self._say("")
+                pending = []
+                continue
+            if line is None:
+                break
+            self.line_number += 1
+            if not pending:
+                stripped = line.strip()
+                if not stripped:
+                    continue
+                if _is_command(stripped):
+                    self.command(stripped[1:])
+                    continue
+                first_line = self.line_number
+            pending.append(line)
+            if "." not in line:
+                continue
+            items = self._parse("\n".join(pending), first_line, at_end=False)
+            if items is None:
+                continue
+            pending = []
+            for item in items:
+                if not self.finished:
+                    self.answer(item)
+        if pending:
+            self._parse("\n".join(pending), first_line, at_end=True)
+
+    def _read_line(self, prompt: str) -> str | None:
+        """The next input line without its newline, or None at end of input."""
+        if self.readline is not None:
+            try:
+                return input(prompt)
+            except EOFError:
+                self._say("")
+                return None
+        if self.interactive:
+            self.out.write(prompt)
+            self.out.flush()
+        line = self.stdin.readline()
+        if not line:
+            return None
+        return line.rstrip("\n")
+
+    # queries
+    def _parse(self, text: str, first_line: int, at_end: bool) -> list | None:
+        """The items of one input; None when it is incomplete; none when it is wrong (the
+        error is reported)."""
+        prefix = "" if text.lstrip().startswith(("?-", ":-")) else "?- "
+        try:
+            return self.kb.reader.parse(prefix + text, self.source)
+        except GologSyntaxError as error:
+            if error.message.startswith(_INCOMPLETE) and not at_end:
+                return None
+            lines = text.splitlines() or [""]
+            line = min(error.line, len(lines))
+            column = error.column - (len(prefix) if line == 1 else 0)
+            self._error(syntax_error_text(error.message, self.source, first_line + line - 1,
+                                          column, lines[line - 1]))
+            return []
+
+    def answer(self, item) -> None:
+        """Prove one query or directive and print its answers."""
+        goal = deref(item.goal) if isinstance(item, (Query, Directive)) else None
+        if goal is None or isinstance(goal, Struct) and goal.name == ":-" and len(goal.args) == 2:
+            self._error("error: that is a clause, and the prompt answers queries "
+                        "(add clauses with assertz/1, or write them in a file and :load it)")
+            return
+        if goal == "halt":
+            self.finished = True
+            return
+        variables = item.variables if isinstance(item, Query) else {}
+        try:
+            if self.interactive:
+                found = self._ask_each(goal, variables)
+            else:
+                found = self._print_all(goal, variables)
+        except PrologError as error:
+            self._error(f"error: {error}")
+            return
+        except FrameError as error:
+            self._error(f"error: {error}")
+            return
+        except KeyboardInterrupt:
+            self._error("interrupted")
+            return
+        except RecursionError:
+            self._error("error: the query nests too deeply for the solver")
+            return
+        self._say("Yes" if found else "No")
+
+    def _answers(self, goal, variables: dict[str, Var]) -> Iterator[list[str]]:
+        """The binding lines of each answer (``true`` when none is bound), computed before the
+        next answer undoes them; a query without variables is proved once, with no lines."""
+        solutions = self.kb.engine.solve(goal)
+        try:
+            for _ in solutions:
+                if not variables:
+                    yield []
+                    return
+                yield binding_lines(variables) or ["true"]
+        finally:
+            solutions.close()
+
+    def _ask_each(self, goal, variables) -> bool:
+        """Answers one at a time, asking after each whether to go on; False when the last
+        request found no answer."""
+        answers = self._answers(goal, variables)
+        try:
+            for lines in answers:
+                if not lines:
+                    return True
+                self.out.write("\n".join(lines))
+                self.out.flush()
+                reply = self._read_line(" ")
+                if reply is None or not reply.strip().startswith(";"):
+                    return True
+            return False
+        finally:
+            answers.close()
+
+    def _print_all(self, goal, variables) -> bool:
+        """Every answer up to the limit, each but the last followed by ``;``."""
+        answers = self._answers(goal, variables)
+        try:
+            current = next(answers, None)
+            if current is None:
+                return False
+            count = 1
+            while current:
+                following = next(answers, None)
+                self._say("\n".join(current) + (" ;" if following is not None else ""))
+                if following is None:
+                    break
+                if count == self.answer_limit:
+                    self._say(f"% stopped after {count} answers; there are more")
+                    break
+                current, count = following, count + 1
+            return True
+        finally:
+            answers.close()
+
+    # commands
+    def command(self, text: str) -> None:
+        name, _, argument = text.strip().partition(" ")
+        found = self.commands.get(name)
+        if found is None:
+            self._error(f"error: unknown command :{name} (:help lists the commands)")
+            return
+        try:
+            found.run(argument.strip())
+        except (FrameError, PrologError) as error:
+            self._error(f"error: {error}")
+
+    def show_tree(self, argument: str) -> None:
+        if argument:
+            self.kb.frames.frame(argument)      # an unknown frame is an error
+        self._say("\n".join(taxonomy_lines(self.kb.frames, argument or None)))
+
+    def show_slots(self, argument: str) -> None:
+        if not argument:
+            self._error("usage: :slots FRAME")
+            return
+        self._say("\n".join(slot_lines(self.kb.frames, argument)))
+
+    def list_frames(self, argument: str) -> None:
+        pattern = argument or "*"
+        names = sorted(name for name in self.kb.frames.frames if fnmatch.fnmatchcase(name, pattern))
+        self._say("\n".join(names) if names else f"(no frame matches {pattern})")
+
+    def load(self, argument: str) -> None:
+        paths = self._paths(argument, ":load FILE...")
+        for path in paths:
+            try:
+                self.kb.load(path)
+            except (LoadError, GologSyntaxError) as error:
+                self._error(str(error))
+                return
+            self._say(f"loaded {path}")
+
+    def save(self, argument: str) -> None:
+        paths = self._paths(argument, ":save FILE")
+        if len(paths) != 1:
+            if paths:
+                self._error("usage: :save FILE")
+            return
+        try:
+            self.kb.save(paths[0])
+        except OSError as error:
+            self._error(f"error: cannot save {paths[0]}: {error.strerror or error}")
+            return
+        self._say(f"saved {paths[0]}")
+
+    def _paths(self, argument: str, usage: str) -> list[str]:
+        try:
+            paths = shlex.split(argument)
+        except ValueError as error:
+            self._error(f"error: {error}")
+            return []
+        if not paths:
+            self._error(f"usage: {usage}")
+        return [os.path.expanduser(path) for path in paths]
+
+    def help(self, argument: str) -> None:
+        self._say(HELP.format(limit=self.answer_limit))
+
+    def quit(self, argument: str) -> None:
+        self.finished = True
+
+    # completion and history
+    def completions(self, line: str, begin: int, text: str) -> list[str]:
+        """The words that can complete ``text``, which starts at ``begin`` in ``line``."""
+        before = line[:begin].strip()
+        if not before and text.startswith(":"):
+            return sorted(":" + name for name in self.commands if (":" + name).startswith(text))
+        if before in (":load", ":save") or before.startswith((":load ", ":save ")):
+            return sorted(path + ("/" if os.path.isdir(path) else "")
+                          for path in glob.glob(os.path.expanduser(text) + "*"))
+        return sorted(name for name in self.kb.frames.frames if name.startswith(text))
+
+    def _complete(self, text: str, state: int) -> str | None:
+        if state == 0:
+            readline = self.readline
+            self._matches = self.completions(readline.get_line_buffer(), readline.get_begidx(), text)
+        return self._matches[state] if state < len(self._matches) else None
+
+    def _start_readline(self) -> None:
+        readline = self.readline
+        readline.set_completer(self._complete)
+        readline.set_completer_delims(" \t\n()[]{},;|='\"")
+        readline.parse_and_bind("tab: complete")
+        readline.set_history_length(1000)
+        try:
+            readline.read_history_file(HISTORY_FILE.expanduser())
+        except OSError:
+            pass
+
+    def _save_history(self) -> None:
+        try:
+            self.readline.write_history_file(HISTORY_FILE.expanduser())
+        except OSError:
+            pass
+
+    # output
+    def _say(self, text: str) -> None:
+        self.out.write(text + "\n")
+        self.out.flush()
+
+    def _error(self, text: str) -> None:
+        self.out.flush()
+        self.err.write(text + "\n")
+        self.err.flush()
+
+
+def _is_command(text: str) -> bool:
+    return len(text) > 1 and text[0] == ":" and text[1].isalpha()
+
+
+def _load_readline():
+    try:
+        import readline
+    except ImportError:       # not every Python has it; the browser works without
+        return None
+    return readline
+
+
+def syntax_error_text(message: str, filename: str, line: int, column: int, source_line: str) -> str:
+    """A syntax error as ``file:line:column: syntax error: ...`` with the line and a caret."""
+    caret = " " * max(column - 1, 0) + "^"
+    return f"{filename}:{line}:{column}: syntax error: {message}\n  {source_line}\n  {caret}"
+
+
+def binding_lines(variables: dict[str, Var]) -> list[str]:
+    """``Name = value`` for each query variable that is bound, in the query's order; unbound
+    variables print by their query names, fresh ones as ``_`` (or ``_G``n when shared)."""
+    writer = Writer(names={var: name for name, var in variables.items()})
+    bound = [(name, var) for name, var in variables.items() if deref(var) is not var]
+    for _, var in bound:
+        writer.prepare(var)
+    return [f"{name} = {writer.write(var, 699)}" for name, var in bound]
+
+
+def taxonomy_lines(store: FrameStore, root: str | None = None) -> list[str]:
+    """The isa tree below ``root`` (every root frame when None), indented two spaces a level."""
+    frames = store.frames
+    parents = {name: [p for p in frame.slots.get("isa", ()) if isinstance(p, str) and p in frames]
+               for name, frame in frames.items()}
+    children: dict[str, list[str]] = {name: [] for name in frames}
+    for name, ups in parents.items():
+        for parent in ups:
+            children[parent].append(name)
+    roots = [root] if root is not None else [name for name, ups in parents.items() if not ups]
+    lines: list[str] = []
+    shown: set[str] = set()
+    stack = [(name, 0, None) for name in reversed(roots)]
+    while stack:
+        name, depth, parent = stack.pop()
+        others = [p for p in parents[name] if p != parent]
+        label = "  " * depth + name
+        if name in shown:
+            lines.append(label + "  (see above)")
+            continue
+        shown.add(name)
+        if others and parent is not None:
+            label += f"  (also isa {', '.join(others)})"
+        lines.append(label)
+        stack.extend((child, depth + 1, name) for child in reversed(children[name]))
+    return lines
+
+
+def slot_lines(store: FrameStore, frame: str) -> list[str]:
+    """A table of the slots ``frame`` has: name, the frame it comes from, its values."""
+    name = store.frame(frame).name
+    rows = []
+    for slot, origin in store.all_slots(name):
+        try:
+            values = store.get_values(name, slot)
+            text = "(read vetoed by a demon)" if values is None else \
+                ", ".join(term_to_text(value) for value in values)
+        except (FrameError, PrologError) as error:
+            text = f"(error: {error})"
+        text = " ".join(text.split())
+        if len(text) > VALUE_WIDTH:
+            text = text[:VALUE_WIDTH - 4] + " ..."
+        rows.append((slot, "local" if origin == name else origin, text))
+    if not rows:
+        return [f"{name} has no slots"]
+    header = ("slot", "from", "values")
+    widths = [max(len(row[i]) for row in rows + [header]) for i in range(2)]
+    return [f"{row[0]:<{widths[0]}}  {row[1]:<{widths[1]}}  {row[2]}".rstrip() for row in [header] + rows]
+
+
+def main(argv: list[str] | None = None, stdin: TextIO | None = None, stdout: TextIO | None = None,
+         stderr: TextIO | None = None) -> int:
+    """``python -m golog [FILES]``: load the files, then browse."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m golog", description="The Golog frame browser.")
+    parser.add_argument("files", nargs="*", metavar="FILE", help="knowledge-base files to load")
+    parser.add_argument("--max-answers", type=int, default=ANSWER_LIMIT, metavar="N",
+                        help=f"answers printed per query when not at a terminal (default {ANSWER_LIMIT})")
+    options = parser.parse_args(argv)
+    stdin, stdout, stderr = stdin or sys.stdin, stdout or sys.stdout, stderr or sys.stderr
+    if options.max_answers < 1:
+        parser.error("--max-answers must be at least 1")
+    kb = KnowledgeBase(output=stdout)
+    for path in options.files:
+        try:
+            kb.load(path)
+        except (LoadError, GologSyntaxError) as error:
+            stderr.write(f"{error}\n")
+            return 1
+    interactive = stdin.isatty()
+    browser = Browser(kb, stdin, stdout, stderr, interactive=interactive, use_readline=interactive,
+                      answer_limit=options.max_answers)
+    return browser.run()

@@ -56,10 +56,22 @@ class Procedure:
         return found if found is not None else index[None]
 
     def _build_index(self) -> dict:
+        # One pass (a comprehension per key would be quadratic in a large fact table): each
+        # key's list holds, in clause order, its own clauses and those with no key.
         self._all = [c.function for c in self.clauses]
-        keys = {c.key for c in self.clauses if c.key is not None}
-        index = {key: [c.function for c in self.clauses if c.key is None or c.key == key] for key in keys}
-        index[None] = [c.function for c in self.clauses if c.key is None]
+        index: dict = {}
+        unkeyed: list = []
+        for clause in self.clauses:
+            if clause.key is None:
+                unkeyed.append(clause.function)
+                for functions in index.values():
+                    functions.append(clause.function)
+            else:
+                functions = index.get(clause.key)
+                if functions is None:
+                    functions = index[clause.key] = list(unkeyed)
+                functions.append(clause.function)
+        index[None] = unkeyed
         self._index = index
         return index
 
@@ -170,9 +182,11 @@ class Engine:
             undo(self.trail, mark)
 
     def once(self, goal) -> bool:
-        """True when ``goal`` has a solution; its bindings stay in place."""
+        """True when ``goal`` has a solution; its bindings stay in place (on failure, none do)."""
+        mark = len(self.trail)
         for _ in self._run(*self._resolved(goal)):
             return True
+        undo(self.trail, mark)
         return False
 
     def _resolved(self, goal):

@@ -15,6 +15,7 @@ Run: ``python benchmarks/logic.py [--seconds S]`` (``--quick`` for a fast smoke 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import platform
@@ -85,10 +86,16 @@ def golog_nrev(target_seconds: float, repeats: int) -> dict:
         n *= 4
     n = max(n, int(n * target_seconds / max(seconds, 1e-9)))
     runs = [net_seconds(n) for _ in range(repeats)]
+    gc.disable()        # a diagnostic: how much of the time is Python's cyclic collector
+    try:
+        without_gc = min(net_seconds(n) for _ in range(repeats))
+    finally:
+        gc.enable()
     best = min(runs)
     return {"lips": round(NREV_INFERENCES * n / best), "repetitions": n, "seconds": round(best, 4),
             "lips_each_run": [round(NREV_INFERENCES * n / s) for s in runs],
-            "inferences_counted_per_nrev30": counted}
+            "inferences_counted_per_nrev30": counted,
+            "diagnostic_lips_with_gc_disabled": round(NREV_INFERENCES * n / without_gc)}
 
 
 def swi_nrev(target_seconds: float, repeats: int) -> dict:

@@ -216,7 +216,7 @@ def _slope(xs: list[float], ys: list[float]) -> float:
 
 
 def family_join(sizes: list[int], unindexed_sizes: list[int]) -> dict:
-    indexed = [join(size, "grandparent", repeats=5) for size in sizes]
+    indexed = [join(size, "grandparent", repeats=9) for size in sizes]
     unindexed = [join(size, "grandparent_unindexed", repeats=2) for size in unindexed_sizes]
     return {"rule": "grandparent(X, Z) :- parent(X, Y), parent(Y, Z)",
             "timed": "first_query: findall of every answer (builds the index); query: best run of "

@@ -219,6 +219,8 @@ class Browser:
                 self.out.write("\n".join(lines))
                 self.out.flush()
                 reply = self._read_line(" ")
+                if reply and self.readline is not None:     # a reply is not worth recalling
+                    self.readline.remove_history_item(self.readline.get_current_history_length() - 1)
                 if reply is None or not reply.strip().startswith(";"):
                     return True
             return False
@@ -317,8 +319,8 @@ class Browser:
     def completions(self, line: str, begin: int, text: str) -> list[str]:
         """The words that can complete ``text``, which starts at ``begin`` in ``line``."""
         before = line[:begin].strip()
-        if not before and text.startswith(":"):
-            return sorted(":" + name for name in self.commands if (":" + name).startswith(text))
+        if not before and text.startswith(":"):     # a command name and the space after it
+            return sorted(f":{name} " for name in self.commands if f":{name}".startswith(text))
         if before in (":load", ":save") or before.startswith((":load ", ":save ")):
             return sorted(path + ("/" if os.path.isdir(path) else "")
                           for path in glob.glob(os.path.expanduser(text) + "*"))

@@ -330,7 +330,7 @@ def test_completion_of_commands_frames_and_files(tmp_path):
     kb = KnowledgeBase()
     kb.load_text(TAXONOMY)
     browser = Browser(kb, io.StringIO(), io.StringIO(), io.StringIO())
-    assert browser.completions(":s", 0, ":s") == [":save", ":slots"]
+    assert browser.completions(":s", 0, ":s") == [":save ", ":slots "]
     assert browser.completions(":slots g", 7, "g") == ["gp1", "gp2", "gripper"]
     assert browser.completions("?- show_frame(ro", 14, "ro") == ["robot"]
     (tmp_path / "kb1.golog").write_text("")
@@ -366,3 +366,51 @@ def test_through_a_pipe_as_a_subprocess(tmp_path):
     assert "?-" not in done.stdout.replace("?- show", "")         # no prompt, no banner
     assert done.stderr.startswith("<stdin>:4:8: syntax error")
     assert "Traceback" not in done.stderr
+
+
+def test_at_a_terminal_answers_one_at_a_time_completes_and_keeps_history(tmp_path):
+    pty = pytest.importorskip("pty")
+    pytest.importorskip("readline")
+    import os
+    import select
+    import time
+
+    kb = tmp_path / "taxonomy.golog"
+    kb.write_text(TAXONOMY)
+    master, slave = pty.openpty()
+    env = {**os.environ, "HOME": str(tmp_path), "TERM": "dumb"}
+    process = subprocess.Popen([sys.executable, "-m", "golog", str(kb)], stdin=slave, stdout=slave,
+                               stderr=slave, env=env, cwd=ROOT)
+    os.close(slave)
+
+    def read_until(marker: str) -> str:
+        seen, deadline = b"", time.time() + 30
+        while marker.encode() not in seen and time.time() < deadline:
+            if select.select([master], [], [], 0.1)[0]:
+                try:
+                    seen += os.read(master, 4096)
+                except OSError:
+                    break
+        text = seen.decode(errors="replace")
+        assert marker in text, text
+        return text
+
+    try:
+        assert "Golog frame browser: 8 frames" in read_until("?- ")
+        os.write(master, b"isa(X, gripper).\n")
+        read_until("X = gp1")
+        os.write(master, b";\n")
+        read_until("X = gp2")
+        os.write(master, b"\n")
+        read_until("Yes")
+        os.write(master, b":sl\tsony\n")                       # Tab completes :slots
+        assert "current_tool" in read_until("speed")
+        os.write(master, b":quit\n")
+        assert process.wait(timeout=30) == 0
+    finally:
+        if process.poll() is None:
+            process.kill()
+        os.close(master)
+    history = (tmp_path / ".golog_history").read_text().splitlines()
+    assert [line for line in history if not line.startswith("_HiStOrY_V2_")] == \
+        ["isa(X, gripper).", ":slots sony", ":quit"]

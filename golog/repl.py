@@ -383,9 +383,35 @@ def binding_lines(variables: dict[str, Var]) -> list[str]:
     variables print by their query names, fresh ones as ``_`` (or ``_G``n when shared)."""
     writer = Writer(names={var: name for name, var in variables.items()})
     bound = [(name, var) for name, var in variables.items() if deref(var) is not var]
-    for _, var in bound:
-        writer.prepare(var)
-    return [f"{name} = {writer.write(var, 699)}" for name, var in bound]
+    cyclic = {name for name, var in bound if is_cyclic(var)}
+    for name, var in bound:
+        if name not in cyclic:
+            writer.prepare(var)
+    return [f"{name} = ...  % a cyclic term (bound without the occurs check)" if name in cyclic
+            else f"{name} = {writer.write(var, 699)}" for name, var in bound]
+
+
+def is_cyclic(term) -> bool:
+    """True when ``term`` contains itself (``X = f(X)`` without the occurs check)."""
+    on_path, done = set(), set()
+    stack = [(deref(term), False)]
+    while stack:
+        node, leaving = stack.pop()
+        if leaving:
+            on_path.discard(id(node))
+            done.add(id(node))
+            continue
+        if not isinstance(node, Struct) or id(node) in done:
+            continue
+        on_path.add(id(node))
+        stack.append((node, True))
+        for arg in node.args:
+            child = deref(arg)
+            if isinstance(child, Struct):
+                if id(child) in on_path:
+                    return True
+                stack.append((child, False))
+    return False
 
 
 def taxonomy_lines(store: FrameStore, root: str | None = None) -> list[str]:

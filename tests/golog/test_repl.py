@@ -96,6 +96,12 @@ def test_unbound_and_shared_variables():
     assert re.fullmatch(r"L = \[_G\d+, _G\d+\]|L = \[_, _\]", lines[4])
 
 
+def test_a_cyclic_binding_is_named_not_printed_forever():
+    out, _, _ = browse("?- X = f(X), Y = g(a).\n?- A = f(B, B), B = h(C, C), C = k.\n")
+    assert out.splitlines() == ["X = ...  % a cyclic term (bound without the occurs check)", "Y = g(a)",
+                                "Yes", "A = f(h(k, k), h(k, k))", "B = h(k, k)", "C = k", "Yes"]
+
+
 def test_operators_and_strings_print_back_as_syntax():
     out, _, _ = browse('?- X = (a :- b, c), Y = "two words", Z = o#21, W = transfer^op_implementation.\n')
     assert out.splitlines()[:4] == ["X = (a :- b, c)", 'Y = "two words"', "Z = o#21",

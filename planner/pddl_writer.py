@@ -1,0 +1,225 @@
+"""Write a task as PDDL so that other planners and validators can check it.
+
+`lifted_pddl(task)` writes the schemas as they are (tasks whose schemas use a binder cannot be
+written lifted: the binder is code). `ground_pddl(ground_task)` writes one parameterless action
+per ground operator, with its DNF precondition, conditional effects and cost; a comment line
+above each action gives the operator's own name. Names that PDDL does not allow (such as the
+frame system's `o#21`) are rewritten to legal, unique names.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from planner.ground import Clause, GroundTask, bits
+from planner.task import (ROOT_TYPE, TRUE, And, Equals, Exists, Forall, FunctionTerm, Imply, Not,
+                          Or, Task)
+
+_LEGAL = re.compile(r"[a-z][a-z0-9_\-]*")
+
+
+class Names:
+    """Maps names to legal, unique PDDL names (the same name always to the same result)."""
+
+    def __init__(self) -> None:
+        self._out: dict[str, str] = {}
+        self._used: set[str] = set()
+
+    def __call__(self, name: str) -> str:
+        if name not in self._out:
+            legal = name.lower()
+            if not _LEGAL.fullmatch(legal):
+                legal = re.sub(r"[^a-z0-9_\-]", "_", legal)
+                if not legal[:1].isalpha():
+                    legal = "n" + legal
+            candidate, suffix = legal, 1
+            while candidate in self._used:
+                suffix += 1
+                candidate = f"{legal}-{suffix}"
+            self._used.add(candidate)
+            self._out[name] = candidate
+        return self._out[name]
+
+
+def _write(path: Path, text: str) -> None:
+    """Atomically: a temporary file in the same directory, then os.replace."""
+    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as out:
+            out.write(text)
+        os.replace(temp, path)
+    except BaseException:
+        os.unlink(temp)
+        raise
+
+
+def export_pddl(task: Task | GroundTask, directory: str | Path) -> tuple[Path, Path]:
+    """Write domain.pddl and problem.pddl into `directory` (created if missing)."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    domain, problem = ground_pddl(task) if isinstance(task, GroundTask) else lifted_pddl(task)
+    paths = directory / "domain.pddl", directory / "problem.pddl"
+    _write(paths[0], domain)
+    _write(paths[1], problem)
+    return paths
+
+
+# ---------------------------------------------------------------- lifted
+
+
+def _requirements(formulas, effects, costs: bool) -> str:
+    found = {":strips", ":typing"}
+
+    def visit(f):
+        if isinstance(f, Not):
+            found.add(":negative-preconditions")
+            visit(f.body)
+        elif isinstance(f, And):
+            for p in f.parts:
+                visit(p)
+        elif isinstance(f, Or):
+            found.add(":disjunctive-preconditions")
+            for p in f.parts:
+                visit(p)
+        elif isinstance(f, Imply):
+            found.add(":disjunctive-preconditions")
+            visit(f.condition)
+            visit(f.consequence)
+        elif isinstance(f, Forall | Exists):
+            found.add(":quantified-preconditions")
+            visit(f.body)
+        elif isinstance(f, Equals):
+            found.add(":equality")
+
+    for f in formulas:
+        visit(f)
+    if any(e.condition != TRUE or e.variables for e in effects):
+        found.add(":conditional-effects")
+    if costs:
+        found.add(":action-costs")
+    return "(:requirements " + " ".join(sorted(found)) + ")"
+
+
+def lifted_pddl(task: Task) -> tuple[str, str]:
+    for schema in task.schemas:
+        if schema.binder is not None:
+            raise ValueError(f"operator {schema.name} binds its parameters with code; "
+                             f"export the ground task instead")
+    costs = any(s.cost != 1 for s in task.schemas)
+    formulas = [s.precondition for s in task.schemas] + [task.goal]
+    formulas += [e.condition for s in task.schemas for e in s.effects]
+    effects = [e for s in task.schemas for e in s.effects]
+    types = " ".join(f"{t} - {parent}" for t, parent in sorted(task.types.items())
+                     if parent is not None)
+    constants = _typed_objects({o: t for o, t in task.objects.items() if o in task.constants})
+    lines = [f"(define (domain {task.domain_name})", "  " + _requirements(formulas, effects, costs),
+             f"  (:types {types})"]
+    if constants:
+        lines.append(f"  (:constants {constants})")
+    lines.append("  (:predicates")
+    for p in task.predicates.values():
+        params = " ".join(f"{v} - {t}" for v, t in p.parameters)
+        lines.append(f"    ({p.name}{' ' + params if params else ''})")
+    lines.append("  )")
+    functions = sorted({s.cost.name: len(s.cost.args) for s in task.schemas
+                        if isinstance(s.cost, FunctionTerm)}.items())
+    if costs:
+        lines.append("  (:functions (total-cost) - number "
+                     + " ".join(f"({n} {' '.join(f'?a{i}' for i in range(k))})"
+                                for n, k in functions) + ")")
+    for s in task.schemas:
+        params = " ".join(f"{v} - {t}" for v, t in s.parameters)
+        effect = " ".join(str(e) for e in s.effects)
+        if costs:
+            effect += f" (increase (total-cost) {s.cost})"
+        lines += [f"  (:action {s.name}", f"    :parameters ({params})",
+                  f"    :precondition {s.precondition}", f"    :effect (and {effect}))"]
+    lines.append(")")
+    init = [f"({' '.join(f)})" for f in sorted(task.init)]
+    init += [f"(= ({' '.join(k)}) {v:g})" for k, v in sorted(task.function_values.items())]
+    if costs:
+        init.append("(= (total-cost) 0)")
+    objects = _typed_objects({o: t for o, t in task.objects.items() if o not in task.constants})
+    problem = [f"(define (problem {task.name})", f"  (:domain {task.domain_name})",
+               f"  (:objects {objects})", "  (:init", *("    " + i for i in init), "  )",
+               f"  (:goal {task.goal})"]
+    if costs:
+        problem.append("  (:metric minimize (total-cost))")
+    problem.append(")")
+    return "\n".join(lines) + "\n", "\n".join(problem) + "\n"
+
+
+def _typed_objects(objects: dict[str, str]) -> str:
+    by_type: dict[str, list[str]] = {}
+    for obj, t in sorted(objects.items()):
+        by_type.setdefault(t, []).append(obj)
+    return " ".join(" ".join(objs) + f" - {t}" for t, objs in sorted(by_type.items()))
+
+
+# ---------------------------------------------------------------- ground
+
+
+def ground_pddl(task: GroundTask) -> tuple[str, str]:
+    names = Names()
+    facts = ["(" + " ".join(names(part) for part in fact) + ")" for fact in task.facts]
+    predicates = {}
+    for fact in task.facts:
+        predicates[names(fact[0])] = len(fact) - 1
+    objects = sorted({names(arg) for fact in task.facts for arg in fact[1:]})
+    costs = not task.unit_cost
+    action_names = Names()
+
+    def literals(clause: Clause) -> list[str]:
+        return ([facts[i] for i in bits(clause.pos)]
+                + [f"(not {facts[i]})" for i in bits(clause.neg)])
+
+    def conjunction(items: list[str]) -> str:
+        return "(and " + " ".join(items) + ")"
+
+    def formula(clauses) -> str:
+        if len(clauses) == 1:
+            return conjunction(literals(clauses[0]))
+        return "(or " + " ".join(conjunction(literals(c)) for c in clauses) + ")"
+
+    def effect_list(add: int, delete: int) -> list[str]:
+        return [facts[i] for i in bits(add)] + [f"(not {facts[i]})" for i in bits(delete)]
+
+    requirements = {":strips"}
+    if any(c.neg for op in task.operators for c in op.clauses) or any(c.neg for c in task.goal):
+        requirements.add(":negative-preconditions")
+    if any(len(op.clauses) > 1 for op in task.operators) or len(task.goal) > 1:
+        requirements.add(":disjunctive-preconditions")
+    if any(op.conditional for op in task.operators):
+        requirements.add(":conditional-effects")
+    if costs:
+        requirements.add(":action-costs")
+    lines = [f"(define (domain {names(task.name)}-ground)",
+             f"  (:requirements {' '.join(sorted(requirements))})"]
+    if objects:
+        lines.append(f"  (:constants {' '.join(objects)})")
+    lines.append("  (:predicates " + " ".join(
+        f"({p}{''.join(f' ?a{i}' for i in range(k))})" for p, k in sorted(predicates.items())) + ")")
+    if costs:
+        lines.append("  (:functions (total-cost) - number)")
+    for op in task.operators:
+        effects = effect_list(op.add, op.delete)
+        effects += [f"(when {conjunction(literals(e.condition))} "
+                    f"{conjunction(effect_list(e.add, e.delete))})" for e in op.conditional]
+        if costs:
+            effects.append(f"(increase (total-cost) {op.cost:g})")
+        lines += [f"  ; {op.name}", f"  (:action {action_names(op.name.strip('()').replace(' ', '_'))}",
+                  "    :parameters ()", f"    :precondition {formula(op.clauses)}",
+                  f"    :effect {conjunction(effects)})"]
+    lines.append(")")
+    init = [facts[i] for i in bits(task.init)]
+    if costs:
+        init.append("(= (total-cost) 0)")
+    problem = [f"(define (problem {names(task.name)})", f"  (:domain {names(task.name)}-ground)",
+               "  (:init", *("    " + i for i in init), "  )", f"  (:goal {formula(task.goal)})"]
+    if costs:
+        problem.append("  (:metric minimize (total-cost))")
+    problem.append(")")
+    return "\n".join(lines) + "\n", "\n".join(problem) + "\n"

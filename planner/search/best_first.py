@@ -1,0 +1,108 @@
+"""Best-first search: A* (f = g + h, ties on smaller h, then first inserted) and greedy
+best-first search (h, then first inserted), with pluggable domain knowledge.
+
+`cost_to_go(state) -> float` is a domain-specific lower bound; the search uses
+`max(heuristic(state), cost_to_go(state))`. `equivalence(state) -> key` maps a state to a
+canonical key; states with the same key are one node (duplicate detection by key), so
+interchangeable objects do not multiply the search. See docs/planner.md for when A* stays optimal.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable
+from heapq import heappop, heappush
+from itertools import count
+
+from planner.ground import GroundTask
+from planner.heuristics.relaxation import INF
+from planner.search.result import (OUT_OF_MEMORY, SOLVED, UNSOLVABLE, Budget, BudgetExceeded,
+                                   SearchResult)
+from planner.search.space import SearchSpace
+
+Heuristic = Callable[[int], float]
+
+
+def combined(heuristic: Heuristic | None, cost_to_go: Heuristic | None) -> Heuristic:
+    """The max of a domain-independent heuristic and a domain cost-to-go estimate."""
+    if cost_to_go is None:
+        return heuristic or (lambda state: 0)
+    if heuristic is None:
+        return cost_to_go
+
+    def both(state: int) -> float:
+        return max(heuristic(state), cost_to_go(state))
+    return both
+
+
+def best_first_search(task: GroundTask, heuristic: Heuristic | None, *, greedy: bool = False,
+                      cost_to_go: Heuristic | None = None,
+                      equivalence: Callable[[int], Hashable] | None = None,
+                      time_limit: float | None = None, memory_limit: float | None = None,
+                      admissible: bool = False) -> SearchResult:
+    """A* (or greedy best-first when `greedy`) from the initial state of `task`.
+
+    `admissible` says whether the estimates are admissible, which makes an A* plan optimal.
+    A* reopens a node when it finds a cheaper path to it; greedy search never does.
+    """
+    algorithm = "gbfs" if greedy else "astar"
+    budget = Budget(time_limit, memory_limit)
+    if task.unsolvable_reason:
+        return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm=algorithm,
+                            seconds=budget.elapsed())
+    h_of = combined(heuristic, cost_to_go)
+    space = SearchSpace(task, equivalence)
+    tie = count()
+    init_key = space.add_root()
+    h_init = h_of(task.init)
+    evaluated = 1
+    if h_init == INF:
+        return SearchResult(UNSOLVABLE, reason="the goal is unreachable from the initial state "
+                            "even ignoring deletes", evaluated=1, seconds=budget.elapsed(),
+                            algorithm=algorithm)
+    h_cache = {init_key: h_init}
+    open_list = [(h_init if greedy else h_init, h_init, next(tie), 0, init_key)]
+    expanded = generated = 0
+    g_of, closed = space.g, set()
+    try:
+        while open_list:
+            _, h, _, g, key = heappop(open_list)
+            if g > g_of[key] or (greedy and key in closed):
+                continue  # stale entry
+            closed.add(key)
+            budget.check()
+            expanded += 1
+            state = space.state[key]
+            if task.goal_reached(state):
+                plan = space.plan(key)
+                return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded,
+                                    generated, evaluated, budget.elapsed(),
+                                    optimal=admissible and not greedy, algorithm=algorithm)
+            for op in task.applicable(state):
+                successor = op.apply(state)
+                generated += 1
+                new_g = g + op.cost
+                succ_key, improved = space.offer(successor, new_g, key, op.index,
+                                                 reopen=not greedy)
+                if not improved:
+                    continue
+                succ_h = h_cache.get(succ_key)
+                if succ_h is None:
+                    succ_h = h_of(successor)
+                    evaluated += 1
+                    h_cache[succ_key] = succ_h
+                if succ_h == INF:
+                    continue
+                heappush(open_list, (succ_h if greedy else new_g + succ_h, succ_h, next(tie),
+                                     new_g, succ_key))
+    except BudgetExceeded as stop:
+        return SearchResult(stop.status, expanded=expanded, generated=generated,
+                            evaluated=evaluated, seconds=budget.elapsed(), reason=stop.reason,
+                            algorithm=algorithm)
+    except MemoryError:
+        return SearchResult(OUT_OF_MEMORY, expanded=expanded, generated=generated,
+                            evaluated=evaluated, seconds=budget.elapsed(),
+                            reason="out of memory", algorithm=algorithm)
+    return SearchResult(UNSOLVABLE, expanded=expanded, generated=generated, evaluated=evaluated,
+                        seconds=budget.elapsed(), algorithm=algorithm,
+                        reason=f"no goal state among the {len(g_of)} states reachable "
+                               f"from the initial state")

@@ -1,0 +1,124 @@
+"""The seeds' depth-first heuristic search, and blind breadth-first search for cross-checks.
+
+Depth-first (seed 001, section 4): in each state the applicable operator instances are evaluated
+by the heuristic (with domain knowledge) and the search continues with the best; on a dead end
+it backtracks to the next best. States already visited are not entered again, which makes the
+search complete on finite tasks. Plans are not optimal in general.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Hashable
+
+from planner.ground import GroundTask
+from planner.heuristics.relaxation import INF
+from planner.search.best_first import Heuristic, combined
+from planner.search.result import (OUT_OF_MEMORY, SOLVED, UNSOLVABLE, Budget, BudgetExceeded,
+                                   SearchResult)
+from planner.search.space import SearchSpace
+
+
+def depth_first_search(task: GroundTask, heuristic: Heuristic | None, *,
+                       cost_to_go: Heuristic | None = None,
+                       equivalence: Callable[[int], Hashable] | None = None,
+                       time_limit: float | None = None,
+                       memory_limit: float | None = None) -> SearchResult:
+    budget = Budget(time_limit, memory_limit)
+    if task.unsolvable_reason:
+        return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm="dfs")
+    h_of = combined(heuristic, cost_to_go)
+    space = SearchSpace(task, equivalence)
+    root = space.add_root()
+    expanded = generated = evaluated = 0
+    # each frame: (key, g, successors still to try, best first)
+    stack = [(root, 0, None)]
+    try:
+        while stack:
+            key, g, pending = stack[-1]
+            if pending is None:
+                budget.check()
+                state = space.state[key]
+                if task.goal_reached(state):
+                    plan = space.plan(key)
+                    return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded,
+                                        generated, evaluated, budget.elapsed(), algorithm="dfs")
+                expanded += 1
+                children = []
+                for op in task.applicable(state):
+                    successor = op.apply(state)
+                    generated += 1
+                    succ_key, new = space.offer(successor, g + op.cost, key, op.index,
+                                                reopen=False)
+                    if not new:
+                        continue
+                    h = h_of(successor)
+                    evaluated += 1
+                    if h != INF:
+                        children.append((h, len(children), succ_key, g + op.cost))
+                children.sort(reverse=True)  # pop() takes the best: lowest h, then first made
+                pending = children
+                stack[-1] = (key, g, pending)
+            if pending:
+                _, _, child, child_g = pending.pop()
+                stack.append((child, child_g, None))
+            else:
+                stack.pop()
+    except BudgetExceeded as stop:
+        return SearchResult(stop.status, expanded=expanded, generated=generated,
+                            evaluated=evaluated, seconds=budget.elapsed(), reason=stop.reason,
+                            algorithm="dfs")
+    except MemoryError:
+        return SearchResult(OUT_OF_MEMORY, expanded=expanded, generated=generated,
+                            seconds=budget.elapsed(), reason="out of memory", algorithm="dfs")
+    return SearchResult(UNSOLVABLE, expanded=expanded, generated=generated, evaluated=evaluated,
+                        seconds=budget.elapsed(), algorithm="dfs",
+                        reason=f"no goal state among the {len(space.g)} states reachable "
+                               f"from the initial state")
+
+
+def breadth_first_search(task: GroundTask, *, equivalence: Callable[[int], Hashable] | None = None,
+                         time_limit: float | None = None,
+                         memory_limit: float | None = None) -> SearchResult:
+    """Blind breadth-first search: a plan with the fewest steps (optimal for unit costs)."""
+    budget = Budget(time_limit, memory_limit)
+    if task.unsolvable_reason:
+        return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm="bfs")
+    space = SearchSpace(task, equivalence)
+    root = space.add_root()
+    expanded = generated = 0
+    unit = task.unit_cost
+
+    def found(key) -> SearchResult:
+        plan = space.plan(key)
+        return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded, generated, 0,
+                            budget.elapsed(), optimal=unit, algorithm="bfs")
+
+    if task.goal_reached(task.init):
+        return found(root)
+    queue = deque([root])
+    try:
+        while queue:
+            key = queue.popleft()
+            budget.check()
+            expanded += 1
+            state = space.state[key]
+            g = space.g[key]
+            for op in task.applicable(state):
+                successor = op.apply(state)
+                generated += 1
+                succ_key, new = space.offer(successor, g + op.cost, key, op.index, reopen=False)
+                if new:
+                    if task.goal_reached(successor):
+                        return found(succ_key)
+                    queue.append(succ_key)
+    except BudgetExceeded as stop:
+        return SearchResult(stop.status, expanded=expanded, generated=generated,
+                            seconds=budget.elapsed(), reason=stop.reason, algorithm="bfs")
+    except MemoryError:
+        return SearchResult(OUT_OF_MEMORY, expanded=expanded, generated=generated,
+                            seconds=budget.elapsed(), reason="out of memory", algorithm="bfs")
+    return SearchResult(UNSOLVABLE, expanded=expanded, generated=generated,
+                        seconds=budget.elapsed(), algorithm="bfs",
+                        reason=f"no goal state among the {len(space.g)} states reachable "
+                               f"from the initial state")

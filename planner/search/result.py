@@ -1,0 +1,97 @@
+"""What a search returns, and the budgets that stop it."""
+
+from __future__ import annotations
+
+import resource
+import time
+from dataclasses import dataclass, field
+
+from planner.ground import GroundOperator
+
+SOLVED = "solved"
+UNSOLVABLE = "unsolvable"
+OUT_OF_TIME = "out_of_time"
+OUT_OF_MEMORY = "out_of_memory"
+
+
+@dataclass(slots=True)
+class SearchResult:
+    """The outcome of one search. `plan` is empty unless `status == "solved"`.
+
+    `optimal` is True when the search guarantees the plan's cost is minimal (A* or uniform-cost
+    search with admissible estimates); `reason` says why there is no plan.
+    """
+
+    status: str
+    plan: list[GroundOperator] = field(default_factory=list)
+    cost: float | None = None
+    expanded: int = 0
+    generated: int = 0
+    evaluated: int = 0
+    seconds: float = 0.0
+    reason: str = ""
+    optimal: bool = False
+    algorithm: str = ""
+
+    @property
+    def solved(self) -> bool:
+        return self.status == SOLVED
+
+    @property
+    def length(self) -> int:
+        return len(self.plan)
+
+    def plan_strings(self) -> list[str]:
+        return [op.name for op in self.plan]
+
+    def to_json(self) -> dict:
+        return {"status": self.status, "length": self.length if self.solved else None,
+                "cost": self.cost, "optimal": self.optimal, "expanded": self.expanded,
+                "generated": self.generated, "seconds": round(self.seconds, 6),
+                "reason": self.reason, "algorithm": self.algorithm,
+                "plan": self.plan_strings()}
+
+
+class BudgetExceeded(Exception):
+    def __init__(self, status: str, reason: str) -> None:
+        super().__init__(reason)
+        self.status = status
+        self.reason = reason
+
+
+def _resident_mb() -> float:
+    try:
+        with open("/proc/self/statm") as statm:
+            pages = int(statm.read().split()[1])
+        return pages * resource.getpagesize() / 2**20
+    except OSError:  # not Linux: the peak is the best we have
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+class Budget:
+    """Time (seconds) and memory (resident MB of the process) limits; `None` is unlimited."""
+
+    MEMORY_CHECK_PERIOD = 1024
+
+    def __init__(self, time_limit: float | None = None, memory_limit: float | None = None) -> None:
+        self.start = time.perf_counter()
+        self.deadline = None if time_limit is None else self.start + time_limit
+        self.time_limit = time_limit
+        self.memory_limit = memory_limit
+        self._ticks = 0
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def check(self) -> None:
+        """Raise `BudgetExceeded` when a limit is passed (called once per expansion)."""
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise BudgetExceeded(OUT_OF_TIME, f"time limit of {self.time_limit:g} s reached")
+        if self.memory_limit is not None:
+            self._ticks += 1
+            if self._ticks >= self.MEMORY_CHECK_PERIOD:
+                self._ticks = 0
+                used = _resident_mb()
+                if used > self.memory_limit:
+                    raise BudgetExceeded(OUT_OF_MEMORY, f"memory limit of {self.memory_limit:g} MB "
+                                                        f"reached ({used:.0f} MB in use)")

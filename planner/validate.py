@@ -1,0 +1,197 @@
+"""Plan validation: re-execute a plan and say which step failed and which precondition.
+
+Against a lifted `Task` the validator evaluates the schemas' formulas directly on sets of facts
+(quantifiers over the typed objects), independently of grounding and its normal forms; against a
+`GroundTask` it executes the ground operators on bitsets. Either way the first failing step is
+reported with the preconditions that did not hold, and a plan that ends outside the goal is
+reported with the goal conditions that fail.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+from planner.ground import GroundOperator, GroundTask, bits
+from planner.task import (And, Atom, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task,
+                          Var, fact_str)
+
+
+@dataclass(slots=True)
+class ValidationResult:
+    """`step` is the 1-based index of the failing step (None: all steps applied)."""
+
+    valid: bool
+    message: str
+    step: int | None = None
+    operator: str | None = None
+    failures: list[str] = field(default_factory=list)
+    cost: float = 0
+
+    def __bool__(self) -> bool:
+        return self.valid
+
+
+def parse_step(text: str) -> tuple[str, tuple[str, ...]]:
+    """`"(pick ball1 rooma left)"` to `("pick", ("ball1", "rooma", "left"))`."""
+    words = text.strip().strip("()").lower().split()
+    if not words:
+        raise ValueError(f"empty plan step {text!r}")
+    return words[0], tuple(words[1:])
+
+
+def validate_plan(task: Task | GroundTask, plan: Sequence[str | GroundOperator]) -> ValidationResult:
+    names = [step.name if isinstance(step, GroundOperator) else step for step in plan]
+    if isinstance(task, GroundTask):
+        return _validate_ground(task, names)
+    return _validate_lifted(task, names)
+
+
+# ---------------------------------------------------------------- ground
+
+
+def _validate_ground(task: GroundTask, names: list[str]) -> ValidationResult:
+    by_name = {op.name: op for op in task.operators}
+    state, cost = task.init, 0
+    for step, name in enumerate(names, 1):
+        schema, args = parse_step(name)
+        key = "(" + " ".join((schema, *args)) + ")"
+        op = by_name.get(key)
+        if op is None:
+            return ValidationResult(False, f"step {step}: {name} is not an operator of the ground "
+                                           f"task (unknown, or never applicable)", step, name)
+        if not op.applicable(state):
+            failures = _clause_failures(task, op.clauses, state)
+            return ValidationResult(False, f"step {step}: {name} is not applicable: "
+                                           + "; ".join(failures), step, name, failures, cost)
+        state = op.apply(state)
+        cost += op.cost
+    if not task.goal_reached(state):
+        failures = _clause_failures(task, task.goal, state)
+        return ValidationResult(False, "the goal does not hold after the plan: "
+                                + "; ".join(failures), None, None, failures, cost)
+    return ValidationResult(True, f"valid plan of {len(names)} steps, cost {cost:g}", cost=cost)
+
+
+def _clause_failures(task: GroundTask, clauses, state: int) -> list[str]:
+    """The failed literals of the clause that comes closest to holding."""
+    best = None
+    for clause in clauses:
+        failed = [f"{fact_str(task.facts[i])} does not hold" for i in bits(clause.pos & ~state)]
+        failed += [f"(not {fact_str(task.facts[i])}) does not hold" for i in bits(clause.neg & state)]
+        if best is None or len(failed) < len(best):
+            best = failed
+    return best or ["no clause of the precondition can hold (it is false on the static facts)"]
+
+
+# ---------------------------------------------------------------- lifted
+
+
+class _Evaluator:
+    def __init__(self, task: Task) -> None:
+        self.task = task
+
+    def holds(self, formula, binding: dict, state: set) -> bool:
+        if isinstance(formula, Atom):
+            return _ground(formula, binding) in state
+        if isinstance(formula, Equals):
+            return _term(formula.left, binding) == _term(formula.right, binding)
+        if isinstance(formula, Not):
+            return not self.holds(formula.body, binding, state)
+        if isinstance(formula, And):
+            return all(self.holds(p, binding, state) for p in formula.parts)
+        if isinstance(formula, Or):
+            return any(self.holds(p, binding, state) for p in formula.parts)
+        if isinstance(formula, Imply):
+            return (not self.holds(formula.condition, binding, state)
+                    or self.holds(formula.consequence, binding, state))
+        if isinstance(formula, Forall | Exists):
+            test = all if isinstance(formula, Forall) else any
+            return test(self.holds(formula.body, b, state)
+                        for b in self.bindings(formula.variables, binding))
+        raise TypeError(f"not a formula: {formula!r}")
+
+    def bindings(self, variables, binding: dict) -> Iterable[dict]:
+        if not variables:
+            yield binding
+            return
+        (var, type_name), rest = variables[0], variables[1:]
+        for obj in self.task.objects_of_type(type_name):
+            yield from self.bindings(rest, {**binding, var.name: obj})
+
+
+def _term(term, binding: dict) -> str:
+    return binding[term.name] if isinstance(term, Var) else term
+
+
+def _ground(atom: Atom, binding: dict) -> tuple:
+    return (atom.predicate, *(_term(t, binding) for t in atom.args))
+
+
+def _show(formula, binding: dict) -> str:
+    """The formula with the binding's variables replaced by their values."""
+    text = str(formula)
+    for name, value in sorted(binding.items(), key=lambda item: -len(item[0])):
+        text = text.replace(f"?{name} ", f"{value} ").replace(f"?{name})", f"{value})")
+    return text
+
+
+def _conjuncts(formula):
+    if isinstance(formula, And):
+        for part in formula.parts:
+            yield from _conjuncts(part)
+    else:
+        yield formula
+
+
+def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
+    evaluator = _Evaluator(task)
+    state = set(task.init)
+    cost = 0
+    allowed: dict[str, set] = {}
+    for step, text in enumerate(names, 1):
+        name, args = parse_step(text)
+        try:
+            schema = task.schema(name)
+        except KeyError:
+            return ValidationResult(False, f"step {step}: no operator called {name}", step, text)
+        if len(args) != len(schema.parameters):
+            return ValidationResult(False, f"step {step}: {name} takes {len(schema.parameters)} "
+                                           f"parameters, {text} gives {len(args)}", step, text)
+        binding = {}
+        for (var, type_name), value in zip(schema.parameters, args):
+            if value not in task.objects_of_type(type_name):
+                return ValidationResult(False, f"step {step}: {value} is not an object of type "
+                                               f"{type_name}", step, text)
+            binding[var.name] = value
+        if schema.binder is not None:
+            if name not in allowed:
+                allowed[name] = {tuple(sorted(b.items())) for b in schema.binder(task, schema)}
+            if not any(all(binding[k] == v for k, v in b) for b in allowed[name]):
+                return ValidationResult(False, f"step {step}: the binder of {name} does not "
+                                               f"allow {text}", step, text)
+        failures = [_show(part, binding) for part in _conjuncts(schema.precondition)
+                    if not evaluator.holds(part, binding, state)]
+        if failures:
+            return ValidationResult(False, f"step {step}: {text} is not applicable: precondition "
+                                    + "; ".join(failures) + " does not hold", step, text,
+                                    failures, cost)
+        adds, deletes = set(), set()
+        for effect in schema.effects:
+            for full in evaluator.bindings(effect.variables, binding):
+                if evaluator.holds(effect.condition, full, state):
+                    (deletes if effect.delete else adds).add(_ground(effect.atom, full))
+        state = (state - deletes) | adds
+        cost += _cost(task, schema.cost, binding)
+    goal_failures = [_show(part, {}) for part in _conjuncts(task.goal)
+                     if not evaluator.holds(part, {}, state)]
+    if goal_failures:
+        return ValidationResult(False, "the goal does not hold after the plan: "
+                                + "; ".join(goal_failures), None, None, goal_failures, cost)
+    return ValidationResult(True, f"valid plan of {len(names)} steps, cost {cost:g}", cost=cost)
+
+
+def _cost(task: Task, cost, binding: dict) -> float:
+    if isinstance(cost, FunctionTerm):
+        return task.function_values[(cost.name, *(_term(t, binding) for t in cost.args))]
+    return cost

@@ -1,0 +1,6 @@
+; Gripper with 2 balls (IPC-1998 problem layout).
+(define (problem gripper-2)
+  (:domain gripper-typed)
+  (:objects rooma roomb - room ball1 ball2 - ball)
+  (:init (at-robby rooma) (free left) (free right) (at ball1 rooma) (at ball2 rooma))
+  (:goal (and (at ball1 roomb) (at ball2 roomb))))

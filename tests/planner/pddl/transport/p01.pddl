@@ -1,0 +1,17 @@
+; Written for these tests in the IPC-2008 layout: a ring of four cities with a costly shortcut.
+(define (problem transport-ring)
+  (:domain transport)
+  (:objects c1 c2 c3 c4 - location t1 - vehicle p1 p2 - package
+            cap0 cap1 cap2 - capacity-number)
+  (:init (capacity-predecessor cap0 cap1) (capacity-predecessor cap1 cap2)
+         (road c1 c2) (road c2 c1) (road c2 c3) (road c3 c2) (road c3 c4) (road c4 c3)
+         (road c4 c1) (road c1 c4) (road c1 c3) (road c3 c1)
+         (= (road-length c1 c2) 10) (= (road-length c2 c1) 10)
+         (= (road-length c2 c3) 12) (= (road-length c3 c2) 12)
+         (= (road-length c3 c4) 7) (= (road-length c4 c3) 7)
+         (= (road-length c4 c1) 9) (= (road-length c1 c4) 9)
+         (= (road-length c1 c3) 30) (= (road-length c3 c1) 30)
+         (at t1 c1) (capacity t1 cap2) (at p1 c2) (at p2 c4)
+         (= (total-cost) 0))
+  (:goal (and (at p1 c3) (at p2 c3)))
+  (:metric minimize (total-cost)))

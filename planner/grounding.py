@@ -48,7 +48,20 @@ def ground_task(task: Task, dnf_limit: int = DNF_LIMIT) -> GroundTask:
         candidates.extend(_ground_schema(task, schema, inst, static_facts, dnf_limit))
     goal_clauses = dnf(inst.ground(task.goal, {}, "goal"), dnf_limit, "goal")
     init = {f for f in task.init if f[0] in fluents}
-    return _prune(task, candidates, init, goal_clauses, frozenset(static_facts))
+    ground = _prune(task, candidates, init, goal_clauses, frozenset(static_facts))
+    if not goal_clauses:
+        ground.unsolvable_reason = _why_static_goal_fails(task, inst)
+    return ground
+
+
+def _why_static_goal_fails(task: Task, inst: Instantiator) -> str:
+    """Name the goal conditions that fail on the static facts alone."""
+    failing = [part for part in _conjuncts(task.goal) if inst.ground(part, {}, "goal") is False]
+    atoms = [p for p in failing if isinstance(p, Atom)]
+    if atoms and len(atoms) == len(failing):
+        return "no operator adds " + ", ".join(str(a) for a in atoms)
+    shown = ", ".join(str(p) for p in failing) or str(task.goal)
+    return f"the goal is false in every state: {shown} fails on the static facts alone"
 
 
 # ---------------------------------------------------------------- parameter bindings
@@ -232,7 +245,8 @@ def _prune(task: Task, candidates: list[_Candidate], init: set, goal_clauses,
             cost=c.cost, clauses=clauses, add=mask(c.add), delete=mask(c.delete),
             conditional=conditional))
     goal = clauses_of(goal_clauses)
-    reason = None if goal else _why_unreachable(candidates, reached, goal_clauses)
+    reason = None if goal or not goal_clauses else _why_unreachable(candidates, reached,
+                                                                   goal_clauses)
     return GroundTask(task.name, facts, operators, mask(init), goal, index,
                       static_facts=static_facts, unsolvable_reason=reason)
 
@@ -273,8 +287,6 @@ def _relaxed_reachable(candidates: list[_Candidate], init: set) -> set:
 
 
 def _why_unreachable(candidates: list[_Candidate], reached: set, goal_clauses) -> str:
-    if not goal_clauses:
-        return "the goal is false in every state (it fails on the static facts alone)"
     added = set()
     for c in candidates:
         added |= c.add

@@ -15,23 +15,27 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from planner.ground import Clause, ConditionalEffect, GroundOperator, GroundTask
-from planner.normal_form import GroundingError, Instantiator, dnf, ground_atom, ground_term
-from planner.task import And, Atom, Equals, Fact, FunctionTerm, Schema, Task, Var, fact_str
+from planner.normal_form import (GroundingError, Instantiator, conjoin, disjoin, dnf, ground_atom,
+                                 ground_term)
+from planner.task import (TRUE, And, Atom, Binding, Equals, Fact, FunctionTerm, Schema, Task, Var,
+                          fact_str)
 
 DNF_LIMIT = 4096
 
 
 @dataclass(slots=True)
 class _Candidate:
-    """An operator before reachability: literal sets instead of masks."""
+    """An operator before reachability: ground NNF formulas, literal effects."""
 
     schema: str
     args: tuple[str, ...]
     cost: float
-    clauses: list[tuple[frozenset, frozenset]]
-    add: set
-    delete: set
-    conditional: list[tuple[frozenset, frozenset, frozenset, frozenset]]  # pos, neg, add, del
+    precondition: object  # ground formula (planner.normal_form)
+    effects: list[tuple[tuple, bool, object]]  # (fact, is a delete, condition)
+
+    @property
+    def name(self) -> str:
+        return "(" + " ".join((self.schema, *self.args)) + ")"
 
 
 def fluent_predicates(task: Task) -> set[str]:
@@ -45,11 +49,11 @@ def ground_task(task: Task, dnf_limit: int = DNF_LIMIT) -> GroundTask:
     inst = Instantiator(task, lambda p: p not in fluents, static_facts)
     candidates: list[_Candidate] = []
     for schema in task.schemas:
-        candidates.extend(_ground_schema(task, schema, inst, static_facts, dnf_limit))
-    goal_clauses = dnf(inst.ground(task.goal, {}, "goal"), dnf_limit, "goal")
+        candidates.extend(_ground_schema(task, schema, inst, static_facts))
     init = {f for f in task.init if f[0] in fluents}
-    ground = _prune(task, candidates, init, goal_clauses, frozenset(static_facts))
-    if not goal_clauses:
+    goal = inst.ground(task.goal, {}, "goal")
+    ground = _build(task, candidates, init, goal, frozenset(static_facts), dnf_limit)
+    if goal is False:
         ground.unsolvable_reason = _why_static_goal_fails(task, inst)
     return ground
 
@@ -67,33 +71,36 @@ def _why_static_goal_fails(task: Task, inst: Instantiator) -> str:
 # ---------------------------------------------------------------- parameter bindings
 
 
-def _ground_schema(task: Task, schema: Schema, inst: Instantiator, static_facts: set,
-                   dnf_limit: int):
+def _ground_schema(task: Task, schema: Schema, inst: Instantiator, static_facts: set):
     where = f"operator {schema.name}"
     join_atoms = [part for part in _conjuncts(schema.precondition)
                   if isinstance(part, Atom) and inst.is_static(part.predicate)]
     equalities = [part for part in _conjuncts(schema.precondition) if isinstance(part, Equals)]
-    seeds = _binder_bindings(task, schema, inst) if schema.binder else [{}]
+    seeds = _binder_bindings(task, schema, inst) if schema.binder else [Binding({})]
     join = _StaticJoin(static_facts)
     seen = set()
     names = [v.name for v, _ in schema.parameters]
     for seed in seeds:
-        for binding in join.extend(seed, join_atoms, equalities, schema, inst):
+        precondition = (schema.precondition if seed.precondition == TRUE
+                        else And((schema.precondition, seed.precondition)))
+        for binding in join.extend(seed.values, join_atoms, equalities, schema, inst):
             for full in inst.bindings([(v, t) for v, t in schema.parameters if v.name not in binding],
                                       binding):
                 args = tuple(full[name] for name in names)
                 if args in seen:
                     continue
                 seen.add(args)
-                candidate = _ground_operator(task, schema, full, args, inst, dnf_limit)
+                candidate = _ground_operator(task, schema, precondition, full, args, inst)
                 if candidate is not None:
                     yield candidate
 
 
 def _binder_bindings(task: Task, schema: Schema, inst: Instantiator):
     parameter_types = {v.name: t for v, t in schema.parameters}
-    for binding in schema.binder(task, schema):
-        binding = dict(binding)
+    for solution in schema.binder(task, schema):
+        if not isinstance(solution, Binding):
+            solution = Binding(dict(solution))
+        binding = solution.values
         for name, value in binding.items():
             if name not in parameter_types:
                 raise GroundingError(f"operator {schema.name}: the binder bound {name}, "
@@ -103,7 +110,7 @@ def _binder_bindings(task: Task, schema: Schema, inst: Instantiator):
                                      f"{value}, which is not an object of the task")
         # A binding that does not fit the parameters' types is no instance of the schema.
         if all(value in inst.domain(parameter_types[name]) for name, value in binding.items()):
-            yield binding
+            yield solution
 
 
 def _conjuncts(formula):
@@ -178,27 +185,19 @@ class _StaticJoin:
 # ---------------------------------------------------------------- one operator
 
 
-def _ground_operator(task: Task, schema: Schema, binding: dict, args: tuple, inst: Instantiator,
-                     dnf_limit: int) -> _Candidate | None:
+def _ground_operator(task: Task, schema: Schema, precondition, binding: dict, args: tuple,
+                     inst: Instantiator) -> _Candidate | None:
     name = "(" + " ".join((schema.name, *args)) + ")"
-    clauses = dnf(inst.ground(schema.precondition, binding, name), dnf_limit, name)
-    if not clauses:
+    pre = inst.ground(precondition, binding, name)
+    if pre is False:
         return None
-    add, delete, conditional = set(), set(), []
+    effects = []
     for effect in schema.effects:
         for full in inst.bindings(effect.variables, binding):
-            fact = ground_atom(effect.atom, full, name)
-            condition = dnf(inst.ground(effect.condition, full, name), dnf_limit, name)
-            for pos, neg in condition:
-                if not pos and not neg:
-                    (delete if effect.delete else add).add(fact)
-                    break
-            else:
-                for pos, neg in condition:
-                    conditional.append((pos, neg, frozenset() if effect.delete else frozenset([fact]),
-                                        frozenset([fact]) if effect.delete else frozenset()))
-    return _Candidate(schema.name, args, _cost(task, schema, binding, name), clauses, add, delete,
-                      conditional)
+            condition = inst.ground(effect.condition, full, name)
+            if condition is not False:
+                effects.append((ground_atom(effect.atom, full, name), effect.delete, condition))
+    return _Candidate(schema.name, args, _cost(task, schema, binding, name), pre, effects)
 
 
 def _cost(task: Task, schema: Schema, binding: dict, where: str) -> float:
@@ -217,82 +216,143 @@ def _cost(task: Task, schema: Schema, binding: dict, where: str) -> float:
 # ---------------------------------------------------------------- reachability
 
 
-def _prune(task: Task, candidates: list[_Candidate], init: set, goal_clauses,
-           static_facts: frozenset) -> GroundTask:
-    reached = _relaxed_reachable(candidates, init)
+def _build(task: Task, candidates: list[_Candidate], init: set, goal, static_facts: frozenset,
+           dnf_limit: int) -> GroundTask:
+    """Keep what is relaxed-reachable, decide literals on unreachable facts, build masks."""
+    reached, fired = _relaxed_reachable(candidates, init)
     facts = sorted(reached)
     index = {fact: i for i, fact in enumerate(facts)}
 
     def mask(literals) -> int:
         m = 0
         for fact in literals:
-            if fact in index:
-                m |= 1 << index[fact]
+            m |= 1 << index[fact]
         return m
 
-    def clauses_of(pairs):
-        return tuple(Clause(mask(pos), mask(neg)) for pos, neg in pairs if pos <= reached)
+    def clauses_of(formula, where: str) -> tuple[Clause, ...]:
+        return tuple(Clause(mask(pos), mask(neg))
+                     for pos, neg in dnf(restrict(formula, reached), dnf_limit, where))
 
     operators = []
-    for c in candidates:
-        clauses = clauses_of(c.clauses)
-        if not clauses:
-            continue
-        conditional = tuple(ConditionalEffect(Clause(mask(pos), mask(neg)), mask(a), mask(d))
-                            for pos, neg, a, d in c.conditional if pos <= reached)
-        operators.append(GroundOperator(
-            name="(" + " ".join((c.schema, *c.args)) + ")", schema=c.schema, args=c.args,
-            cost=c.cost, clauses=clauses, add=mask(c.add), delete=mask(c.delete),
-            conditional=conditional))
-    goal = clauses_of(goal_clauses)
-    reason = None if goal or not goal_clauses else _why_unreachable(candidates, reached,
-                                                                   goal_clauses)
-    return GroundTask(task.name, facts, operators, mask(init), goal, index,
+    for c in (c for c, on in zip(candidates, fired) if on):
+        clauses = clauses_of(c.precondition, c.name)
+        add, delete, conditional = set(), set(), []
+        for fact, is_delete, condition in c.effects:
+            if fact not in reached:
+                continue  # deleting a fact that never holds changes nothing
+            for effect_clause in clauses_of(condition, c.name):
+                if not effect_clause.pos and not effect_clause.neg:
+                    (delete if is_delete else add).add(fact)
+                    break
+                bit = 1 << index[fact]
+                conditional.append(ConditionalEffect(effect_clause, 0 if is_delete else bit,
+                                                     bit if is_delete else 0))
+        operators.append(GroundOperator(c.name, c.schema, c.args, c.cost, clauses, mask(add),
+                                        mask(delete), tuple(_merge(conditional))))
+    goal_clauses = clauses_of(goal, "goal")
+    reason = None
+    if not goal_clauses and goal is not False:
+        reason = _why_unreachable(candidates, reached, goal)
+    return GroundTask(task.name, facts, operators, mask(init), goal_clauses, index,
                       static_facts=static_facts, unsolvable_reason=reason)
 
 
-def _relaxed_reachable(candidates: list[_Candidate], init: set) -> set:
-    """Facts reachable when deletes and negative literals are ignored (counter propagation).
+def _merge(effects: list[ConditionalEffect]) -> list[ConditionalEffect]:
+    """One conditional effect per distinct condition, in first-seen order."""
+    merged: dict[Clause, ConditionalEffect] = {}
+    for e in effects:
+        old = merged.get(e.condition)
+        merged[e.condition] = e if old is None else ConditionalEffect(
+            e.condition, old.add | e.add, old.delete | e.delete)
+    return list(merged.values())
 
-    Nodes are facts and one node per candidate operator; a rule fires its heads once all of
-    its body nodes are reached.
+
+def relaxed_holds(formula, reached: set) -> bool:
+    """Whether `formula` can hold once the facts in `reached` can: negative literals count as
+    true (the delete relaxation)."""
+    if formula is True or formula is False:
+        return formula
+    kind = formula[0]
+    if kind == "lit":
+        return not formula[2] or formula[1] in reached
+    if kind == "and":
+        return all(relaxed_holds(p, reached) for p in formula[1])
+    return any(relaxed_holds(p, reached) for p in formula[1])
+
+
+def restrict(formula, reached: set):
+    """`formula` with literals on facts outside `reached` decided (those facts never hold)."""
+    if formula is True or formula is False:
+        return formula
+    kind = formula[0]
+    if kind == "lit":
+        return formula if formula[1] in reached else not formula[2]
+    parts = [restrict(p, reached) for p in formula[1]]
+    return conjoin(parts) if kind == "and" else disjoin(parts)
+
+
+def _positive_facts(formula, out: set) -> set:
+    if formula is True or formula is False:
+        return out
+    if formula[0] == "lit":
+        if formula[2]:
+            out.add(formula[1])
+    else:
+        for part in formula[1]:
+            _positive_facts(part, out)
+    return out
+
+
+def _relaxed_reachable(candidates: list[_Candidate], init: set) -> tuple[set, list[bool]]:
+    """Facts and operators reachable when deletes and negative literals are ignored.
+
+    Semi-naive: a precondition or effect condition is re-evaluated only when a fact it mentions
+    positively has just been reached.
     """
-    rules: list[tuple[list, list]] = []
+    reached = set(init)
+    fired = [False] * len(candidates)
+    done_effects: set[tuple[int, int]] = set()
+    watchers: dict = {}
     for i, c in enumerate(candidates):
-        op_node = ("#op", i)
-        for pos, _ in c.clauses:
-            rules.append((list(pos), [op_node]))
-        rules.append(([op_node], list(c.add)))
-        for pos, _, add, _ in c.conditional:
-            rules.append(([op_node, *pos], list(add)))
-    waiting: dict = {}
-    missing = []
-    for r, (body, _) in enumerate(rules):
-        missing.append(len(body))
-        for node in body:
-            waiting.setdefault(node, []).append(r)
-    reached = set()
-    queue = list(init)
-    queue.extend(node for r, (body, heads) in enumerate(rules) if not body for node in heads)
-    while queue:
-        node = queue.pop()
-        if node in reached:
-            continue
-        reached.add(node)
-        for r in waiting.get(node, ()):
-            missing[r] -= 1
-            if missing[r] == 0:
-                queue.extend(rules[r][1])
-    return {node for node in reached if node[0] != "#op"}
+        for fact in _positive_facts(c.precondition, set()):
+            watchers.setdefault(fact, []).append((i, -1))
+        for j, (_, is_delete, condition) in enumerate(c.effects):
+            if not is_delete:
+                for fact in _positive_facts(condition, set()):
+                    watchers.setdefault(fact, []).append((i, j))
+    agenda = {(i, -1) for i in range(len(candidates))}
+    while agenda:
+        new_facts = set()
+        for i, j in sorted(agenda):
+            c = candidates[i]
+            if j < 0:
+                if fired[i] or not relaxed_holds(c.precondition, reached):
+                    continue
+                fired[i] = True
+                effects = range(len(c.effects))
+            elif fired[i] and (i, j) not in done_effects:
+                effects = (j,)
+            else:
+                continue
+            for k in effects:
+                fact, is_delete, condition = c.effects[k]
+                if is_delete or (i, k) in done_effects:
+                    continue
+                if relaxed_holds(condition, reached):
+                    done_effects.add((i, k))
+                    if fact not in reached:
+                        new_facts.add(fact)
+        reached |= new_facts
+        agenda = {w for fact in new_facts for w in watchers.get(fact, ())}
+    return reached, fired
 
 
-def _why_unreachable(candidates: list[_Candidate], reached: set, goal_clauses) -> str:
-    added = set()
-    for c in candidates:
-        added |= c.add
-        for _, _, add, _ in c.conditional:
-            added |= add
-    pos, _ = min(goal_clauses, key=lambda clause: len(clause[0] - reached))
+def _why_unreachable(candidates: list[_Candidate], reached: set, goal) -> str:
+    added = {fact for c in candidates for fact, is_delete, _ in c.effects if not is_delete}
+    clauses = dnf(goal, DNF_LIMIT, "goal")
+    if not clauses:
+        return "the goal contradicts itself: it can hold in no state"
+    pos, _ = min(clauses, key=lambda clause: (len(clause[0] - reached), sorted(clause[0])))
     lost = sorted(pos - reached)
     never = [f for f in lost if f not in added]
     if never:

@@ -158,10 +158,24 @@ class FunctionTerm:
 
 Cost = Union[int, float, FunctionTerm]
 
-# A binder enumerates bindings of (some of) a schema's parameters: mappings from parameter name
-# (without '?') to object name.  The grounder extends each binding over the remaining parameters
-# by joining the schema's static preconditions and the typed domains.
-Binder = Callable[["Task", "Schema"], Iterable[Mapping[str, str]]]
+@dataclass(frozen=True, slots=True)
+class Binding:
+    """One solution of a binder: parameter values (names without '?'), and a precondition that
+    holds for this instance only, conjoined with the schema's own.
+
+    The frame front-end needs the extra precondition because an operator's Keep list depends on
+    what its Info conditions bound: `all(C, Prec, assembled(C, Prod, Fix))` with `Prec` bound to
+    `[peg1, peg2]` becomes `(and (assembled peg1 ...) (assembled peg2 ...))`.
+    """
+
+    values: Mapping[str, str]
+    precondition: "Formula" = TRUE
+
+
+# A binder enumerates bindings of (some of) a schema's parameters, each a `Binding` or a plain
+# mapping from parameter name to object.  The grounder extends each binding over the remaining
+# parameters by joining the schema's static preconditions and the typed domains.
+Binder = Callable[["Task", "Schema"], Iterable[Union[Binding, Mapping[str, str]]]]
 
 
 @dataclass(slots=True)

@@ -13,7 +13,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from planner.ground import GroundOperator, GroundTask, bits
-from planner.task import (And, Atom, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task,
+from planner.task import (And, Atom, Binding, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task,
                           Var, fact_str)
 
 
@@ -164,13 +164,18 @@ def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
                 return ValidationResult(False, f"step {step}: {value} is not an object of type "
                                                f"{type_name}", step, text)
             binding[var.name] = value
+        precondition = schema.precondition
         if schema.binder is not None:
             if name not in allowed:
-                allowed[name] = {tuple(sorted(b.items())) for b in schema.binder(task, schema)}
-            if not any(all(binding[k] == v for k, v in b) for b in allowed[name]):
+                allowed[name] = [b if isinstance(b, Binding) else Binding(dict(b))
+                                 for b in schema.binder(task, schema)]
+            matching = [b for b in allowed[name]
+                        if all(binding[k] == v for k, v in b.values.items())]
+            if not matching:
                 return ValidationResult(False, f"step {step}: the binder of {name} does not "
                                                f"allow {text}", step, text)
-        failures = [_show(part, binding) for part in _conjuncts(schema.precondition)
+            precondition = And((precondition, matching[0].precondition))
+        failures = [_show(part, binding) for part in _conjuncts(precondition)
                     if not evaluator.holds(part, binding, state)]
         if failures:
             return ValidationResult(False, f"step {step}: {text} is not applicable: precondition "

@@ -98,8 +98,7 @@ def test_exhausted_state_space_is_unsolvable():
     problem = """(define (problem x) (:domain d) (:init)
                    (:goal (and (q) (p) (not (q)))))"""
     ground = ground_task(parse_task_text(domain, problem))
-    assert ground.unsolvable_reason == ("the goal is false in every state: (and (q) (p) (not (q))) "
-                                       "fails on the static facts alone")
+    assert ground.unsolvable_reason == "the goal contradicts itself: it can hold in no state"
     problem = "(define (problem x) (:domain d) (:init (q)) (:goal (and (p) (not (q)))))"
     for search in ("astar", "gbfs", "dfs", "bfs"):
         result = solve(ground_task(parse_task_text(domain, problem)), search, "lmcut")

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from heapq import heappop, heappush
 
-from planner.ground import GroundTask, bits
+from planner.ground import GroundTask, bits, mask_of
 
 INF = float("inf")
 
@@ -51,6 +51,7 @@ class RelaxedTask:
                 self.precondition_of[f].append(o)
             for f in self.eff[o]:
                 self.achievers[f].append(o)
+        self.eff_mask = [mask_of(e) for e in self.eff]
         self.copies: list[list[int]] = [[] for _ in self.cost]
         for o, owner in enumerate(self.owner):
             self.copies[owner].append(o)

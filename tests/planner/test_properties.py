@@ -134,7 +134,7 @@ def test_admissible_heuristics_never_overestimate(spec):
         values = {name: h(ground_state(ground, state)) for name, h in heuristics.items()}
         for name, value in values.items():
             assert value <= optimum, (name, sorted(state))
-        assert values["hmax"] <= values["lmcut"]  # LM-cut dominates h_max
+        assert values["hmax"] <= values["lmcut"]  # LM-cut dominates h_max (it takes the max)
         if optimum == 0:
             assert values["lmcut"] == 0
 

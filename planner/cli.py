@@ -24,12 +24,22 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--heuristic", choices=list(HEURISTICS), default="lmcut")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--time-limit", type=float, metavar="S", help="search time budget (s)")
-    parser.add_argument("--memory-limit", type=float, metavar="MB",
-                        help="memory budget (resident MB of the process)")
-    parser.add_argument("--export-pddl", metavar="DIR",
-                        help="write the task to DIR/domain.pddl and DIR/problem.pddl")
-    parser.add_argument("--ground", action="store_true",
-                        help="with --export-pddl: write the ground task instead of the lifted one")
+    parser.add_argument(
+        "--memory-limit",
+        type=float,
+        metavar="MB",
+        help="memory budget (resident MB of the process)",
+    )
+    parser.add_argument(
+        "--export-pddl",
+        metavar="DIR",
+        help="write the task to DIR/domain.pddl and DIR/problem.pddl",
+    )
+    parser.add_argument(
+        "--ground",
+        action="store_true",
+        help="with --export-pddl: write the ground task instead of the lifted one",
+    )
     return parser
 
 
@@ -49,8 +59,13 @@ def main(argv: list[str] | None = None) -> int:
             return _fail(args, f"--export-pddl {args.export_pddl}: {error}")
         if not args.json:
             print(f"wrote {paths[0]} and {paths[1]}")
-    result = solve(ground, args.search, args.heuristic, time_limit=args.time_limit,
-                   memory_limit=args.memory_limit)
+    result = solve(
+        ground,
+        args.search,
+        args.heuristic,
+        time_limit=args.time_limit,
+        memory_limit=args.memory_limit,
+    )
     report = result.to_json()
     report["seconds"] = round(time.perf_counter() - start, 6)
     report["search_seconds"] = round(result.seconds, 6)
@@ -72,23 +87,41 @@ def main(argv: list[str] | None = None) -> int:
 
 def _fail(args, message: str) -> int:
     if args.json:
-        print(json.dumps({"status": "error", "reason": message, "length": None, "cost": None,
-                          "expanded": 0, "seconds": 0.0, "plan": []}))
+        print(
+            json.dumps(
+                {
+                    "status": "error",
+                    "reason": message,
+                    "length": None,
+                    "cost": None,
+                    "expanded": 0,
+                    "seconds": 0.0,
+                    "plan": [],
+                }
+            )
+        )
     else:
         print(f"error: {message}", file=sys.stderr)
     return 1
 
 
 def _print_report(report: dict) -> None:
-    print(f"task: {report['facts']} facts, {report['operators']} ground operators "
-          f"(grounded in {report['grounding_seconds']:.3f} s)")
-    print(f"search: {report['algorithm']}, status: {report['status']}"
-          + (f" ({report['reason']})" if report["reason"] else ""))
+    print(
+        f"task: {report['facts']} facts, {report['operators']} ground operators "
+        f"(grounded in {report['grounding_seconds']:.3f} s)"
+    )
+    print(
+        f"search: {report['algorithm']}, status: {report['status']}"
+        + (f" ({report['reason']})" if report["reason"] else "")
+    )
     if report["status"] == "solved":
         for i, step in enumerate(report["plan"], 1):
             print(f"{i:4d}. {step}")
         optimal = " (optimal)" if report["optimal"] else ""
-        print(f"length {report['length']}, cost {report['cost']:g}{optimal}, valid: "
-              f"{report['valid']}")
-    print(f"expanded {report['expanded']}, generated {report['generated']}, "
-          f"{report['seconds']:.3f} s in all")
+        print(
+            f"length {report['length']}, cost {report['cost']:g}{optimal}, valid: {report['valid']}"
+        )
+    print(
+        f"expanded {report['expanded']}, generated {report['generated']}, "
+        f"{report['seconds']:.3f} s in all"
+    )

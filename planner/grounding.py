@@ -15,10 +15,28 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from planner.ground import Clause, ConditionalEffect, GroundOperator, GroundTask
-from planner.normal_form import (GroundingError, Instantiator, conjoin, disjoin, dnf, ground_atom,
-                                 ground_term)
-from planner.task import (TRUE, And, Atom, Binding, Equals, Fact, FunctionTerm, Schema, Task, Var,
-                          fact_str)
+from planner.normal_form import (
+    GroundingError,
+    Instantiator,
+    conjoin,
+    disjoin,
+    dnf,
+    ground_atom,
+    ground_term,
+)
+from planner.task import (
+    TRUE,
+    And,
+    Atom,
+    Binding,
+    Equals,
+    Fact,
+    FunctionTerm,
+    Schema,
+    Task,
+    Var,
+    fact_str,
+)
 
 DNF_LIMIT = 4096
 
@@ -72,20 +90,26 @@ def _why_static_goal_fails(task: Task, inst: Instantiator) -> str:
 
 
 def _ground_schema(task: Task, schema: Schema, inst: Instantiator, static_facts: set):
-    where = f"operator {schema.name}"
-    join_atoms = [part for part in _conjuncts(schema.precondition)
-                  if isinstance(part, Atom) and inst.is_static(part.predicate)]
+    join_atoms = [
+        part
+        for part in _conjuncts(schema.precondition)
+        if isinstance(part, Atom) and inst.is_static(part.predicate)
+    ]
     equalities = [part for part in _conjuncts(schema.precondition) if isinstance(part, Equals)]
     seeds = _binder_bindings(task, schema, inst) if schema.binder else [Binding({})]
     join = _StaticJoin(static_facts)
     seen = set()
     names = [v.name for v, _ in schema.parameters]
     for seed in seeds:
-        precondition = (schema.precondition if seed.precondition == TRUE
-                        else And((schema.precondition, seed.precondition)))
+        precondition = (
+            schema.precondition
+            if seed.precondition == TRUE
+            else And((schema.precondition, seed.precondition))
+        )
         for binding in join.extend(seed.values, join_atoms, equalities, schema, inst):
-            for full in inst.bindings([(v, t) for v, t in schema.parameters if v.name not in binding],
-                                      binding):
+            for full in inst.bindings(
+                [(v, t) for v, t in schema.parameters if v.name not in binding], binding
+            ):
                 args = tuple(full[name] for name in names)
                 if args in seen:
                     continue
@@ -103,11 +127,14 @@ def _binder_bindings(task: Task, schema: Schema, inst: Instantiator):
         binding = solution.values
         for name, value in binding.items():
             if name not in parameter_types:
-                raise GroundingError(f"operator {schema.name}: the binder bound {name}, "
-                                     f"which is not a parameter")
+                raise GroundingError(
+                    f"operator {schema.name}: the binder bound {name}, which is not a parameter"
+                )
             if value not in task.objects:
-                raise GroundingError(f"operator {schema.name}: the binder bound {name} to "
-                                     f"{value}, which is not an object of the task")
+                raise GroundingError(
+                    f"operator {schema.name}: the binder bound {name} to "
+                    f"{value}, which is not an object of the task"
+                )
         # A binding that does not fit the parameters' types is no instance of the schema.
         if all(value in inst.domain(parameter_types[name]) for name, value in binding.items()):
             yield solution
@@ -139,8 +166,14 @@ class _StaticJoin:
             self._index[key] = table
         return self._index[key].get(values, [])
 
-    def extend(self, seed: Mapping[str, str], atoms: list[Atom], equalities: list[Equals],
-               schema: Schema, inst: Instantiator):
+    def extend(
+        self,
+        seed: Mapping[str, str],
+        atoms: list[Atom],
+        equalities: list[Equals],
+        schema: Schema,
+        inst: Instantiator,
+    ):
         types = {v.name: t for v, t in schema.parameters}
         domains = {name: set(inst.domain(t)) for name, t in types.items()}
 
@@ -157,36 +190,48 @@ class _StaticJoin:
                 yield binding
                 return
             # Join the atom with the most bound arguments first: fewest matches.
-            atom = max(remaining, key=lambda a: sum(
-                1 for t in a.args if not isinstance(t, Var) or t.name in binding))
+            atom = max(
+                remaining,
+                key=lambda a: sum(1 for t in a.args if not isinstance(t, Var) or t.name in binding),
+            )
             rest = [a for a in remaining if a is not atom]
-            bound = tuple(i for i, t in enumerate(atom.args)
-                          if not isinstance(t, Var) or t.name in binding)
-            values = tuple(binding[t.name] if isinstance(t, Var) else t
-                           for t in (atom.args[i] for i in bound))
+            bound = tuple(
+                i for i, t in enumerate(atom.args) if not isinstance(t, Var) or t.name in binding
+            )
+            values = tuple(
+                binding[t.name] if isinstance(t, Var) else t for t in (atom.args[i] for i in bound)
+            )
             for fact in self._matches(atom.predicate, bound, values):
                 extended = dict(binding)
                 ok = True
                 for term, value in zip(atom.args, fact[1:]):
                     if isinstance(term, Var):
                         previous = extended.setdefault(term.name, value)
-                        if previous != value or (term.name in domains
-                                                 and value not in domains[term.name]):
+                        if previous != value or (
+                            term.name in domains and value not in domains[term.name]
+                        ):
                             ok = False
                             break
                 if ok and fits(extended):
                     yield from walk(extended, rest)
 
         if fits(seed):
-            yield from walk(dict(seed), [a for a in atoms if all(
-                not isinstance(t, Var) or t.name in types for t in a.args)])
+            yield from walk(
+                dict(seed),
+                [
+                    a
+                    for a in atoms
+                    if all(not isinstance(t, Var) or t.name in types for t in a.args)
+                ],
+            )
 
 
 # ---------------------------------------------------------------- one operator
 
 
-def _ground_operator(task: Task, schema: Schema, precondition, binding: dict, args: tuple,
-                     inst: Instantiator) -> _Candidate | None:
+def _ground_operator(
+    task: Task, schema: Schema, precondition, binding: dict, args: tuple, inst: Instantiator
+) -> _Candidate | None:
     name = "(" + " ".join((schema.name, *args)) + ")"
     pre = inst.ground(precondition, binding, name)
     if pre is False:
@@ -205,8 +250,9 @@ def _cost(task: Task, schema: Schema, binding: dict, where: str) -> float:
     if isinstance(cost, FunctionTerm):
         key = (cost.name, *(ground_term(t, binding, where) for t in cost.args))
         if key not in task.function_values:
-            raise GroundingError(f"{where}: the cost {fact_str(key)} has no value in the "
-                                 f"initial state")
+            raise GroundingError(
+                f"{where}: the cost {fact_str(key)} has no value in the initial state"
+            )
         cost = task.function_values[key]
     if cost < 0:
         raise GroundingError(f"{where}: negative cost {cost}")
@@ -216,8 +262,14 @@ def _cost(task: Task, schema: Schema, binding: dict, where: str) -> float:
 # ---------------------------------------------------------------- reachability
 
 
-def _build(task: Task, candidates: list[_Candidate], init: set, goal, static_facts: frozenset,
-           dnf_limit: int) -> GroundTask:
+def _build(
+    task: Task,
+    candidates: list[_Candidate],
+    init: set,
+    goal,
+    static_facts: frozenset,
+    dnf_limit: int,
+) -> GroundTask:
     """Keep what is relaxed-reachable, decide literals on unreachable facts, build masks."""
     reached, fired = _relaxed_reachable(candidates, init)
     facts = sorted(reached)
@@ -230,8 +282,10 @@ def _build(task: Task, candidates: list[_Candidate], init: set, goal, static_fac
         return m
 
     def clauses_of(formula, where: str) -> tuple[Clause, ...]:
-        return tuple(Clause(mask(pos), mask(neg))
-                     for pos, neg in dnf(restrict(formula, reached), dnf_limit, where))
+        return tuple(
+            Clause(mask(pos), mask(neg))
+            for pos, neg in dnf(restrict(formula, reached), dnf_limit, where)
+        )
 
     operators = []
     for c in (c for c, on in zip(candidates, fired) if on):
@@ -245,16 +299,37 @@ def _build(task: Task, candidates: list[_Candidate], init: set, goal, static_fac
                     (delete if is_delete else add).add(fact)
                     break
                 bit = 1 << index[fact]
-                conditional.append(ConditionalEffect(effect_clause, 0 if is_delete else bit,
-                                                     bit if is_delete else 0))
-        operators.append(GroundOperator(c.name, c.schema, c.args, c.cost, clauses, mask(add),
-                                        mask(delete), tuple(_merge(conditional))))
+                conditional.append(
+                    ConditionalEffect(
+                        effect_clause, 0 if is_delete else bit, bit if is_delete else 0
+                    )
+                )
+        operators.append(
+            GroundOperator(
+                c.name,
+                c.schema,
+                c.args,
+                c.cost,
+                clauses,
+                mask(add),
+                mask(delete),
+                tuple(_merge(conditional)),
+            )
+        )
     goal_clauses = clauses_of(goal, "goal")
     reason = None
     if not goal_clauses and goal is not False:
         reason = _why_unreachable(candidates, reached, goal)
-    return GroundTask(task.name, facts, operators, mask(init), goal_clauses, index,
-                      static_facts=static_facts, unsolvable_reason=reason)
+    return GroundTask(
+        task.name,
+        facts,
+        operators,
+        mask(init),
+        goal_clauses,
+        index,
+        static_facts=static_facts,
+        unsolvable_reason=reason,
+    )
 
 
 def _merge(effects: list[ConditionalEffect]) -> list[ConditionalEffect]:
@@ -262,8 +337,11 @@ def _merge(effects: list[ConditionalEffect]) -> list[ConditionalEffect]:
     merged: dict[Clause, ConditionalEffect] = {}
     for e in effects:
         old = merged.get(e.condition)
-        merged[e.condition] = e if old is None else ConditionalEffect(
-            e.condition, old.add | e.add, old.delete | e.delete)
+        merged[e.condition] = (
+            e
+            if old is None
+            else ConditionalEffect(e.condition, old.add | e.add, old.delete | e.delete)
+        )
     return list(merged.values())
 
 
@@ -357,5 +435,6 @@ def _why_unreachable(candidates: list[_Candidate], reached: set, goal) -> str:
     never = [f for f in lost if f not in added]
     if never:
         return "no operator adds " + ", ".join(fact_str(f) for f in never)
-    return ("not reachable from the initial state even ignoring deletes: "
-            + ", ".join(fact_str(f) for f in lost))
+    return "not reachable from the initial state even ignoring deletes: " + ", ".join(
+        fact_str(f) for f in lost
+    )

@@ -55,8 +55,9 @@ class Instantiator:
             extended.update(zip(names, values))
             yield extended
 
-    def ground(self, formula: Formula, binding: Mapping[str, str], where: str,
-               positive: bool = True) -> GroundFormula:
+    def ground(
+        self, formula: Formula, binding: Mapping[str, str], where: str, positive: bool = True
+    ) -> GroundFormula:
         """The ground NNF of `formula` (of its negation when `positive` is False)."""
         if isinstance(formula, Atom):
             fact = ground_atom(formula, binding, where)
@@ -64,7 +65,9 @@ class Instantiator:
                 return (fact in self.static_facts) == positive
             return ("lit", fact, positive)
         if isinstance(formula, Equals):
-            same = ground_term(formula.left, binding, where) == ground_term(formula.right, binding, where)
+            same = ground_term(formula.left, binding, where) == ground_term(
+                formula.right, binding, where
+            )
             return same == positive
         if isinstance(formula, Not):
             return self.ground(formula.body, binding, where, not positive)
@@ -74,12 +77,16 @@ class Instantiator:
             return conjoin(parts) if conjunctive else disjoin(parts)
         if isinstance(formula, Imply):
             # a -> b  is  (not a) or b
-            parts = [self.ground(formula.condition, binding, where, not positive),
-                     self.ground(formula.consequence, binding, where, positive)]
+            parts = [
+                self.ground(formula.condition, binding, where, not positive),
+                self.ground(formula.consequence, binding, where, positive),
+            ]
             return disjoin(parts) if positive else conjoin(parts)
         if isinstance(formula, Forall | Exists):
-            parts = [self.ground(formula.body, b, where, positive)
-                     for b in self.bindings(formula.variables, binding)]
+            parts = [
+                self.ground(formula.body, b, where, positive)
+                for b in self.bindings(formula.variables, binding)
+            ]
             conjunctive = isinstance(formula, Forall) == positive
             return conjoin(parts) if conjunctive else disjoin(parts)
         raise GroundingError(f"{where}: not a formula: {formula!r}")
@@ -129,7 +136,9 @@ def dnf(formula: GroundFormula, limit: int, where: str) -> list[tuple[frozenset,
     kind = formula[0]
     if kind == "lit":
         _, fact, positive = formula
-        return [(frozenset([fact]), frozenset())] if positive else [(frozenset(), frozenset([fact]))]
+        return (
+            [(frozenset([fact]), frozenset())] if positive else [(frozenset(), frozenset([fact]))]
+        )
     children = [dnf(part, limit, where) for part in formula[1]]
     if kind == "or":
         clauses = [c for child in children for c in child]
@@ -145,7 +154,8 @@ def dnf(formula: GroundFormula, limit: int, where: str) -> list[tuple[frozenset,
             clauses = merged
             if len(clauses) > limit:
                 raise GroundingError(
-                    f"{where}: the disjunctive normal form has more than {limit} clauses")
+                    f"{where}: the disjunctive normal form has more than {limit} clauses"
+                )
     return _minimal(clauses)
 
 

@@ -12,16 +12,46 @@ from functools import lru_cache
 from pathlib import Path
 
 from lark import Lark, Transformer, v_args
-from lark.exceptions import (UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken,
-                              VisitError)
+from lark.exceptions import (
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    UnexpectedToken,
+    VisitError,
+)
 
-from planner.task import (ROOT_TYPE, TRUE, And, Atom, Effect, Equals, Exists, Forall, FunctionTerm,
-                          Imply, Location, Not, Or, Predicate, Schema, Task, Var)
+from planner.task import (
+    ROOT_TYPE,
+    TRUE,
+    And,
+    Atom,
+    Effect,
+    Equals,
+    Exists,
+    Forall,
+    FunctionTerm,
+    Imply,
+    Location,
+    Not,
+    Or,
+    Predicate,
+    Schema,
+    Task,
+    Var,
+)
 
 SUPPORTED_REQUIREMENTS = {
-    ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
-    ":existential-preconditions", ":universal-preconditions", ":quantified-preconditions",
-    ":conditional-effects", ":adl", ":action-costs",
+    ":strips",
+    ":typing",
+    ":negative-preconditions",
+    ":disjunctive-preconditions",
+    ":equality",
+    ":existential-preconditions",
+    ":universal-preconditions",
+    ":quantified-preconditions",
+    ":conditional-effects",
+    ":adl",
+    ":action-costs",
 }
 TOTAL_COST = "total-cost"
 
@@ -36,8 +66,9 @@ class PDDLSyntaxError(PDDLError):
 
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
-    return Lark.open(str(Path(__file__).with_name("pddl.lark")), parser="lalr",
-                     propagate_positions=True)
+    return Lark.open(
+        str(Path(__file__).with_name("pddl.lark")), parser="lalr", propagate_positions=True
+    )
 
 
 # ---------------------------------------------------------------- parse tree to definitions
@@ -75,8 +106,9 @@ class _ToDefinitions(Transformer):
         self.where: dict[int, Location] = {}
 
     def _at(self, meta, node):
-        self.where[id(node)] = Location(self.source, getattr(meta, "line", 0),
-                                        getattr(meta, "column", 0))
+        self.where[id(node)] = Location(
+            self.source, getattr(meta, "line", 0), getattr(meta, "column", 0)
+        )
         return node
 
     # names and typed lists
@@ -110,7 +142,7 @@ class _ToDefinitions(Transformer):
     @staticmethod
     def _single(entries):
         """Typed entries with one type each: (either ...) is only read in predicate declarations."""
-        for name, types, loc in entries:
+        for _, types, loc in entries:
             if len(types) > 1:
                 raise PDDLError(f"{loc}: (either ...) types are not supported here")
         return [(name, types[0], loc) for name, types, loc in entries]
@@ -147,12 +179,14 @@ class _ToDefinitions(Transformer):
         return self._at(meta, Imply(children[0], children[1]))
 
     def exists_gd(self, meta, children):
-        return self._at(meta, Exists(tuple((v, t) for v, t, _ in self._single(children[0])),
-                                     children[1]))
+        return self._at(
+            meta, Exists(tuple((v, t) for v, t, _ in self._single(children[0])), children[1])
+        )
 
     def forall_gd(self, meta, children):
-        return self._at(meta, Forall(tuple((v, t) for v, t, _ in self._single(children[0])),
-                                     children[1]))
+        return self._at(
+            meta, Forall(tuple((v, t) for v, t, _ in self._single(children[0])), children[1])
+        )
 
     def equals_gd(self, meta, children):
         return self._at(meta, Equals(children[0], children[1]))
@@ -176,8 +210,9 @@ class _ToDefinitions(Transformer):
         for e in children[1]:
             if isinstance(e, tuple):
                 raise PDDLError(f"{e[2]}: cost increases inside forall are not supported")
-            out.append(self._at(meta, Effect(e.atom, e.delete, e.condition,
-                                             variables + e.variables)))
+            out.append(
+                self._at(meta, Effect(e.atom, e.delete, e.condition, variables + e.variables))
+            )
         return out
 
     def when_effect(self, meta, children):
@@ -195,8 +230,9 @@ class _ToDefinitions(Transformer):
     def increase_effect(self, meta, children):
         head, value = children
         if head.name != TOTAL_COST or head.args:
-            raise PDDLError(f"{self._loc(meta)}: only (increase (total-cost) ...) is supported, "
-                            f"not {head}")
+            raise PDDLError(
+                f"{self._loc(meta)}: only (increase (total-cost) ...) is supported, not {head}"
+            )
         return [("cost", value, self._loc(meta))]
 
     def function_head(self, meta, children):
@@ -219,8 +255,9 @@ class _ToDefinitions(Transformer):
     def predicate(self, meta, children):
         # A parameter of type (either a b) accepts any object: the check is left to the
         # operators' own typed parameters.
-        params = [(v, types[0] if len(types) == 1 else ROOT_TYPE, loc)
-                  for v, types, loc in children[1]]
+        params = [
+            (v, types[0] if len(types) == 1 else ROOT_TYPE, loc) for v, types, loc in children[1]
+        ]
         return (children[0].lower(), params, self._loc(meta))
 
     def parameters(self, meta, children):
@@ -231,7 +268,6 @@ class _ToDefinitions(Transformer):
 
     def function(self, meta, children):
         return (children[0].lower(), len(children[1]))
-
 
     def function_type(self, meta, children):
         return None
@@ -250,8 +286,17 @@ class _ToDefinitions(Transformer):
         parts = dict(children[1:])
         effects = [e for e in parts.get("effect", []) if not isinstance(e, tuple)]
         costs = [e for e in parts.get("effect", []) if isinstance(e, tuple)]
-        return ("action", (name, parts.get("parameters", []), parts.get("precondition", TRUE),
-                           effects, costs, self._loc(meta)))
+        return (
+            "action",
+            (
+                name,
+                parts.get("parameters", []),
+                parts.get("precondition", TRUE),
+                effects,
+                costs,
+                self._loc(meta),
+            ),
+        )
 
     def domain(self, meta, children):
         domain = DomainDef(children[0].lower())
@@ -263,14 +308,13 @@ class _ToDefinitions(Transformer):
                     if requirement not in SUPPORTED_REQUIREMENTS:
                         raise PDDLError(f"{item[2]}: requirement {requirement} is not supported")
             elif kind == "types":
-                for name, parent, loc in item[1]:
-                    if name == ROOT_TYPE:
-                        continue
-                    domain.types[name] = parent
+                for name, parent, _ in item[1]:
+                    if name != ROOT_TYPE:
+                        domain.types[name] = parent
             elif kind == "constants":
                 domain.constants.update((name, t) for name, t, _ in item[1])
             elif kind == "predicates":
-                for name, params, loc in item[1]:
+                for name, params, _ in item[1]:
                     domain.predicates[name] = Predicate(name, tuple((v, t) for v, t, _ in params))
             elif kind == "functions":
                 domain.functions.update(item[1])
@@ -341,8 +385,11 @@ def _syntax_message(text: str, source: str, error: UnexpectedInput) -> str:
             what = f"unexpected character {text[error.pos_in_stream]!r}"
         elif isinstance(error, UnexpectedToken):
             token = error.token
-            what = ("unexpected end of file (a parenthesis is not closed?)"
-                    if token.type == "$END" else f"unexpected {str(token)!r}")
+            what = (
+                "unexpected end of file (a parenthesis is not closed?)"
+                if token.type == "$END"
+                else f"unexpected {str(token)!r}"
+            )
             expected = sorted(error.expected)
             if expected and len(expected) <= 8:
                 what += ", expected one of " + ", ".join(_readable(e) for e in expected)
@@ -354,8 +401,15 @@ def _syntax_message(text: str, source: str, error: UnexpectedInput) -> str:
 
 
 def _readable(terminal: str) -> str:
-    names = {"LPAR": "'('", "RPAR": "')'", "NAME": "a name", "VARIABLE": "a variable",
-             "NUMBER": "a number", "MINUS": "'-'", "EQUAL": "'='"}
+    names = {
+        "LPAR": "'('",
+        "RPAR": "')'",
+        "NAME": "a name",
+        "VARIABLE": "a variable",
+        "NUMBER": "a number",
+        "MINUS": "'-'",
+        "EQUAL": "'='",
+    }
     return names.get(terminal, repr(terminal.lower()))
 
 
@@ -399,14 +453,21 @@ class _Checker:
         if predicate is None:
             self.fail(atom, f"unknown predicate {atom.predicate} in {atom}", loc)
         if predicate.arity != len(atom.args):
-            self.fail(atom, f"{atom.predicate} takes {predicate.arity} arguments, "
-                            f"{atom} gives {len(atom.args)}", loc)
+            self.fail(
+                atom,
+                f"{atom.predicate} takes {predicate.arity} arguments, "
+                f"{atom} gives {len(atom.args)}",
+                loc,
+            )
         for term, (_, expected) in zip(atom.args, predicate.parameters):
             self.term(term, scope, atom, loc)
             actual = scope[term.name] if isinstance(term, Var) else self.objects[term]
             if not isinstance(term, Var) and not self.is_subtype(actual, expected):
-                self.fail(atom, f"{term} is of type {actual}, but {atom.predicate} expects "
-                                f"{expected} there", loc)
+                self.fail(
+                    atom,
+                    f"{term} is of type {actual}, but {atom.predicate} expects {expected} there",
+                    loc,
+                )
 
     def formula(self, formula, scope: dict[str, str], loc) -> None:
         loc = self.where.get(id(formula), loc)
@@ -441,12 +502,18 @@ def _typed_scope(checker: _Checker, typed, what: str) -> dict[str, str]:
     return scope
 
 
-def build_task(domain: DomainDef, problem: ProblemDef, where: dict[int, Location],
-               problem_source: str = "problem") -> Task:
+def build_task(
+    domain: DomainDef,
+    problem: ProblemDef,
+    where: dict[int, Location],
+    problem_source: str = "problem",
+) -> Task:
     """Check the definitions against each other and build the lifted task."""
     if problem.domain_name != domain.name:
-        raise PDDLError(f"{problem_source}: the problem is for domain {problem.domain_name}, "
-                        f"but the domain file defines {domain.name}")
+        raise PDDLError(
+            f"{problem_source}: the problem is for domain {problem.domain_name}, "
+            f"but the domain file defines {domain.name}"
+        )
     for name, parent in domain.types.items():
         if parent is not None and parent not in domain.types:
             raise PDDLError(f"type {name}: unknown parent type {parent}")
@@ -488,8 +555,16 @@ def build_task(domain: DomainDef, problem: ProblemDef, where: dict[int, Location
                     cost = value
                 else:
                     cost += value
-        schemas.append(Schema(name, tuple((v, t) for v, t, _ in typed), precondition,
-                              tuple(effects), cost, location=loc))
+        schemas.append(
+            Schema(
+                name,
+                tuple((v, t) for v, t, _ in typed),
+                precondition,
+                tuple(effects),
+                cost,
+                location=loc,
+            )
+        )
     init = set()
     for atom, loc in problem.init:
         if any(isinstance(t, Var) for t in atom.args):
@@ -497,13 +572,26 @@ def build_task(domain: DomainDef, problem: ProblemDef, where: dict[int, Location
         checker.atom(atom, {}, loc)
         init.add((atom.predicate, *atom.args))
     checker.formula(problem.goal, {}, Location(problem_source))
-    return Task(problem.name, domain.name, dict(domain.types), objects, dict(domain.predicates),
-                schemas, init, problem.goal, dict(problem.function_values),
-                set(domain.constants))
+    return Task(
+        problem.name,
+        domain.name,
+        dict(domain.types),
+        objects,
+        dict(domain.predicates),
+        schemas,
+        init,
+        problem.goal,
+        dict(problem.function_values),
+        set(domain.constants),
+    )
 
 
-def parse_task_text(domain_text: str, problem_text: str, domain_source: str = "domain",
-                    problem_source: str = "problem") -> Task:
+def parse_task_text(
+    domain_text: str,
+    problem_text: str,
+    domain_source: str = "domain",
+    problem_source: str = "problem",
+) -> Task:
     """Read a task from PDDL text; the sources name the texts in error messages."""
     transformer = _ToDefinitions(domain_source)
     domain = _parse(domain_text, domain_source, transformer)

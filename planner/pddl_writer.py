@@ -15,8 +15,7 @@ import tempfile
 from pathlib import Path
 
 from planner.ground import Clause, GroundTask, bits
-from planner.task import (ROOT_TYPE, TRUE, And, Equals, Exists, Forall, FunctionTerm, Imply, Not,
-                          Or, Task)
+from planner.task import TRUE, And, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task
 
 _LEGAL = re.compile(r"[a-z][a-z0-9_\-]*")
 
@@ -106,17 +105,23 @@ def _requirements(formulas, effects, costs: bool) -> str:
 def lifted_pddl(task: Task) -> tuple[str, str]:
     for schema in task.schemas:
         if schema.binder is not None:
-            raise ValueError(f"operator {schema.name} binds its parameters with code; "
-                             f"export the ground task instead")
+            raise ValueError(
+                f"operator {schema.name} binds its parameters with code; "
+                f"export the ground task instead"
+            )
     costs = any(s.cost != 1 for s in task.schemas)
     formulas = [s.precondition for s in task.schemas] + [task.goal]
     formulas += [e.condition for s in task.schemas for e in s.effects]
     effects = [e for s in task.schemas for e in s.effects]
-    types = " ".join(f"{t} - {parent}" for t, parent in sorted(task.types.items())
-                     if parent is not None)
+    types = " ".join(
+        f"{t} - {parent}" for t, parent in sorted(task.types.items()) if parent is not None
+    )
     constants = _typed_objects({o: t for o, t in task.objects.items() if o in task.constants})
-    lines = [f"(define (domain {task.domain_name})", "  " + _requirements(formulas, effects, costs),
-             f"  (:types {types})"]
+    lines = [
+        f"(define (domain {task.domain_name})",
+        "  " + _requirements(formulas, effects, costs),
+        f"  (:types {types})",
+    ]
     if constants:
         lines.append(f"  (:constants {constants})")
     lines.append("  (:predicates")
@@ -124,28 +129,43 @@ def lifted_pddl(task: Task) -> tuple[str, str]:
         params = " ".join(f"{v} - {t}" for v, t in p.parameters)
         lines.append(f"    ({p.name}{' ' + params if params else ''})")
     lines.append("  )")
-    functions = sorted({s.cost.name: len(s.cost.args) for s in task.schemas
-                        if isinstance(s.cost, FunctionTerm)}.items())
+    functions = sorted(
+        {
+            s.cost.name: len(s.cost.args) for s in task.schemas if isinstance(s.cost, FunctionTerm)
+        }.items()
+    )
     if costs:
-        lines.append("  (:functions (total-cost) - number "
-                     + " ".join(f"({n} {' '.join(f'?a{i}' for i in range(k))})"
-                                for n, k in functions) + ")")
+        lines.append(
+            "  (:functions (total-cost) - number "
+            + " ".join(f"({n} {' '.join(f'?a{i}' for i in range(k))})" for n, k in functions)
+            + ")"
+        )
     for s in task.schemas:
         params = " ".join(f"{v} - {t}" for v, t in s.parameters)
         effect = " ".join(str(e) for e in s.effects)
         if costs:
             effect += f" (increase (total-cost) {s.cost})"
-        lines += [f"  (:action {s.name}", f"    :parameters ({params})",
-                  f"    :precondition {s.precondition}", f"    :effect (and {effect}))"]
+        lines += [
+            f"  (:action {s.name}",
+            f"    :parameters ({params})",
+            f"    :precondition {s.precondition}",
+            f"    :effect (and {effect}))",
+        ]
     lines.append(")")
     init = [f"({' '.join(f)})" for f in sorted(task.init)]
     init += [f"(= ({' '.join(k)}) {v:g})" for k, v in sorted(task.function_values.items())]
     if costs:
         init.append("(= (total-cost) 0)")
     objects = _typed_objects({o: t for o, t in task.objects.items() if o not in task.constants})
-    problem = [f"(define (problem {task.name})", f"  (:domain {task.domain_name})",
-               f"  (:objects {objects})", "  (:init", *("    " + i for i in init), "  )",
-               f"  (:goal {task.goal})"]
+    problem = [
+        f"(define (problem {task.name})",
+        f"  (:domain {task.domain_name})",
+        f"  (:objects {objects})",
+        "  (:init",
+        *("    " + i for i in init),
+        "  )",
+        f"  (:goal {task.goal})",
+    ]
     if costs:
         problem.append("  (:metric minimize (total-cost))")
     problem.append(")")
@@ -173,8 +193,9 @@ def ground_pddl(task: GroundTask) -> tuple[str, str]:
     action_names = Names()
 
     def literals(clause: Clause) -> list[str]:
-        return ([facts[i] for i in bits(clause.pos)]
-                + [f"(not {facts[i]})" for i in bits(clause.neg)])
+        return [facts[i] for i in bits(clause.pos)] + [
+            f"(not {facts[i]})" for i in bits(clause.neg)
+        ]
 
     def conjunction(items: list[str]) -> str:
         return "(and " + " ".join(items) + ")"
@@ -196,29 +217,49 @@ def ground_pddl(task: GroundTask) -> tuple[str, str]:
         requirements.add(":conditional-effects")
     if costs:
         requirements.add(":action-costs")
-    lines = [f"(define (domain {names(task.name)}-ground)",
-             f"  (:requirements {' '.join(sorted(requirements))})"]
+    lines = [
+        f"(define (domain {names(task.name)}-ground)",
+        f"  (:requirements {' '.join(sorted(requirements))})",
+    ]
     if objects:
         lines.append(f"  (:constants {' '.join(objects)})")
-    lines.append("  (:predicates " + " ".join(
-        f"({p}{''.join(f' ?a{i}' for i in range(k))})" for p, k in sorted(predicates.items())) + ")")
+    lines.append(
+        "  (:predicates "
+        + " ".join(
+            f"({p}{''.join(f' ?a{i}' for i in range(k))})" for p, k in sorted(predicates.items())
+        )
+        + ")"
+    )
     if costs:
         lines.append("  (:functions (total-cost) - number)")
     for op in task.operators:
         effects = effect_list(op.add, op.delete)
-        effects += [f"(when {conjunction(literals(e.condition))} "
-                    f"{conjunction(effect_list(e.add, e.delete))})" for e in op.conditional]
+        effects += [
+            f"(when {conjunction(literals(e.condition))} "
+            f"{conjunction(effect_list(e.add, e.delete))})"
+            for e in op.conditional
+        ]
         if costs:
             effects.append(f"(increase (total-cost) {op.cost:g})")
-        lines += [f"  ; {op.name}", f"  (:action {action_names(op.name.strip('()').replace(' ', '_'))}",
-                  "    :parameters ()", f"    :precondition {formula(op.clauses)}",
-                  f"    :effect {conjunction(effects)})"]
+        lines += [
+            f"  ; {op.name}",
+            f"  (:action {action_names(op.name.strip('()').replace(' ', '_'))}",
+            "    :parameters ()",
+            f"    :precondition {formula(op.clauses)}",
+            f"    :effect {conjunction(effects)})",
+        ]
     lines.append(")")
     init = [facts[i] for i in bits(task.init)]
     if costs:
         init.append("(= (total-cost) 0)")
-    problem = [f"(define (problem {names(task.name)})", f"  (:domain {names(task.name)}-ground)",
-               "  (:init", *("    " + i for i in init), "  )", f"  (:goal {formula(task.goal)})"]
+    problem = [
+        f"(define (problem {names(task.name)})",
+        f"  (:domain {names(task.name)}-ground)",
+        "  (:init",
+        *("    " + i for i in init),
+        "  )",
+        f"  (:goal {formula(task.goal)})",
+    ]
     if costs:
         problem.append("  (:metric minimize (total-cost))")
     problem.append(")")

@@ -158,6 +158,7 @@ class FunctionTerm:
 
 Cost = Union[int, float, FunctionTerm]
 
+
 @dataclass(frozen=True, slots=True)
 class Binding:
     """One solution of a binder: parameter values (names without '?'), and a precondition that
@@ -254,6 +255,29 @@ class Task:
             if schema.name == name:
                 return schema
         raise KeyError(name)
+
+
+def substitute(formula: Formula, binding: Mapping[str, str]) -> Formula:
+    """`formula` with the variables of `binding` replaced by their values (quantified variables
+    of the formula itself are left alone)."""
+
+    def term(t):
+        return binding.get(t.name, t) if isinstance(t, Var) else t
+
+    if isinstance(formula, Atom):
+        return Atom(formula.predicate, tuple(term(t) for t in formula.args))
+    if isinstance(formula, Equals):
+        return Equals(term(formula.left), term(formula.right))
+    if isinstance(formula, Not):
+        return Not(substitute(formula.body, binding))
+    if isinstance(formula, And | Or):
+        return type(formula)(tuple(substitute(p, binding) for p in formula.parts))
+    if isinstance(formula, Imply):
+        return Imply(
+            substitute(formula.condition, binding), substitute(formula.consequence, binding)
+        )
+    inner = {k: v for k, v in binding.items() if all(k != var.name for var, _ in formula.variables)}
+    return type(formula)(formula.variables, substitute(formula.body, inner))
 
 
 def fact_str(fact: Fact) -> str:

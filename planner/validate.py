@@ -13,8 +13,22 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from planner.ground import GroundOperator, GroundTask, bits
-from planner.task import (And, Atom, Binding, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task,
-                          Var, fact_str)
+from planner.task import (
+    And,
+    Atom,
+    Binding,
+    Equals,
+    Exists,
+    Forall,
+    FunctionTerm,
+    Imply,
+    Not,
+    Or,
+    Task,
+    Var,
+    fact_str,
+    substitute,
+)
 
 
 @dataclass(slots=True)
@@ -40,7 +54,9 @@ def parse_step(text: str) -> tuple[str, tuple[str, ...]]:
     return words[0], tuple(words[1:])
 
 
-def validate_plan(task: Task | GroundTask, plan: Sequence[str | GroundOperator]) -> ValidationResult:
+def validate_plan(
+    task: Task | GroundTask, plan: Sequence[str | GroundOperator]
+) -> ValidationResult:
     names = [step.name if isinstance(step, GroundOperator) else step for step in plan]
     if isinstance(task, GroundTask):
         return _validate_ground(task, names)
@@ -58,18 +74,35 @@ def _validate_ground(task: GroundTask, names: list[str]) -> ValidationResult:
         key = "(" + " ".join((schema, *args)) + ")"
         op = by_name.get(key)
         if op is None:
-            return ValidationResult(False, f"step {step}: {name} is not an operator of the ground "
-                                           f"task (unknown, or never applicable)", step, name)
+            return ValidationResult(
+                False,
+                f"step {step}: {name} is not an operator of the ground "
+                f"task (unknown, or never applicable)",
+                step,
+                name,
+            )
         if not op.applicable(state):
             failures = _clause_failures(task, op.clauses, state)
-            return ValidationResult(False, f"step {step}: {name} is not applicable: "
-                                           + "; ".join(failures), step, name, failures, cost)
+            return ValidationResult(
+                False,
+                f"step {step}: {name} is not applicable: " + "; ".join(failures),
+                step,
+                name,
+                failures,
+                cost,
+            )
         state = op.apply(state)
         cost += op.cost
     if not task.goal_reached(state):
         failures = _clause_failures(task, task.goal, state)
-        return ValidationResult(False, "the goal does not hold after the plan: "
-                                + "; ".join(failures), None, None, failures, cost)
+        return ValidationResult(
+            False,
+            "the goal does not hold after the plan: " + "; ".join(failures),
+            None,
+            None,
+            failures,
+            cost,
+        )
     return ValidationResult(True, f"valid plan of {len(names)} steps, cost {cost:g}", cost=cost)
 
 
@@ -78,7 +111,9 @@ def _clause_failures(task: GroundTask, clauses, state: int) -> list[str]:
     best = None
     for clause in clauses:
         failed = [f"{fact_str(task.facts[i])} does not hold" for i in bits(clause.pos & ~state)]
-        failed += [f"(not {fact_str(task.facts[i])}) does not hold" for i in bits(clause.neg & state)]
+        failed += [
+            f"(not {fact_str(task.facts[i])}) does not hold" for i in bits(clause.neg & state)
+        ]
         if best is None or len(failed) < len(best):
             best = failed
     return best or ["no clause of the precondition can hold (it is false on the static facts)"]
@@ -103,12 +138,15 @@ class _Evaluator:
         if isinstance(formula, Or):
             return any(self.holds(p, binding, state) for p in formula.parts)
         if isinstance(formula, Imply):
-            return (not self.holds(formula.condition, binding, state)
-                    or self.holds(formula.consequence, binding, state))
+            return not self.holds(formula.condition, binding, state) or self.holds(
+                formula.consequence, binding, state
+            )
         if isinstance(formula, Forall | Exists):
             test = all if isinstance(formula, Forall) else any
-            return test(self.holds(formula.body, b, state)
-                        for b in self.bindings(formula.variables, binding))
+            return test(
+                self.holds(formula.body, b, state)
+                for b in self.bindings(formula.variables, binding)
+            )
         raise TypeError(f"not a formula: {formula!r}")
 
     def bindings(self, variables, binding: dict) -> Iterable[dict]:
@@ -130,10 +168,7 @@ def _ground(atom: Atom, binding: dict) -> tuple:
 
 def _show(formula, binding: dict) -> str:
     """The formula with the binding's variables replaced by their values."""
-    text = str(formula)
-    for name, value in sorted(binding.items(), key=lambda item: -len(item[0])):
-        text = text.replace(f"?{name} ", f"{value} ").replace(f"?{name})", f"{value})")
-    return text
+    return str(substitute(formula, binding))
 
 
 def _conjuncts(formula):
@@ -156,31 +191,51 @@ def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
         except KeyError:
             return ValidationResult(False, f"step {step}: no operator called {name}", step, text)
         if len(args) != len(schema.parameters):
-            return ValidationResult(False, f"step {step}: {name} takes {len(schema.parameters)} "
-                                           f"parameters, {text} gives {len(args)}", step, text)
+            return ValidationResult(
+                False,
+                f"step {step}: {name} takes {len(schema.parameters)} "
+                f"parameters, {text} gives {len(args)}",
+                step,
+                text,
+            )
         binding = {}
         for (var, type_name), value in zip(schema.parameters, args):
             if value not in task.objects_of_type(type_name):
-                return ValidationResult(False, f"step {step}: {value} is not an object of type "
-                                               f"{type_name}", step, text)
+                return ValidationResult(
+                    False, f"step {step}: {value} is not an object of type {type_name}", step, text
+                )
             binding[var.name] = value
         precondition = schema.precondition
         if schema.binder is not None:
             if name not in allowed:
-                allowed[name] = [b if isinstance(b, Binding) else Binding(dict(b))
-                                 for b in schema.binder(task, schema)]
-            matching = [b for b in allowed[name]
-                        if all(binding[k] == v for k, v in b.values.items())]
+                allowed[name] = [
+                    b if isinstance(b, Binding) else Binding(dict(b))
+                    for b in schema.binder(task, schema)
+                ]
+            matching = [
+                b for b in allowed[name] if all(binding[k] == v for k, v in b.values.items())
+            ]
             if not matching:
-                return ValidationResult(False, f"step {step}: the binder of {name} does not "
-                                               f"allow {text}", step, text)
+                return ValidationResult(
+                    False, f"step {step}: the binder of {name} does not allow {text}", step, text
+                )
             precondition = And((precondition, matching[0].precondition))
-        failures = [_show(part, binding) for part in _conjuncts(precondition)
-                    if not evaluator.holds(part, binding, state)]
+        failures = [
+            _show(part, binding)
+            for part in _conjuncts(precondition)
+            if not evaluator.holds(part, binding, state)
+        ]
         if failures:
-            return ValidationResult(False, f"step {step}: {text} is not applicable: precondition "
-                                    + "; ".join(failures) + " does not hold", step, text,
-                                    failures, cost)
+            return ValidationResult(
+                False,
+                f"step {step}: {text} is not applicable: precondition "
+                + "; ".join(failures)
+                + " does not hold",
+                step,
+                text,
+                failures,
+                cost,
+            )
         adds, deletes = set(), set()
         for effect in schema.effects:
             for full in evaluator.bindings(effect.variables, binding):
@@ -188,11 +243,18 @@ def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
                     (deletes if effect.delete else adds).add(_ground(effect.atom, full))
         state = (state - deletes) | adds
         cost += _cost(task, schema.cost, binding)
-    goal_failures = [_show(part, {}) for part in _conjuncts(task.goal)
-                     if not evaluator.holds(part, {}, state)]
+    goal_failures = [
+        _show(part, {}) for part in _conjuncts(task.goal) if not evaluator.holds(part, {}, state)
+    ]
     if goal_failures:
-        return ValidationResult(False, "the goal does not hold after the plan: "
-                                + "; ".join(goal_failures), None, None, goal_failures, cost)
+        return ValidationResult(
+            False,
+            "the goal does not hold after the plan: " + "; ".join(goal_failures),
+            None,
+            None,
+            goal_failures,
+            cost,
+        )
     return ValidationResult(True, f"valid plan of {len(names)} steps, cost {cost:g}", cost=cost)
 
 

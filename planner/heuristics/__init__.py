@@ -22,8 +22,19 @@ def make_heuristic(name: str, task):
     try:
         return HEURISTICS[name](task)
     except KeyError:
-        raise ValueError(f"unknown heuristic {name!r}; choose from {', '.join(HEURISTICS)}") from None
+        raise ValueError(
+            f"unknown heuristic {name!r}; choose from {', '.join(HEURISTICS)}"
+        ) from None
 
 
-__all__ = ["HEURISTICS", "INF", "BlindHeuristic", "HAddHeuristic", "HFFHeuristic",
-           "HMaxHeuristic", "LMCutHeuristic", "RelaxedTask", "make_heuristic"]
+__all__ = [
+    "HEURISTICS",
+    "INF",
+    "BlindHeuristic",
+    "HAddHeuristic",
+    "HFFHeuristic",
+    "HMaxHeuristic",
+    "LMCutHeuristic",
+    "RelaxedTask",
+    "make_heuristic",
+]

@@ -72,21 +72,48 @@ class LMCutHeuristic:
                 frontier = new & outside & ~reached
                 reached |= frontier
             # the cut: operators from N0 into the zone
-            cut_owners = {owner[o] for o in zone_achievers
-                          if reached >> supporter[o] & 1 and not zone >> supporter[o] & 1}
+            cut_owners = {
+                owner[o]
+                for o in zone_achievers
+                if reached >> supporter[o] & 1 and not zone >> supporter[o] & 1
+            }
             m = min([cost[c] for c in cut_owners])
             h += m
             for c in cut_owners:
                 cost[c] -= m
-            self._repair(cut_owners, cost, fact_cost, op_value, supporter, supported, reach_mask,
-                         pre, eff, eff_mask, owner, copies)
+            self._repair(
+                cut_owners,
+                cost,
+                fact_cost,
+                op_value,
+                supporter,
+                supported,
+                reach_mask,
+                pre,
+                eff,
+                eff_mask,
+                owner,
+                copies,
+            )
         # With conditional effects the relaxed copies of one operator share its cost, and the
         # cuts can sum to less than h_max (which is admissible too): take the better bound.
         return max(h, h_max)
 
     @staticmethod
-    def _repair(changed_owners, cost, fact_cost, op_value, supporter, supported, reach_mask, pre,
-                eff, eff_mask, owner, copies) -> None:
+    def _repair(
+        changed_owners,
+        cost,
+        fact_cost,
+        op_value,
+        supporter,
+        supported,
+        reach_mask,
+        pre,
+        eff,
+        eff_mask,
+        owner,
+        copies,
+    ) -> None:
         """Lower h_max values after the costs of `changed_owners` dropped; keep the
         justification graph (supporters) up to date."""
         heap = []

@@ -15,8 +15,14 @@ from itertools import count
 
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF
-from planner.search.result import (OUT_OF_MEMORY, SOLVED, UNSOLVABLE, Budget, BudgetExceeded,
-                                   SearchResult)
+from planner.search.result import (
+    OUT_OF_MEMORY,
+    SOLVED,
+    UNSOLVABLE,
+    Budget,
+    BudgetExceeded,
+    SearchResult,
+)
 from planner.search.space import SearchSpace
 
 Heuristic = Callable[[int], float]
@@ -31,14 +37,21 @@ def combined(heuristic: Heuristic | None, cost_to_go: Heuristic | None) -> Heuri
 
     def both(state: int) -> float:
         return max(heuristic(state), cost_to_go(state))
+
     return both
 
 
-def best_first_search(task: GroundTask, heuristic: Heuristic | None, *, greedy: bool = False,
-                      cost_to_go: Heuristic | None = None,
-                      equivalence: Callable[[int], Hashable] | None = None,
-                      time_limit: float | None = None, memory_limit: float | None = None,
-                      admissible: bool = False) -> SearchResult:
+def best_first_search(
+    task: GroundTask,
+    heuristic: Heuristic | None,
+    *,
+    greedy: bool = False,
+    cost_to_go: Heuristic | None = None,
+    equivalence: Callable[[int], Hashable] | None = None,
+    time_limit: float | None = None,
+    memory_limit: float | None = None,
+    admissible: bool = False,
+) -> SearchResult:
     """A* (or greedy best-first when `greedy`) from the initial state of `task`.
 
     `admissible` says whether the estimates are admissible, which makes an A* plan optimal.
@@ -47,8 +60,9 @@ def best_first_search(task: GroundTask, heuristic: Heuristic | None, *, greedy: 
     algorithm = "gbfs" if greedy else "astar"
     budget = Budget(time_limit, memory_limit)
     if task.unsolvable_reason:
-        return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm=algorithm,
-                            seconds=budget.elapsed())
+        return SearchResult(
+            UNSOLVABLE, reason=task.unsolvable_reason, algorithm=algorithm, seconds=budget.elapsed()
+        )
     h_of = combined(heuristic, cost_to_go)
     space = SearchSpace(task, equivalence)
     tie = count()
@@ -56,9 +70,13 @@ def best_first_search(task: GroundTask, heuristic: Heuristic | None, *, greedy: 
     h_init = h_of(task.init)
     evaluated = 1
     if h_init == INF:
-        return SearchResult(UNSOLVABLE, reason="the goal is unreachable from the initial state "
-                            "even ignoring deletes", evaluated=1, seconds=budget.elapsed(),
-                            algorithm=algorithm)
+        return SearchResult(
+            UNSOLVABLE,
+            reason="the goal is unreachable from the initial state even ignoring deletes",
+            evaluated=1,
+            seconds=budget.elapsed(),
+            algorithm=algorithm,
+        )
     h_cache = {init_key: h_init}
     open_list = [(h_init if greedy else h_init, h_init, next(tie), 0, init_key)]
     expanded = generated = 0
@@ -74,15 +92,22 @@ def best_first_search(task: GroundTask, heuristic: Heuristic | None, *, greedy: 
             state = space.state[key]
             if task.goal_reached(state):
                 plan = space.plan(key)
-                return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded,
-                                    generated, evaluated, budget.elapsed(),
-                                    optimal=admissible and not greedy, algorithm=algorithm)
+                return SearchResult(
+                    SOLVED,
+                    plan,
+                    sum(op.cost for op in plan),
+                    expanded,
+                    generated,
+                    evaluated,
+                    budget.elapsed(),
+                    optimal=admissible and not greedy,
+                    algorithm=algorithm,
+                )
             for op in task.applicable(state):
                 successor = op.apply(state)
                 generated += 1
                 new_g = g + op.cost
-                succ_key, improved = space.offer(successor, new_g, key, op.index,
-                                                 reopen=not greedy)
+                succ_key, improved = space.offer(successor, new_g, key, op.index, reopen=not greedy)
                 if not improved:
                     continue
                 succ_h = h_cache.get(succ_key)
@@ -92,17 +117,36 @@ def best_first_search(task: GroundTask, heuristic: Heuristic | None, *, greedy: 
                     h_cache[succ_key] = succ_h
                 if succ_h == INF:
                     continue
-                heappush(open_list, (succ_h if greedy else new_g + succ_h, succ_h, next(tie),
-                                     new_g, succ_key))
+                heappush(
+                    open_list,
+                    (succ_h if greedy else new_g + succ_h, succ_h, next(tie), new_g, succ_key),
+                )
     except BudgetExceeded as stop:
-        return SearchResult(stop.status, expanded=expanded, generated=generated,
-                            evaluated=evaluated, seconds=budget.elapsed(), reason=stop.reason,
-                            algorithm=algorithm)
+        return SearchResult(
+            stop.status,
+            expanded=expanded,
+            generated=generated,
+            evaluated=evaluated,
+            seconds=budget.elapsed(),
+            reason=stop.reason,
+            algorithm=algorithm,
+        )
     except MemoryError:
-        return SearchResult(OUT_OF_MEMORY, expanded=expanded, generated=generated,
-                            evaluated=evaluated, seconds=budget.elapsed(),
-                            reason="out of memory", algorithm=algorithm)
-    return SearchResult(UNSOLVABLE, expanded=expanded, generated=generated, evaluated=evaluated,
-                        seconds=budget.elapsed(), algorithm=algorithm,
-                        reason=f"no goal state among the {len(g_of)} states reachable "
-                               f"from the initial state")
+        return SearchResult(
+            OUT_OF_MEMORY,
+            expanded=expanded,
+            generated=generated,
+            evaluated=evaluated,
+            seconds=budget.elapsed(),
+            reason="out of memory",
+            algorithm=algorithm,
+        )
+    return SearchResult(
+        UNSOLVABLE,
+        expanded=expanded,
+        generated=generated,
+        evaluated=evaluated,
+        seconds=budget.elapsed(),
+        algorithm=algorithm,
+        reason=f"no goal state among the {len(g_of)} states reachable from the initial state",
+    )

@@ -14,16 +14,26 @@ from collections.abc import Callable, Hashable
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF
 from planner.search.best_first import Heuristic, combined
-from planner.search.result import (OUT_OF_MEMORY, SOLVED, UNSOLVABLE, Budget, BudgetExceeded,
-                                   SearchResult)
+from planner.search.result import (
+    OUT_OF_MEMORY,
+    SOLVED,
+    UNSOLVABLE,
+    Budget,
+    BudgetExceeded,
+    SearchResult,
+)
 from planner.search.space import SearchSpace
 
 
-def depth_first_search(task: GroundTask, heuristic: Heuristic | None, *,
-                       cost_to_go: Heuristic | None = None,
-                       equivalence: Callable[[int], Hashable] | None = None,
-                       time_limit: float | None = None,
-                       memory_limit: float | None = None) -> SearchResult:
+def depth_first_search(
+    task: GroundTask,
+    heuristic: Heuristic | None,
+    *,
+    cost_to_go: Heuristic | None = None,
+    equivalence: Callable[[int], Hashable] | None = None,
+    time_limit: float | None = None,
+    memory_limit: float | None = None,
+) -> SearchResult:
     budget = Budget(time_limit, memory_limit)
     if task.unsolvable_reason:
         return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm="dfs")
@@ -41,15 +51,22 @@ def depth_first_search(task: GroundTask, heuristic: Heuristic | None, *,
                 state = space.state[key]
                 if task.goal_reached(state):
                     plan = space.plan(key)
-                    return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded,
-                                        generated, evaluated, budget.elapsed(), algorithm="dfs")
+                    return SearchResult(
+                        SOLVED,
+                        plan,
+                        sum(op.cost for op in plan),
+                        expanded,
+                        generated,
+                        evaluated,
+                        budget.elapsed(),
+                        algorithm="dfs",
+                    )
                 expanded += 1
                 children = []
                 for op in task.applicable(state):
                     successor = op.apply(state)
                     generated += 1
-                    succ_key, new = space.offer(successor, g + op.cost, key, op.index,
-                                                reopen=False)
+                    succ_key, new = space.offer(successor, g + op.cost, key, op.index, reopen=False)
                     if not new:
                         continue
                     h = h_of(successor)
@@ -65,21 +82,42 @@ def depth_first_search(task: GroundTask, heuristic: Heuristic | None, *,
             else:
                 stack.pop()
     except BudgetExceeded as stop:
-        return SearchResult(stop.status, expanded=expanded, generated=generated,
-                            evaluated=evaluated, seconds=budget.elapsed(), reason=stop.reason,
-                            algorithm="dfs")
+        return SearchResult(
+            stop.status,
+            expanded=expanded,
+            generated=generated,
+            evaluated=evaluated,
+            seconds=budget.elapsed(),
+            reason=stop.reason,
+            algorithm="dfs",
+        )
     except MemoryError:
-        return SearchResult(OUT_OF_MEMORY, expanded=expanded, generated=generated,
-                            seconds=budget.elapsed(), reason="out of memory", algorithm="dfs")
-    return SearchResult(UNSOLVABLE, expanded=expanded, generated=generated, evaluated=evaluated,
-                        seconds=budget.elapsed(), algorithm="dfs",
-                        reason=f"no goal state among the {len(space.g)} states reachable "
-                               f"from the initial state")
+        return SearchResult(
+            OUT_OF_MEMORY,
+            expanded=expanded,
+            generated=generated,
+            seconds=budget.elapsed(),
+            reason="out of memory",
+            algorithm="dfs",
+        )
+    return SearchResult(
+        UNSOLVABLE,
+        expanded=expanded,
+        generated=generated,
+        evaluated=evaluated,
+        seconds=budget.elapsed(),
+        algorithm="dfs",
+        reason=f"no goal state among the {len(space.g)} states reachable from the initial state",
+    )
 
 
-def breadth_first_search(task: GroundTask, *, equivalence: Callable[[int], Hashable] | None = None,
-                         time_limit: float | None = None,
-                         memory_limit: float | None = None) -> SearchResult:
+def breadth_first_search(
+    task: GroundTask,
+    *,
+    equivalence: Callable[[int], Hashable] | None = None,
+    time_limit: float | None = None,
+    memory_limit: float | None = None,
+) -> SearchResult:
     """Blind breadth-first search: a plan with the fewest steps (optimal for unit costs)."""
     budget = Budget(time_limit, memory_limit)
     if task.unsolvable_reason:
@@ -91,8 +129,17 @@ def breadth_first_search(task: GroundTask, *, equivalence: Callable[[int], Hasha
 
     def found(key) -> SearchResult:
         plan = space.plan(key)
-        return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded, generated, 0,
-                            budget.elapsed(), optimal=unit, algorithm="bfs")
+        return SearchResult(
+            SOLVED,
+            plan,
+            sum(op.cost for op in plan),
+            expanded,
+            generated,
+            0,
+            budget.elapsed(),
+            optimal=unit,
+            algorithm="bfs",
+        )
 
     if task.goal_reached(task.init):
         return found(root)
@@ -113,12 +160,28 @@ def breadth_first_search(task: GroundTask, *, equivalence: Callable[[int], Hasha
                         return found(succ_key)
                     queue.append(succ_key)
     except BudgetExceeded as stop:
-        return SearchResult(stop.status, expanded=expanded, generated=generated,
-                            seconds=budget.elapsed(), reason=stop.reason, algorithm="bfs")
+        return SearchResult(
+            stop.status,
+            expanded=expanded,
+            generated=generated,
+            seconds=budget.elapsed(),
+            reason=stop.reason,
+            algorithm="bfs",
+        )
     except MemoryError:
-        return SearchResult(OUT_OF_MEMORY, expanded=expanded, generated=generated,
-                            seconds=budget.elapsed(), reason="out of memory", algorithm="bfs")
-    return SearchResult(UNSOLVABLE, expanded=expanded, generated=generated,
-                        seconds=budget.elapsed(), algorithm="bfs",
-                        reason=f"no goal state among the {len(space.g)} states reachable "
-                               f"from the initial state")
+        return SearchResult(
+            OUT_OF_MEMORY,
+            expanded=expanded,
+            generated=generated,
+            seconds=budget.elapsed(),
+            reason="out of memory",
+            algorithm="bfs",
+        )
+    return SearchResult(
+        UNSOLVABLE,
+        expanded=expanded,
+        generated=generated,
+        seconds=budget.elapsed(),
+        algorithm="bfs",
+        reason=f"no goal state among the {len(space.g)} states reachable from the initial state",
+    )

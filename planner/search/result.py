@@ -45,11 +45,18 @@ class SearchResult:
         return [op.name for op in self.plan]
 
     def to_json(self) -> dict:
-        return {"status": self.status, "length": self.length if self.solved else None,
-                "cost": self.cost, "optimal": self.optimal, "expanded": self.expanded,
-                "generated": self.generated, "seconds": round(self.seconds, 6),
-                "reason": self.reason, "algorithm": self.algorithm,
-                "plan": self.plan_strings()}
+        return {
+            "status": self.status,
+            "length": self.length if self.solved else None,
+            "cost": self.cost,
+            "optimal": self.optimal,
+            "expanded": self.expanded,
+            "generated": self.generated,
+            "seconds": round(self.seconds, 6),
+            "reason": self.reason,
+            "algorithm": self.algorithm,
+            "plan": self.plan_strings(),
+        }
 
 
 class BudgetExceeded(Exception):
@@ -93,5 +100,7 @@ class Budget:
                 self._ticks = 0
                 used = _resident_mb()
                 if used > self.memory_limit:
-                    raise BudgetExceeded(OUT_OF_MEMORY, f"memory limit of {self.memory_limit:g} MB "
-                                                        f"reached ({used:.0f} MB in use)")
+                    raise BudgetExceeded(
+                        OUT_OF_MEMORY,
+                        f"memory limit of {self.memory_limit:g} MB reached ({used:.0f} MB in use)",
+                    )

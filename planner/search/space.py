@@ -59,11 +59,14 @@ class SearchSpace:
     def _rebuild(self, keys: list) -> list[GroundOperator]:
         state, plan = self.task.init, []
         for step, target in enumerate(keys):
-            options = [op for op in self.task.applicable(state) if self.key(op.apply(state)) == target]
+            options = [
+                op for op in self.task.applicable(state) if self.key(op.apply(state)) == target
+            ]
             if not options:
                 raise RuntimeError(
                     f"the equivalence function is not a symmetry of the task: at step {step + 1} "
-                    f"no operator leads into the class the search went through")
+                    f"no operator leads into the class the search went through"
+                )
             op = min(options, key=lambda o: o.cost)
             plan.append(op)
             state = op.apply(state)

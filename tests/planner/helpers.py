@@ -10,12 +10,20 @@ PDDL = Path(__file__).parent / "pddl"
 # (domain folder, problem file, optimal cost); the costs are checked against breadth-first or
 # uniform-cost search in test_search.py, never only taken from here.
 STRIPS_TASKS = [
-    ("gripper", "p02.pddl"), ("gripper", "p03.pddl"), ("gripper", "p04.pddl"),
-    ("blocks", "p04-0.pddl"), ("blocks", "p05-0.pddl"), ("blocks", "p06-0.pddl"),
-    ("logistics", "p01.pddl"), ("logistics", "p02.pddl"), ("depot", "p01.pddl"),
+    ("gripper", "p02.pddl"),
+    ("gripper", "p03.pddl"),
+    ("gripper", "p04.pddl"),
+    ("blocks", "p04-0.pddl"),
+    ("blocks", "p05-0.pddl"),
+    ("blocks", "p06-0.pddl"),
+    ("logistics", "p01.pddl"),
+    ("logistics", "p02.pddl"),
+    ("depot", "p01.pddl"),
 ]
 ADL_TASKS = [
-    ("assembly", "p01.pddl"), ("assembly", "p02.pddl"), ("briefcase", "p01.pddl"),
+    ("assembly", "p01.pddl"),
+    ("assembly", "p02.pddl"),
+    ("briefcase", "p01.pddl"),
     ("transport", "p01.pddl"),
 ]
 

@@ -19,8 +19,9 @@ def run_json(capsys, *args) -> tuple[int, dict]:
 
 
 def test_json_has_the_contract_keys(capsys):
-    status, report = run_json(capsys, *paths("gripper", "p02.pddl"), "--search", "astar",
-                              "--heuristic", "lmcut")
+    status, report = run_json(
+        capsys, *paths("gripper", "p02.pddl"), "--search", "astar", "--heuristic", "lmcut"
+    )
     assert status == 0
     assert {"status", "length", "cost", "expanded", "seconds", "plan"} <= report.keys()
     assert report["status"] == "solved" and report["length"] == 5 and report["cost"] == 5
@@ -30,8 +31,9 @@ def test_json_has_the_contract_keys(capsys):
 @pytest.mark.parametrize("search", ["astar", "gbfs", "dfs", "bfs", "ucs"])
 @pytest.mark.parametrize("heuristic", ["blind", "hmax", "hadd", "hff", "lmcut"])
 def test_every_search_and_heuristic_runs(capsys, search, heuristic):
-    status, report = run_json(capsys, *paths("briefcase", "p01.pddl"), "--search", search,
-                              "--heuristic", heuristic)
+    status, report = run_json(
+        capsys, *paths("briefcase", "p01.pddl"), "--search", search, "--heuristic", heuristic
+    )
     assert status == 0 and report["valid"]
 
 
@@ -54,7 +56,9 @@ def test_bad_file_exits_1_with_file_line_column(tmp_path, capsys):
 
 def test_unsolvable_exits_1(tmp_path, capsys):
     domain, problem = paths("gripper", "p02.pddl")
-    text = problem.read_text().replace("(:goal (and", "(:goal (and (carry ball1 left) (carry ball2 left)")
+    text = problem.read_text().replace(
+        "(:goal (and", "(:goal (and (carry ball1 left) (carry ball2 left)"
+    )
     unsolvable = tmp_path / "p.pddl"
     unsolvable.write_text(text)
     status, report = run_json(capsys, domain, unsolvable, "--heuristic", "blind")
@@ -62,21 +66,28 @@ def test_unsolvable_exits_1(tmp_path, capsys):
 
 
 def test_out_of_time_exits_1(capsys):
-    status, report = run_json(capsys, *paths("logistics", "p02.pddl"), "--heuristic", "blind",
-                              "--time-limit", "0.05")
+    status, report = run_json(
+        capsys, *paths("logistics", "p02.pddl"), "--heuristic", "blind", "--time-limit", "0.05"
+    )
     assert status == 1 and report["status"] == "out_of_time"
 
 
 def test_usage_error_exits_2():
-    result = subprocess.run([sys.executable, "-m", "planner", "a.pddl", "b.pddl", "--search",
-                             "nope"], cwd=ROOT, capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "planner", "a.pddl", "b.pddl", "--search", "nope"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 2 and "invalid choice" in result.stderr
 
 
 def test_export_pddl_round_trip(tmp_path, capsys):
     for ground in (False, True):
         out = tmp_path / ("ground" if ground else "lifted")
-        args = [*paths("assembly", "p01.pddl"), "--export-pddl", out] + (["--ground"] if ground else [])
+        args = [*paths("assembly", "p01.pddl"), "--export-pddl", out] + (
+            ["--ground"] if ground else []
+        )
         status, report = run_json(capsys, *args)
         assert status == 0
         status, again = run_json(capsys, out / "domain.pddl", out / "problem.pddl")
@@ -84,6 +95,10 @@ def test_export_pddl_round_trip(tmp_path, capsys):
 
 
 def test_module_entry_point():
-    result = subprocess.run([sys.executable, "-m", "planner", *map(str, paths("gripper", "p02.pddl")),
-                             "--json"], cwd=ROOT, capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "planner", *map(str, paths("gripper", "p02.pddl")), "--json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0 and json.loads(result.stdout)["length"] == 5

@@ -112,7 +112,8 @@ def test_domain_mismatch():
 
 def test_unsupported_requirement():
     assert "requirement :fluents is not supported" in _error(
-        DOMAIN.replace(":negative-preconditions", ":fluents"))
+        DOMAIN.replace(":negative-preconditions", ":fluents")
+    )
 
 
 def test_missing_file():

@@ -47,8 +47,14 @@ def to_task(spec) -> Task:
             effects += [Effect(Atom(f), False, condition) for f in cadd]
             effects += [Effect(Atom(f), True, condition) for f in cdel]
         schemas.append(Schema(name, (), pre, tuple(effects), cost))
-    return Task("random", "random", predicates={f: Predicate(f) for f in facts}, schemas=schemas,
-                init={(f,) for f in init}, goal=And(tuple(Atom(f) for f in goal)))
+    return Task(
+        "random",
+        "random",
+        predicates={f: Predicate(f) for f in facts},
+        schemas=schemas,
+        init={(f,) for f in init},
+        goal=And(tuple(Atom(f) for f in goal)),
+    )
 
 
 def successors(spec, state: frozenset):
@@ -97,10 +103,12 @@ def ground_state(ground, state: frozenset) -> int:
 
 # One operator adds f0 and, while f2 holds, f1: the relaxation splits it in two relaxed operators,
 # and counting its cost once per part would give 4 where the optimum is 2.
-SHARED_COST = (["f0", "f1", "f2"],
-               [("o0", [], [], ["f0"], [], [(["f2"], ["f1"], [])], 2),
-                ("o1", [], [], [], ["f2"], [], 1)],
-               ["f2"], ["f0", "f1"])
+SHARED_COST = (
+    ["f0", "f1", "f2"],
+    [("o0", [], [], ["f0"], [], [(["f2"], ["f1"], [])], 2), ("o1", [], [], [], ["f2"], [], 1)],
+    ["f2"],
+    ["f0", "f1"],
+)
 
 SETTINGS = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -112,8 +120,12 @@ def test_astar_with_admissible_heuristics_is_optimal(spec):
     task = to_task(spec)
     ground = ground_task(task)
     optimum = true_cost(spec, frozenset(spec[2]))
-    for search, heuristic in [("ucs", "blind"), ("astar", "blind"), ("astar", "hmax"),
-                              ("astar", "lmcut")]:
+    for search, heuristic in [
+        ("ucs", "blind"),
+        ("astar", "blind"),
+        ("astar", "hmax"),
+        ("astar", "lmcut"),
+    ]:
         result = solve(ground, search, heuristic)
         if optimum == INF:
             assert result.status == UNSOLVABLE, (search, heuristic)

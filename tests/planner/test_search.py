@@ -19,8 +19,7 @@ def tasks():
 LARGE = ("logistics", "p02.pddl")  # 186,000 states: breadth-first search takes seconds
 
 
-@pytest.mark.parametrize("key", [k for k in STRIPS_TASKS + ADL_TASKS if k != LARGE],
-                         ids="/".join)
+@pytest.mark.parametrize("key", [k for k in STRIPS_TASKS + ADL_TASKS if k != LARGE], ids="/".join)
 def test_astar_is_optimal_and_plans_validate(tasks, key):
     _check_optimal(tasks, key, ADMISSIBLE)
 
@@ -45,8 +44,10 @@ def _check_optimal(tasks, key, heuristics):
 
 
 @pytest.mark.parametrize("key", STRIPS_TASKS + ADL_TASKS, ids="/".join)
-@pytest.mark.parametrize("search,heuristic", [("gbfs", "hff"), ("gbfs", "hadd"), ("dfs", "hff"),
-                                              ("dfs", "hmax"), ("astar", "hadd")])
+@pytest.mark.parametrize(
+    "search,heuristic",
+    [("gbfs", "hff"), ("gbfs", "hadd"), ("dfs", "hff"), ("dfs", "hmax"), ("astar", "hadd")],
+)
 def test_satisficing_searches_return_valid_plans(tasks, key, search, heuristic):
     task, ground = tasks[key]
     result = solve(ground, search, heuristic)
@@ -70,6 +71,7 @@ PYPERPLAN_TASKS = [k for k in STRIPS_TASKS if k != LARGE]
 def test_optimal_lengths_equal_pyperplans_astar_lmcut(tasks, key):
     pyperplan = pytest.importorskip("pyperplan.planner")
     from pyperplan.search import a_star
+
     problem = pyperplan._parse(*map(str, paths(*key)))
     their_task = pyperplan._ground(problem)
     their_plan = a_star.astar_search(their_task, pyperplan.HEURISTICS["lmcut"](their_task))
@@ -80,6 +82,7 @@ def test_optimal_lengths_equal_pyperplans_astar_lmcut(tasks, key):
 def test_unreachable_goal_is_reported_with_the_fact():
     from planner.grounding import ground_task
     from planner.pddl import parse_task_text
+
     domain = """(define (domain d) (:predicates (p) (q) (r))
       (:action a :parameters () :precondition (p) :effect (q)))"""
     problem = "(define (problem x) (:domain d) (:init (p)) (:goal (and (q) (r))))"
@@ -91,6 +94,7 @@ def test_unreachable_goal_is_reported_with_the_fact():
 def test_exhausted_state_space_is_unsolvable():
     from planner.grounding import ground_task
     from planner.pddl import parse_task_text
+
     domain = """(define (domain d) (:requirements :negative-preconditions) (:predicates (p) (q))
       (:action a :parameters () :precondition (not (p)) :effect (p))
       (:action b :parameters () :precondition (p) :effect (and (q) (not (p)))))"""
@@ -123,10 +127,13 @@ def test_memory_limit_stops_cleanly():
 
 def _ball_symmetry(ground):
     """Canonical key for gripper: which rooms/grippers hold how many balls (balls are alike)."""
+
     def key(state):
         facts = ground.state_facts(state)
-        return tuple(sorted((f[0], *[a for a in f[1:] if not a.startswith("ball")])
-                            for f in facts)), len(facts)
+        return tuple(
+            sorted((f[0], *[a for a in f[1:] if not a.startswith("ball")]) for f in facts)
+        ), len(facts)
+
     return key
 
 
@@ -157,7 +164,7 @@ def test_cost_to_go_is_combined_by_max():
 
 
 def test_applicable_operators_match_a_full_scan(tasks):
-    for task, ground in tasks.values():
+    for _, ground in tasks.values():
         state = ground.init
         for op in solve(ground, "gbfs", "hff").plan:
             expected = [o for o in ground.operators if o.applicable(state)]

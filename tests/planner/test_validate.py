@@ -26,8 +26,9 @@ def test_failed_precondition_is_named(gripper, which):
     plan = ["(pick ball1 rooma left)", "(drop ball1 roomb left)"]
     result = validate_plan(task if which == "lifted" else ground, plan)
     assert not result.valid and result.step == 2
-    assert result.failures == (["(at-robby roomb)"] if which == "lifted"
-                               else ["(at-robby roomb) does not hold"])
+    assert result.failures == (
+        ["(at-robby roomb)"] if which == "lifted" else ["(at-robby roomb) does not hold"]
+    )
     assert result.message.startswith("step 2: (drop ball1 roomb left) is not applicable")
 
 
@@ -51,15 +52,24 @@ def test_unknown_operator_and_wrong_arguments(gripper):
     task, ground = gripper
     assert "no operator called fly" in validate_plan(task, ["(fly ball1)"]).message
     assert "takes 3 parameters" in validate_plan(task, ["(pick ball1 rooma)"]).message
-    assert "not an object of type gripper" in validate_plan(
-        task, ["(pick ball1 rooma middle)"]).message
+    assert (
+        "not an object of type gripper"
+        in validate_plan(task, ["(pick ball1 rooma middle)"]).message
+    )
     assert "not an operator of the ground task" in validate_plan(ground, ["(fly ball1)"]).message
 
 
 def test_conditional_effects_are_executed():
     task, ground = load("briefcase", "p01.pddl")
-    plan = ["(take-out paycheck)", "(put-in dict home)", "(move home office)",
-            "(take-out dict)", "(move office park)", "(put-in book park)", "(move park home)"]
+    plan = [
+        "(take-out paycheck)",
+        "(put-in dict home)",
+        "(move home office)",
+        "(take-out dict)",
+        "(move office park)",
+        "(put-in book park)",
+        "(move park home)",
+    ]
     for which in (task, ground):
         assert validate_plan(which, plan).valid
     # without take-out the dictionary travels on to the park and the goal fails

@@ -1,0 +1,251 @@
+"""Planner benchmark: our planner, pyperplan and Fast Downward on the same PDDL tasks, one run.
+
+    python benchmarks/planning.py [--quick] [--no-fast-downward]
+
+For each task: A* with LM-cut (expansions, search seconds, expansions per second) for us, for
+pyperplan (imported in-process) and for Fast Downward (from the `up-fast-downward` package, run
+as a subprocess, when installed); greedy best-first search with h_FF for us and pyperplan. ADL
+tasks are run by us and Fast Downward only (pyperplan reads STRIPS only). Prints one JSON object;
+the `summary` holds the ratios the targets are stated in.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import logging
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import redirect_stdout
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from planner.grounding import ground_task  # noqa: E402
+from planner.pddl import parse_task  # noqa: E402
+from planner.search import solve  # noqa: E402
+from planner.validate import validate_plan  # noqa: E402
+
+PDDL = ROOT / "tests" / "planner" / "pddl"
+STRIPS = [
+    ("gripper", "p03"),
+    ("gripper", "p04"),
+    ("gripper", "p05"),
+    ("blocks", "p04-0"),
+    ("blocks", "p05-0"),
+    ("blocks", "p06-0"),
+    ("blocks", "p07-0"),
+    ("logistics", "p01"),
+    ("logistics", "p02"),
+    ("depot", "p01"),
+]
+ADL = [("assembly", "p01"), ("assembly", "p02"), ("briefcase", "p01"), ("transport", "p01")]
+QUICK = [("gripper", "p04"), ("blocks", "p06-0"), ("logistics", "p02")]
+
+
+def files(domain: str, problem: str) -> tuple[Path, Path]:
+    return PDDL / domain / "domain.pddl", PDDL / domain / f"{problem}.pddl"
+
+
+def rate(expanded: int, seconds: float) -> float:
+    return round(expanded / seconds, 1) if seconds > 0 else None
+
+
+def ours(domain_file: Path, problem_file: Path, search: str, heuristic: str) -> dict:
+    start = time.perf_counter()
+    task = parse_task(domain_file, problem_file)
+    ground = ground_task(task)
+    prepared = time.perf_counter() - start
+    result = solve(ground, search, heuristic)
+    return {
+        "status": result.status,
+        "length": result.length,
+        "cost": result.cost,
+        "expanded": result.expanded,
+        "generated": result.generated,
+        "search_seconds": round(result.seconds, 4),
+        "total_seconds": round(prepared + result.seconds, 4),
+        "expanded_per_second": rate(result.expanded, result.seconds),
+        "valid": validate_plan(task, result.plan_strings()).valid if result.solved else None,
+    }
+
+
+class _ExpansionCounter(logging.Handler):
+    """pyperplan reports its expansion count only in its log."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.expanded = None
+
+    def emit(self, record: logging.LogRecord) -> None:
+        match = re.match(r"(\d+) Nodes expanded", record.getMessage())
+        if match:
+            self.expanded = int(match.group(1))
+
+
+def pyperplan(domain_file: Path, problem_file: Path, greedy: bool) -> dict:
+    from pyperplan import planner as pp
+    from pyperplan.search import a_star
+
+    counter = _ExpansionCounter()
+    root = logging.getLogger()
+    previous = root.level
+    root.addHandler(counter)
+    root.setLevel(logging.INFO)
+    try:
+        start = time.perf_counter()
+        with redirect_stdout(io.StringIO()):
+            task = pp._ground(pp._parse(str(domain_file), str(problem_file)))
+            heuristic = pp.HEURISTICS["hff" if greedy else "lmcut"](task)
+        prepared = time.perf_counter() - start
+        start = time.perf_counter()
+        search = a_star.greedy_best_first_search if greedy else a_star.astar_search
+        plan = search(task, heuristic)
+        seconds = time.perf_counter() - start
+    finally:
+        root.removeHandler(counter)
+        root.setLevel(previous)
+    return {
+        "status": "solved" if plan is not None else "unsolvable",
+        "length": len(plan) if plan is not None else None,
+        "expanded": counter.expanded,
+        "search_seconds": round(seconds, 4),
+        "total_seconds": round(prepared + seconds, 4),
+        "expanded_per_second": rate(counter.expanded or 0, seconds),
+    }
+
+
+def fast_downward_binary() -> Path | None:
+    try:
+        import up_fast_downward
+    except ImportError:
+        return None
+    binary = (
+        Path(up_fast_downward.__file__).parent
+        / "downward"
+        / "builds"
+        / "release"
+        / "bin"
+        / "downward"
+    )
+    return binary if binary.exists() else None
+
+
+def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
+    with tempfile.TemporaryDirectory() as work:
+        sas = Path(work) / "output.sas"
+        translate = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "fast_downward.translate",
+                str(domain_file),
+                str(problem_file),
+                "--sas-file",
+                str(sas),
+            ],
+            cwd=work,
+            capture_output=True,
+            text=True,
+        )
+        if translate.returncode != 0:
+            return {"status": "error", "reason": translate.stderr.strip()[-300:]}
+        with open(sas) as stdin:
+            run = subprocess.run(
+                [str(binary), "--search", "astar(lmcut())"],
+                stdin=stdin,
+                cwd=work,
+                capture_output=True,
+                text=True,
+            )
+    out = run.stdout
+
+    def number(pattern: str, kind=float):
+        match = re.search(pattern, out)
+        return kind(match.group(1)) if match else None
+
+    expanded = number(r"Expanded (\d+) state", int)
+    seconds = number(r"Search time: ([\d.]+)s")
+    return {
+        "status": "solved" if "Solution found" in out else "unsolvable",
+        "length": number(r"Plan length: (\d+) step", int),
+        "cost": number(r"Plan cost: ([\d.]+)"),
+        "expanded": expanded,
+        "search_seconds": seconds,
+        "expanded_per_second": rate(expanded or 0, seconds or 0),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="three STRIPS tasks only")
+    parser.add_argument("--no-fast-downward", action="store_true")
+    args = parser.parse_args(argv)
+    binary = None if args.no_fast_downward else fast_downward_binary()
+    rows = []
+    for domain, problem in QUICK if args.quick else STRIPS + ADL:
+        domain_file, problem_file = files(domain, problem)
+        strips = (domain, problem) not in ADL
+        row = {
+            "task": f"{domain}/{problem}",
+            "astar_lmcut": {"ours": ours(domain_file, problem_file, "astar", "lmcut")},
+            "gbfs_hff": {"ours": ours(domain_file, problem_file, "gbfs", "hff")},
+        }
+        if strips:
+            row["astar_lmcut"]["pyperplan"] = pyperplan(domain_file, problem_file, greedy=False)
+            row["gbfs_hff"]["pyperplan"] = pyperplan(domain_file, problem_file, greedy=True)
+            mine, theirs = row["astar_lmcut"]["ours"], row["astar_lmcut"]["pyperplan"]
+            row["expansions_ratio"] = round(mine["expanded"] / theirs["expanded"], 3)
+            row["speed_ratio"] = round(
+                mine["expanded_per_second"] / theirs["expanded_per_second"], 2
+            )
+        if binary is not None:
+            row["astar_lmcut"]["fast_downward"] = fast_downward(binary, domain_file, problem_file)
+        rows.append(row)
+        print(f"{row['task']}: done", file=sys.stderr)
+    compared = [r for r in rows if "speed_ratio" in r]
+    summary = {
+        "strips_tasks": len(compared),
+        "same_optimal_length_as_pyperplan": all(
+            r["astar_lmcut"]["ours"]["length"] == r["astar_lmcut"]["pyperplan"]["length"]
+            for r in compared
+        ),
+        "expansions_ratio_min": min(r["expansions_ratio"] for r in compared),
+        "expansions_ratio_max": max(r["expansions_ratio"] for r in compared),
+        "speed_ratio_min": min(r["speed_ratio"] for r in compared),
+        "speed_ratio_median": statistics.median(r["speed_ratio"] for r in compared),
+        "speed_ratio_max": max(r["speed_ratio"] for r in compared),
+        "gbfs_hff_solves_all_pyperplan_solves": all(
+            r["gbfs_hff"]["ours"]["status"] == "solved"
+            for r in compared
+            if r["gbfs_hff"]["pyperplan"]["status"] == "solved"
+        ),
+        "all_plans_valid": all(
+            r[k]["ours"]["valid"] for r in rows for k in ("astar_lmcut", "gbfs_hff")
+        ),
+        "fast_downward": binary is not None,
+    }
+    if binary is not None:
+        fd = [r for r in rows if r["astar_lmcut"]["fast_downward"].get("expanded")]
+        summary["same_optimal_cost_as_fast_downward"] = all(
+            r["astar_lmcut"]["ours"]["cost"] == r["astar_lmcut"]["fast_downward"]["cost"]
+            for r in fd
+        )
+        summary["fast_downward_speed_over_ours_median"] = statistics.median(
+            r["astar_lmcut"]["fast_downward"]["expanded_per_second"]
+            / r["astar_lmcut"]["ours"]["expanded_per_second"]
+            for r in fd
+            if r["astar_lmcut"]["fast_downward"]["expanded_per_second"]
+        )
+    print(json.dumps({"tasks": rows, "summary": summary}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

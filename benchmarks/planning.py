@@ -138,33 +138,23 @@ def fast_downward_binary() -> Path | None:
 
 
 def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
+    """A* with LM-cut; where Fast Downward's LM-cut lacks a feature the task needs (its
+    translator turns ADL conditions into axioms), A* with h_max, which has them."""
     with tempfile.TemporaryDirectory() as work:
         sas = Path(work) / "output.sas"
         translate = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "fast_downward.translate",
-                str(domain_file),
-                str(problem_file),
-                "--sas-file",
-                str(sas),
-            ],
-            cwd=work,
-            capture_output=True,
-            text=True,
+            [sys.executable, "-m", "fast_downward.translate", str(domain_file),
+             str(problem_file), "--sas-file", str(sas)],
+            cwd=work, capture_output=True, text=True,
         )
         if translate.returncode != 0:
             return {"status": "error", "reason": translate.stderr.strip()[-300:]}
-        with open(sas) as stdin:
-            run = subprocess.run(
-                [str(binary), "--search", "astar(lmcut())"],
-                stdin=stdin,
-                cwd=work,
-                capture_output=True,
-                text=True,
-            )
-    out = run.stdout
+        for config in ("astar(lmcut())", "astar(hmax())"):
+            with open(sas) as stdin:
+                out = subprocess.run([str(binary), "--search", config], stdin=stdin, cwd=work,
+                                     capture_output=True, text=True).stdout
+            if "unsupported feature" not in out:
+                break
 
     def number(pattern: str, kind=float):
         match = re.search(pattern, out)
@@ -173,7 +163,8 @@ def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
     expanded = number(r"Expanded (\d+) state", int)
     seconds = number(r"Search time: ([\d.]+)s")
     return {
-        "status": "solved" if "Solution found" in out else "unsolvable",
+        "config": config,
+        "status": "solved" if "Solution found" in out else "no solution",
         "length": number(r"Plan length: (\d+) step", int),
         "cost": number(r"Plan cost: ([\d.]+)"),
         "expanded": expanded,
@@ -233,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     if binary is not None:
         fd = [r for r in rows if r["astar_lmcut"]["fast_downward"].get("expanded")]
+        summary["fast_downward_tasks"] = len(fd)
         summary["same_optimal_cost_as_fast_downward"] = all(
             r["astar_lmcut"]["ours"]["cost"] == r["astar_lmcut"]["fast_downward"]["cost"]
             for r in fd
@@ -241,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
             r["astar_lmcut"]["fast_downward"]["expanded_per_second"]
             / r["astar_lmcut"]["ours"]["expanded_per_second"]
             for r in fd
+            if r["astar_lmcut"]["fast_downward"]["config"] == "astar(lmcut())"
             if r["astar_lmcut"]["fast_downward"]["expanded_per_second"]
         )
     print(json.dumps({"tasks": rows, "summary": summary}, indent=1))

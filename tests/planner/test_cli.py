@@ -102,3 +102,15 @@ def test_module_entry_point():
         text=True,
     )
     assert result.returncode == 0 and json.loads(result.stdout)["length"] == 5
+
+
+def test_same_plan_and_counts_under_any_hash_seed():
+    outputs = []
+    for seed in ("0", "12345"):
+        result = subprocess.run(
+            [sys.executable, "-m", "planner", *map(str, paths("assembly", "p02.pddl")), "--json"],
+            cwd=ROOT, capture_output=True, text=True, env={"PYTHONHASHSEED": seed, "PATH": ""},
+        )
+        report = json.loads(result.stdout)
+        outputs.append((report["plan"], report["expanded"], report["generated"]))
+    assert outputs[0] == outputs[1]

@@ -143,16 +143,30 @@ def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
     with tempfile.TemporaryDirectory() as work:
         sas = Path(work) / "output.sas"
         translate = subprocess.run(
-            [sys.executable, "-m", "fast_downward.translate", str(domain_file),
-             str(problem_file), "--sas-file", str(sas)],
-            cwd=work, capture_output=True, text=True,
+            [
+                sys.executable,
+                "-m",
+                "fast_downward.translate",
+                str(domain_file),
+                str(problem_file),
+                "--sas-file",
+                str(sas),
+            ],
+            cwd=work,
+            capture_output=True,
+            text=True,
         )
         if translate.returncode != 0:
             return {"status": "error", "reason": translate.stderr.strip()[-300:]}
         for config in ("astar(lmcut())", "astar(hmax())"):
             with open(sas) as stdin:
-                out = subprocess.run([str(binary), "--search", config], stdin=stdin, cwd=work,
-                                     capture_output=True, text=True).stdout
+                out = subprocess.run(
+                    [str(binary), "--search", config],
+                    stdin=stdin,
+                    cwd=work,
+                    capture_output=True,
+                    text=True,
+                ).stdout
             if "unsupported feature" not in out:
                 break
 

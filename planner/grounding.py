@@ -3,10 +3,12 @@
 1. Predicates that no effect mentions are static; their facts are decided at grounding time.
 2. Each schema's parameters are bound by its binder (if any), then by joining the static atoms of
    its precondition against the static facts, then over the typed domains for what is left.
-3. Preconditions, effect conditions and the goal become ground DNF over fluent facts; `forall`
-   effects are expanded; costs are evaluated.
+3. Preconditions, effect conditions and the goal are instantiated to ground formulas over
+   fluent facts (quantifiers and `forall` effects expanded); costs are evaluated.
 4. A relaxed reachability fixpoint (deletes and negative literals ignored) keeps only the
    operators and facts reachable from the initial state.
+5. Literals on unreachable facts are decided, and only then are the formulas put in DNF, which
+   keeps quantified conditions small.
 """
 
 from __future__ import annotations
@@ -65,9 +67,10 @@ def ground_task(task: Task, dnf_limit: int = DNF_LIMIT) -> GroundTask:
     fluents = fluent_predicates(task)
     static_facts = {f for f in task.init if f[0] not in fluents}
     inst = Instantiator(task, lambda p: p not in fluents, static_facts)
+    join = _StaticJoin(static_facts)
     candidates: list[_Candidate] = []
     for schema in task.schemas:
-        candidates.extend(_ground_schema(task, schema, inst, static_facts))
+        candidates.extend(_ground_schema(task, schema, inst, join))
     init = {f for f in task.init if f[0] in fluents}
     goal = inst.ground(task.goal, {}, "goal")
     ground = _build(task, candidates, init, goal, frozenset(static_facts), dnf_limit)
@@ -89,7 +92,7 @@ def _why_static_goal_fails(task: Task, inst: Instantiator) -> str:
 # ---------------------------------------------------------------- parameter bindings
 
 
-def _ground_schema(task: Task, schema: Schema, inst: Instantiator, static_facts: set):
+def _ground_schema(task: Task, schema: Schema, inst: Instantiator, join: "_StaticJoin"):
     join_atoms = [
         part
         for part in _conjuncts(schema.precondition)
@@ -97,7 +100,6 @@ def _ground_schema(task: Task, schema: Schema, inst: Instantiator, static_facts:
     ]
     equalities = [part for part in _conjuncts(schema.precondition) if isinstance(part, Equals)]
     seeds = _binder_bindings(task, schema, inst) if schema.binder else [Binding({})]
-    join = _StaticJoin(static_facts)
     seen = set()
     names = [v.name for v, _ in schema.parameters]
     for seed in seeds:
@@ -136,7 +138,7 @@ def _binder_bindings(task: Task, schema: Schema, inst: Instantiator):
                     f"{value}, which is not an object of the task"
                 )
         # A binding that does not fit the parameters' types is no instance of the schema.
-        if all(value in inst.domain(parameter_types[name]) for name, value in binding.items()):
+        if all(inst.in_domain(value, parameter_types[name]) for name, value in binding.items()):
             yield solution
 
 
@@ -175,7 +177,6 @@ class _StaticJoin:
         inst: Instantiator,
     ):
         types = {v.name: t for v, t in schema.parameters}
-        domains = {name: set(inst.domain(t)) for name, t in types.items()}
 
         def fits(binding) -> bool:
             for eq in equalities:
@@ -207,9 +208,7 @@ class _StaticJoin:
                 for term, value in zip(atom.args, fact[1:]):
                     if isinstance(term, Var):
                         previous = extended.setdefault(term.name, value)
-                        if previous != value or (
-                            term.name in domains and value not in domains[term.name]
-                        ):
+                        if previous != value or not inst.in_domain(value, types[term.name]):
                             ok = False
                             break
                 if ok and fits(extended):

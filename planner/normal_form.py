@@ -41,11 +41,18 @@ class Instantiator:
         self.is_static = is_static
         self.static_facts = static_facts
         self._domains: dict[str, list[str]] = {}
+        self._domain_sets: dict[str, frozenset] = {}
 
     def domain(self, type_name: str) -> list[str]:
+        """The objects of a type, sorted."""
         if type_name not in self._domains:
             self._domains[type_name] = self.task.objects_of_type(type_name)
+            self._domain_sets[type_name] = frozenset(self._domains[type_name])
         return self._domains[type_name]
+
+    def in_domain(self, value: str, type_name: str) -> bool:
+        self.domain(type_name)
+        return value in self._domain_sets[type_name]
 
     def bindings(self, variables, binding: Mapping[str, str]):
         """Every extension of `binding` over the typed `variables`, in a fixed order."""

@@ -109,7 +109,10 @@ def test_same_plan_and_counts_under_any_hash_seed():
     for seed in ("0", "12345"):
         result = subprocess.run(
             [sys.executable, "-m", "planner", *map(str, paths("assembly", "p02.pddl")), "--json"],
-            cwd=ROOT, capture_output=True, text=True, env={"PYTHONHASHSEED": seed, "PATH": ""},
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            env={"PYTHONHASHSEED": seed, "PATH": ""},
         )
         report = json.loads(result.stdout)
         outputs.append((report["plan"], report["expanded"], report["generated"]))

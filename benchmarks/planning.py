@@ -160,13 +160,14 @@ def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
             return {"status": "error", "reason": translate.stderr.strip()[-300:]}
         for config in ("astar(lmcut())", "astar(hmax())"):
             with open(sas) as stdin:
-                out = subprocess.run(
+                run = subprocess.run(
                     [str(binary), "--search", config],
                     stdin=stdin,
                     cwd=work,
                     capture_output=True,
                     text=True,
-                ).stdout
+                )
+            out = run.stdout + run.stderr
             if "unsupported feature" not in out:
                 break
 

@@ -2,7 +2,8 @@
 
     python benchmarks/planning.py [--quick] [--no-fast-downward]
 
-For each task: A* with LM-cut (expansions, search seconds, expansions per second) for us, for
+For each task (each search timed --repeat times, the fastest kept, as the machine may be busy):
+A* with LM-cut (expansions, search seconds, expansions per second) for us, for
 pyperplan (imported in-process) and for Fast Downward (from the `up-fast-downward` package, run
 as a subprocess, when installed); greedy best-first search with h_FF for us and pyperplan. ADL
 tasks are run by us and Fast Downward only (pyperplan reads STRIPS only). Prints one JSON object;
@@ -57,12 +58,12 @@ def rate(expanded: int, seconds: float) -> float:
     return round(expanded / seconds, 1) if seconds > 0 else None
 
 
-def ours(domain_file: Path, problem_file: Path, search: str, heuristic: str) -> dict:
+def ours(domain_file: Path, problem_file: Path, search: str, heuristic: str, repeat: int) -> dict:
     start = time.perf_counter()
     task = parse_task(domain_file, problem_file)
     ground = ground_task(task)
     prepared = time.perf_counter() - start
-    result = solve(ground, search, heuristic)
+    result = min((solve(ground, search, heuristic) for _ in range(repeat)), key=lambda r: r.seconds)
     return {
         "status": result.status,
         "length": result.length,
@@ -89,7 +90,7 @@ class _ExpansionCounter(logging.Handler):
             self.expanded = int(match.group(1))
 
 
-def pyperplan(domain_file: Path, problem_file: Path, greedy: bool) -> dict:
+def pyperplan(domain_file: Path, problem_file: Path, greedy: bool, repeat: int) -> dict:
     from pyperplan import planner as pp
     from pyperplan.search import a_star
 
@@ -104,10 +105,12 @@ def pyperplan(domain_file: Path, problem_file: Path, greedy: bool) -> dict:
             task = pp._ground(pp._parse(str(domain_file), str(problem_file)))
             heuristic = pp.HEURISTICS["hff" if greedy else "lmcut"](task)
         prepared = time.perf_counter() - start
-        start = time.perf_counter()
         search = a_star.greedy_best_first_search if greedy else a_star.astar_search
-        plan = search(task, heuristic)
-        seconds = time.perf_counter() - start
+        seconds = float("inf")
+        for _ in range(repeat):
+            start = time.perf_counter()
+            plan = search(task, heuristic)
+            seconds = min(seconds, time.perf_counter() - start)
     finally:
         root.removeHandler(counter)
         root.setLevel(previous)
@@ -192,6 +195,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="three STRIPS tasks only")
     parser.add_argument("--no-fast-downward", action="store_true")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=3,
+        metavar="N",
+        help="time each search N times and keep the fastest (default 3)",
+    )
     args = parser.parse_args(argv)
     binary = None if args.no_fast_downward else fast_downward_binary()
     rows = []
@@ -200,12 +210,16 @@ def main(argv: list[str] | None = None) -> int:
         strips = (domain, problem) not in ADL
         row = {
             "task": f"{domain}/{problem}",
-            "astar_lmcut": {"ours": ours(domain_file, problem_file, "astar", "lmcut")},
-            "gbfs_hff": {"ours": ours(domain_file, problem_file, "gbfs", "hff")},
+            "astar_lmcut": {"ours": ours(domain_file, problem_file, "astar", "lmcut", args.repeat)},
+            "gbfs_hff": {"ours": ours(domain_file, problem_file, "gbfs", "hff", args.repeat)},
         }
         if strips:
-            row["astar_lmcut"]["pyperplan"] = pyperplan(domain_file, problem_file, greedy=False)
-            row["gbfs_hff"]["pyperplan"] = pyperplan(domain_file, problem_file, greedy=True)
+            row["astar_lmcut"]["pyperplan"] = pyperplan(
+                domain_file, problem_file, greedy=False, repeat=args.repeat
+            )
+            row["gbfs_hff"]["pyperplan"] = pyperplan(
+                domain_file, problem_file, greedy=True, repeat=args.repeat
+            )
             mine, theirs = row["astar_lmcut"]["ours"], row["astar_lmcut"]["pyperplan"]
             row["expansions_ratio"] = round(mine["expanded"] / theirs["expanded"], 3)
             row["speed_ratio"] = round(

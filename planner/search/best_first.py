@@ -78,7 +78,8 @@ def best_first_search(
             algorithm=algorithm,
         )
     h_cache = {init_key: h_init}
-    open_list = [(h_init if greedy else h_init, h_init, next(tie), 0, init_key)]
+    # entries: (priority, h, insertion order, g, key); priority is h (greedy) or g + h, g = 0
+    open_list = [(h_init, h_init, next(tie), 0, init_key)]
     expanded = generated = 0
     g_of, closed = space.g, set()
     try:

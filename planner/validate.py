@@ -219,7 +219,12 @@ def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
                 return ValidationResult(
                     False, f"step {step}: the binder of {name} does not allow {text}", step, text
                 )
-            precondition = And((precondition, matching[0].precondition))
+            # A partial binding can match several solutions: the step is applicable when the
+            # precondition of one of them holds; report against the first otherwise.
+            candidates = [And((precondition, b.precondition)) for b in matching]
+            precondition = next(
+                (c for c in candidates if evaluator.holds(c, binding, state)), candidates[0]
+            )
         failures = [
             _show(part, binding)
             for part in _conjuncts(precondition)

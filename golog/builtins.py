@@ -224,12 +224,17 @@ def install(engine) -> None:
     d("format", 2, lambda e, f, a: _out(e, _format(_text_of(f), _format_args(a))))
     d("format", 3, _format_to)
 
-    library = Path(__file__).with_name("library.pl").read_text()
-    from golog.reader import Clause, parse
+    for clause in _library():
+        engine.add_clause(clause)
 
-    for item in parse(library, "golog/library.pl"):
-        assert isinstance(item, Clause)
-        engine.add_clause(Struct(":-", (item.head, item.body)))
+
+@functools.lru_cache(maxsize=1)
+def _library() -> tuple:
+    """The clauses of library.pl, read once per process."""
+    from golog.reader import parse
+
+    text = Path(__file__).with_name("library.pl").read_text()
+    return tuple(Struct(":-", (item.head, item.body)) for item in parse(text, "golog/library.pl"))
 
 
 def _unifiable(engine, a, b) -> bool:

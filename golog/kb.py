@@ -11,7 +11,7 @@ from typing import Callable, Iterator
 from golog.engine import Engine
 from golog.errors import PrologError, describe
 from golog.frames import Demon, FrameError, FrameStore
-from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, Reader
+from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, default_reader
 from golog.show import frame_text
 from golog.terms import Struct, Var, deref, list_items, make_list, resolve, term_variables
 from golog.writer import Writer, atom_text, term_to_text
@@ -35,7 +35,7 @@ class KnowledgeBase:
     def __init__(self, output=None):
         self.engine = Engine(output)
         self.frames = FrameStore(call=self._call_procedure)
-        self.reader = Reader()
+        self.reader = default_reader()
         self.procedures: dict[str, Callable] = {}
         self.warnings: list[str] = []
         self._loading: list[Path] = []    # files being loaded, innermost last

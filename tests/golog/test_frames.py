@@ -167,3 +167,19 @@ def test_errors_say_what_and_leave_the_store_unchanged(kb):
 def test_errors_reach_prolog_as_exceptions_that_catch_can_handle(kb):
     assert one(kb, "catch(new_value(nowhere, c, r), error(golog_error(M, _), _), true)")["M"].value == \
         "unknown frame nowhere"
+
+
+def test_execute_demons_guard_and_observe_method_calls(kb):
+    kb.load_text("""
+        move_mth(Self, To, moved(Self, To)).
+        :- dynamic called/1.
+        not_to_mars(_F, _S, [mars|_], _) :- !, fail.
+        not_to_mars(_, _, _, _).
+        note_call(F, _S, Args, _) :- assertz(called(F-Args)).
+    """)
+    kb.frames.new_demon("robot_operator", "op_implementation", "not_to_mars", "if_execute", "before", "side_effect")
+    kb.frames.new_demon("robot_operator", "op_implementation", "note_call", "if_execute", "after", "side_effect",
+                        replace=False)
+    assert one(kb, "call_method(transfer, op_implementation, [dock, R])")["R"].args == ("transfer", "dock")
+    assert list(kb.query("call_method(transfer, op_implementation, [mars, R])")) == []
+    assert [a["X"].args[0] for a in kb.query("called(X)")] == ["transfer"]

@@ -167,9 +167,9 @@ def install(engine) -> None:
     d("term_variables", 2, lambda e, t, vs: e.unify(vs, make_list(term_variables(t))))
 
     # atoms and strings
-    d("atom_codes", 2, lambda e, a, l: _text_convert(e, a, l, lambda s: [ord(c) for c in s],
+    d("atom_codes", 2, lambda e, a, items: _text_convert(e, a, items, lambda s: [ord(c) for c in s],
                                                         lambda xs: "".join(chr(_integer(c)) for c in xs)))
-    d("atom_chars", 2, lambda e, a, l: _text_convert(e, a, l, list, lambda xs: "".join(_text_of(c) for c in xs)))
+    d("atom_chars", 2, lambda e, a, items: _text_convert(e, a, items, list, lambda xs: "".join(_text_of(c) for c in xs)))
     d("char_code", 2, _char_code)
     d("atom_length", 2, lambda e, a, n: e.unify(n, len(_text_of(a))))
     d("string_length", 2, lambda e, a, n: e.unify(n, len(_text_of(a, "string"))))
@@ -181,24 +181,24 @@ def install(engine) -> None:
     d("term_to_atom", 2, _term_to_atom)
     d("upcase_atom", 2, lambda e, a, b: e.unify(b, _text_of(a).upper()))
     d("downcase_atom", 2, lambda e, a, b: e.unify(b, _text_of(a).lower()))
-    d("atomic_list_concat", 2, lambda e, l, a: e.unify(a, "".join(_text_of(x) for x in _proper_list(l))))
+    d("atomic_list_concat", 2, lambda e, items, a: e.unify(a, "".join(_text_of(x) for x in _proper_list(items))))
     d("atomic_list_concat", 3, _atomic_list_concat)
 
     # lists
     d("length", 2, _length, deterministic=False)
-    d("msort", 2, lambda e, l, s: e.unify(s, make_list(sorted(_proper_list(l), key=sort_key))))
-    d("sort", 2, lambda e, l, s: e.unify(s, make_list(_dedup(sorted(_proper_list(l), key=sort_key)))))
+    d("msort", 2, lambda e, items, s: e.unify(s, make_list(sorted(_proper_list(items), key=sort_key))))
+    d("sort", 2, lambda e, items, s: e.unify(s, make_list(_dedup(sorted(_proper_list(items), key=sort_key)))))
     d("predsort", 3, _predsort)
     d("keysort", 2, _keysort)
 
     # all solutions
-    d("findall", 3, lambda e, t, g, l: e.unify(l, make_list(_findall(e, t, g))))
-    d("findall", 4, lambda e, t, g, l, tail: e.unify(l, make_list(_findall(e, t, g), tail)))
+    d("findall", 3, lambda e, t, g, items: e.unify(items, make_list(_findall(e, t, g))))
+    d("findall", 4, lambda e, t, g, items, tail: e.unify(items, make_list(_findall(e, t, g), tail)))
     d("forall", 2, _forall)
     d("all", 3, _all)
     d("aggregate_all", 3, _aggregate_all)
-    d("bagof", 3, lambda e, t, g, l: _bagof(e, t, g, l, False), deterministic=False)
-    d("setof", 3, lambda e, t, g, l: _bagof(e, t, g, l, True), deterministic=False)
+    d("bagof", 3, lambda e, t, g, items: _bagof(e, t, g, items, False), deterministic=False)
+    d("setof", 3, lambda e, t, g, items: _bagof(e, t, g, items, True), deterministic=False)
 
     # database
     d("assert", 1, lambda e, c: _assert(e, c, True))

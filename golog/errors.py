@@ -54,7 +54,7 @@ def golog_error(message: str, *culprits) -> PrologError:
 
 def describe(ball) -> str:
     """A readable sentence for an error term."""
-    from golog.terms import String, deref, list_items
+    from golog.terms import String, deref
     from golog.writer import term_to_text
 
     ball = deref(ball)

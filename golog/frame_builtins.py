@@ -81,8 +81,8 @@ def install(kb) -> None:
 
     det("get_value", 3, get_value)
     det("get_values", 3, get_values)
-    det("get_local_slots", 2, lambda e, f, l: e.unify(l, make_list(store.local_slots(f))))
-    det("get_all_slots", 2, lambda e, f, l: e.unify(l, make_list([s for s, _ in store.all_slots(f)])))
+    det("get_local_slots", 2, lambda e, f, items: e.unify(items, make_list(store.local_slots(f))))
+    det("get_all_slots", 2, lambda e, f, items: e.unify(items, make_list([s for s, _ in store.all_slots(f)])))
     det("slot_origin", 3, lambda e, f, s, o: e.unify(o, _origin(store, f, s)))
 
     def is_a(e, f, c):

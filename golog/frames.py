@@ -457,19 +457,45 @@ class FrameStore:
         if relation is None:
             self._set_values(frame, slot, values + [value])
             return
+        target = self._related_frame(frame, slot, value)
+        if target not in values:
+            self._set_values(frame, slot, values + [target])
+        if relation.inverse is not None:
+            self._link_inverse(frame.name, relation, target)
+
+    def _related_frame(self, frame: Frame, slot: str, value) -> str:
+        """``value`` checked as a value of the relation ``slot`` of ``frame``."""
         target = deref(value)
         if not (isinstance(target, str) and target in self.frames):
             raise FrameError(f"{frame.name}.{slot}: {_show(target)} is not a frame "
                              f"({slot} is a relation, its values must be frames)")
         if slot == "isa" and self.specialises(target, frame.name):
             raise FrameError(f"{frame.name} isa {target} would make a cycle in isa")
-        if target not in values:
-            self._set_values(frame, slot, values + [target])
-        if relation.inverse is not None:
-            other = self.frames[target]
-            back = list(other.slots.get(relation.inverse, []))
-            if frame.name not in back:
-                self._set_values(other, relation.inverse, back + [frame.name])
+        return target
+
+    def _link_inverse(self, frame_name: str, relation: Relation, target: str) -> None:
+        other = self.frames[target]
+        back = list(other.slots.get(relation.inverse, []))
+        if frame_name not in back:
+            self._set_values(other, relation.inverse, back + [frame_name])
+
+    def define_slot(self, frame_name, slot, values: list) -> None:
+        """Set a slot's values as written in a frame definition: no demons fire and inverses
+        are left to :meth:`complete_inverses` (so that a saved text loads back in its order)."""
+        frame = self.frame(frame_name)
+        slot = _slot_name(slot)
+        if slot in self.relations:
+            values = [self._related_frame(frame, slot, v) for v in values]
+        self._set_values(frame, slot, list(values))
+
+    def complete_inverses(self, frame_name) -> None:
+        """Add the inverse of every relation value of the frame that lacks it."""
+        frame = self.frame(frame_name)
+        for slot, values in list(frame.slots.items()):
+            relation = self.relations.get(slot)
+            if relation is not None and relation.inverse is not None:
+                for target in values:
+                    self._link_inverse(frame.name, relation, target)
 
     def _unlink_inverse(self, frame_name: str, slot: str, other) -> None:
         relation = self.relations[slot]

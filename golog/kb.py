@@ -197,34 +197,9 @@ class KnowledgeBase:
                     continue
                 if slot.name in frame.slots:
                     raise LoadError(filename, slot.line, f"frame {definition.name} lists slot {slot.name} twice")
-                self._guard(filename, slot.line, self._define_slot, frame, slot.name, slot.values)
+                self._guard(filename, slot.line, store.define_slot, frame.name, slot.name, slot.values)
         for definition in definitions:
-            self._guard(filename, definition.line, self._complete_inverses, store.frames[definition.name])
-
-    def _define_slot(self, frame, slot: str, values: list) -> None:
-        store = self.frames
-        relation = store.relations.get(slot)
-        if relation is not None:
-            for value in values:
-                target = deref(value)
-                if not (isinstance(target, str) and target in store.frames):
-                    raise FrameError(f"{frame.name}.{slot}: {term_to_text(target)} is not a frame "
-                                     f"({slot} is a relation, its values must be frames)")
-                if slot == "isa" and store.specialises(target, frame.name):
-                    raise FrameError(f"{frame.name} isa {target} would make a cycle in isa")
-        store._set_values(frame, slot, [deref(v) if relation else v for v in values])
-
-    def _complete_inverses(self, frame) -> None:
-        store = self.frames
-        for slot, values in list(frame.slots.items()):
-            relation = store.relations.get(slot)
-            if relation is None or relation.inverse is None:
-                continue
-            for target in values:
-                other = store.frames[target]
-                back = other.slots.get(relation.inverse, [])
-                if frame.name not in back:
-                    store._set_values(other, relation.inverse, back + [frame.name])
+            self._guard(filename, definition.line, store.complete_inverses, definition.name)
 
     def _define_demon(self, frame: str, term) -> None:
         term = deref(term)

@@ -303,24 +303,14 @@ class FrameStore:
     def get_values(self, frame_name, slot) -> list | None:
         """The values by inheritance, through the read demons; None when the frame has no
         such slot or a before-demon vetoes the read."""
-        found = self._found(frame_name, slot)
-        if found is None:
-            return None
-        _, values, demons = found
-        name = self.frame(frame_name).name
-        if not self._side_effects(demons, "if_read", "before", name, slot, list(values)):
-            return None
-        if not values and self._has(demons, "if_read", "after", "alter_value"):
-            computed = self._alter(demons, "if_read", "after", name, slot, "nil")
-            values = [] if computed == "nil" else [computed]
-        else:
-            values = [self._alter(demons, "if_read", "after", name, slot, v) for v in values]
-        self._side_effects(demons, "if_read", "after", name, slot, list(values))
-        return values
+        return self._read(frame_name, slot, first=False)
 
     def get_value(self, frame_name, slot):
         """The first value (``nil`` when there is none), through the read demons; None when the
         frame has no such slot or a before-demon vetoes the read."""
+        return self._read(frame_name, slot, first=True)
+
+    def _read(self, frame_name, slot, first: bool):
         found = self._found(frame_name, slot)
         if found is None:
             return None
@@ -328,9 +318,15 @@ class FrameStore:
         name = self.frame(frame_name).name
         if not self._side_effects(demons, "if_read", "before", name, slot, list(values)):
             return None
-        value = self._alter(demons, "if_read", "after", name, slot, values[0] if values else "nil")
+        if first:
+            result = self._alter(demons, "if_read", "after", name, slot, values[0] if values else "nil")
+        elif not values and self._has(demons, "if_read", "after", "alter_value"):
+            computed = self._alter(demons, "if_read", "after", name, slot, "nil")
+            result = [] if computed == "nil" else [computed]
+        else:
+            result = [self._alter(demons, "if_read", "after", name, slot, v) for v in values]
         self._side_effects(demons, "if_read", "after", name, slot, list(values))
-        return value
+        return result
 
     def local_slots(self, frame_name) -> list[str]:
         return list(self.frame(frame_name).slots)

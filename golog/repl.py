@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import fnmatch
 import glob
+import io
 import os
 import shlex
 import sys
@@ -67,10 +68,11 @@ class Browser:
     def __init__(self, kb: KnowledgeBase, stdin: TextIO, stdout: TextIO, stderr: TextIO,
                  interactive: bool = False, use_readline: bool = False,
                  answer_limit: int = ANSWER_LIMIT, source: str = "<stdin>"):
-        self.kb, self.stdin, self.out, self.err = kb, stdin, stdout, stderr
+        self.kb, self.stdin, self.err = kb, stdin, stderr
+        self.out = _LineTracker(stdout)
         self.interactive, self.answer_limit, self.source = interactive, answer_limit, source
         self.readline = _load_readline() if use_readline else None
-        self.kb.engine.output = stdout
+        self.kb.engine.output = self.out
         self.line_number = 0
         self.finished = False
         self.commands: dict[str, Command] = {
@@ -136,16 +138,19 @@ class Browser:
         """The next input line without its newline, or None at end of input."""
         if self.readline is not None:
             try:
-                return input(prompt)
+                line = input(prompt)
             except EOFError:
                 self._say("")
                 return None
+        else:
+            if self.interactive:
+                self.out.write(prompt)
+                self.out.flush()
+            line = self.stdin.readline()
+            if not line:
+                return None
         if self.interactive:
-            self.out.write(prompt)
-            self.out.flush()
-        line = self.stdin.readline()
-        if not line:
-            return None
+            self.out.at_line_start = True       # the Enter that ended the line moved on
         return line.rstrip("\n")
 
     # queries
@@ -228,7 +233,9 @@ class Browser:
             answers.close()
 
     def _print_all(self, goal, variables) -> bool:
-        """Every answer up to the limit, each but the last followed by ``;``."""
+        """Every answer up to the limit, each but the last followed by ``;``. To know whether
+        an answer is the last, the next one is searched for before it is printed; what that
+        search writes is held back until after the answer, the order a terminal would show."""
         answers = self._answers(goal, variables)
         try:
             current = next(answers, None)
@@ -236,8 +243,11 @@ class Browser:
                 return False
             count = 1
             while current:
-                following = next(answers, None)
+                following, held, error = self._next_held(answers)
                 self._say("\n".join(current) + (" ;" if following is not None else ""))
+                self.out.write(held)
+                if error is not None:
+                    raise error
                 if following is None:
                     break
                 if count == self.answer_limit:
@@ -247,6 +257,18 @@ class Browser:
             return True
         finally:
             answers.close()
+
+    def _next_held(self, answers):
+        """(next answer or None, the output its search wrote, the exception it raised or None)."""
+        stream, at_line_start = self.out.stream, self.out.at_line_start
+        held = io.StringIO()
+        self.out.stream = held
+        try:
+            return next(answers, None), held.getvalue(), None
+        except Exception as error:    # reported after the answer that precedes it
+            return None, held.getvalue(), error
+        finally:
+            self.out.stream, self.out.at_line_start = stream, at_line_start
 
     # commands
     def command(self, text: str) -> None:
@@ -351,6 +373,9 @@ class Browser:
 
     # output
     def _say(self, text: str) -> None:
+        """A line of the browser's own; it starts on a new line after a query's ``write``."""
+        if not self.out.at_line_start:
+            self.out.write("\n")
         self.out.write(text + "\n")
         self.out.flush()
 
@@ -358,6 +383,22 @@ class Browser:
         self.out.flush()
         self.err.write(text + "\n")
         self.err.flush()
+
+
+class _LineTracker:
+    """An output stream that remembers whether the last text written ended a line."""
+
+    def __init__(self, stream: TextIO):
+        self.stream = stream
+        self.at_line_start = True
+
+    def write(self, text: str) -> int:
+        if text:
+            self.at_line_start = text.endswith("\n")
+        return self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
 
 
 def _is_command(text: str) -> bool:

@@ -134,6 +134,17 @@ def test_piped_answers_are_the_solutions_in_order(items, limit):
     assert lines == expected
 
 
+def test_answers_start_on_a_new_line_after_output():
+    out, _, _ = browse("?- write(hello).\n?- member(X, [1, 2]), write(X).\n?- write(done), nl.\n")
+    assert out == "hello\nYes\n1\nX = 1 ;\n2\nX = 2\nYes\ndone\nYes\n"
+
+
+def test_an_error_while_looking_for_the_next_answer_comes_after_the_answer():
+    out, err, _ = browse("?- member(X, [1, 2, 3]), write(X), nl, X >= 2, Y is 1 / (X - 3).\n")
+    assert out == "1\n2\nX = 2\nY = -1\n3\n"
+    assert err == "error: evaluation error: zero_divisor\n"
+
+
 def test_a_query_without_variables_is_proved_once():
     out, _, _ = browse("?- member(a, [a, a, a]).\n?- between(1, 3, _), write(hello), nl.\n")
     assert out == "Yes\nhello\nYes\n"

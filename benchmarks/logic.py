@@ -9,6 +9,7 @@
   at small sizes, which is quadratic);
 * frame-slot lookup through a 6-level isa chain, from Python and from the solver.
 
+Times are processor (CPU) time of the process, in Python and in SWI-Prolog alike.
 Run: ``python benchmarks/logic.py [--seconds S]`` (``--quick`` for a fast smoke run).
 """
 
@@ -53,16 +54,18 @@ empty(_).
 
 SWI_HARNESS = """
 run(N) :-
-    get_time(T0), bench(N), get_time(T1), empty(N), get_time(T2),
+    statistics(cputime, T0), bench(N), statistics(cputime, T1), empty(N), statistics(cputime, T2),
     Net is (T1 - T0) - (T2 - T1),
     format("~w ~w~n", [N, Net]).
 """
 
 
 def timed(function) -> float:
-    start = time.perf_counter()
+    """The processor time ``function()`` takes (CPU time, as Prolog benchmarks count it, so that
+    other work on a shared machine does not distort it)."""
+    start = time.process_time()
     function()
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 # naive reverse
@@ -186,9 +189,9 @@ def join(size: int, rule: str, repeats: int) -> dict:
         children.setdefault(parent, []).append(child)
     expected = sorted((parent, grandchild) for parent, child in pairs for grandchild in children.get(child, ()))
     collect = kb.reader.read_query(f"findall(X-Z, {rule}(X, Z), L)")
-    start = time.perf_counter()
+    start = time.process_time()
     assert kb.engine.once(collect.goal)
-    first = time.perf_counter() - start
+    first = time.process_time() - start
     found = sorted(tuple(pair.args) for pair in list_items(deref(collect.variables["L"])))
     assert found == expected, "the join's answers differ from the ones computed in Python"
     enumerate_all = kb.reader.read_query(f"{rule}(X, Z), fail").goal
@@ -271,6 +274,7 @@ def main() -> None:
                    "target_lips": TARGET_LIPS, "meets_target": golog["lips"] >= TARGET_LIPS},
         "family_join": family_join(sizes, [125, 250, 500] if options.quick else [250, 500, 1000]),
         "frame_lookup": frame_lookup(6, 2000 if options.quick else 20000),
+        "clock": "process CPU time (time.process_time; statistics(cputime) in SWI-Prolog)",
         "python": platform.python_version(),
         "machine": platform.machine(),
     }

@@ -15,7 +15,6 @@ import io
 import os
 import shlex
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator, TextIO
 
@@ -54,12 +53,6 @@ Commands
   :quit               leave (as do end of input and halt.)"""
 
 
-@dataclass(frozen=True)
-class Command:
-    usage: str
-    run: Callable[[str], None]
-
-
 class Browser:
     """A read-answer loop over ``kb``: input lines from ``stdin``, answers to ``stdout``, error
     messages to ``stderr``. ``interactive`` turns on the prompts and the question after each
@@ -75,14 +68,10 @@ class Browser:
         self.kb.engine.output = self.out
         self.line_number = 0
         self.finished = False
-        self.commands: dict[str, Command] = {
-            "tree": Command(":tree [FRAME]", self.show_tree),
-            "slots": Command(":slots FRAME", self.show_slots),
-            "frames": Command(":frames [PATTERN]", self.list_frames),
-            "load": Command(":load FILE...", self.load),
-            "save": Command(":save FILE", self.save),
-            "help": Command(":help", self.help),
-            "quit": Command(":quit", self.quit),
+        #: command name -> the method that runs it with the rest of the line
+        self.commands: dict[str, Callable[[str], None]] = {
+            "tree": self.show_tree, "slots": self.show_slots, "frames": self.list_frames,
+            "load": self.load, "save": self.save, "help": self.help, "quit": self.quit,
         }
 
     # the loop
@@ -112,7 +101,6 @@ class Browser:
                 continue
             if line is None:
                 break
-            self.line_number += 1
             if not pending:
                 stripped = line.strip()
                 if not stripped:
@@ -149,14 +137,15 @@ class Browser:
             line = self.stdin.readline()
             if not line:
                 return None
+        self.line_number += 1
         if self.interactive:
             self.out.at_line_start = True       # the Enter that ended the line moved on
         return line.rstrip("\n")
 
     # queries
     def _parse(self, text: str, first_line: int, at_end: bool) -> list | None:
-        """The items of one input; None when it is incomplete; none when it is wrong (the
-        error is reported)."""
+        """The items of one input; None when it is incomplete; an empty list when it is wrong
+        (the error is reported)."""
         prefix = "" if text.lstrip().startswith(("?-", ":-")) else "?- "
         try:
             return self.kb.reader.parse(prefix + text, self.source)
@@ -186,10 +175,7 @@ class Browser:
                 found = self._ask_each(goal, variables)
             else:
                 found = self._print_all(goal, variables)
-        except PrologError as error:
-            self._error(f"error: {error}")
-            return
-        except FrameError as error:
+        except (PrologError, FrameError) as error:
             self._error(f"error: {error}")
             return
         except KeyboardInterrupt:
@@ -197,6 +183,9 @@ class Browser:
             return
         except RecursionError:
             self._error("error: the query nests too deeply for the solver")
+            return
+        except Exception as error:      # a bug below must not end the session with a traceback
+            self._error(f"internal error: {type(error).__name__}: {error}")
             return
         self._say("Yes" if found else "No")
 
@@ -278,9 +267,11 @@ class Browser:
             self._error(f"error: unknown command :{name} (:help lists the commands)")
             return
         try:
-            found.run(argument.strip())
+            found(argument.strip())
         except (FrameError, PrologError) as error:
             self._error(f"error: {error}")
+        except Exception as error:      # a bug below must not end the session with a traceback
+            self._error(f"internal error: {type(error).__name__}: {error}")
 
     def show_tree(self, argument: str) -> None:
         if argument:

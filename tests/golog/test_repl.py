@@ -326,6 +326,15 @@ def test_errors_from_the_frame_engine():
     assert out == "S = 3\nYes\n"           # the knowledge base is unchanged after the errors
 
 
+def test_a_python_exception_below_is_reported_and_the_session_goes_on():
+    kb = KnowledgeBase()
+    kb.load_text(TAXONOMY)
+    kb.engine.define("broken", 0, lambda engine: 1 / 0)
+    out, err, _ = browse("?- broken.\n?- parent(ann, X).\n", kb=kb)
+    assert err == "internal error: ZeroDivisionError: division by zero\n"
+    assert out == "X = bob\nYes\n"
+
+
 def test_clauses_at_the_prompt_are_refused_with_advice():
     _, err, _ = browse("likes(X, Y) :- parent(X, Y).\n")
     assert err.startswith("error: that is a clause")

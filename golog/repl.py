@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import fnmatch
 import glob
+import io
 import os
 import shlex
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator, TextIO
 
@@ -53,12 +53,6 @@ Commands
   :quit               leave (as do end of input and halt.)"""
 
 
-@dataclass(frozen=True)
-class Command:
-    usage: str
-    run: Callable[[str], None]
-
-
 class Browser:
     """A read-answer loop over ``kb``: input lines from ``stdin``, answers to ``stdout``, error
     messages to ``stderr``. ``interactive`` turns on the prompts and the question after each
@@ -67,20 +61,17 @@ class Browser:
     def __init__(self, kb: KnowledgeBase, stdin: TextIO, stdout: TextIO, stderr: TextIO,
                  interactive: bool = False, use_readline: bool = False,
                  answer_limit: int = ANSWER_LIMIT, source: str = "<stdin>"):
-        self.kb, self.stdin, self.out, self.err = kb, stdin, stdout, stderr
+        self.kb, self.stdin, self.err = kb, stdin, stderr
+        self.out = _LineTracker(stdout)
         self.interactive, self.answer_limit, self.source = interactive, answer_limit, source
         self.readline = _load_readline() if use_readline else None
-        self.kb.engine.output = stdout
+        self.kb.engine.output = self.out
         self.line_number = 0
         self.finished = False
-        self.commands: dict[str, Command] = {
-            "tree": Command(":tree [FRAME]", self.show_tree),
-            "slots": Command(":slots FRAME", self.show_slots),
-            "frames": Command(":frames [PATTERN]", self.list_frames),
-            "load": Command(":load FILE...", self.load),
-            "save": Command(":save FILE", self.save),
-            "help": Command(":help", self.help),
-            "quit": Command(":quit", self.quit),
+        #: command name -> the method that runs it with the rest of the line
+        self.commands: dict[str, Callable[[str], None]] = {
+            "tree": self.show_tree, "slots": self.show_slots, "frames": self.list_frames,
+            "load": self.load, "save": self.save, "help": self.help, "quit": self.quit,
         }
 
     # the loop
@@ -110,7 +101,6 @@ class Browser:
                 continue
             if line is None:
                 break
-            self.line_number += 1
             if not pending:
                 stripped = line.strip()
                 if not stripped:
@@ -136,22 +126,26 @@ class Browser:
         """The next input line without its newline, or None at end of input."""
         if self.readline is not None:
             try:
-                return input(prompt)
+                line = input(prompt)
             except EOFError:
                 self._say("")
                 return None
+        else:
+            if self.interactive:
+                self.out.write(prompt)
+                self.out.flush()
+            line = self.stdin.readline()
+            if not line:
+                return None
+        self.line_number += 1
         if self.interactive:
-            self.out.write(prompt)
-            self.out.flush()
-        line = self.stdin.readline()
-        if not line:
-            return None
+            self.out.at_line_start = True       # the Enter that ended the line moved on
         return line.rstrip("\n")
 
     # queries
     def _parse(self, text: str, first_line: int, at_end: bool) -> list | None:
-        """The items of one input; None when it is incomplete; none when it is wrong (the
-        error is reported)."""
+        """The items of one input; None when it is incomplete; an empty list when it is wrong
+        (the error is reported)."""
         prefix = "" if text.lstrip().startswith(("?-", ":-")) else "?- "
         try:
             return self.kb.reader.parse(prefix + text, self.source)
@@ -181,10 +175,7 @@ class Browser:
                 found = self._ask_each(goal, variables)
             else:
                 found = self._print_all(goal, variables)
-        except PrologError as error:
-            self._error(f"error: {error}")
-            return
-        except FrameError as error:
+        except (PrologError, FrameError) as error:
             self._error(f"error: {error}")
             return
         except KeyboardInterrupt:
@@ -192,6 +183,9 @@ class Browser:
             return
         except RecursionError:
             self._error("error: the query nests too deeply for the solver")
+            return
+        except Exception as error:      # a bug below must not end the session with a traceback
+            self._error(f"internal error: {type(error).__name__}: {error}")
             return
         self._say("Yes" if found else "No")
 
@@ -228,7 +222,9 @@ class Browser:
             answers.close()
 
     def _print_all(self, goal, variables) -> bool:
-        """Every answer up to the limit, each but the last followed by ``;``."""
+        """Every answer up to the limit, each but the last followed by ``;``. To know whether
+        an answer is the last, the next one is searched for before it is printed; what that
+        search writes is held back until after the answer, the order a terminal would show."""
         answers = self._answers(goal, variables)
         try:
             current = next(answers, None)
@@ -236,8 +232,11 @@ class Browser:
                 return False
             count = 1
             while current:
-                following = next(answers, None)
+                following, held, error = self._next_held(answers)
                 self._say("\n".join(current) + (" ;" if following is not None else ""))
+                self.out.write(held)
+                if error is not None:
+                    raise error
                 if following is None:
                     break
                 if count == self.answer_limit:
@@ -248,6 +247,18 @@ class Browser:
         finally:
             answers.close()
 
+    def _next_held(self, answers):
+        """(next answer or None, the output its search wrote, the exception it raised or None)."""
+        stream, at_line_start = self.out.stream, self.out.at_line_start
+        held = io.StringIO()
+        self.out.stream = held
+        try:
+            return next(answers, None), held.getvalue(), None
+        except Exception as error:    # reported after the answer that precedes it
+            return None, held.getvalue(), error
+        finally:
+            self.out.stream, self.out.at_line_start = stream, at_line_start
+
     # commands
     def command(self, text: str) -> None:
         name, _, argument = text.strip().partition(" ")
@@ -256,9 +267,11 @@ class Browser:
             self._error(f"error: unknown command :{name} (:help lists the commands)")
             return
         try:
-            found.run(argument.strip())
+            found(argument.strip())
         except (FrameError, PrologError) as error:
             self._error(f"error: {error}")
+        except Exception as error:      # a bug below must not end the session with a traceback
+            self._error(f"internal error: {type(error).__name__}: {error}")
 
     def show_tree(self, argument: str) -> None:
         if argument:
@@ -351,6 +364,9 @@ class Browser:
 
     # output
     def _say(self, text: str) -> None:
+        """A line of the browser's own; it starts on a new line after a query's ``write``."""
+        if not self.out.at_line_start:
+            self.out.write("\n")
         self.out.write(text + "\n")
         self.out.flush()
 
@@ -358,6 +374,22 @@ class Browser:
         self.out.flush()
         self.err.write(text + "\n")
         self.err.flush()
+
+
+class _LineTracker:
+    """An output stream that remembers whether the last text written ended a line."""
+
+    def __init__(self, stream: TextIO):
+        self.stream = stream
+        self.at_line_start = True
+
+    def write(self, text: str) -> int:
+        if text:
+            self.at_line_start = text.endswith("\n")
+        return self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
 
 
 def _is_command(text: str) -> bool:

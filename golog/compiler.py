@@ -10,6 +10,8 @@ base is ever evaluated.
 
 from __future__ import annotations
 
+import functools
+
 from golog.terms import Struct, Var, bind_unify, deref, is_ground
 
 
@@ -119,6 +121,12 @@ def flatten_conjunction(body) -> list:
     return goals
 
 
+@functools.lru_cache(maxsize=4096)
+def _compiled(source: str):
+    """Clauses of the same shape (a table of facts) share one code object."""
+    return compile(source, "<golog clause>", "exec")
+
+
 def compile_clause(head, body, resolve_procedure, call_procedure):
     """The Python function for clause ``head :- body``.
 
@@ -155,7 +163,7 @@ def compile_clause(head, body, resolve_procedure, call_procedure):
     namespace = {"Var": Var, "Struct": Struct, "unify": bind_unify,
                  "K": tuple(em.constants), "P": tuple(em.procedures)}
     source = "\n".join(em.lines)
-    exec(compile(source, "<golog clause>", "exec"), namespace)  # noqa: S102 - generated code
+    exec(_compiled(source), namespace)  # noqa: S102 - generated code, constants by reference
     function = namespace["try_clause"]
     function.source = source
     return function

@@ -262,6 +262,10 @@ class Engine:
                 cont = self._handle(error, chps)
             except RecursionError:
                 raise PrologError(Struct("error", (Struct("resource_error", ("memory",)), Var()))) from None
+            except Exception as error:  # a Python built-in or procedure that raised
+                from golog.errors import system_error
+
+                cont = self._handle(system_error(proc.name, proc.arity, error), chps)
 
     def _undefined(self, proc, args, chps, cont):
         if self.fallback is not None:

@@ -45,6 +45,14 @@ def permission_error(action: str, kind: str, what) -> PrologError:
     return _error(Struct("permission_error", (action, kind, what)))
 
 
+def system_error(name: str, arity: int, error: Exception) -> PrologError:
+    """A Python exception raised inside the built-in or procedure ``name/arity``."""
+    from golog.terms import String
+
+    message = f"{name}/{arity} raised {type(error).__name__}: {error}"
+    return _error(Struct("system_error", (String(message),)))
+
+
 def golog_error(message: str, *culprits) -> PrologError:
     """An error of the frame engine: ``error(golog_error(Message, Culprits), _)``."""
     from golog.terms import String, make_list
@@ -75,6 +83,8 @@ def describe(ball) -> str:
                 return f"evaluation error: {text[0]}"
             if formal.name == "permission_error":
                 return f"permission error: cannot {text[0]} {text[1]} {text[2]}"
+            if formal.name == "system_error":
+                return args[0].value if isinstance(args[0], String) else text[0]
             if formal.name == "golog_error":
                 message = args[0].value if isinstance(args[0], String) else text[0]
                 return message

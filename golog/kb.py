@@ -57,12 +57,17 @@ class KnowledgeBase:
         if function is None:
             yield from self.engine.sub_solutions(Struct(name, tuple(args)) if args else name)
             return
-        result = function(self, *args)
-        if isinstance(result, bool) or result is None:
-            if result:
-                yield True
-        else:
-            yield from result
+        try:
+            result = function(self, *args)
+            if isinstance(result, bool) or result is None:
+                if result:
+                    yield True
+            else:
+                yield from result
+        except (FrameError, PrologError):
+            raise
+        except Exception as error:
+            raise FrameError(f"procedure {name} raised {type(error).__name__}: {error}") from error
 
     # the solver's view of frames
     def _slot_facts(self, name: str, args: tuple):

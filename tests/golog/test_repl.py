@@ -331,7 +331,7 @@ def test_a_python_exception_below_is_reported_and_the_session_goes_on():
     kb.load_text(TAXONOMY)
     kb.engine.define("broken", 0, lambda engine: 1 / 0)
     out, err, _ = browse("?- broken.\n?- parent(ann, X).\n", kb=kb)
-    assert err == "internal error: ZeroDivisionError: division by zero\n"
+    assert err == "error: broken/0 raised ZeroDivisionError: division by zero\n"
     assert out == "X = bob\nYes\n"
 
 

@@ -1,0 +1,48 @@
+"""Sensor models: the wrist force/torque sensor (counts, noise, offsets) and the discrete sensors."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .layout import SensorSpec
+
+CHANNELS = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
+NOISE_BLOCK = 512
+
+
+class ForceTorqueSensor:
+    """Turns the wrist load into integer counts as the real sensor's interface reports them.
+
+    Frame: x along the tool, y to its right, z down (so the tool's weight reads positive Fz).
+    One count is `force_resolution` newtons or `torque_resolution` newton metres.
+    """
+
+    def __init__(self, spec: SensorSpec, rng: np.random.Generator, drift: float = 0.6):
+        self.spec = spec
+        self.rng = rng
+        scale = np.array([spec.force_resolution] * 3 + [spec.torque_resolution] * 3)
+        self.inv_scale = 1.0 / scale
+        self.offsets = np.asarray(spec.offsets) + rng.normal(0.0, drift, 6)   # tare drifts between runs
+        self.noise = np.asarray(spec.noise)
+        self._block = np.empty((0, 6))
+        self._i = 0
+
+    def _next_noise(self) -> np.ndarray:
+        if self._i >= len(self._block):
+            self._block = self.rng.normal(0.0, 1.0, (NOISE_BLOCK, 6)) * self.noise
+            self._i = 0
+        n = self._block[self._i]
+        self._i += 1
+        return n
+
+    def read(self, load: np.ndarray, tool_angle: float) -> np.ndarray:
+        """Counts for a load given in world axes: (Fx, Fy, Fz_down, Mx, My, Mz)."""
+        c, s = math.cos(tool_angle), math.sin(tool_angle)
+        fx, fy, fz, mx, my, mz = load
+        v = np.array([fx * c + fy * s, fx * s - fy * c, fz, mx * c + my * s, mx * s - my * c, -mz])
+        return np.rint(v * self.inv_scale + self.offsets + self._next_noise()).astype(np.int64)
+
+    def to_si(self, counts: np.ndarray) -> np.ndarray:
+        """Counts back to newtons and newton metres (offsets removed)."""
+        return (np.asarray(counts, float) - self.offsets) / self.inv_scale

@@ -1,0 +1,802 @@
+"""The physical cell: a pymunk top view of the table plus a 1-D vertical dynamic for the arm's z axis.
+
+Seen from above, pymunk simulates the arm's two links (driven by torque-limited motors), the wrist (tool
+plus flange) coupled to the second link through the compliance of the wrist force/torque sensor, the
+parts and any unexpected objects, with friction against the table. Every shape carries a height interval;
+two shapes only collide sideways when their intervals overlap. The vertical axis is a separate mass
+driven by a force-limited position servo; it touches what lies under the fingers and the held part
+through a stiff penalty contact, so pressing down or meeting an obstruction produces forces in z too.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from .kinematics import Pose, Scara, WorkspaceError
+from .layout import Layout, LayoutError, PartType, ToolSpec
+
+G = 9.81
+SUBSTEPS = 3                 # physics steps per sensor sample
+Z_SUBSTEPS = 4               # inner steps of the vertical dynamic per physics step
+WRIST_K, WRIST_ZETA = 5000.0, 0.08       # N/m: lumped compliance of the arm and sensor flexure
+WRIST_WT, WRIST_ZETA_T = 2 * math.pi * 15.0, 0.1   # rad/s: torsional mode about the vertical axis
+CONTACT_K, CONTACT_C = 1.0e5, 350.0       # vertical penalty contact
+SERVO_KP, SERVO_KD = 2.0e4, 380.0         # z servo
+JOINT_KP = 40.0                           # 1/s, joint position loop feeding the motor rates
+QUILL_MASS = 2.0
+FINGER_LEN, FINGER_R = 0.025, 0.005
+TABLE_FRICTION = 0.45
+LATERAL_OVERLAP = 0.003      # m of height overlap below which two shapes are in z contact, not side contact
+PALM_GAP = 0.003             # m the held part can be pushed up before it meets the palm
+SLIP_DAMPING = 40.0          # N s/m, viscous relation between excess load and slip speed of a held part
+HOLE_CHAMFER = 0.0015
+WALL_K = 4.0e4               # N/m, hole wall against a misaligned part
+INTERFERENCE_K = 3.0e8       # N/m^2, oversize part pressed into a hole
+
+
+FIXED, RESTING, MOVING = 1, 2, 4     # collision categories: only moving things touch anything
+
+
+def _filter(category: int, group: int = 0) -> pymunk.ShapeFilter:
+    mask = pymunk.ShapeFilter.ALL_MASKS() if category == MOVING else MOVING
+    return pymunk.ShapeFilter(group=group, categories=category, mask=mask)
+
+
+@dataclass
+class Entity:
+    """Something with a footprint on the table and a height interval [zlo, zhi]."""
+    name: str
+    kind: str                 # resource, part, obstacle, tool, finger, stored_tool
+    zlo: float
+    zhi: float
+
+
+@dataclass
+class Part:
+    name: str
+    type: PartType
+    body: pymunk.Body
+    shape: pymunk.Shape
+    entity: Entity
+    state: str                # pocket, free, held, inserted, fallen
+    place: str                # resource, pallet slot or host part where it rests
+    oversize: float = 0.0     # m; a defective part is larger than its type
+    friction: list = field(default_factory=list)
+
+    @property
+    def position(self) -> tuple[float, float]:
+        return float(self.body.position.x), float(self.body.position.y)
+
+
+@dataclass
+class Push:
+    """An external force on a body of the arm during [t0, t0 + duration] (half-sine profile)."""
+    body: str
+    t0: float
+    duration: float
+    force: tuple[float, float]
+
+
+@dataclass
+class Reference:
+    """A straight-line Cartesian reference with a trapezoidal velocity profile."""
+    start: Pose
+    goal: Pose
+    t0: float
+    vmax: float
+    amax: float
+
+    def __post_init__(self):
+        d = [self.goal.x - self.start.x, self.goal.y - self.start.y, self.goal.z - self.start.z]
+        self.length = math.sqrt(sum(c * c for c in d))
+        self.dir = [c / self.length for c in d] if self.length > 0 else [0.0, 0.0, 0.0]
+        ta = self.vmax / self.amax
+        if self.amax * ta * ta > self.length:
+            ta = math.sqrt(self.length / self.amax)
+            self.v = self.amax * ta
+        else:
+            self.v = self.vmax
+        self.ta = ta
+        self.duration = 2 * ta + (self.length - self.amax * ta * ta) / self.v if self.v > 0 else 0.0
+
+    def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
+        tau = min(max(t - self.t0, 0.0), self.duration)
+        a, ta, T = self.amax, self.ta, self.duration
+        if tau < ta:
+            s, v = 0.5 * a * tau * tau, a * tau
+        elif tau > T - ta:
+            r = T - tau
+            s, v = self.length - 0.5 * a * r * r, a * r
+        else:
+            s, v = 0.5 * a * ta * ta + self.v * (tau - ta), self.v
+        f = s / self.length if self.length > 0 else 1.0
+        th = self.start.theta + f * (self.goal.theta - self.start.theta)
+        pose = Pose(self.start.x + s * self.dir[0], self.start.y + s * self.dir[1],
+                    self.start.z + s * self.dir[2], th)
+        return pose, (v * self.dir[0], v * self.dir[1], v * self.dir[2])
+
+    def done(self, t: float) -> bool:
+        return t - self.t0 >= self.duration
+
+
+class World:
+    """The simulated cell; advance it with `sample()` one sensor period at a time."""
+
+    def __init__(self, layout: Layout):
+        self.layout = layout
+        self.kin = Scara(layout.robot)
+        self.dt_sample = 1.0 / layout.sensor.rate_hz
+        self.dt = self.dt_sample / SUBSTEPS
+        self.t = 0.0
+        self.space = pymunk.Space()
+        self.space.iterations = 15
+        self.space.collision_slop = 0.0002
+        self.space.on_collision(None, None, pre_solve=self._pre_solve)
+        self.entities: dict[str, Entity] = {}
+        self.parts: dict[str, Part] = {}
+        self.obstacles: dict[str, Part] = {}
+        self.tool_at: dict[str, str | None] = {}     # tool place -> tool name
+        self.stored_tool_shapes: dict[str, pymunk.Shape] = {}
+        self.pallet = None
+        self.pushes: list[Push] = []
+        self.events: list[tuple[float, object]] = []
+        self.insertion: tuple[Part, tuple[float, float], float] | None = None
+        self.new_counter: dict[str, int] = {}
+        self.feeder_stock: dict[str, int] = {}
+        self.jammed: set[str] = set()
+        self.pallet_store: dict[str, list] = {}
+        self._build_static()
+        self._build_arm()
+        self._place_objects()
+
+    # ----------------------------------------------------------------- building
+    def _static_box(self, name, kind, center, size, zlo, zhi, angle=0.0):
+        ent = Entity(name, kind, zlo, zhi)
+        w, h = size
+        pts = [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]
+        tr = pymunk.Transform.translation(*center) @ pymunk.Transform.rotation(angle)
+        shape = pymunk.Poly(self.space.static_body, pts, transform=tr)
+        shape.entity = ent
+        shape.friction = 0.5
+        shape.filter = _filter(FIXED)
+        self.space.add(shape)
+        self.entities[name] = ent
+        return shape
+
+    def _build_static(self):
+        (x0, x1), (y0, y1) = self.layout.table
+        for a, b in [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))]:
+            seg = pymunk.Segment(self.space.static_body, a, b, 0.01)
+            seg.entity = Entity("table_edge", "resource", 0.0, 1.0)
+            seg.friction = 0.5
+            seg.filter = _filter(FIXED)
+            self.space.add(seg)
+        self.resource_shapes = {}
+        for r in self.layout.resources.values():
+            if r.kind == "magazine":
+                continue       # the tool places are its footprint
+            self.resource_shapes[r.name] = self._static_box(r.name, "resource", r.center, r.size, 0.0, r.height)
+        for tool in self.layout.tools.values():
+            self.tool_at[tool.place] = tool.name
+            self._store_tool_shape(tool.name, tool.place)
+        sys = next((r for r in self.layout.resources.values() if r.kind == "pallet_system"), None)
+        if sys and sys.current:
+            self._set_pallet(sys.current)
+
+    def _store_tool_shape(self, tool_name, place):
+        tool = self.layout.tools[tool_name]
+        res = self.layout.resources[place]
+        body = self.space.static_body
+        shape = pymunk.Circle(body, tool.radius, res.center)
+        shape.entity = Entity(tool_name, "stored_tool", res.height, res.height + tool.tcp)
+        shape.filter = _filter(FIXED)
+        self.space.add(shape)
+        self.stored_tool_shapes[place] = shape
+
+    def _set_pallet(self, name):
+        sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
+        if self.pallet is not None:
+            self.space.remove(self.pallet_shape)
+        spec = self.layout.pallets[name]
+        self.pallet = name
+        self.pallet_shape = self._static_box(name, "resource", sys.center, spec.size, sys.height,
+                                             sys.height + spec.height)
+
+    def exchange_pallet(self, name: str):
+        """The pallet system takes its pallet (and the parts in it) out and brings `name` in."""
+        sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
+        if self.pallet == name:
+            return
+        if self.pallet is not None:
+            leaving = [p for p in self.parts.values() if p.place == self.pallet and p.state == "pocket"]
+            self.pallet_store[self.pallet] = [(p.name, p.type, p.position, p.body.angle) for p in leaving]
+            for p in leaving:
+                self.remove_part(p.name)
+        self._set_pallet(name)
+        top = sys.height + self.layout.pallets[name].height
+        if name in self.pallet_store:
+            for pname, ptype, pos, angle in self.pallet_store.pop(name):
+                self.add_part(pname, ptype, pos, top, state="pocket", place=name, angle=angle)
+        else:
+            for o in self.layout.objects.values():
+                if o.at == name:
+                    slot = self.layout.pallets[name].slots[o.name]
+                    self.add_part(o.name, self.layout.part_types[o.type],
+                                  (sys.center[0] + slot[0], sys.center[1] + slot[1]), top, state="pocket", place=name)
+
+    def _build_arm(self):
+        rs = self.layout.robot
+        l1, l2 = rs.links
+        self.base = pymunk.Body(body_type=pymunk.Body.STATIC)
+        self.base.position = rs.base
+        self.link1 = pymunk.Body(8.0, 8.0 * l1 * l1 / 12)
+        self.link2 = pymunk.Body(4.0, 4.0 * l2 * l2 / 12)
+        self.wrist = pymunk.Body(1.0, 1e-3)
+        self.space.add(self.base, self.link1, self.link2, self.wrist)
+        self.m1 = pymunk.SimpleMotor(self.base, self.link1, 0.0)
+        self.m2 = pymunk.SimpleMotor(self.link1, self.link2, 0.0)
+        self.m1.max_force, self.m2.max_force = rs.torque_limits
+        self.tool: ToolSpec | None = None
+        self.tool_shapes: list[pymunk.Shape] = []
+        self.jaw = 0.0
+        self.held: Part | None = None
+        self.grip_capacity = 0.0     # N of friction the jaws can give
+        self.grip_scale = 1.0        # < 1 while a slip fault weakens the grip
+        self.slip = 0.0              # m the held part has slid down in the jaws
+        self.hang = 0.0              # m from the held part's bottom to the tool centre point
+        q1, q2 = self.kin.inverse(0.25, 0.25)
+        self.z, self.vz, self.az = rs.safe_z, 0.0, 0.0
+        self._set_joints(q1, q2, 0.0)
+        self.ref = Reference(self.pose(), self.pose(), 0.0, 0.1, 1.0)
+        self.q_hold = None
+        self.pivots = [pymunk.PivotJoint(self.base, self.link1, rs.base),
+                       pymunk.PivotJoint(self.link1, self.link2, self.kin.elbow(q1))]
+        self.space.add(self.m1, self.m2, *self.pivots)
+        self._update_wrist_mass()
+        self._acc = np.zeros(6)
+        self._last_wrist_v = (0.0, 0.0)
+
+    def _set_joints(self, q1, q2, theta):
+        l1, l2 = self.layout.robot.links
+        ex, ey = self.kin.elbow(q1)
+        bx, by = self.layout.robot.base
+        self.link1.position = ((bx + ex) / 2, (by + ey) / 2)
+        self.link1.angle = q1
+        tx, ty = self.kin.forward(q1, q2)
+        self.link2.position = ((ex + tx) / 2, (ey + ty) / 2)
+        self.link2.angle = q1 + q2
+        self.wrist.position = (tx, ty)
+        self.wrist.angle = theta
+        for b in (self.link1, self.link2, self.wrist):
+            b.velocity, b.angular_velocity = (0, 0), 0.0
+
+    def _place_objects(self):
+        seen: dict[str, list[str]] = {}
+        for o in self.layout.objects.values():
+            ptype = self.layout.part_types[o.type]
+            if o.at in self.layout.pallets:
+                slot = self.layout.pallets[o.at].slots.get(o.name)
+                if slot is None:
+                    raise LayoutError(f"{self.layout.source}: object '{o.name}' has no slot in pallet '{o.at}'")
+                if o.at != self.pallet:
+                    continue       # stored with its pallet outside the cell
+                sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
+                center = (sys.center[0] + slot[0], sys.center[1] + slot[1])
+                zlo = sys.height + self.layout.pallets[o.at].height
+            else:
+                res = self.layout.resources[o.at]
+                center, zlo = res.center, res.height
+            part = self.add_part(o.name, ptype, center, zlo, state="pocket", place=o.at)
+            self._check_clear(part, seen)
+
+    def _check_clear(self, part: Part, seen):
+        for hit in self.space.shape_query(part.shape):
+            other = hit.shape.entity
+            if other.kind == "part" and hit.contact_point_set.points and \
+                    min(p.distance for p in hit.contact_point_set.points) < -1e-4 and \
+                    min(other.zhi, part.entity.zhi) - max(other.zlo, part.entity.zlo) > 0:
+                self.remove_part(part.name)
+                raise LayoutError(f"{self.layout.source}: object '{part.name}' overlaps object "
+                                  f"'{other.name}' at {part.place}")
+        if not self.layout.reachable(*part.position):
+            self.remove_part(part.name)
+            raise LayoutError(f"{self.layout.source}: object '{part.name}' at "
+                              f"({part.position[0] * 1000:.0f}, {part.position[1] * 1000:.0f}) mm is out of reach")
+
+    def add_part(self, name, ptype: PartType, center, zlo, state="free", place="table", angle=0.0,
+                 kind="part", oversize=0.0) -> Part:
+        """Put a body on the table (or on a resource at height zlo)."""
+        body = pymunk.Body(ptype.mass, 1.0)
+        if ptype.shape == "box":
+            shape = pymunk.Poly.create_box(body, ptype.size)
+        else:
+            shape = pymunk.Circle(body, ptype.size[0] / 2 + oversize / 2)
+        body.moment = pymunk.moment_for_poly(ptype.mass, shape.get_vertices()) if ptype.shape == "box" \
+            else pymunk.moment_for_circle(ptype.mass, 0, ptype.size[0] / 2)
+        body.position, body.angle = center, angle
+        shape.friction = 0.4
+        shape.elasticity = 0.1
+        ent = Entity(name, kind, zlo, zlo + ptype.height)
+        shape.entity = ent
+        part = Part(name, ptype, body, shape, ent, state, place, oversize)
+        self.space.add(body, shape)
+        if state == "pocket":
+            body.body_type = pymunk.Body.KINEMATIC
+            shape.filter = _filter(RESTING)
+        else:
+            shape.filter = _filter(MOVING)
+            self._add_table_friction(part)
+        (self.obstacles if kind == "obstacle" else self.parts)[name] = part
+        self.entities[name] = ent
+        return part
+
+    def remove_part(self, name):
+        part = self.parts.pop(name, None) or self.obstacles.pop(name)
+        self._drop_friction(part)
+        self.space.remove(part.body, part.shape)
+        self.entities.pop(name, None)
+
+    def _add_table_friction(self, part: Part):
+        self._drop_friction(part)
+        f = TABLE_FRICTION * part.type.mass * G
+        lin = pymunk.PivotJoint(self.space.static_body, part.body, (0, 0), (0, 0))
+        rot = pymunk.GearJoint(self.space.static_body, part.body, 0.0, 1.0)
+        lin.max_bias = rot.max_bias = 0.0
+        lin.max_force, rot.max_force = f, f * part.type.radius * 0.5
+        part.friction = [lin, rot]
+        self.space.add(lin, rot)
+
+    def _drop_friction(self, part: Part):
+        for c in part.friction:
+            self.space.remove(c)
+        part.friction = []
+
+    def new_object_name(self, ptype: str) -> str:
+        """A fresh object name for a part a feeder presents (sp_o2, cb_o2, ...)."""
+        prefix = {"side_plate": "sp", "cross_bar": "cb"}.get(ptype, ptype)
+        n = self.new_counter.get(prefix, 1)
+        while f"{prefix}_o{n}" in self.parts or f"{prefix}_o{n}" in self.layout.objects:
+            n += 1
+        self.new_counter[prefix] = n + 1
+        return f"{prefix}_o{n}"
+
+    # ----------------------------------------------------------------- the tool
+    def attach_tool(self, tool_name: str):
+        tool = self.layout.tools[tool_name]
+        self.tool = tool
+        self._make_tool_shapes(tool.jaw[1])
+        self._update_wrist_mass()
+
+    def detach_tool(self):
+        for s in self.tool_shapes:
+            self.space.remove(s)
+        self.tool_shapes = []
+        self.tool = None
+        self._update_wrist_mass()
+
+    def _make_tool_shapes(self, jaw: float):
+        for s in self.tool_shapes:
+            self.space.remove(s)
+        tool = self.tool
+        self.jaw = jaw
+        palm = pymunk.Circle(self.wrist, tool.radius)
+        palm.entity = Entity(tool.name, "tool", 0.0, 0.0)
+        fingers = []
+        for side in (1, -1):
+            f = pymunk.Circle(self.wrist, FINGER_R, (0.0, side * (jaw / 2 + FINGER_R)))
+            f.entity = Entity(f"{tool.name}_finger", "finger", 0.0, 0.0)
+            fingers.append(f)
+        self.tool_shapes = [palm, *fingers]
+        for s in self.tool_shapes:
+            s.filter = _filter(MOVING, group=1)
+            s.friction, s.elasticity = 0.5, 0.2
+            self.space.add(s)
+        self._update_tool_heights()
+
+    def set_jaw(self, width: float):
+        self._make_tool_shapes(width)
+
+    def _update_wrist_mass(self):
+        m = self.layout.robot.flange_mass + (self.tool.mass if self.tool else 0.0)
+        r = self.tool.radius if self.tool else 0.03
+        self.wrist.mass = m
+        self.wrist.moment = 0.5 * m * r * r
+        self.wrist_k = WRIST_K
+        self.wrist_c = 2 * WRIST_ZETA * math.sqrt(WRIST_K * m)
+        self.wrist_kt = self.wrist.moment * WRIST_WT ** 2
+        self.wrist_ct = 2 * WRIST_ZETA_T * self.wrist.moment * WRIST_WT
+
+    def _update_tool_heights(self):
+        if not self.tool:
+            return
+        z = self.z
+        palm, f1, f2 = self.tool_shapes
+        palm.entity.zlo, palm.entity.zhi = z + FINGER_LEN, z + self.tool.tcp
+        for f in (f1, f2):
+            f.entity.zlo, f.entity.zhi = z, z + FINGER_LEN
+        if self.held:
+            self.held.entity.zlo = z - self.hang + self.slip
+            self.held.entity.zhi = self.held.entity.zlo + self.held.type.height
+
+    # ----------------------------------------------------------------- grasping
+    def hold(self, part: Part):
+        """Close the jaws on `part` and hold it by friction."""
+        tool = self.tool
+        part.state, part.place = "held", tool.name
+        part.body.body_type = pymunk.Body.DYNAMIC
+        part.body.mass = part.type.mass
+        part.body.moment = pymunk.moment_for_circle(part.type.mass, 0, part.type.radius)
+        self._drop_friction(part)
+        # the jaws centre the part across them; along the jaws it stays where it was
+        local = self.wrist.world_to_local(part.body.position)
+        part.body.position = self.wrist.local_to_world((local.x, 0.0))
+        part.body.velocity = self.wrist.velocity
+        self.hang = self.z - part.entity.zlo
+        self.slip = 0.0
+        self.held = part
+        self.grip_capacity = 2 * tool.friction * tool.grip_force
+        self.set_jaw(part.type.grasp_width + part.oversize)
+        part.shape.filter = _filter(MOVING, group=1)
+        lin = pymunk.PivotJoint(self.wrist, part.body, part.body.position)
+        rot = pymunk.GearJoint(self.wrist, part.body, part.body.angle - self.wrist.angle, 1.0)
+        lin.max_bias = rot.max_bias = 0.0
+        part.friction = [lin, rot]
+        self.space.add(lin, rot)
+        self._set_grip_limits()
+        self.grasp_offset = self.wrist.world_to_local(part.body.position)
+        self.grasp_angle = part.body.angle - self.wrist.angle
+
+    def _set_grip_limits(self):
+        if self.held:
+            cap = self.grip_capacity * self.grip_scale
+            lin, rot = self.held.friction
+            lin.max_force = cap
+            rot.max_force = cap * self.held.type.grasp_width / 2
+
+    def release(self, on_support: float | None = None) -> Part | None:
+        """Open the jaws; the part stays where it is and rests on what is below it."""
+        part = self.held
+        if part is None:
+            return None
+        self._drop_friction(part)
+        part.shape.filter = _filter(MOVING)
+        self.held = None
+        self.grip_capacity = 0.0
+        self.set_jaw(self.tool.jaw[1])
+        h = self._support(part.shape, part.entity.zlo + 0.004, exclude=part.entity) \
+            if on_support is None else on_support
+        part.entity.zlo, part.entity.zhi = h, h + part.type.height
+        part.state = "free"
+        part.body.velocity, part.body.angular_velocity = (0, 0), 0.0
+        self._add_table_friction(part)
+        return part
+
+    def grasp_displacement(self) -> float:
+        """How far (m) the held part has moved in the jaws since it was grasped, sideways and down."""
+        if not self.held:
+            return 0.0
+        local = self.wrist.world_to_local(self.held.body.position)
+        return math.hypot(local.x - self.grasp_offset.x, local.y - self.grasp_offset.y, self.slip)
+
+    # ----------------------------------------------------------------- state
+    def joints(self) -> tuple[float, float]:
+        return self.link1.angle, self.link2.angle - self.link1.angle
+
+    def pose(self) -> Pose:
+        """The measured tool pose (from the joints, as the robot controller reports it)."""
+        q1, q2 = self.joints()
+        x, y = self.kin.forward(q1, q2)
+        return Pose(x, y, self.z, self.wrist.angle)
+
+    def tool_pose(self) -> Pose:
+        """Where the tool really is (wrist body), including the sensor's compliance."""
+        p = self.wrist.position
+        return Pose(float(p.x), float(p.y), self.z, float(self.wrist.angle))
+
+    def command(self, goal: Pose, vmax: float, amax: float, what: str = "target"):
+        """Start a straight-line move from the current reference to `goal`."""
+        self.kin.check(goal, what)
+        start = self.ref.at(self.t)[0] if self.q_hold is None else self.pose()
+        self.ref = Reference(start, goal, self.t, vmax, amax)
+        self.q_hold = None
+
+    def stop(self):
+        """Freeze the reference where it is now (the controller's stop)."""
+        pose, _ = self.ref.at(self.t)
+        self.ref = Reference(pose, pose, self.t, 0.1, 1.0)
+
+    # ----------------------------------------------------------------- stepping
+    def _pre_solve(self, arbiter, space, data):
+        a, b = arbiter.shapes
+        ea, eb = a.entity, b.entity
+        overlap = min(ea.zhi, eb.zhi) - max(ea.zlo, eb.zlo)
+        if overlap < LATERAL_OVERLAP:
+            arbiter.process_collision = False
+        elif self.insertion and self.held and {ea.name, eb.name} == {self.held.name, self.insertion[0].name}:
+            arbiter.process_collision = False
+
+    def _support(self, shape, bottom, exclude=None, hole_host=None) -> float:
+        """Height of the highest surface under `shape` that lies below `bottom` (the table is 0)."""
+        h = 0.0
+        for hit in self.space.shape_query(shape):
+            e = getattr(hit.shape, "entity", None)
+            if e is None or e is exclude or e.kind in ("tool", "finger") or e is hole_host:
+                continue
+            if e.zhi <= bottom and e.zhi > h:
+                h = e.zhi
+        return h
+
+    def _contact(self, pen: float, v: float) -> float:
+        if pen <= 0:
+            return 0.0
+        return max(0.0, CONTACT_K * pen - CONTACT_C * v)
+
+    def sample(self) -> np.ndarray:
+        """Advance one sensor period; returns the mean wrist load over it (Fx Fy Fz Tx Ty Tz, SI, world z up)."""
+        self._acc[:] = 0.0
+        for _ in range(SUBSTEPS):
+            self._step()
+        return self._acc / SUBSTEPS
+
+    def _step(self):
+        dt = self.dt
+        t = self.t
+        while self.events and self.events[0][0] <= t:
+            _, fn = self.events.pop(0)
+            fn(self)
+        # joint control
+        pose_d, vel_d = self.ref.at(t)
+        q1, q2 = self.joints()
+        try:
+            q1d, q2d = self.kin.inverse(pose_d.x, pose_d.y, near=(q1, q2))
+        except WorkspaceError:
+            q1d, q2d = q1, q2
+        w1, w2 = self.kin.jacobian_inverse_times(q1d, q2d, vel_d[0], vel_d[1])
+        self.m1.rate = -(w1 + JOINT_KP * (q1d - q1))
+        self.m2.rate = -(w2 + JOINT_KP * (q2d - q2))
+        # wrist compliance: spring between the second link's tip and the tool
+        l2 = self.layout.robot.links[1]
+        tip = self.link2.local_to_world((l2 / 2, 0.0))
+        vtip = self.link2.velocity_at_world_point(tip)
+        wp, wv = self.wrist.position, self.wrist.velocity
+        # pymunk moves bodies before it applies forces, so springs act on the predicted positions
+        # (this makes the coupling symplectic and stable)
+        rvx, rvy = vtip.x - wv.x, vtip.y - wv.y
+        fx = self.wrist_k * (tip.x - wp.x + dt * rvx) + self.wrist_c * rvx
+        fy = self.wrist_k * (tip.y - wp.y + dt * rvy) + self.wrist_c * rvy
+        theta4 = pose_d.theta - (q1d + q2d)
+        rw = self.link2.angular_velocity - self.wrist.angular_velocity
+        tz = self.wrist_kt * (self.link2.angle + theta4 - self.wrist.angle + dt * rw) + self.wrist_ct * rw
+        self.wrist.apply_force_at_world_point((fx, fy), wp)
+        self.link2.apply_force_at_world_point((-fx, -fy), tip)
+        self.wrist.torque += tz
+        self.link2.torque -= tz
+        for p in self.pushes:
+            if p.t0 <= t <= p.t0 + p.duration:
+                s = math.sin(math.pi * (t - p.t0) / p.duration)
+                body = self.link2 if p.body == "link2" else self.wrist
+                body.apply_force_at_world_point((p.force[0] * s, p.force[1] * s), body.position)
+        if self.insertion and self.held:
+            self._hole_lateral()
+        self.space.step(dt)
+        fz, mx, my = self._z_step(pose_d.z, vel_d[2])
+        self._update_tool_heights()
+        # sensor: the force the tool exerts on the flange, in world axes (z up)
+        ax = (self.wrist.velocity.x - self._last_wrist_v[0]) / dt
+        ay = (self.wrist.velocity.y - self._last_wrist_v[1]) / dt
+        self._last_wrist_v = (self.wrist.velocity.x, self.wrist.velocity.y)
+        cmx, cmy = self._lateral_moments(ax, ay)
+        self._acc += (-fx, -fy, fz, mx + cmx, my + cmy, -tz)
+        self.t = t + dt
+
+    def _tool_length(self) -> float:
+        return self.tool.tcp if self.tool else 0.0
+
+    def _z_step(self, z_d: float, vz_d: float) -> tuple[float, float, float]:
+        """Advance the vertical axis; returns the sensor's Fz (down positive) and the moments of the
+        vertical loads about the sensor (world x, y)."""
+        rs = self.layout.robot
+        m_tool = self.wrist.mass
+        held = self.held
+        m_p = held.type.mass if held else 0.0
+        mq = QUILL_MASS + m_tool
+        h_tool = h_part = -1.0
+        if self.tool and self.z < 0.15:
+            h_tool = max(self._support(s, self.z + 0.004) for s in self.tool_shapes[1:])
+            h_palm = self._support(self.tool_shapes[0], self.z + FINGER_LEN + 0.004,
+                                   exclude=held.entity if held else None)
+            h_tool = max(h_tool, h_palm - FINGER_LEN)
+        hole = None
+        if held and held.entity.zlo < 0.15:
+            hole = self._hole_state()
+            host = hole[0] if hole and hole[3] else None
+            h_part = self._support(held.shape, held.entity.zlo + 0.004, exclude=held.entity, hole_host=host)
+        h = self.dt / Z_SUBSTEPS
+        cap = self.grip_capacity * self.grip_scale
+        fz_sum = n_t_sum = n_p_sum = 0.0
+        for _ in range(Z_SUBSTEPS):
+            servo = (mq + m_p) * G + SERVO_KP * (z_d - self.z) + SERVO_KD * (vz_d - self.vz)
+            servo = min(max(servo, -rs.z_force_limit), rs.z_force_limit + (mq + m_p) * G)
+            n_t = self._contact(h_tool - self.z, self.vz) if h_tool >= 0 else 0.0
+            n_p = 0.0
+            if held:
+                bottom = self.z - self.hang + self.slip
+                n_p = self._contact(h_part - bottom, self.vz) if h_part >= 0 else 0.0
+                if hole:
+                    n_p += self._hole_resistance(hole, bottom)
+            # assume the part sticks in the jaws
+            a = (servo + n_t + n_p - (mq + m_p) * G) / (mq + m_p)
+            f = m_p * (G + a) - n_p if held else 0.0      # friction the jaws give the part (up)
+            against_palm = self.slip <= -PALM_GAP and f < 0
+            if held and abs(f) > cap and not against_palm:
+                f = math.copysign(cap, f)
+                a = (servo + n_t - mq * G - f) / mq
+                slide = (m_p * (G + a) - n_p - f) / SLIP_DAMPING * h
+                self.slip = max(self.slip + slide, -PALM_GAP)
+            self.vz += a * h
+            self.z += self.vz * h
+            fz_sum += m_tool * (G + a) - n_t + f
+            n_t_sum += n_t
+            n_p_sum += n_p
+        self.az = a
+        n_t, n_p = n_t_sum / Z_SUBSTEPS, n_p_sum / Z_SUBSTEPS
+        if held and self.slip > self.hang:
+            self._drop_held()
+        # moments of the vertical contact loads about the sensor (world axes): r x (0, 0, N)
+        mx = my = 0.0
+        wp = self.wrist.position
+        if n_t:
+            dxy = self._finger_load_point()
+            mx += dxy[1] * n_t
+            my -= dxy[0] * n_t
+        if held:
+            d = held.body.position - wp
+            load = n_p - m_p * G
+            mx += d.y * load
+            my -= d.x * load
+        return fz_sum / Z_SUBSTEPS, mx, my
+
+    def _finger_load_point(self):
+        """Offset (world) from the axis to where the fingers bear, weighted to the lower support."""
+        f1, f2 = self.tool_shapes[1], self.tool_shapes[2]
+        h1 = self._support(f1, self.z + 0.004)
+        h2 = self._support(f2, self.z + 0.004)
+        if abs(h1 - h2) < 1e-4:
+            return (0.0, 0.0)
+        f = f1 if h1 > h2 else f2
+        p = self.wrist.local_to_world(f.offset) - self.wrist.position
+        return (p.x, p.y)
+
+    def _lateral_moments(self, ax, ay) -> tuple[float, float]:
+        """Moments about the sensor (world x, y) of the sideways loads on tool and part: contact forces
+        at the height where they touch, and the inertia of the tool and the part."""
+        z_sensor = self.z + self._tool_length()
+        mx = my = 0.0
+        bodies = [self.wrist] + ([self.held.body] if self.held else [])
+        wp = self.wrist.position
+        dt = self.dt
+        for body in bodies:
+            for arb in _arbiters(body):
+                imp = arb.total_impulse
+                if imp.x == 0 and imp.y == 0:
+                    continue
+                a, b = arb.shapes
+                zc = 0.5 * (max(a.entity.zlo, b.entity.zlo) + min(a.entity.zhi, b.entity.zhi))
+                pts = arb.contact_point_set.points
+                p = pts[0].point_a if pts else body.position
+                rx, ry, rz = p.x - wp.x, p.y - wp.y, zc - z_sensor
+                fx, fy = imp.x / dt, imp.y / dt
+                mx += ry * 0 - rz * fy
+                my += rz * fx - rx * 0
+        # d'Alembert forces of the tool's mass (centre half-way down the tool)
+        rz = -0.5 * self._tool_length()
+        mx += -rz * (-self.wrist.mass * ay)
+        my += rz * (-self.wrist.mass * ax)
+        if self.held:
+            rz = self.held.entity.zlo + 0.5 * self.held.type.height - z_sensor
+            mx += -rz * (-self.held.type.mass * ay)
+            my += rz * (-self.held.type.mass * ax)
+        return mx, my
+
+    def _drop_held(self):
+        part = self.held
+        self.release()
+        part.state = "fallen"
+
+    # ----------------------------------------------------------------- insertion
+    def set_insertion(self, host: Part, hole_xy: tuple[float, float], diameter: float, depth: float):
+        self.insertion = (host, hole_xy, diameter, depth)
+
+    def clear_insertion(self):
+        self.insertion = None
+
+    def _hole_state(self):
+        """(host, offset vector, radial clearance, captured) for the active insertion target."""
+        if not self.insertion:
+            return None
+        host, (hx, hy), diameter, depth = self.insertion
+        p = self.held.body.position
+        ex, ey = hx - p.x, hy - p.y
+        clear = (diameter - self.held.type.size[0] - self.held.oversize) / 2
+        captured = math.hypot(ex, ey) <= max(clear, 0.0) + HOLE_CHAMFER
+        return host, (ex, ey), clear, captured, depth
+
+    def _hole_lateral(self):
+        host, (ex, ey), clear, captured, _ = self._hole_state()
+        bottom = self.held.entity.zlo
+        if not captured or bottom > host.entity.zhi + HOLE_CHAMFER:
+            return
+        e = math.hypot(ex, ey)
+        excess = e - max(clear, 0.0)
+        if excess > 0 and e > 0:
+            f = WALL_K * excess
+            self.held.body.apply_force_at_world_point((f * ex / e, f * ey / e), self.held.body.position)
+
+    def _hole_resistance(self, hole, bottom) -> float:
+        host, (ex, ey), clear, captured, depth = hole
+        if not captured:
+            return 0.0
+        d_in = host.entity.zhi - bottom
+        if d_in <= 0:
+            return 0.0
+        n = 0.0
+        excess = math.hypot(ex, ey) - max(clear, 0.0)
+        if excess > 0:
+            n += 0.3 * WALL_K * excess
+        if clear < 0:
+            n += INTERFERENCE_K * (-clear) * min(d_in, depth)
+        return n
+
+    # ----------------------------------------------------------------- queries
+    def presence(self, resource: str) -> bool:
+        """A presence sensor: is something resting on the resource (a part, or a tool in a tool place)?"""
+        if resource in self.tool_at:
+            return self.tool_at[resource] is not None
+        r = self.layout.resources[resource]
+        top = self.entities[self.pallet].zhi if r.kind == "pallet_system" and self.pallet else r.height
+        (cx, cy), (w, hgt) = r.center, r.size
+        for part in list(self.parts.values()) + list(self.obstacles.values()):
+            if part.state == "held":
+                continue
+            x, y = part.position
+            if abs(x - cx) <= w / 2 and abs(y - cy) <= hgt / 2 and abs(part.entity.zlo - top) < 0.003:
+                return True
+        return False
+
+    def resting_on(self, resource: str) -> list[str]:
+        r = self.layout.resources[resource]
+        (cx, cy), (w, hgt) = r.center, r.size
+        return sorted(p.name for p in self.parts.values()
+                      if p.state != "held" and abs(p.position[0] - cx) <= w / 2 and abs(p.position[1] - cy) <= hgt / 2)
+
+    def overlaps(self) -> list[tuple[str, str, float]]:
+        """Pairs of bodies that interpenetrate by more than 1 mm while sharing heights (tunnelling)."""
+        out = []
+        items = list(self.parts.values()) + list(self.obstacles.values())
+        for part in items:
+            for hit in self.space.shape_query(part.shape):
+                e = getattr(hit.shape, "entity", None)
+                if e is None or e.kind not in ("part", "obstacle") or e.name <= part.name:
+                    continue
+                if min(e.zhi, part.entity.zhi) - max(e.zlo, part.entity.zlo) < LATERAL_OVERLAP:
+                    continue
+                if self.insertion is None and part.state == "inserted" or \
+                        self.parts.get(e.name) and self.parts[e.name].state == "inserted":
+                    continue
+                depth = -min(p.distance for p in hit.contact_point_set.points)
+                if depth > 0.001:
+                    out.append((part.name, e.name, depth))
+        return out
+
+    def off_table(self) -> list[str]:
+        return [p.name for p in list(self.parts.values()) + list(self.obstacles.values())
+                if not self.layout.on_table(*p.position)]
+
+
+def _arbiters(body):
+    out = []
+    body.each_arbiter(out.append)
+    return out

@@ -50,9 +50,10 @@ class OperationResult:
         return self.status == "done"
 
     def event_trace(self) -> np.ndarray:
-        """The TRACE_LENGTH samples after the event (detection, or the end of the operation)."""
-        ev = self.event_sample if self.event_sample is not None else self.end_sample - TRACE_LENGTH - 1
-        i = ev + 1 - self.start_sample
+        """The TRACE_LENGTH samples after the detection; without one, the last TRACE_LENGTH samples."""
+        if self.event_sample is None:
+            return self.trace[-TRACE_LENGTH:]
+        i = self.event_sample + 1 - self.start_sample
         return self.trace[i:i + TRACE_LENGTH]
 
     def to_dict(self) -> dict:
@@ -73,6 +74,25 @@ class OperationalServer:
         self.monitor = Monitor(self.world, self.sensor)
         self.robot = self.layout.robot.name
         for _ in range(3):
+            self.monitor.sample()
+
+    def stage(self, tool: str | None = None, hold: str | None = None, pose: Pose | None = None,
+              settle: int = 5):
+        """Set up a scenario directly: attach `tool`, grasp the part `hold` where it lies, move to `pose`."""
+        w = self.world
+        if tool is not None and (w.tool is None or w.tool.name != tool):
+            if w.tool is not None:
+                raise OperationError(f"stage: {self.robot} already carries '{w.tool.name}'")
+            w.take_tool(tool)
+        if hold is not None:
+            part = w.parts.get(hold)
+            if part is None:
+                raise OperationError(f"stage: unknown part '{hold}'")
+            w.teleport(self.location(hold))
+            w.hold(part)
+        if pose is not None:
+            w.teleport(pose)
+        for _ in range(settle):
             self.monitor.sample()
 
     # ------------------------------------------------------------ dispatch
@@ -106,8 +126,13 @@ class OperationalServer:
         if isinstance(target, Pose):
             return target
         if isinstance(target, dict):
-            return Pose(target["x"] / 1000, target["y"] / 1000, target["z"] / 1000,
-                        math.radians(target.get("theta", 0.0)))
+            try:
+                xy = (target["x"] / 1000, target["y"] / 1000)
+            except (KeyError, TypeError):
+                raise OperationError(f"location {target!r} needs numeric x and y (mm)") from None
+            if "z" not in target:
+                return self._surface_pose(xy, None)
+            return Pose(xy[0], xy[1], target["z"] / 1000, math.radians(target.get("theta", 0.0)))
         name = str(target)
         held = w.held
         if "/" in name:
@@ -339,6 +364,7 @@ class OperationalServer:
                 part.place = self._place_of(part)
         else:
             w.set_jaw(w.tool.jaw[1])
+        w.clear_insertion()
         for _ in range(8):
             m.sample()
         return self._result("ungrasp", w.tool.name, {}, "done", "released" if part else "opened", start, None)
@@ -438,4 +464,5 @@ class OperationalServer:
 
 def grasp_height(part) -> float:
     """Height of the tool centre point above a part's bottom when the jaws hold it."""
-    return min(0.5 * part.type.height, 0.015)
+    h = part.type.height
+    return max(min(0.5 * h, 0.015), h - FINGER_LEN + 0.003)    # the part's top stays clear of the palm

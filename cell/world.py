@@ -52,6 +52,7 @@ class Entity:
     kind: str                 # resource, part, obstacle, tool, finger, stored_tool
     zlo: float
     zhi: float
+    stiffness: float = 1.0e5  # N/m of its top surface when something presses down on it
 
 
 @dataclass
@@ -148,6 +149,10 @@ class World:
         self.feeder_stock: dict[str, int] = {}
         self.jammed: set[str] = set()
         self.pallet_store: dict[str, list] = {}
+        self.low_zone = 0.15          # below this height the vertical contacts are looked for
+        self.z_contacts: set[str] = set()   # what the fingers or the held part press on
+        self._found: set[str] = set()
+        self.n_part = 0.0             # vertical load on the held part's bottom (for its drag)
         self._build_static()
         self._build_arm()
         self._place_objects()
@@ -292,11 +297,19 @@ class World:
             part = self.add_part(o.name, ptype, center, zlo, state="pocket", place=o.at)
             self._check_clear(part, seen)
 
+    def _query_all(self, shape):
+        """Shapes overlapping `shape`, whatever the collision categories."""
+        keep = shape.filter
+        shape.filter = pymunk.ShapeFilter()
+        try:
+            return self.space.shape_query(shape)
+        finally:
+            shape.filter = keep
+
     def _check_clear(self, part: Part, seen):
-        for hit in self.space.shape_query(part.shape):
+        for hit in self._query_all(part.shape):
             other = hit.shape.entity
-            if other.kind == "part" and hit.contact_point_set.points and \
-                    min(p.distance for p in hit.contact_point_set.points) < -1e-4 and \
+            if other.kind == "part" and _penetration(hit, part.shape) > 1e-4 and \
                     min(other.zhi, part.entity.zhi) - max(other.zlo, part.entity.zlo) > 0:
                 self.remove_part(part.name)
                 raise LayoutError(f"{self.layout.source}: object '{part.name}' overlaps object "
@@ -323,6 +336,7 @@ class World:
         shape.entity = ent
         part = Part(name, ptype, body, shape, ent, state, place, oversize)
         self.space.add(body, shape)
+        self.low_zone = max(self.low_zone, ent.zhi + 0.05)
         if state == "pocket":
             body.body_type = pymunk.Body.KINEMATIC
             shape.filter = _filter(RESTING)
@@ -503,6 +517,29 @@ class World:
         self.ref = Reference(start, goal, self.t, vmax, amax)
         self.q_hold = None
 
+    def teleport(self, pose: Pose):
+        """Put the arm (and what it holds) at `pose` at rest, without simulating the way there."""
+        self.kin.check(pose, what="teleport target")
+        q1, q2 = self.kin.inverse(pose.x, pose.y)
+        self._set_joints(q1, q2, pose.theta)
+        self.z, self.vz, self.az = pose.z, 0.0, 0.0
+        self.ref = Reference(pose, pose, self.t, 0.1, 1.0)
+        self._last_wrist_v = (0.0, 0.0)
+        if self.held:
+            b = self.held.body
+            b.position = self.wrist.local_to_world(self.grasp_offset)
+            b.angle = self.wrist.angle + self.grasp_angle
+            b.velocity, b.angular_velocity = (0, 0), 0.0
+        self._update_tool_heights()
+        self.space.reindex_shapes_for_body(self.wrist)
+
+    def take_tool(self, tool_name: str):
+        """Attach a tool straight from its place in the magazine (staging a scenario)."""
+        place = next(p for p, t in self.tool_at.items() if t == tool_name)
+        self.space.remove(self.stored_tool_shapes.pop(place))
+        self.tool_at[place] = None
+        self.attach_tool(tool_name)
+
     def stop(self):
         """Freeze the reference where it is now (the controller's stop)."""
         pose, _ = self.ref.at(self.t)
@@ -513,26 +550,34 @@ class World:
         a, b = arbiter.shapes
         ea, eb = a.entity, b.entity
         overlap = min(ea.zhi, eb.zhi) - max(ea.zlo, eb.zlo)
-        if overlap < LATERAL_OVERLAP:
+        if overlap < LATERAL_OVERLAP or ea.name in self.z_contacts or eb.name in self.z_contacts:
             arbiter.process_collision = False
         elif self.insertion and self.held and {ea.name, eb.name} == {self.held.name, self.insertion[0].name}:
             arbiter.process_collision = False
 
     def _support(self, shape, bottom, exclude=None, hole_host=None) -> float:
         """Height of the highest surface under `shape` that lies below `bottom` (the table is 0)."""
-        h = 0.0
+        return self._support_k(shape, bottom, exclude, hole_host)[0]
+
+    def _support_k(self, shape, bottom, exclude=None, hole_host=None) -> tuple[float, float]:
+        """(height, stiffness) of the highest surface under `shape` below `bottom`."""
+        h, k, name = 0.0, CONTACT_K, None
         for hit in self.space.shape_query(shape):
             e = getattr(hit.shape, "entity", None)
             if e is None or e is exclude or e.kind in ("tool", "finger") or e is hole_host:
                 continue
-            if e.zhi <= bottom and e.zhi > h:
-                h = e.zhi
-        return h
+            # a surface already pressed on stays a support however deep a soft one is pushed in
+            if (e.zhi <= bottom or e.name in self.z_contacts) and e.zhi > h:
+                h, k, name = e.zhi, e.stiffness, e.name
+        if name is not None:
+            self._found.add(name)
+        return h, k
 
-    def _contact(self, pen: float, v: float) -> float:
+    @staticmethod
+    def _contact(pen: float, v: float, k: float = CONTACT_K) -> float:
         if pen <= 0:
             return 0.0
-        return max(0.0, CONTACT_K * pen - CONTACT_C * v)
+        return max(0.0, k * pen - CONTACT_C * math.sqrt(k / CONTACT_K) * v)
 
     def sample(self) -> np.ndarray:
         """Advance one sensor period; returns the mean wrist load over it (Fx Fy Fz Tx Ty Tz, SI, world z up)."""
@@ -581,6 +626,14 @@ class World:
                 body.apply_force_at_world_point((p.force[0] * s, p.force[1] * s), body.position)
         if self.insertion and self.held:
             self._hole_lateral()
+        if self.held and self.n_part > 0:
+            # a part pressed onto a surface drags on it while it moves
+            v = self.held.body.velocity
+            speed = math.hypot(v.x, v.y)
+            if speed > 1e-4:
+                f = min(0.4 * self.n_part, self.held.type.mass * speed / dt)
+                self.held.body.apply_force_at_world_point((-f * v.x / speed, -f * v.y / speed),
+                                                          self.held.body.position)
         self.space.step(dt)
         fz, mx, my = self._z_step(pose_d.z, vel_d[2])
         self._update_tool_heights()
@@ -604,27 +657,31 @@ class World:
         m_p = held.type.mass if held else 0.0
         mq = QUILL_MASS + m_tool
         h_tool = h_part = -1.0
-        if self.tool and self.z < 0.15:
-            h_tool = max(self._support(s, self.z + 0.004) for s in self.tool_shapes[1:])
-            h_palm = self._support(self.tool_shapes[0], self.z + FINGER_LEN + 0.004,
-                                   exclude=held.entity if held else None)
-            h_tool = max(h_tool, h_palm - FINGER_LEN)
+        k_tool = k_part = CONTACT_K
+        self._found = set()
+        if self.tool and self.z < self.low_zone:
+            h_tool, k_tool = max(self._support_k(s, self.z + LATERAL_OVERLAP) for s in self.tool_shapes[1:])
+            h_palm, k_palm = self._support_k(self.tool_shapes[0], self.z + FINGER_LEN + LATERAL_OVERLAP,
+                                             exclude=held.entity if held else None)
+            if h_palm - FINGER_LEN > h_tool:
+                h_tool, k_tool = h_palm - FINGER_LEN, k_palm
         hole = None
-        if held and held.entity.zlo < 0.15:
+        if held and held.entity.zlo < self.low_zone:
             hole = self._hole_state()
-            host = hole[0] if hole and hole[3] else None
-            h_part = self._support(held.shape, held.entity.zlo + 0.004, exclude=held.entity, hole_host=host)
+            host = hole[0].entity if hole and hole[3] else None
+            h_part, k_part = self._support_k(held.shape, held.entity.zlo + LATERAL_OVERLAP, exclude=held.entity,
+                                             hole_host=host)
         h = self.dt / Z_SUBSTEPS
         cap = self.grip_capacity * self.grip_scale
         fz_sum = n_t_sum = n_p_sum = 0.0
         for _ in range(Z_SUBSTEPS):
             servo = (mq + m_p) * G + SERVO_KP * (z_d - self.z) + SERVO_KD * (vz_d - self.vz)
             servo = min(max(servo, -rs.z_force_limit), rs.z_force_limit + (mq + m_p) * G)
-            n_t = self._contact(h_tool - self.z, self.vz) if h_tool >= 0 else 0.0
+            n_t = self._contact(h_tool - self.z, self.vz, k_tool) if h_tool >= 0 else 0.0
             n_p = 0.0
             if held:
                 bottom = self.z - self.hang + self.slip
-                n_p = self._contact(h_part - bottom, self.vz) if h_part >= 0 else 0.0
+                n_p = self._contact(h_part - bottom, self.vz, k_part) if h_part >= 0 else 0.0
                 if hole:
                     n_p += self._hole_resistance(hole, bottom)
             # assume the part sticks in the jaws
@@ -643,6 +700,8 @@ class World:
             n_p_sum += n_p
         self.az = a
         n_t, n_p = n_t_sum / Z_SUBSTEPS, n_p_sum / Z_SUBSTEPS
+        self.n_part = n_p
+        self.z_contacts = self._found if (n_t > 0 or n_p > 0) else set()
         if held and self.slip > self.hang:
             self._drop_held()
         # moments of the vertical contact loads about the sensor (world axes): r x (0, 0, N)
@@ -732,7 +791,8 @@ class World:
         e = math.hypot(ex, ey)
         excess = e - max(clear, 0.0)
         if excess > 0 and e > 0:
-            f = WALL_K * excess
+            # the wall is stiff; an explicit spring that stiff must be capped to stay stable
+            f = min(WALL_K * excess, 0.5 * (self.held.type.mass + self.wrist.mass) * excess / self.dt ** 2)
             self.held.body.apply_force_at_world_point((f * ex / e, f * ey / e), self.held.body.position)
 
     def _hole_resistance(self, hole, bottom) -> float:
@@ -777,7 +837,7 @@ class World:
         out = []
         items = list(self.parts.values()) + list(self.obstacles.values())
         for part in items:
-            for hit in self.space.shape_query(part.shape):
+            for hit in self._query_all(part.shape):
                 e = getattr(hit.shape, "entity", None)
                 if e is None or e.kind not in ("part", "obstacle") or e.name <= part.name:
                     continue
@@ -786,7 +846,7 @@ class World:
                 if self.insertion is None and part.state == "inserted" or \
                         self.parts.get(e.name) and self.parts[e.name].state == "inserted":
                     continue
-                depth = -min(p.distance for p in hit.contact_point_set.points)
+                depth = _penetration(hit, part.shape)
                 if depth > 0.001:
                     out.append((part.name, e.name, depth))
         return out
@@ -794,6 +854,18 @@ class World:
     def off_table(self) -> list[str]:
         return [p.name for p in list(self.parts.values()) + list(self.obstacles.values())
                 if not self.layout.on_table(*p.position)]
+
+
+def _penetration(hit, shape) -> float:
+    """How deep two overlapping shapes interpenetrate; coincident shapes (no contact normal) count
+    by the overlap of their bounding boxes."""
+    pts = hit.contact_point_set.points
+    depth = -min(p.distance for p in pts) if pts else 0.0
+    if depth <= 0:
+        a, b = shape.bb, hit.shape.bb
+        depth = max(0.0, min(a.right, b.right) - max(a.left, b.left), 0.0)
+        depth = min(depth, max(0.0, min(a.top, b.top) - max(a.bottom, b.bottom)))
+    return depth
 
 
 def _arbiters(body):

@@ -1,0 +1,225 @@
+"""Simulated failure traces for the seed's four learning problems, written in the UCI format.
+
+Each example runs the problem's operation once in a fresh cell, either nominally or with one injected
+fault, and keeps the 15 force/torque samples after the failure was detected (or, when nothing was
+detected, the last 15 samples of the operation). Labels are those of the UCI Robot Execution Failures
+files; with attributes, the same traces in the same order are also labelled by failure type,
+collision type and part status, one file per attribute.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .faults import Fault, inject
+from .files import write_atomic
+from .kinematics import Pose, WorkspaceError
+from .server import SPEED, OperationalServer
+
+ATTRIBUTES = ("failure_type", "collision_type", "part_status")
+
+
+@dataclass(frozen=True)
+class Problem:
+    name: str
+    uci: str                         # the UCI file of this problem
+    classes: dict[str, float]        # label -> share of the examples
+
+
+PROBLEMS = {
+    "approach-grasp": Problem("approach-grasp", "lp1",
+                              {"normal": 0.24, "collision": 0.19, "fr_collision": 0.18, "obstruction": 0.39}),
+    "transfer": Problem("transfer", "lp2",
+                        {"normal": 0.2, "front_col": 0.2, "back_col": 0.2, "right_col": 0.2, "left_col": 0.2}),
+    "approach-ungrasp": Problem("approach-ungrasp", "lp4",
+                                {"normal": 0.21, "collision": 0.61, "obstruction": 0.18}),
+    "motion-with-part": Problem("motion-with-part", "lp5",
+                                {"normal": 0.2, "bottom_collision": 0.2, "bottom_obstruction": 0.2,
+                                 "collision_in_part": 0.2, "collision_in_tool": 0.2}),
+}
+
+GRASP_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"), ("gp_3", "p_o4"))
+CARRY_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"))
+PLACES = ("fix_1", {"x": 150, "y": 300}, {"x": -60, "y": 250}, {"x": 200, "y": 150})
+
+
+@dataclass
+class Example:
+    trace: np.ndarray                # 15 x 6 integer counts
+    labels: dict[str, str]
+    detected: bool
+    simulated: float
+    info: dict = field(default_factory=dict)
+
+
+def _mix(problem: Problem, n: int, rng: np.random.Generator) -> list[str]:
+    """n labels in the problem's proportions (largest remainder), in a random order."""
+    names = list(problem.classes)
+    shares = np.array([problem.classes[c] for c in names]) * n
+    counts = np.floor(shares).astype(int)
+    for i in np.argsort(-(shares - counts))[: n - counts.sum()]:
+        counts[i] += 1
+    labels = [c for c, k in zip(names, counts) for _ in range(k)]
+    rng.shuffle(labels)
+    return labels
+
+
+def _random_start(server, goal: Pose, rng, dist=(0.08, 0.16), dz=(0.04, 0.08)) -> Pose:
+    for _ in range(50):
+        a = rng.uniform(0, 2 * math.pi)
+        d = rng.uniform(*dist)
+        p = Pose(goal.x + d * math.cos(a), goal.y + d * math.sin(a), goal.z + rng.uniform(*dz), goal.theta)
+        try:
+            server.world.kin.check(p)
+            server.world.kin.check(Pose(p.x, p.y, goal.z, goal.theta))
+        except WorkspaceError:
+            continue
+        if server.layout.on_table(p.x, p.y, 0.1):
+            return p
+    raise RuntimeError("no start pose found in the workspace")
+
+
+def _part_status(server) -> str:
+    w = server.world
+    if w.held is None:
+        return "lost"
+    d = w.grasp_displacement()
+    return "ok" if d < 0.0015 else "slightly_moved" if d < 0.006 else "moved"
+
+
+def _collision(label: str, rng, magnitude: float, moving: bool, side: str, where: str, at) -> Fault:
+    return Fault("collision", magnitude, side=side, where=where, moving=moving, at=float(rng.uniform(*at)))
+
+
+def run_example(problem: str, label: str, magnitude: float, seed) -> Example:
+    """Run one example of `problem` with the fault that `label` names (none for normal)."""
+    rng = np.random.default_rng(seed)
+    server = OperationalServer(seed=int(rng.integers(2 ** 31)))
+    fault = None
+    sides3 = ("back", "left", "right")
+    if problem == "approach-grasp":
+        tool, part = GRASP_SCENES[rng.integers(len(GRASP_SCENES))]
+        server.stage(tool=tool, settle=0)
+        goal = server.location(part)
+        server.stage(pose=_random_start(server, goal, rng))
+        if label == "collision":
+            fault = _collision(label, rng, magnitude, True, str(rng.choice(sides3)), "tool", (0.3, 0.8))
+        elif label == "fr_collision":
+            fault = _collision(label, rng, magnitude, False, "front", "tool", (0.55, 0.85))
+        elif label == "obstruction":
+            fault = Fault("obstruction", magnitude)
+        goals = server.path("approach", part)
+        op = lambda: server.approach(part)
+        speed = SPEED["approach"]
+    elif problem in ("transfer", "approach-ungrasp", "motion-with-part"):
+        tool, part = CARRY_SCENES[rng.integers(len(CARRY_SCENES))]
+        server.stage(tool=tool, hold=part, settle=0)
+        if problem == "transfer":
+            place = PLACES[rng.integers(len(PLACES))]
+            dest = server.location(place)
+            z = rng.uniform(0.10, 0.18)
+            dest = Pose(dest.x, dest.y, z, dest.theta)
+            server.stage(pose=_random_start(server, dest, rng, dist=(0.15, 0.3), dz=(0.0, 0.0)))
+            side = {"front_col": "front", "back_col": "back", "right_col": "right", "left_col": "left"}.get(label)
+            if side:
+                fault = _collision(label, rng, magnitude, side != "front", side, str(rng.choice(["tool", "part"])),
+                                   (0.35, 0.75))
+            goals = server.path("transfer", place)
+            op = lambda: server.transfer(place)
+            speed = SPEED["transfer"]
+        elif problem == "approach-ungrasp":
+            place = PLACES[rng.integers(len(PLACES))]
+            goal = server.location(place)
+            server.stage(pose=_random_start(server, goal, rng, dist=(0.05, 0.12), dz=(0.03, 0.07)))
+            if label == "collision":
+                moving = bool(rng.random() < 0.6)
+                side = str(rng.choice(sides3)) if moving else "front"
+                fault = _collision(label, rng, magnitude, moving, side, str(rng.choice(["tool", "part"])),
+                                   (0.4, 0.9))
+            elif label == "obstruction":
+                fault = Fault("obstruction", magnitude)
+            goals = server.path("approach", place)
+            op = lambda: server.approach(place)
+            speed = SPEED["approach"]
+        else:
+            start = server.world.pose()
+            a = rng.uniform(0, 2 * math.pi)
+            mid = Pose(0.05 + rng.uniform(-0.1, 0.15), 0.25 + rng.uniform(-0.05, 0.08), rng.uniform(0.12, 0.16),
+                       start.theta)
+            d = rng.uniform(0.12, 0.2)
+            goal = Pose(mid.x + d * math.cos(a), mid.y + d * math.sin(a), mid.z - rng.uniform(0.03, 0.05), mid.theta)
+            try:
+                server.world.kin.check(goal)
+            except WorkspaceError:
+                goal = Pose(mid.x - d * math.cos(a), mid.y - d * math.sin(a), goal.z, goal.theta)
+            server.stage(pose=mid)
+            if label == "bottom_collision":
+                fault = _collision(label, rng, magnitude, False, "front", "bottom", (0.4, 0.7))
+            elif label == "bottom_obstruction":
+                fault = Fault("obstruction", magnitude)
+            elif label in ("collision_in_part", "collision_in_tool"):
+                moving = bool(rng.random() < 0.5)
+                side = str(rng.choice(sides3)) if moving else "front"
+                fault = _collision(label, rng, magnitude, moving, side, label.rsplit("_", 1)[1], (0.35, 0.75))
+            goals = [goal]
+            op = lambda: server.move(goal)
+            speed = SPEED["transfer"]
+    else:
+        raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
+    info = inject(server, fault, goals, rng, speed) if fault else {}
+    t0 = server.world.t
+    result = op()
+    trace = result.event_trace()
+    carrying = problem != "approach-grasp"
+    labels = {
+        "behaviour": label,
+        "failure_type": "normal" if fault is None else fault.kind,
+        "collision_type": "none" if fault is None or fault.kind != "collision" else
+        (fault.where if problem == "motion-with-part" else fault.side),
+        "part_status": _part_status(server) if carrying else "none",
+    }
+    checks = {"overlaps": server.world.overlaps(), "off_table": server.world.off_table()}
+    return Example(trace, labels, result.event_sample is not None, server.world.t - t0,
+                   {"result": result.reason, "checks": checks, **info})
+
+
+def generate(problem: str, n: int, seed: int, magnitude=(0.3, 1.0)) -> list[Example]:
+    """n examples of `problem`, reproducible from `seed`."""
+    if problem not in PROBLEMS:
+        raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
+    rng = np.random.default_rng(seed)
+    labels = _mix(PROBLEMS[problem], n, rng)
+    mags = rng.uniform(magnitude[0], magnitude[1], n)
+    return [run_example(problem, lab, float(m), [seed, i]) for i, (lab, m) in enumerate(zip(labels, mags))]
+
+
+def uci_text(traces, labels) -> str:
+    """The UCI Robot Execution Failures format: a label line, 15 tab-led lines of 6 integers, blank lines."""
+    blocks = []
+    for trace, label in zip(traces, labels):
+        rows = "".join("\t" + "\t".join(str(int(v)) for v in row) + "\n" for row in trace)
+        blocks.append(f"{label}\n{rows}")
+    return "\n\n".join(blocks)
+
+
+def attribute_path(out: Path, attribute: str) -> Path:
+    """lp2.data.txt -> lp2.part_status.data.txt (the attribute goes before the first dot)."""
+    stem, dot, rest = out.name.partition(".")
+    return out.with_name(f"{stem}.{attribute}{dot}{rest}")
+
+
+def write(examples: list[Example], out: str | Path, attributes: bool = False) -> list[str]:
+    """Write the behaviour labels to `out` and, with attributes, one more file per attribute."""
+    out = Path(out)
+    traces = [e.trace for e in examples]
+    write_atomic(out, uci_text(traces, [e.labels["behaviour"] for e in examples]))
+    files = [str(out)]
+    if attributes:
+        for a in ATTRIBUTES:
+            p = attribute_path(out, a)
+            write_atomic(p, uci_text(traces, [e.labels[a] for e in examples]))
+            files.append(str(p))
+    return files

@@ -1,0 +1,254 @@
+"""Fault injection: the seeds' external exceptions as parameterised, seeded events with graded magnitude.
+
+A fault is data (`Fault`); `inject` turns it into bodies, events and changes in the world before an
+operation runs along its planned path. Magnitude 1 is a clear case; towards 0 the fault fades into the
+nominal behaviour (lighter, slower objects; softer obstructions; smaller offsets).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .kinematics import Pose
+from .layout import PartType
+from .world import Push
+
+KINDS = ("collision", "obstruction", "misplaced_part", "missing_part", "defective_part", "missing_tool",
+         "wrong_tool", "slip", "bump", "feeder_jam")
+SIDES = ("front", "back", "left", "right")
+WHERE = ("tool", "part", "bottom")
+
+
+class FaultError(ValueError):
+    """A fault that cannot be injected as asked; the message names it."""
+
+
+@dataclass(frozen=True)
+class Fault:
+    kind: str
+    magnitude: float = 1.0
+    side: str = "front"           # collision: where the object comes from, relative to the motion
+    where: str = "tool"           # collision: what it hits (tool, part, bottom of the part)
+    moving: bool = False          # collision: a moving object (thrown, pushed) rather than one in the way
+    at: float = 0.6               # fraction of the motion when it happens / where the object stands
+    target: str | None = None     # the part, feeder or tool place concerned
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise FaultError(f"unknown fault kind '{self.kind}' (kinds: {', '.join(KINDS)})")
+        if not 0.0 <= self.magnitude <= 1.0:
+            raise FaultError(f"fault magnitude {self.magnitude} is outside [0, 1]")
+        if self.side not in SIDES:
+            raise FaultError(f"unknown collision side '{self.side}'")
+        if self.where not in WHERE:
+            raise FaultError(f"unknown collision place '{self.where}'")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _box_type(size: float, height: float, mass: float) -> PartType:
+    return PartType("unexpected_object", "box", (size, size), height, mass, "", size)
+
+
+def _horizontal_segment(start: Pose, goals: list[Pose]):
+    """The first leg of the path that moves sideways: (from, to, unit direction)."""
+    prev = start
+    for g in goals:
+        d = math.hypot(g.x - prev.x, g.y - prev.y)
+        if d > 0.02:
+            return prev, g, ((g.x - prev.x) / d, (g.y - prev.y) / d)
+        prev = g
+    return start, goals[-1], (math.cos(start.theta), math.sin(start.theta))
+
+
+def _side_vector(direction, side):
+    dx, dy = direction
+    return {"front": (dx, dy), "back": (-dx, -dy), "left": (-dy, dx), "right": (dy, -dx)}[side]
+
+
+def _extent(shape, center, u) -> float:
+    """How far the shape reaches from `center` along unit vector u."""
+    if hasattr(shape, "get_vertices"):
+        body = shape.body
+        return max((body.local_to_world(v) - center).dot(u) for v in shape.get_vertices())
+    return shape.radius + (shape.body.position - center).dot(u)
+
+
+def _path_time(start: Pose, goals: list[Pose], vmax: float, amax: float) -> float:
+    t, prev = 0.0, start
+    for g in goals:
+        d = math.dist((prev.x, prev.y, prev.z), (g.x, g.y, g.z))
+        t += d / vmax + vmax / amax
+        prev = g
+    return t
+
+
+def _band(world, fault: Fault, z_path: float, rng) -> tuple[float | None, float]:
+    """(bottom, top) of an object that hits what `fault.where` names when the tool is at height z;
+    bottom None means the object stands on whatever is below it."""
+    held = world.held
+    if held is None or fault.where == "tool":
+        hi = z_path + (world.tool.tcp if world.tool else 0.05)
+        if held is None:
+            return None, z_path + rng.uniform(0.3, 0.8) * (hi - z_path)
+        lo = max(z_path, held.entity.zhi - world.z + z_path) + 0.001
+        return lo, lo + rng.uniform(0.3, 0.8) * (hi - lo)
+    bottom = z_path - world.hang + world.slip
+    if fault.where == "bottom":
+        return None, bottom + rng.uniform(0.005, max(0.0055, min(0.009, 0.6 * held.type.height)))
+    top = min(bottom + rng.uniform(0.4, 0.8) * held.type.height, z_path - 0.001)
+    return None, max(top, bottom + 0.005)
+
+
+def _stand(world, obj, lo, hi):
+    """Give an object its height interval: from `lo` (or what lies under it) up to `hi`."""
+    support = world._support(obj.shape, hi - 0.004, exclude=obj.entity)
+    obj.entity.zlo = support if lo is None else lo
+    obj.entity.zhi = hi
+    world.low_zone = max(world.low_zone, hi + 0.05)
+
+
+def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, speed=(0.3, 1.2)) -> dict:
+    """Prepare `fault` in the server's world for an operation about to follow `goals`.
+
+    Returns a description of what was done (for the record)."""
+    w = server.world
+    m = fault.magnitude
+    start = w.pose()
+    t0 = w.t
+    info = {"fault": fault.as_dict()}
+    if fault.kind == "collision":
+        a, b, direction = _horizontal_segment(start, goals)
+        mass = 0.05 + 1.5 * m
+        if not fault.moving:
+            f = fault.at
+            cx, cy = a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)
+            z_at = a.z + f * (b.z - a.z)
+            lo, hi = _band(w, fault, z_at, rng)
+            obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (cx, cy), 0.0,
+                             kind="obstacle", angle=rng.uniform(0, math.pi))
+            _stand(w, obj, lo, hi)
+            info.update(object=obj.name, mass=round(mass, 3), at=[round(cx, 4), round(cy, 4)],
+                        heights=[round(obj.entity.zlo, 4), round(hi, 4)])
+        else:
+            speed_rel = 0.15 + 1.1 * m
+            t_hit = t0 + fault.at * _path_time(start, goals, *speed)
+
+            def launch(world, fault=fault, direction=direction, speed_rel=speed_rel, mass=mass, rng=rng):
+                u = _side_vector(direction, fault.side)
+                target = world.held.shape if (fault.where != "tool" and world.held) else world.tool_shapes[0]
+                center = world.wrist.position
+                reach = _extent(target, center, u)
+                lo, hi = _band(world, fault, world.z, rng)
+                size = 0.03
+                pos = (center.x + u[0] * (reach + size * 0.75 + 0.004), center.y + u[1] * (reach + size * 0.75 + 0.004))
+                obj = world.add_part(f"object_{len(world.obstacles) + 1}", _box_type(size, 1.0, mass), pos, 0.0,
+                                     kind="obstacle")
+                world._drop_friction(obj)
+                _stand(world, obj, max(0.0, hi - 0.06) if lo is None else lo, hi)
+                v = world.wrist.velocity
+                obj.body.velocity = (v.x - u[0] * speed_rel, v.y - u[1] * speed_rel)
+                world.events.append((world.t + 0.12, lambda wd, o=obj: wd._add_table_friction(o)))
+                world.events.sort(key=lambda e: e[0])
+
+            w.events.append((t_hit, launch))
+            w.events.sort(key=lambda e: e[0])
+            info.update(mass=round(mass, 3), speed=round(speed_rel, 3), time=round(t_hit - t0, 3))
+    elif fault.kind == "obstruction":
+        goal = goals[-1]
+        stiffness = 10 ** (3.3 + 1.7 * m)
+        held = w.held
+        if held is not None:
+            # something lies where the part is put down
+            size = 0.03
+            x, y = goal.x, goal.y
+            bottom = goal.z - w.hang
+            height = 0.004 + 0.012 * rng.uniform(0.3, 1.0)
+        else:
+            # something lies under a finger at the grasp position
+            side = rng.choice([-1.0, 1.0])
+            c, s = math.cos(goal.theta), math.sin(goal.theta)
+            off = side * (w.jaw / 2 + 0.005)
+            x, y = goal.x - s * off, goal.y + c * off
+            size = 0.016
+            bottom = goal.z
+            height = 0.008 + 0.02 * rng.uniform(0.3, 1.0)
+        obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(size, 1.0, 2.0), (x, y), 0.0,
+                         kind="obstacle")
+        support = w._support(obj.shape, bottom + 1e-4, exclude=obj.entity)
+        obj.entity.zlo, obj.entity.zhi = support, max(support, bottom) + height
+        obj.entity.stiffness = stiffness
+        w._drop_friction(obj)
+        obj.body.body_type = obj.body.KINEMATIC
+        info.update(object=obj.name, stiffness=round(stiffness), top=round(obj.entity.zhi, 4))
+    elif fault.kind == "misplaced_part":
+        part = _target_part(w, fault)
+        ang = rng.uniform(0, 2 * math.pi)
+        d = 0.002 + 0.013 * m
+        part.body.position = (part.body.position.x + d * math.cos(ang), part.body.position.y + d * math.sin(ang))
+        w.space.reindex_shapes_for_body(part.body)
+        info.update(part=part.name, offset_mm=round(d * 1000, 2))
+    elif fault.kind == "missing_part":
+        part = _target_part(w, fault)
+        w.remove_part(part.name)
+        info.update(part=part.name)
+    elif fault.kind == "defective_part":
+        part = _target_part(w, fault)
+        part.oversize = 0.0002 + 0.0013 * m
+        info.update(part=part.name, oversize_mm=round(part.oversize * 1000, 3))
+    elif fault.kind in ("missing_tool", "wrong_tool"):
+        place = fault.target or next(p for p, t in w.tool_at.items() if t)
+        if fault.kind == "missing_tool":
+            if w.tool_at.get(place):
+                w.space.remove(w.stored_tool_shapes.pop(place))
+                w.tool_at[place] = None
+        else:
+            other = next(p for p, t in w.tool_at.items() if t and p != place)
+            for p in (place, other):
+                w.space.remove(w.stored_tool_shapes.pop(p))
+            w.tool_at[place], w.tool_at[other] = w.tool_at[other], w.tool_at[place]
+            for p in (place, other):
+                w._store_tool_shape(w.tool_at[p], p)
+        info.update(place=place, now=w.tool_at.get(place))
+    elif fault.kind == "slip":
+        if w.held is None:
+            raise FaultError("slip: the robot holds no part")
+        weight = w.held.type.mass * 9.81
+        scale = weight / w.grip_capacity * (1.6 - 1.3 * m)
+        t_slip = t0 + fault.at * _path_time(start, goals, *speed)
+
+        def weaken(world, scale=scale):
+            world.grip_scale = scale
+            world._set_grip_limits()
+
+        w.events.append((t_slip, weaken))
+        w.events.sort(key=lambda e: e[0])
+        info.update(grip_scale=round(scale, 4), time=round(t_slip - t0, 3))
+    elif fault.kind == "bump":
+        ang = rng.uniform(0, 2 * math.pi)
+        force = 10 + 110 * m
+        dur = rng.uniform(0.08, 0.25)
+        t_bump = t0 + fault.at * _path_time(start, goals, *speed)
+        w.pushes.append(Push("link2", t_bump, dur, (force * math.cos(ang), force * math.sin(ang))))
+        info.update(force=round(force, 2), duration=round(dur, 3), time=round(t_bump - t0, 3))
+    elif fault.kind == "feeder_jam":
+        feeder = fault.target or "feeder_sp"
+        if feeder not in w.layout.resources or w.layout.resources[feeder].kind != "feeder":
+            raise FaultError(f"feeder_jam: '{feeder}' is not a feeder")
+        w.jammed.add(feeder)
+        info.update(feeder=feeder)
+    return info
+
+
+def _target_part(world, fault: Fault):
+    if fault.target in world.parts:
+        return world.parts[fault.target]
+    at = [p for p in world.parts.values() if p.place == fault.target and p.state != "held"]
+    if not at:
+        raise FaultError(f"{fault.kind}: no part '{fault.target}' (nor one resting at it)")
+    return at[0]
+
+

@@ -34,6 +34,7 @@ class Fault:
     moving: bool = False          # collision: a moving object (thrown, pushed) rather than one in the way
     at: float = 0.6               # fraction of the motion when it happens / where the object stands
     target: str | None = None     # the part, feeder or tool place concerned
+    direction: float | None = None  # misplacement or bump direction (rad, table axes); None: random
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -124,13 +125,17 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         a, b, direction = _horizontal_segment(start, goals)
         mass = 0.05 + 1.5 * m
         if not fault.moving:
-            f = fault.at
-            cx, cy = a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)
-            z_at = a.z + f * (b.z - a.z)
-            lo, hi = _band(w, fault, z_at, rng)
-            obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (cx, cy), 0.0,
+            obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (a.x, a.y), 0.0,
                              kind="obstacle", angle=rng.uniform(0, math.pi))
-            _stand(w, obj, lo, hi)
+            # stand it on the path where it touches nothing else (moving back towards the start)
+            for f in np.arange(fault.at, 0.2, -0.05):
+                cx, cy = a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)
+                obj.body.position = (cx, cy)
+                w.space.reindex_shapes_for_body(obj.body)
+                lo, hi = _band(w, fault, a.z + f * (b.z - a.z), rng)
+                _stand(w, obj, lo, hi)
+                if not _touches(w, obj):
+                    break
             info.update(object=obj.name, mass=round(mass, 3), at=[round(cx, 4), round(cy, 4)],
                         heights=[round(obj.entity.zlo, 4), round(hi, 4)])
         else:
@@ -162,11 +167,16 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         stiffness = 10 ** (3.3 + 1.7 * m)
         held = w.held
         if held is not None:
-            # something lies where the part is put down
+            # something lies where the part is put down; no taller than the part will have come down
+            # by the time it is over it, so that it is met from above
             size = 0.03
             x, y = goal.x, goal.y
             bottom = goal.z - w.hang
-            height = 0.004 + 0.012 * rng.uniform(0.3, 1.0)
+            prev = goals[-2] if len(goals) > 1 else start
+            run = math.hypot(goal.x - prev.x, goal.y - prev.y)
+            reach = held.type.radius + size
+            still_to_come = (prev.z - goal.z) * (1.0 if run <= reach else reach / run)
+            height = min(0.004 + 0.012 * rng.uniform(0.3, 1.0), 0.7 * still_to_come)
         else:
             # something lies under a finger at the grasp position
             side = rng.choice([-1.0, 1.0])
@@ -186,7 +196,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         info.update(object=obj.name, stiffness=round(stiffness), top=round(obj.entity.zhi, 4))
     elif fault.kind == "misplaced_part":
         part = _target_part(w, fault)
-        ang = rng.uniform(0, 2 * math.pi)
+        ang = rng.uniform(0, 2 * math.pi) if fault.direction is None else fault.direction
         d = 0.002 + 0.013 * m
         part.body.position = (part.body.position.x + d * math.cos(ang), part.body.position.y + d * math.sin(ang))
         w.space.reindex_shapes_for_body(part.body)
@@ -228,8 +238,8 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         w.events.sort(key=lambda e: e[0])
         info.update(grip_scale=round(scale, 4), time=round(t_slip - t0, 3))
     elif fault.kind == "bump":
-        ang = rng.uniform(0, 2 * math.pi)
-        force = 10 + 110 * m
+        ang = rng.uniform(0, 2 * math.pi) if fault.direction is None else fault.direction
+        force = 30 + 250 * m
         dur = rng.uniform(0.08, 0.25)
         t_bump = t0 + fault.at * _path_time(start, goals, *speed)
         w.pushes.append(Push("link2", t_bump, dur, (force * math.cos(ang), force * math.sin(ang))))
@@ -241,6 +251,16 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         w.jammed.add(feeder)
         info.update(feeder=feeder)
     return info
+
+
+def _touches(world, obj) -> bool:
+    """Whether the object overlaps anything that shares its heights."""
+    for hit in world._query_all(obj.shape):
+        e = getattr(hit.shape, "entity", None)
+        if e is not None and e is not obj.entity and e.kind not in ("tool", "finger") and \
+                min(e.zhi, obj.entity.zhi) - max(e.zlo, obj.entity.zlo) > 0:
+            return True
+    return False
 
 
 def _target_part(world, fault: Fault):

@@ -64,6 +64,17 @@ class Scara:
                                  "outside the joint limits")
         return best[1], best[2]
 
+    def track(self, x: float, y: float, q2_now: float) -> tuple[float, float] | None:
+        """Joint angles for (x, y) keeping the elbow on the side it is now (no limit check; None if
+        unreachable). Used by the controller at every step, where speed matters."""
+        dx, dy = x - self.bx, y - self.by
+        c2 = (dx * dx + dy * dy - self.l1 * self.l1 - self.l2 * self.l2) / (2 * self.l1 * self.l2)
+        if not -1.0 <= c2 <= 1.0:
+            return None
+        q2 = math.copysign(math.acos(c2), q2_now)
+        q1 = math.atan2(dy, dx) - math.atan2(self.l2 * math.sin(q2), self.l1 + self.l2 * math.cos(q2))
+        return math.atan2(math.sin(q1), math.cos(q1)), q2
+
     def _within(self, q1: float, q2: float) -> bool:
         (a0, a1), (b0, b1) = self.spec.joint_limits
         return a0 <= q1 <= a1 and b0 <= q2 <= b1

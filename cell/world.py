@@ -19,8 +19,9 @@ from .kinematics import Pose, Scara, WorkspaceError
 from .layout import Layout, LayoutError, PartType, ToolSpec
 
 G = 9.81
-SUBSTEPS = 3                 # physics steps per sensor sample
-Z_SUBSTEPS = 4               # inner steps of the vertical dynamic per physics step
+SUBSTEPS = 2                 # physics steps per sensor sample
+Z_SUBSTEPS = 2               # inner steps of the vertical dynamic per physics step
+ROBOT = 1                    # collision type of the tool's shapes and the held part
 WRIST_K, WRIST_ZETA = 5000.0, 0.08       # N/m: lumped compliance of the arm and sensor flexure
 WRIST_WT, WRIST_ZETA_T = 2 * math.pi * 15.0, 0.1   # rad/s: torsional mode about the vertical axis
 CONTACT_K, CONTACT_C = 1.0e5, 350.0       # vertical penalty contact
@@ -133,9 +134,13 @@ class World:
         self.dt = self.dt_sample / SUBSTEPS
         self.t = 0.0
         self.space = pymunk.Space()
-        self.space.iterations = 15
+        self.space.iterations = 40
         self.space.collision_slop = 0.0002
-        self.space.on_collision(None, None, pre_solve=self._pre_solve)
+        self.space.collision_bias = 1e-5     # resolve overlaps quickly (default leaves 0.2% after 1 s)
+        # pairs of things that do not move in z are sorted out once, when they first touch;
+        # pairs involving the robot, whose height changes, are checked at every step
+        self.space.on_collision(None, None, begin=self._begin)
+        self.space.on_collision(ROBOT, None, pre_solve=self._pre_solve)
         self.entities: dict[str, Entity] = {}
         self.parts: dict[str, Part] = {}
         self.obstacles: dict[str, Part] = {}
@@ -152,6 +157,8 @@ class World:
         self.low_zone = 0.15          # below this height the vertical contacts are looked for
         self.z_contacts: set[str] = set()   # what the fingers or the held part press on
         self._found: set[str] = set()
+        self._robot_mask = -1
+        self._tops: dict = {}
         self.n_part = 0.0             # vertical load on the held part's bottom (for its drag)
         self._build_static()
         self._build_arm()
@@ -175,7 +182,7 @@ class World:
         (x0, x1), (y0, y1) = self.layout.table
         for a, b in [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))]:
             seg = pymunk.Segment(self.space.static_body, a, b, 0.01)
-            seg.entity = Entity("table_edge", "resource", 0.0, 1.0)
+            seg.entity = Entity("table_edge", "resource", 0.0, 0.03)   # a 30 mm rail round the table
             seg.friction = 0.5
             seg.filter = _filter(FIXED)
             self.space.add(seg)
@@ -261,6 +268,7 @@ class World:
                        pymunk.PivotJoint(self.link1, self.link2, self.kin.elbow(q1))]
         self.space.add(self.m1, self.m2, *self.pivots)
         self._update_wrist_mass()
+        self._tip_local = (rs.links[1] / 2, 0.0)
         self._acc = np.zeros(6)
         self._last_wrist_v = (0.0, 0.0)
 
@@ -404,8 +412,10 @@ class World:
             f.entity = Entity(f"{tool.name}_finger", "finger", 0.0, 0.0)
             fingers.append(f)
         self.tool_shapes = [palm, *fingers]
+        self._robot_mask = -1
         for s in self.tool_shapes:
             s.filter = _filter(MOVING, group=1)
+            s.collision_type = ROBOT
             s.friction, s.elasticity = 0.5, 0.2
             self.space.add(s)
         self._update_tool_heights()
@@ -454,6 +464,8 @@ class World:
         self.grip_capacity = 2 * tool.friction * tool.grip_force
         self.set_jaw(part.type.grasp_width + part.oversize)
         part.shape.filter = _filter(MOVING, group=1)
+        part.shape.collision_type = ROBOT
+        self._robot_mask = -1
         lin = pymunk.PivotJoint(self.wrist, part.body, part.body.position)
         rot = pymunk.GearJoint(self.wrist, part.body, part.body.angle - self.wrist.angle, 1.0)
         lin.max_bias = rot.max_bias = 0.0
@@ -477,6 +489,7 @@ class World:
             return None
         self._drop_friction(part)
         part.shape.filter = _filter(MOVING)
+        part.shape.collision_type = 0
         self.held = None
         self.grip_capacity = 0.0
         self.set_jaw(self.tool.jaw[1])
@@ -546,6 +559,14 @@ class World:
         self.ref = Reference(pose, pose, self.t, 0.1, 1.0)
 
     # ----------------------------------------------------------------- stepping
+    def _begin(self, arbiter, space, data):
+        a, b = arbiter.shapes
+        if a.collision_type == ROBOT or b.collision_type == ROBOT:
+            return
+        ea, eb = a.entity, b.entity
+        if min(ea.zhi, eb.zhi) - max(ea.zlo, eb.zlo) < LATERAL_OVERLAP:
+            arbiter.process_collision = False
+
     def _pre_solve(self, arbiter, space, data):
         a, b = arbiter.shapes
         ea, eb = a.entity, b.entity
@@ -582,67 +603,81 @@ class World:
     def sample(self) -> np.ndarray:
         """Advance one sensor period; returns the mean wrist load over it (Fx Fy Fz Tx Ty Tz, SI, world z up)."""
         self._acc[:] = 0.0
+        self._supports = self._find_supports()
+        self._update_robot_mask()
         for _ in range(SUBSTEPS):
             self._step()
         return self._acc / SUBSTEPS
 
     def _step(self):
-        dt = self.dt
-        t = self.t
+        dt, t = self.dt, self.t
         while self.events and self.events[0][0] <= t:
             _, fn = self.events.pop(0)
             fn(self)
-        # joint control
+        wrist, link2 = self.wrist, self.link2
+        # joint control: the reference's joint angles plus a position loop, as motor rates
         pose_d, vel_d = self.ref.at(t)
-        q1, q2 = self.joints()
-        try:
-            q1d, q2d = self.kin.inverse(pose_d.x, pose_d.y, near=(q1, q2))
-        except WorkspaceError:
-            q1d, q2d = q1, q2
+        q1 = self.link1.angle
+        a2 = link2.angle
+        q2 = a2 - q1
+        q1d, q2d = self.kin.track(pose_d.x, pose_d.y, q2) or (q1, q2)
+        if q1d - q1 > math.pi:
+            q1d -= 2 * math.pi
+        elif q1 - q1d > math.pi:
+            q1d += 2 * math.pi
         w1, w2 = self.kin.jacobian_inverse_times(q1d, q2d, vel_d[0], vel_d[1])
         self.m1.rate = -(w1 + JOINT_KP * (q1d - q1))
         self.m2.rate = -(w2 + JOINT_KP * (q2d - q2))
         # wrist compliance: spring between the second link's tip and the tool
-        l2 = self.layout.robot.links[1]
-        tip = self.link2.local_to_world((l2 / 2, 0.0))
-        vtip = self.link2.velocity_at_world_point(tip)
-        wp, wv = self.wrist.position, self.wrist.velocity
+        tip = link2.local_to_world(self._tip_local)
+        vtip = link2.velocity_at_world_point(tip)
+        wp, wv = wrist.position, wrist.velocity
         # pymunk moves bodies before it applies forces, so springs act on the predicted positions
         # (this makes the coupling symplectic and stable)
         rvx, rvy = vtip.x - wv.x, vtip.y - wv.y
-        fx = self.wrist_k * (tip.x - wp.x + dt * rvx) + self.wrist_c * rvx
-        fy = self.wrist_k * (tip.y - wp.y + dt * rvy) + self.wrist_c * rvy
+        k, c = self.wrist_k, self.wrist_c
+        fx = k * (tip.x - wp.x + dt * rvx) + c * rvx
+        fy = k * (tip.y - wp.y + dt * rvy) + c * rvy
         theta4 = pose_d.theta - (q1d + q2d)
-        rw = self.link2.angular_velocity - self.wrist.angular_velocity
-        tz = self.wrist_kt * (self.link2.angle + theta4 - self.wrist.angle + dt * rw) + self.wrist_ct * rw
-        self.wrist.apply_force_at_world_point((fx, fy), wp)
-        self.link2.apply_force_at_world_point((-fx, -fy), tip)
-        self.wrist.torque += tz
-        self.link2.torque -= tz
+        rw = link2.angular_velocity - wrist.angular_velocity
+        tz = self.wrist_kt * (a2 + theta4 - wrist.angle + dt * rw) + self.wrist_ct * rw
+        wrist.apply_force_at_world_point((fx, fy), wp)
+        link2.apply_force_at_world_point((-fx, -fy), tip)
+        wrist.torque += tz
+        link2.torque -= tz
         for p in self.pushes:
             if p.t0 <= t <= p.t0 + p.duration:
                 s = math.sin(math.pi * (t - p.t0) / p.duration)
-                body = self.link2 if p.body == "link2" else self.wrist
+                body = link2 if p.body == "link2" else wrist
                 body.apply_force_at_world_point((p.force[0] * s, p.force[1] * s), body.position)
-        if self.insertion and self.held:
-            self._hole_lateral()
-        if self.held and self.n_part > 0:
-            # a part pressed onto a surface drags on it while it moves
-            v = self.held.body.velocity
-            speed = math.hypot(v.x, v.y)
-            if speed > 1e-4:
-                f = min(0.4 * self.n_part, self.held.type.mass * speed / dt)
-                self.held.body.apply_force_at_world_point((-f * v.x / speed, -f * v.y / speed),
-                                                          self.held.body.position)
+        held = self.held
+        if held is not None:
+            if self.insertion:
+                self._hole_lateral()
+            if self.n_part > 0:
+                # a part pressed onto a surface drags on it while it moves
+                v = held.body.velocity
+                speed = math.hypot(v.x, v.y)
+                if speed > 1e-4:
+                    f = min(0.4 * self.n_part, held.type.mass * speed / dt)
+                    held.body.apply_force_at_world_point((-f * v.x / speed, -f * v.y / speed),
+                                                         held.body.position)
         self.space.step(dt)
         fz, mx, my = self._z_step(pose_d.z, vel_d[2])
         self._update_tool_heights()
         # sensor: the force the tool exerts on the flange, in world axes (z up)
-        ax = (self.wrist.velocity.x - self._last_wrist_v[0]) / dt
-        ay = (self.wrist.velocity.y - self._last_wrist_v[1]) / dt
-        self._last_wrist_v = (self.wrist.velocity.x, self.wrist.velocity.y)
+        wv = wrist.velocity
+        ax = (wv.x - self._last_wrist_v[0]) / dt
+        ay = (wv.y - self._last_wrist_v[1]) / dt
+        self._last_wrist_v = (wv.x, wv.y)
         cmx, cmy = self._lateral_moments(ax, ay)
-        self._acc += (-fx, -fy, fz, mx + cmx, my + cmy, -tz)
+        acc = self._acc
+        acc[0] -= fx
+        acc[1] -= fy
+        acc[2] += fz
+        acc[3] += mx + cmx
+        acc[4] += my + cmy
+        acc[5] -= tz
         self.t = t + dt
 
     def _tool_length(self) -> float:
@@ -651,72 +686,112 @@ class World:
     def _z_step(self, z_d: float, vz_d: float) -> tuple[float, float, float]:
         """Advance the vertical axis; returns the sensor's Fz (down positive) and the moments of the
         vertical loads about the sensor (world x, y)."""
-        rs = self.layout.robot
+        zmax = self.layout.robot.z_force_limit
         m_tool = self.wrist.mass
         held = self.held
         m_p = held.type.mass if held else 0.0
         mq = QUILL_MASS + m_tool
-        h_tool = h_part = -1.0
-        k_tool = k_part = CONTACT_K
-        self._found = set()
-        if self.tool and self.z < self.low_zone:
-            h_tool, k_tool = max(self._support_k(s, self.z + LATERAL_OVERLAP) for s in self.tool_shapes[1:])
-            h_palm, k_palm = self._support_k(self.tool_shapes[0], self.z + FINGER_LEN + LATERAL_OVERLAP,
-                                             exclude=held.entity if held else None)
-            if h_palm - FINGER_LEN > h_tool:
-                h_tool, k_tool = h_palm - FINGER_LEN, k_palm
-        hole = None
-        if held and held.entity.zlo < self.low_zone:
-            hole = self._hole_state()
-            host = hole[0].entity if hole and hole[3] else None
-            h_part, k_part = self._support_k(held.shape, held.entity.zlo + LATERAL_OVERLAP, exclude=held.entity,
-                                             hole_host=host)
+        m_all = mq + m_p
+        h_tool, k_tool, h_part, k_part, _ = self._supports
+        hole = self._hole_state() if held and self.insertion else None
         h = self.dt / Z_SUBSTEPS
         cap = self.grip_capacity * self.grip_scale
+        contact = self._contact
+        z, vz, slip, hang = self.z, self.vz, self.slip, self.hang
         fz_sum = n_t_sum = n_p_sum = 0.0
+        a = 0.0
         for _ in range(Z_SUBSTEPS):
-            servo = (mq + m_p) * G + SERVO_KP * (z_d - self.z) + SERVO_KD * (vz_d - self.vz)
-            servo = min(max(servo, -rs.z_force_limit), rs.z_force_limit + (mq + m_p) * G)
-            n_t = self._contact(h_tool - self.z, self.vz, k_tool) if h_tool >= 0 else 0.0
-            n_p = 0.0
-            if held:
-                bottom = self.z - self.hang + self.slip
-                n_p = self._contact(h_part - bottom, self.vz, k_part) if h_part >= 0 else 0.0
+            servo = m_all * G + SERVO_KP * (z_d - z) + SERVO_KD * (vz_d - vz)
+            servo = min(max(servo, -zmax), zmax + m_all * G)
+            n_t = contact(h_tool - z, vz, k_tool) if h_tool >= 0 else 0.0
+            n_p = f = 0.0
+            if held is not None:
+                bottom = z - hang + slip
+                if h_part >= 0:
+                    n_p = contact(h_part - bottom, vz, k_part)
                 if hole:
                     n_p += self._hole_resistance(hole, bottom)
-            # assume the part sticks in the jaws
-            a = (servo + n_t + n_p - (mq + m_p) * G) / (mq + m_p)
-            f = m_p * (G + a) - n_p if held else 0.0      # friction the jaws give the part (up)
-            against_palm = self.slip <= -PALM_GAP and f < 0
-            if held and abs(f) > cap and not against_palm:
-                f = math.copysign(cap, f)
-                a = (servo + n_t - mq * G - f) / mq
-                slide = (m_p * (G + a) - n_p - f) / SLIP_DAMPING * h
-                self.slip = max(self.slip + slide, -PALM_GAP)
-            self.vz += a * h
-            self.z += self.vz * h
+                # assume the part sticks in the jaws; f is the friction they give it (up)
+                a = (servo + n_t + n_p - m_all * G) / m_all
+                f = m_p * (G + a) - n_p
+                if abs(f) > cap and not (slip <= -PALM_GAP and f < 0):
+                    f = math.copysign(cap, f)
+                    a = (servo + n_t - mq * G - f) / mq
+                    slip = max(slip + (m_p * (G + a) - n_p - f) / SLIP_DAMPING * h, -PALM_GAP)
+            else:
+                a = (servo + n_t - mq * G) / mq
+            vz += a * h
+            z += vz * h
             fz_sum += m_tool * (G + a) - n_t + f
             n_t_sum += n_t
             n_p_sum += n_p
-        self.az = a
+        self.z, self.vz, self.slip, self.az = z, vz, slip, a
         n_t, n_p = n_t_sum / Z_SUBSTEPS, n_p_sum / Z_SUBSTEPS
         self.n_part = n_p
         self.z_contacts = self._found if (n_t > 0 or n_p > 0) else set()
-        if held and self.slip > self.hang:
+        if held is not None and slip > hang:
             self._drop_held()
         # moments of the vertical contact loads about the sensor (world axes): r x (0, 0, N)
         mx = my = 0.0
-        wp = self.wrist.position
         if n_t:
-            dxy = self._finger_load_point()
-            mx += dxy[1] * n_t
-            my -= dxy[0] * n_t
-        if held:
-            d = held.body.position - wp
+            dx, dy = self._finger_load_point()
+            mx += dy * n_t
+            my -= dx * n_t
+        if held is not None:
+            d = held.body.position - self.wrist.position
             load = n_p - m_p * G
             mx += d.y * load
             my -= d.x * load
         return fz_sum / Z_SUBSTEPS, mx, my
+
+    def _update_robot_mask(self):
+        """Let the tool and the held part skip the broad phase against fixed and resting things while
+        they are well above all of them (a pure speed-up: such pairs could not touch anyway)."""
+        bottom = self.z if self.held is None else min(self.z, self.held.entity.zlo)
+        margin = 0.01 + abs(self.vz) * self.dt_sample
+        mask = MOVING
+        if bottom < self._top(FIXED) + margin:
+            mask |= FIXED
+        if bottom < self._top(RESTING) + margin:
+            mask |= RESTING
+        if mask != self._robot_mask:
+            self._robot_mask = mask
+            shapes = self.tool_shapes + ([self.held.shape] if self.held else [])
+            for sh in shapes:
+                sh.filter = pymunk.ShapeFilter(group=1, categories=MOVING, mask=mask)
+
+    def _top(self, category) -> float:
+        """Highest top among the shapes of a collision category (recomputed when they change)."""
+        key = (category, len(self.space.shapes), self.pallet, tuple(self.tool_at.values()))
+        if self._tops.get(category, (None,))[0] != key:
+            top = max((sh.entity.zhi for sh in self.space.shapes
+                       if hasattr(sh, "entity") and sh.filter.categories == category), default=0.0)
+            self._tops[category] = (key, top)
+        return self._tops[category][1]
+
+    def _find_supports(self):
+        """What lies under the fingers and under the held part, looked up once per sensor sample.
+
+        A surface counts as lying under when its top is below the bottom of what moves over it, with the
+        margin the vertical motion can use up within one sample."""
+        held = self.held
+        tol = LATERAL_OVERLAP + abs(self.vz) * self.dt_sample
+        h_tool = h_part = -1.0
+        k_tool = k_part = CONTACT_K
+        self._found = set()
+        if self.tool and self.z < self.low_zone:
+            h_tool, k_tool = max(self._support_k(s, self.z + tol) for s in self.tool_shapes[1:])
+            h_palm, k_palm = self._support_k(self.tool_shapes[0], self.z + FINGER_LEN + tol,
+                                             exclude=held.entity if held else None)
+            if h_palm - FINGER_LEN > h_tool:
+                h_tool, k_tool = h_palm - FINGER_LEN, k_palm
+        host = None
+        if held and held.entity.zlo < self.low_zone:
+            hole = self._hole_state()
+            host = hole[0].entity if hole and hole[3] else None
+            h_part, k_part = self._support_k(held.shape, held.entity.zlo + tol, exclude=held.entity,
+                                             hole_host=host)
+        return h_tool, k_tool, h_part, k_part, host
 
     def _finger_load_point(self):
         """Offset (world) from the axis to where the fingers bear, weighted to the lower support."""
@@ -843,6 +918,8 @@ class World:
                     continue
                 if min(e.zhi, part.entity.zhi) - max(e.zlo, part.entity.zlo) < LATERAL_OVERLAP:
                     continue
+                if self.held and {e.name, part.name} & self.z_contacts and self.held.name in (e.name, part.name):
+                    continue         # the held part presses down on it: a vertical contact
                 if self.insertion is None and part.state == "inserted" or \
                         self.parts.get(e.name) and self.parts[e.name].state == "inserted":
                     continue
@@ -861,7 +938,7 @@ def _penetration(hit, shape) -> float:
     by the overlap of their bounding boxes."""
     pts = hit.contact_point_set.points
     depth = -min(p.distance for p in pts) if pts else 0.0
-    if depth <= 0:
+    if depth == 0.0 and hit.contact_point_set.normal == (0, 0):
         a, b = shape.bb, hit.shape.bb
         depth = max(0.0, min(a.right, b.right) - max(a.left, b.left), 0.0)
         depth = min(depth, max(0.0, min(a.top, b.top) - max(a.bottom, b.bottom)))

@@ -43,7 +43,7 @@ PROBLEMS = {
 
 GRASP_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"), ("gp_3", "p_o4"))
 CARRY_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"))
-PLACES = ("fix_1", {"x": 150, "y": 300}, {"x": -60, "y": 250}, {"x": 200, "y": 150})
+PLACES = ("fix_1", {"x": 110, "y": 290}, {"x": -20, "y": 225}, {"x": 200, "y": 160})   # clear spots on the table
 
 
 @dataclass

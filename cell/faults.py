@@ -123,7 +123,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
     info = {"fault": fault.as_dict()}
     if fault.kind == "collision":
         a, b, direction = _horizontal_segment(start, goals)
-        mass = 0.05 + 1.5 * m
+        mass = 0.2 + 2.5 * m
         if not fault.moving:
             obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (a.x, a.y), 0.0,
                              kind="obstacle", angle=rng.uniform(0, math.pi))
@@ -139,7 +139,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             info.update(object=obj.name, mass=round(mass, 3), at=[round(cx, 4), round(cy, 4)],
                         heights=[round(obj.entity.zlo, 4), round(hi, 4)])
         else:
-            speed_rel = 0.15 + 1.1 * m
+            speed_rel = 0.2 + 1.0 * m
             t_hit = t0 + fault.at * _path_time(start, goals, *speed)
 
             def launch(world, fault=fault, direction=direction, speed_rel=speed_rel, mass=mass, rng=rng):

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from importlib import resources as _resources
 from pathlib import Path
 
@@ -218,17 +219,26 @@ def _validate(layout: Layout, where) -> None:
             raise LayoutError(f"{where('presence sensor', n)}: no such resource")
 
 
+@lru_cache(maxsize=1)
+def _packaged() -> Layout:
+    text = _resources.files("cell").joinpath("layouts/cranfield.json").read_text()
+    return _parse(text, "cell/layouts/cranfield.json")
+
+
 def load_layout(path: str | Path | None = None) -> Layout:
-    """Read a layout file (JSON); without a path, the packaged Cranfield cell."""
+    """Read a layout file (JSON); without a path, the packaged Cranfield cell (read once)."""
     if path is None:
-        text = _resources.files("cell").joinpath("layouts/cranfield.json").read_text()
-        source = "cell/layouts/cranfield.json"
+        return _packaged()
     else:
         try:
             text = Path(path).read_text()
         except OSError as exc:
             raise LayoutError(f"{path}: cannot read ({exc.strerror})") from None
         source = str(path)
+    return _parse(text, source)
+
+
+def _parse(text: str, source: str) -> Layout:
     try:
         raw = json.loads(text)
     except json.JSONDecodeError as exc:

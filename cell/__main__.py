@@ -104,7 +104,8 @@ def main(argv=None) -> int:
     r = sub.add_parser("render", help="draw the cell (SVG, or PNG with matplotlib) or animate an operation")
     r.add_argument("--out", default="cell.svg")
     r.add_argument("--animate", metavar="GIF", help="animate an operation into a GIF (needs matplotlib)")
-    r.add_argument("--operation", default="transfer", choices=sorted(PROBLEMS) + ["transfer"])
+    r.add_argument("--operation", default="transfer", choices=sorted(PROBLEMS),
+                   help="the learning problem whose operation is animated")
     r.add_argument("--fault", default="normal", help="label of the fault to show in the animation")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--json", action="store_true")

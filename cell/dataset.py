@@ -18,6 +18,7 @@ from .faults import Fault, inject
 from .files import write_atomic
 from .kinematics import Pose, WorkspaceError
 from .server import SPEED, OperationalServer
+from .uci import uci_text
 
 ATTRIBUTES = ("failure_type", "collision_type", "part_status")
 
@@ -94,10 +95,13 @@ def _collision(label: str, rng, magnitude: float, moving: bool, side: str, where
     return Fault("collision", magnitude, side=side, where=where, moving=moving, at=float(rng.uniform(*at)))
 
 
-def run_example(problem: str, label: str, magnitude: float, seed) -> Example:
-    """Run one example of `problem` with the fault that `label` names (none for normal)."""
+def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None) -> Example:
+    """Run one example of `problem` with the fault that `label` names (none for normal);
+    `on_sample(monitor)` is called after every sensor sample (for animations)."""
     rng = np.random.default_rng(seed)
     server = OperationalServer(seed=int(rng.integers(2 ** 31)))
+    if on_sample is not None:
+        server.monitor.listeners.append(on_sample)
     fault = None
     sides3 = ("back", "left", "right")
     if problem == "approach-grasp":
@@ -194,15 +198,6 @@ def generate(problem: str, n: int, seed: int, magnitude=(0.3, 1.0)) -> list[Exam
     labels = _mix(PROBLEMS[problem], n, rng)
     mags = rng.uniform(magnitude[0], magnitude[1], n)
     return [run_example(problem, lab, float(m), [seed, i]) for i, (lab, m) in enumerate(zip(labels, mags))]
-
-
-def uci_text(traces, labels) -> str:
-    """The UCI Robot Execution Failures format: a label line, 15 tab-led lines of 6 integers, blank lines."""
-    blocks = []
-    for trace, label in zip(traces, labels):
-        rows = "".join("\t" + "\t".join(str(int(v)) for v in row) + "\n" for row in trace)
-        blocks.append(f"{label}\n{rows}")
-    return "\n\n".join(blocks)
 
 
 def attribute_path(out: Path, attribute: str) -> Path:

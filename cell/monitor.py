@@ -88,6 +88,7 @@ class Monitor:
         self.last = np.zeros(6)
         self.base = np.zeros(6)
         self._discrete: dict = {}
+        self.listeners: list = []            # called with the monitor after every sample
         self._poll_discrete()
 
     # ------------------------------------------------------------ sampling
@@ -102,6 +103,8 @@ class Monitor:
         self.last = counts
         if self.count % DISCRETE_EVERY == 0:
             self._poll_discrete()
+        for listener in self.listeners:
+            listener(self)
         return counts
 
     def _poll_discrete(self):

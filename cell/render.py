@@ -1,0 +1,315 @@
+"""Pictures: the cell seen from above (SVG natively, PNG with matplotlib), an animated operation (GIF,
+matplotlib), and a force/torque trace against the nominal envelope (SVG or PNG)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from .envelope import Envelope
+from .files import write_atomic
+from .sensors import CHANNELS
+from .uci import FormatError, read_uci
+
+COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pallet_system": "#e0c9a6",
+           "pallet": "#f3e2c3", "tool_place": "#cfcfcf", "stored_tool": "#fdae6b", "tool": "#e6550d",
+           "finger": "#a63603", "side_plate": "#6baed6", "cross_bar": "#74c476", "shaft": "#9e9ac8",
+           "lever": "#fd8d3c", "spacer_peg": "#969696", "lock_pin": "#525252", "obstacle": "#de2d26",
+           "arm": "#3f3f3f"}
+
+
+class RenderError(RuntimeError):
+    """A picture that cannot be made (missing optional dependency, bad input file)."""
+
+
+@dataclass
+class Item:
+    shape: str               # rect, circle, line, text
+    xy: tuple                # centre (rect, circle, text) or list of points (line)
+    size: tuple = ()         # rect (w, h); circle (r,)
+    angle: float = 0.0
+    colour: str = "#000000"
+    label: str = ""
+    width: float = 0.0       # line width (m)
+    label_xy: tuple | None = None   # where the label goes (default: the centre)
+
+
+def scene(world) -> list[Item]:
+    """What the cell looks like from above, lowest things first."""
+    items = []
+    lay = world.layout
+    def above(c, size):
+        return (c[0], c[1] + size[1] / 2 + 0.006)
+
+    for r in lay.resources.values():
+        if r.kind == "magazine":
+            items.append(Item("rect", r.center, r.size, 0.0, "#efefef", r.name, label_xy=above(r.center, r.size)))
+    for r in lay.resources.values():
+        if r.kind != "magazine":
+            items.append(Item("rect", r.center, r.size, 0.0, COLOURS.get(r.kind, COLOURS["resource"]),
+                              r.name if r.kind != "tool_place" else "", label_xy=above(r.center, r.size)))
+    if world.pallet:
+        sys = next(r for r in lay.resources.values() if r.kind == "pallet_system")
+        size = lay.pallets[world.pallet].size
+        items.append(Item("rect", sys.center, size, 0.0, COLOURS["pallet"], world.pallet,
+                          label_xy=(sys.center[0], sys.center[1] - size[1] / 2 + 0.008)))
+    for place, shape in world.stored_tool_shapes.items():
+        items.append(Item("circle", tuple(shape.offset), (shape.radius,), 0.0, COLOURS["stored_tool"],
+                          world.tool_at[place] or "", label_xy=(shape.offset.x, shape.offset.y - 0.004)))
+    bodies = sorted(list(world.parts.values()) + list(world.obstacles.values()), key=lambda p: p.entity.zhi)
+    for p in bodies:
+        colour = COLOURS["obstacle"] if p.entity.kind == "obstacle" else COLOURS.get(p.type.name, "#888888")
+        if p.type.shape == "box":
+            items.append(Item("rect", p.position, p.type.size, float(p.body.angle), colour))
+        else:
+            items.append(Item("circle", p.position, (p.type.size[0] / 2,), 0.0, colour))
+    q1, q2 = world.joints()
+    base = lay.robot.base
+    elbow = world.kin.elbow(q1)
+    tip = world.kin.forward(q1, q2)
+    items.append(Item("line", [base, elbow, tip], (), 0.0, COLOURS["arm"], lay.robot.name, 0.03))
+    items.append(Item("circle", base, (0.04,), 0.0, COLOURS["arm"]))
+    if world.tool:
+        for s in world.tool_shapes:
+            c = world.wrist.local_to_world(s.offset)
+            items.append(Item("circle", (c.x, c.y), (s.radius,), 0.0,
+                              COLOURS["tool"] if s.entity.kind == "tool" else COLOURS["finger"],
+                              world.tool.name if s.entity.kind == "tool" else ""))
+        if world.held:
+            p = world.held
+            if p.type.shape == "box":
+                items.append(Item("rect", p.position, p.type.size, float(p.body.angle), COLOURS.get(p.type.name)))
+            else:
+                items.append(Item("circle", p.position, (p.type.size[0] / 2,), 0.0, COLOURS.get(p.type.name)))
+    return items
+
+
+def _svg_scene(items, layout, scale=600.0) -> str:
+    (x0, x1), (y0, y1) = layout.table
+    w, h = (x1 - x0) * scale, (y1 - y0) * scale
+
+    def X(x):
+        return (x - x0) * scale
+
+    def Y(y):
+        return (y1 - y) * scale
+
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}" '
+           f'viewBox="0 0 {w:.0f} {h:.0f}" font-family="sans-serif" font-size="11">',
+           f'<rect x="0" y="0" width="{w:.0f}" height="{h:.0f}" fill="#fbfbf8" stroke="#555"/>']
+    labels = []
+    for it in items:
+        if it.shape == "rect":
+            cx, cy = X(it.xy[0]), Y(it.xy[1])
+            rw, rh = it.size[0] * scale, it.size[1] * scale
+            out.append(f'<rect x="{cx - rw / 2:.1f}" y="{cy - rh / 2:.1f}" width="{rw:.1f}" height="{rh:.1f}" '
+                       f'fill="{it.colour}" stroke="#444" stroke-width="0.6" '
+                       f'transform="rotate({-math.degrees(it.angle):.2f} {cx:.1f} {cy:.1f})"/>')
+        elif it.shape == "circle":
+            out.append(f'<circle cx="{X(it.xy[0]):.1f}" cy="{Y(it.xy[1]):.1f}" r="{it.size[0] * scale:.1f}" '
+                       f'fill="{it.colour}" stroke="#333" stroke-width="0.6" fill-opacity="0.9"/>')
+        elif it.shape == "line":
+            pts = " ".join(f"{X(x):.1f},{Y(y):.1f}" for x, y in it.xy)
+            out.append(f'<polyline points="{pts}" fill="none" stroke="{it.colour}" '
+                       f'stroke-width="{it.width * scale:.1f}" stroke-linecap="round" stroke-linejoin="round" '
+                       f'stroke-opacity="0.75"/>')
+        if it.label:
+            xy = it.label_xy or (it.xy[1] if it.shape == "line" else it.xy)
+            labels.append(f'<text x="{X(xy[0]):.1f}" y="{Y(xy[1]) - 4:.1f}" text-anchor="middle">'
+                          f'{escape(it.label)}</text>')
+    out += labels
+    out.append("</svg>\n")
+    return "\n".join(out)
+
+
+def _matplotlib():
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise RenderError("matplotlib is needed for PNG and GIF output: pip install 'learning-supervisor[plot]' "
+                          "(SVG needs nothing)") from None
+    return plt
+
+
+def _draw(ax, items, layout):
+    from matplotlib import patches, transforms
+    (x0, x1), (y0, y1) = layout.table
+    ax.add_patch(patches.Rectangle((x0, y0), x1 - x0, y1 - y0, fc="#fbfbf8", ec="#555"))
+    for it in items:
+        if it.shape == "rect":
+            w, h = it.size
+            r = patches.Rectangle((it.xy[0] - w / 2, it.xy[1] - h / 2), w, h, fc=it.colour, ec="#444", lw=0.5)
+            r.set_transform(transforms.Affine2D().rotate_around(it.xy[0], it.xy[1], it.angle) + ax.transData)
+            ax.add_patch(r)
+        elif it.shape == "circle":
+            ax.add_patch(patches.Circle(it.xy, it.size[0], fc=it.colour, ec="#333", lw=0.5))
+        elif it.shape == "line":
+            xs, ys = zip(*it.xy)
+            ax.plot(xs, ys, color=it.colour, lw=6, alpha=0.75, solid_capstyle="round")
+        if it.label:
+            xy = it.label_xy or (it.xy[1] if it.shape == "line" else it.xy)
+            ax.text(xy[0], xy[1], it.label, ha="center", va="bottom", fontsize=6)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.axis("off")
+
+
+def render_cell(out: str | Path, world=None) -> dict:
+    """Draw the cell as it is (a fresh cell by default) to an .svg or .png file."""
+    from .server import OperationalServer
+    out = Path(out)
+    if world is None:
+        world = OperationalServer().world
+    items = scene(world)
+    if out.suffix.lower() == ".svg":
+        _write(out, _svg_scene(items, world.layout))
+    elif out.suffix.lower() == ".png":
+        plt = _matplotlib()
+        fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=110)
+        _draw(ax, items, world.layout)
+        _save_figure(fig, out)
+        plt.close(fig)
+    else:
+        raise RenderError(f"{out}: use a .svg or .png file name")
+    return {"file": str(out), "items": len(items)}
+
+
+def _write(out: Path, text: str):
+    try:
+        write_atomic(out, text)
+    except OSError as exc:
+        raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+
+
+def _save_figure(fig, out: Path, **kw):
+    import io
+    buf = io.BytesIO()
+    fig.savefig(buf, format=out.suffix.lstrip(".").lower(), bbox_inches="tight", **kw)
+    try:
+        write_atomic(out, buf.getvalue())
+    except OSError as exc:
+        raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+
+
+def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = "normal",
+                     magnitude: float = 0.9, every: int = 2) -> dict:
+    """Animate one example of a learning problem (with the fault `label`) into a GIF."""
+    from .dataset import PROBLEMS, run_example
+    out = Path(out)
+    if out.suffix.lower() != ".gif":
+        raise RenderError(f"{out}: animations are written as .gif")
+    if problem not in PROBLEMS:
+        raise RenderError(f"unknown problem '{problem}'")
+    if label not in PROBLEMS[problem].classes:
+        raise RenderError(f"problem '{problem}' has no class '{label}' (classes: {', '.join(PROBLEMS[problem].classes)})")
+    plt = _matplotlib()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    frames, layout = [], []
+
+    def grab(monitor):
+        if monitor.count % every == 0:
+            frames.append((monitor.world.t, scene(monitor.world)))
+            layout[:] = [monitor.world.layout]
+
+    example = run_example(problem, label, magnitude, seed, on_sample=grab)
+    fig, ax = plt.subplots(figsize=(4.8, 4.0), dpi=60)
+
+    def draw(i):
+        ax.clear()
+        _draw(ax, frames[i][1], layout[0])
+        ax.set_title(f"{problem}: {label}  t = {frames[i][0]:.2f} s", fontsize=8)
+
+    anim = FuncAnimation(fig, draw, frames=len(frames))
+    tmp = out.with_name(f".{out.name}.tmp.gif")
+    try:
+        anim.save(tmp, writer=PillowWriter(fps=int(round(1.0 / (every * 0.021)))))
+        tmp.replace(out)
+    except OSError as exc:
+        raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+    finally:
+        plt.close(fig)
+        if tmp.exists():
+            tmp.unlink()
+    return {"file": str(out), "frames": len(frames), "detected": example.detected}
+
+
+def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0) -> dict:
+    """Plot example `index` of a UCI file against the envelope of the 'normal' examples of `nominal`."""
+    labels, traces = _read(file)
+    if not 0 <= index < len(labels):
+        raise RenderError(f"{file}: no example {index} (it holds {len(labels)})")
+    nlabels, ntraces = _read(nominal) if nominal else (labels, traces)
+    normal = ntraces[[i for i, lab in enumerate(nlabels) if lab == "normal"]]
+    if len(normal) < 2:
+        raise RenderError(f"{nominal or file}: fewer than two 'normal' examples to make an envelope from")
+    env = Envelope(k).fit(normal)
+    trace = traces[index]
+    outside = int(env.outside(trace).sum())
+    out = Path(out)
+    title = f"{Path(file).name} #{index}: {labels[index]}"
+    if out.suffix.lower() == ".svg":
+        _write(out, _svg_trace(trace, env, title))
+    elif out.suffix.lower() == ".png":
+        plt = _matplotlib()
+        fig, axes = plt.subplots(2, 3, figsize=(7.5, 3.8), dpi=80, sharex=True)
+        lo, hi = env.bounds()
+        for c, ax in enumerate(axes.ravel()):
+            ax.fill_between(range(15), lo[:, c], hi[:, c], color="#c6dbef", label="nominal")
+            ax.plot(env.mean_[:, c], color="#6baed6", lw=0.8)
+            ax.plot(trace[:, c], color="#de2d26", lw=1.4, marker=".", label=labels[index])
+            ax.set_title(CHANNELS[c], fontsize=8)
+            ax.tick_params(labelsize=6)
+        fig.suptitle(title, fontsize=9)
+        _save_figure(fig, out)
+        plt.close(fig)
+    else:
+        raise RenderError(f"{out}: use a .svg or .png file name")
+    return {"file": str(out), "index": index, "label": labels[index], "nominal_runs": len(normal),
+            "outside": outside, "k": k}
+
+
+def _read(file):
+    try:
+        text = Path(file).read_text()
+    except OSError as exc:
+        raise RenderError(f"{file}: cannot read ({exc.strerror})") from None
+    try:
+        return read_uci(text, str(file))
+    except FormatError as exc:
+        raise RenderError(str(exc)) from None
+
+
+def _svg_trace(trace, env: Envelope, title: str) -> str:
+    pw, ph, m = 230, 130, 34
+    lo, hi = env.bounds()
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{3 * pw + 20}" height="{2 * ph + 50}" '
+           'font-family="sans-serif" font-size="10">',
+           f'<text x="10" y="16" font-size="12">{escape(title)}</text>']
+    for c in range(6):
+        ox, oy = 10 + (c % 3) * pw, 28 + (c // 3) * ph
+        vals = np.concatenate([trace[:, c], lo[:, c], hi[:, c]])
+        vmin, vmax = float(vals.min()), float(vals.max())
+        if vmax - vmin < 4:
+            vmin, vmax = vmin - 2, vmax + 2
+
+        def P(i, v, ox=ox, oy=oy, vmin=vmin, vmax=vmax):
+            return ox + m + i * (pw - m - 10) / 14, oy + ph - 20 - (v - vmin) / (vmax - vmin) * (ph - 34)
+
+        band = [P(i, hi[i, c]) for i in range(15)] + [P(i, lo[i, c]) for i in reversed(range(15))]
+        out.append(f'<rect x="{ox + m}" y="{oy + 12}" width="{pw - m - 10}" height="{ph - 32}" fill="none" stroke="#999"/>')
+        out.append('<polygon points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in band) + '" fill="#c6dbef"/>')
+        out.append('<polyline points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in (P(i, env.mean_[i, c]) for i in range(15)))
+                   + '" fill="none" stroke="#6baed6" stroke-width="1"/>')
+        out.append('<polyline points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in (P(i, trace[i, c]) for i in range(15)))
+                   + '" fill="none" stroke="#de2d26" stroke-width="1.8"/>')
+        out.append(f'<text x="{ox + m + 4}" y="{oy + 24}">{CHANNELS[c]}</text>')
+        out.append(f'<text x="{ox + m - 3}" y="{oy + 16}" text-anchor="end">{vmax:.0f}</text>')
+        out.append(f'<text x="{ox + m - 3}" y="{oy + ph - 20}" text-anchor="end">{vmin:.0f}</text>')
+    out.append("</svg>\n")
+    return "\n".join(out)

@@ -32,7 +32,12 @@ def _positive(text: str) -> int:
 
 def _dataset(args) -> int:
     t = time.perf_counter()
-    examples = generate(args.problem, args.examples, args.seed, args.magnitude)
+    try:
+        examples = generate(args.problem, args.examples, args.seed, args.magnitude,
+                            args.classes.split(",") if args.classes else None)
+    except ValueError as exc:
+        print(str(exc), file=sys.stderr)
+        return 1
     try:
         files = write(examples, args.out, args.attributes)
     except OSError as exc:
@@ -76,7 +81,7 @@ def _render(args) -> int:
 def _trace(args) -> int:
     from .render import RenderError, render_trace
     try:
-        info = render_trace(args.file, args.out, args.index, args.nominal, args.k)
+        info = render_trace(args.file, args.out, args.index, args.nominal, args.k, args.label)
     except RenderError as exc:
         print(str(exc), file=sys.stderr)
         return 1
@@ -100,6 +105,8 @@ def main(argv=None) -> int:
                    help=f"also write one file per attribute ({', '.join(ATTRIBUTES)})")
     d.add_argument("--magnitude", type=_magnitude, default=(0.3, 1.0),
                    help="range of fault magnitudes, LOW-HIGH in [0, 1] (default 0.3-1.0)")
+    d.add_argument("--classes", help="comma-separated classes in equal shares instead of the problem's mix "
+                                     "(its own classes, slip, bump)")
     d.add_argument("--json", action="store_true")
     r = sub.add_parser("render", help="draw the cell (SVG, or PNG with matplotlib) or animate an operation")
     r.add_argument("--out", default="cell.svg")
@@ -112,6 +119,7 @@ def main(argv=None) -> int:
     t = sub.add_parser("trace", help="plot a recorded trace against the nominal envelope")
     t.add_argument("file", help="a UCI-format file")
     t.add_argument("--index", type=int, default=0, help="which example to plot (from 0)")
+    t.add_argument("--label", help="plot the INDEX-th example with this label instead")
     t.add_argument("--nominal", help="UCI file whose 'normal' examples give the envelope (default: FILE)")
     t.add_argument("--k", type=float, default=1.0, help="envelope half-width in standard deviations")
     t.add_argument("--out", default="trace.svg")

@@ -42,6 +42,8 @@ PROBLEMS = {
                                  "collision_in_part": 0.2, "collision_in_tool": 0.2}),
 }
 
+EXTRA_CLASSES = ("slip", "bump")     # faults any problem can be asked for besides its own classes
+
 GRASP_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"), ("gp_3", "p_o4"))
 CARRY_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"))
 PLACES = ("fix_1", {"x": 110, "y": 290}, {"x": -20, "y": 225}, {"x": 200, "y": 160})   # clear spots on the table
@@ -173,6 +175,12 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             speed = SPEED["transfer"]
     else:
         raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
+    if label in EXTRA_CLASSES:
+        if label == "slip" and server.world.held is None:
+            raise ValueError(f"problem '{problem}' carries no part to slip")
+        fault = Fault(label, magnitude, at=float(rng.uniform(0.3, 0.6)))
+    elif label != "normal" and label not in PROBLEMS[problem].classes:
+        raise ValueError(f"problem '{problem}' has no class '{label}'")
     info = inject(server, fault, goals, rng, speed) if fault else {}
     t0 = server.world.t
     result = op()
@@ -180,7 +188,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
     carrying = problem != "approach-grasp"
     labels = {
         "behaviour": label,
-        "failure_type": "normal" if fault is None else fault.kind,
+        "failure_type": "normal" if fault is None else fault.kind,  # collision, obstruction, slip, bump
         "collision_type": "none" if fault is None or fault.kind != "collision" else
         (fault.where if problem == "motion-with-part" else fault.side),
         "part_status": _part_status(server) if carrying else "none",
@@ -190,12 +198,20 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
                    {"result": result.reason, "checks": checks, **info})
 
 
-def generate(problem: str, n: int, seed: int, magnitude=(0.3, 1.0)) -> list[Example]:
-    """n examples of `problem`, reproducible from `seed`."""
+def generate(problem: str, n: int, seed: int, magnitude=(0.3, 1.0), classes=None) -> list[Example]:
+    """n examples of `problem`, reproducible from `seed`; `classes` replaces the problem's class mix
+    by equal shares of the classes named (its own, or slip and bump)."""
     if problem not in PROBLEMS:
         raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
+    mix = PROBLEMS[problem]
+    if classes:
+        unknown = [c for c in classes if c not in mix.classes and c not in EXTRA_CLASSES]
+        if unknown:
+            raise ValueError(f"problem '{problem}' has no class '{unknown[0]}' "
+                             f"(classes: {', '.join(list(mix.classes) + list(EXTRA_CLASSES))})")
+        mix = Problem(problem, mix.uci, {c: 1.0 / len(classes) for c in classes})
     rng = np.random.default_rng(seed)
-    labels = _mix(PROBLEMS[problem], n, rng)
+    labels = _mix(mix, n, rng)
     mags = rng.uniform(magnitude[0], magnitude[1], n)
     return [run_example(problem, lab, float(m), [seed, i]) for i, (lab, m) in enumerate(zip(labels, mags))]
 

@@ -239,9 +239,15 @@ def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = 
     return {"file": str(out), "frames": len(frames), "detected": example.detected}
 
 
-def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0) -> dict:
-    """Plot example `index` of a UCI file against the envelope of the 'normal' examples of `nominal`."""
+def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label: str | None = None) -> dict:
+    """Plot example `index` of a UCI file (or the index-th one labelled `label`) against the envelope
+    of the 'normal' examples of `nominal` (default: the same file)."""
     labels, traces = _read(file)
+    if label is not None:
+        chosen = [i for i, lab in enumerate(labels) if lab == label]
+        if index >= len(chosen):
+            raise RenderError(f"{file}: fewer than {index + 1} examples labelled '{label}'")
+        index = chosen[index]
     if not 0 <= index < len(labels):
         raise RenderError(f"{file}: no example {index} (it holds {len(labels)})")
     nlabels, ntraces = _read(nominal) if nominal else (labels, traces)

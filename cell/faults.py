@@ -127,9 +127,16 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         if not fault.moving:
             obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (a.x, a.y), 0.0,
                              kind="obstacle", angle=rng.uniform(0, math.pi))
+            # the fainter the fault, the further the object stands off the path (down to a graze)
+            perp = (-direction[1], direction[0])
+            target = w.held.shape if (fault.where != "tool" and w.held) else \
+                (w.tool_shapes[0] if w.tool else None)
+            reach = (_extent(target, target.body.position, perp) if target is not None else 0.02) + 0.015
+            off = float(rng.choice([-1.0, 1.0])) * (1.0 - m) * 0.9 * reach
             # stand it on the path where it touches nothing else (moving back towards the start)
             for f in np.arange(fault.at, 0.2, -0.05):
-                cx, cy = a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)
+                cx = a.x + f * (b.x - a.x) + off * perp[0]
+                cy = a.y + f * (b.y - a.y) + off * perp[1]
                 obj.body.position = (cx, cy)
                 w.space.reindex_shapes_for_body(obj.body)
                 lo, hi = _band(w, fault, a.z + f * (b.z - a.z), rng)
@@ -176,7 +183,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             run = math.hypot(goal.x - prev.x, goal.y - prev.y)
             reach = held.type.radius + size
             still_to_come = (prev.z - goal.z) * (1.0 if run <= reach else reach / run)
-            height = min(0.004 + 0.012 * rng.uniform(0.3, 1.0), 0.7 * still_to_come)
+            height = min((0.002 + 0.012 * m) * rng.uniform(0.6, 1.0), 0.7 * still_to_come)
         else:
             # something lies under a finger at the grasp position
             side = rng.choice([-1.0, 1.0])
@@ -185,7 +192,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             x, y = goal.x - s * off, goal.y + c * off
             size = 0.016
             bottom = goal.z
-            height = 0.008 + 0.02 * rng.uniform(0.3, 1.0)
+            height = (0.004 + 0.024 * m) * rng.uniform(0.6, 1.0)
         obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(size, 1.0, 2.0), (x, y), 0.0,
                          kind="obstacle")
         support = w._support(obj.shape, bottom + 1e-4, exclude=obj.entity)

@@ -85,7 +85,7 @@ class PartType:
     tool: str
     grasp_width: float
     holes: dict[str, tuple[float, float]] = field(default_factory=dict)
-    hole_diameter: float = 0.0
+    axial_hole: bool = False       # a hole along its own axis (a peg for its pin, the lever)
 
     @property
     def radius(self) -> float:
@@ -174,7 +174,7 @@ def _build(raw: dict, source: str) -> Layout:
             size = _pair(t["size"]) if t["shape"] == "box" else (t["diameter"] * MM, t["diameter"] * MM)
             types[name] = PartType(name, t["shape"], size, t["height"] * MM, float(t["mass"]), t["tool"],
                                    t["grasp_width"] * MM, {k: _pair(v) for k, v in t.get("holes", {}).items()},
-                                   t.get("hole_diameter", 0.0) * MM)
+                                   bool(t.get("axial_hole", False)))
         fits = {(f["part"], f["into"]): Fit(f["part"], f["into"], f["clearance"] * MM, f["depth"] * MM)
                 for f in raw["fits"]}
         objects = {o["name"]: ObjectSpec(o["name"], o["type"], o["at"]) for o in raw["objects"]}

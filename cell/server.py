@@ -137,10 +137,10 @@ class OperationalServer:
         held = w.held
         if "/" in name:
             owner, sub = name.split("/", 1)
-            if owner in w.parts and sub in w.parts[owner].type.holes:
-                host = w.parts[owner]
-                local = w.parts[owner].type.holes[sub]
-                p = host.body.local_to_world(local)
+            host = w.parts.get(owner)
+            axial = sub == "" and host is not None and (host.type.axial_hole or (held and held.type.axial_hole))
+            if host is not None and (sub in host.type.holes or axial):
+                p = host.body.local_to_world(host.type.holes[sub]) if sub else host.body.position
                 z = host.entity.zhi + (w.hang + APPROACH_CLEARANCE if held else 0.05)
                 return Pose(p.x, p.y, z, host.body.angle if not held else w.wrist.angle)
             if owner in self.layout.pallets and sub in self.layout.pallets[owner].slots:
@@ -281,7 +281,8 @@ class OperationalServer:
             raise OperationError(f"insert '{target}': {self.robot} holds no part")
         owner, _, hole = str(target).partition("/")
         host = w.parts.get(owner)
-        if host is None or hole not in host.type.holes and not (hole == "" and host.type.hole_diameter):
+        axial = hole == "" and (host is not None and host.type.axial_hole or w.held.type.axial_hole)
+        if host is None or hole not in host.type.holes and not axial:
             raise OperationError(f"insert: unknown hole '{target}'")
         fit = self.layout.fits.get((w.held.type.name, host.type.name))
         if fit is None:
@@ -292,8 +293,7 @@ class OperationalServer:
         now = w.pose()
         goal = Pose(now.x, now.y, host.entity.zhi - d + w.hang, now.theta)
         w.kin.check(goal, what=f"insert target '{target}'")
-        w.set_insertion(host, (xy.x, xy.y) if hasattr(xy, "x") else xy,
-                        self.layout.part_types[host.type.name].hole_diameter, d)
+        w.set_insertion(host, (xy.x, xy.y), fit.clearance, d)
         res = self._guarded("insert", {"target": str(target)}, [goal], guard or INSERT_GUARD, timeout,
                             SPEED["insert"])
         if res.ok:

@@ -841,8 +841,9 @@ class World:
         part.state = "fallen"
 
     # ----------------------------------------------------------------- insertion
-    def set_insertion(self, host: Part, hole_xy: tuple[float, float], diameter: float, depth: float):
-        self.insertion = (host, hole_xy, diameter, depth)
+    def set_insertion(self, host: Part, hole_xy: tuple[float, float], clearance: float, depth: float):
+        """Make the hole at `hole_xy` in `host` (diametral `clearance` for the held part) active."""
+        self.insertion = (host, hole_xy, clearance, depth)
 
     def clear_insertion(self):
         self.insertion = None
@@ -851,10 +852,10 @@ class World:
         """(host, offset vector, radial clearance, captured) for the active insertion target."""
         if not self.insertion:
             return None
-        host, (hx, hy), diameter, depth = self.insertion
+        host, (hx, hy), clearance, depth = self.insertion
         p = self.held.body.position
         ex, ey = hx - p.x, hy - p.y
-        clear = (diameter - self.held.type.size[0] - self.held.oversize) / 2
+        clear = (clearance - self.held.oversize) / 2
         captured = math.hypot(ex, ey) <= max(clear, 0.0) + HOLE_CHAMFER
         return host, (ex, ey), clear, captured, depth
 

@@ -223,3 +223,25 @@ def test_a_move_times_out():
     s.stage(tool="gp_1")
     r = s.approach("fix_1", timeout=0.2)
     assert r.status == "stopped" and r.reason == "timeout"
+
+
+@pytest.mark.parametrize("oversize,seated", [(0.0, True), (0.0006, False)])
+def test_a_locking_pin_goes_into_the_hole_of_a_peg(oversize, seated):
+    s = OperationalServer(seed=13)
+    peg = s.layout.part_types["spacer_peg"]
+    s.world.add_part("peg_t", peg, (0.05, 0.30), 0.0, state="pocket", place="table")
+    s.stage(tool="gp_3", hold="p_o1")
+    s.depart()
+    s.world.held.oversize = oversize
+    s.transfer("peg_t/")
+    s.approach("peg_t/")
+    r = s.insert("peg_t/")
+    assert r.ok == seated, r.reason
+    pin = s.world.held
+    top = s.world.parts["peg_t"].entity.zhi
+    if seated:
+        assert pin.entity.zlo == pytest.approx(top - 0.008, abs=5e-4)
+        s.ungrasp()
+        assert pin.state == "inserted" and pin.place == "peg_t"
+    else:
+        assert pin.entity.zlo > top - 0.003

@@ -93,7 +93,7 @@ def _part_status(server) -> str:
     return "ok" if d < 0.0015 else "slightly_moved" if d < 0.006 else "moved"
 
 
-def _collision(label: str, rng, magnitude: float, moving: bool, side: str, where: str, at) -> Fault:
+def _collision(rng, magnitude: float, moving: bool, side: str, where: str, at) -> Fault:
     return Fault("collision", magnitude, side=side, where=where, moving=moving, at=float(rng.uniform(*at)))
 
 
@@ -112,9 +112,9 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
         goal = server.location(part)
         server.stage(pose=_random_start(server, goal, rng))
         if label == "collision":
-            fault = _collision(label, rng, magnitude, True, str(rng.choice(sides3)), "tool", (0.3, 0.8))
+            fault = _collision(rng, magnitude, True, str(rng.choice(sides3)), "tool", (0.3, 0.8))
         elif label == "fr_collision":
-            fault = _collision(label, rng, magnitude, False, "front", "tool", (0.55, 0.85))
+            fault = _collision(rng, magnitude, False, "front", "tool", (0.55, 0.85))
         elif label == "obstruction":
             fault = Fault("obstruction", magnitude)
         goals = server.path("approach", part)
@@ -131,7 +131,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             server.stage(pose=_random_start(server, dest, rng, dist=(0.15, 0.3), dz=(0.0, 0.0)))
             side = {"front_col": "front", "back_col": "back", "right_col": "right", "left_col": "left"}.get(label)
             if side:
-                fault = _collision(label, rng, magnitude, side != "front", side, str(rng.choice(["tool", "part"])),
+                fault = _collision(rng, magnitude, side != "front", side, str(rng.choice(["tool", "part"])),
                                    (0.35, 0.75))
             goals = server.path("transfer", place)
             op = lambda: server.transfer(place)
@@ -143,7 +143,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             if label == "collision":
                 moving = bool(rng.random() < 0.6)
                 side = str(rng.choice(sides3)) if moving else "front"
-                fault = _collision(label, rng, magnitude, moving, side, str(rng.choice(["tool", "part"])),
+                fault = _collision(rng, magnitude, moving, side, str(rng.choice(["tool", "part"])),
                                    (0.4, 0.9))
             elif label == "obstruction":
                 fault = Fault("obstruction", magnitude)
@@ -163,13 +163,13 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
                 goal = Pose(mid.x - d * math.cos(a), mid.y - d * math.sin(a), goal.z, goal.theta)
             server.stage(pose=mid)
             if label == "bottom_collision":
-                fault = _collision(label, rng, magnitude, False, "front", "bottom", (0.4, 0.7))
+                fault = _collision(rng, magnitude, False, "front", "bottom", (0.4, 0.7))
             elif label == "bottom_obstruction":
                 fault = Fault("obstruction", magnitude)
             elif label in ("collision_in_part", "collision_in_tool"):
                 moving = bool(rng.random() < 0.5)
                 side = str(rng.choice(sides3)) if moving else "front"
-                fault = _collision(label, rng, magnitude, moving, side, label.rsplit("_", 1)[1], (0.35, 0.75))
+                fault = _collision(rng, magnitude, moving, side, label.rsplit("_", 1)[1], (0.35, 0.75))
             goals = [goal]
             op = lambda: server.move(goal)
             speed = SPEED["transfer"]

@@ -6,9 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .kinematics import Pose, WorkspaceError
+from .kinematics import Pose
 from .layout import Layout, load_layout
-from .monitor import TRACE_LENGTH, Condition, Monitor, compile_condition
+from .monitor import TRACE_LENGTH, Monitor, compile_condition
 from .sensors import ForceTorqueSensor
 from .world import FINGER_LEN, RESTING, World, _filter
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 
-from .kinematics import Pose, Scara, WorkspaceError
+from .kinematics import Pose, Scara
 from .layout import Layout, LayoutError, PartType, ToolSpec
 
 G = 9.81
@@ -263,7 +263,6 @@ class World:
         self.z, self.vz, self.az = rs.safe_z, 0.0, 0.0
         self._set_joints(q1, q2, 0.0)
         self.ref = Reference(self.pose(), self.pose(), 0.0, 0.1, 1.0)
-        self.q_hold = None
         self.pivots = [pymunk.PivotJoint(self.base, self.link1, rs.base),
                        pymunk.PivotJoint(self.link1, self.link2, self.kin.elbow(q1))]
         self.space.add(self.m1, self.m2, *self.pivots)
@@ -287,7 +286,6 @@ class World:
             b.velocity, b.angular_velocity = (0, 0), 0.0
 
     def _place_objects(self):
-        seen: dict[str, list[str]] = {}
         for o in self.layout.objects.values():
             ptype = self.layout.part_types[o.type]
             if o.at in self.layout.pallets:
@@ -303,7 +301,7 @@ class World:
                 res = self.layout.resources[o.at]
                 center, zlo = res.center, res.height
             part = self.add_part(o.name, ptype, center, zlo, state="pocket", place=o.at)
-            self._check_clear(part, seen)
+            self._check_clear(part)
 
     def _query_all(self, shape):
         """Shapes overlapping `shape`, whatever the collision categories."""
@@ -314,7 +312,7 @@ class World:
         finally:
             shape.filter = keep
 
-    def _check_clear(self, part: Part, seen):
+    def _check_clear(self, part: Part):
         for hit in self._query_all(part.shape):
             other = hit.shape.entity
             if other.kind == "part" and _penetration(hit, part.shape) > 1e-4 and \
@@ -526,9 +524,8 @@ class World:
     def command(self, goal: Pose, vmax: float, amax: float, what: str = "target"):
         """Start a straight-line move from the current reference to `goal`."""
         self.kin.check(goal, what)
-        start = self.ref.at(self.t)[0] if self.q_hold is None else self.pose()
+        start = self.ref.at(self.t)[0]
         self.ref = Reference(start, goal, self.t, vmax, amax)
-        self.q_hold = None
 
     def teleport(self, pose: Pose):
         """Put the arm (and what it holds) at `pose` at rest, without simulating the way there."""
@@ -901,12 +898,6 @@ class World:
             if abs(x - cx) <= w / 2 and abs(y - cy) <= hgt / 2 and abs(part.entity.zlo - top) < 0.003:
                 return True
         return False
-
-    def resting_on(self, resource: str) -> list[str]:
-        r = self.layout.resources[resource]
-        (cx, cy), (w, hgt) = r.center, r.size
-        return sorted(p.name for p in self.parts.values()
-                      if p.state != "held" and abs(p.position[0] - cx) <= w / 2 and abs(p.position[1] - cy) <= hgt / 2)
 
     def overlaps(self) -> list[tuple[str, str, float]]:
         """Pairs of bodies that interpenetrate by more than 1 mm while sharing heights (tunnelling)."""

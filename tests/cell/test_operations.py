@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from cell import OperationalServer, OperationError, Pose, WorkspaceError
+from cell import OperationalServer, OperationError, WorkspaceError
 from cell.monitor import ConditionError, compile_condition
 
 

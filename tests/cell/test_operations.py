@@ -245,3 +245,19 @@ def test_a_locking_pin_goes_into_the_hole_of_a_peg(oversize, seated):
         assert pin.state == "inserted" and pin.place == "peg_t"
     else:
         assert pin.entity.zlo > top - 0.003
+
+
+def test_the_lever_goes_over_the_shaft():
+    s = OperationalServer(seed=14)
+    s.feed("pal_sys", pallet="pal_1")
+    shaft = s.layout.part_types["shaft"]
+    s.world.add_part("sft_t", shaft, (0.10, 0.32), 0.0, state="pocket", place="table")
+    s.stage(tool="gp_2", hold="lv_o1")
+    s.depart()
+    s.transfer("sft_t/")
+    s.approach("sft_t/")
+    r = s.insert("sft_t/")
+    assert r.ok and r.reason == "seated"
+    lever = s.world.held
+    assert lever.entity.zlo == pytest.approx(s.world.parts["sft_t"].entity.zhi - 0.010, abs=5e-4)
+    assert math.dist(lever.position, (0.10, 0.32)) < 0.0003

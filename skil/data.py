@@ -1,0 +1,217 @@
+"""Reading and writing the UCI Robot Execution Failures format.
+
+A file is a sequence of examples. Each example is a line holding its class label, then one line per
+sample with the six measured values (Fx Fy Fz Tx Ty Tz) separated by whitespace, then blank lines.
+Several files holding the same traces in the same order make one problem whose examples carry one
+classification attribute per file.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+MEASURED_TRACES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
+SAMPLES_PER_TRACE = 15
+
+
+class DataFormatError(ValueError):
+    """A data file that does not follow the format; the message names file, line and column."""
+
+    def __init__(self, path: str | os.PathLike, line: int, message: str, column: int | None = None):
+        where = f"{path}:{line}" + (f":{column}" if column is not None else "")
+        super().__init__(f"{where}: {message}")
+        self.path, self.line, self.column = str(path), line, column
+
+
+@dataclass
+class Problem:
+    """Examples of one learning problem: traces (examples x samples x 6) and labels per attribute."""
+
+    traces: np.ndarray
+    labels: dict[str, np.ndarray]
+    sources: tuple[str, ...] = ()
+    attribute_values: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.traces = np.asarray(self.traces, dtype=float)
+        if self.traces.ndim != 3 or self.traces.shape[2] != len(MEASURED_TRACES):
+            raise ValueError(f"traces must be examples x samples x 6, got shape {self.traces.shape}")
+        for name, values in self.labels.items():
+            values = np.asarray(values, dtype=object)
+            if values.shape != (len(self.traces),):
+                raise ValueError(f"attribute {name!r} has {values.shape[0]} labels for {len(self.traces)} examples")
+            self.labels[name] = values
+            self.attribute_values.setdefault(name, tuple(sorted({v for v in values if v is not None})))
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        return tuple(self.labels)
+
+    def __len__(self) -> int:
+        return len(self.traces)
+
+    def single_labels(self) -> np.ndarray:
+        """The labels of a one-attribute problem."""
+        if len(self.labels) != 1:
+            raise ValueError(f"problem has {len(self.labels)} classification attributes, expected one")
+        return next(iter(self.labels.values()))
+
+
+def _parse_number(text: str) -> float:
+    value = float(text)
+    if not np.isfinite(value):
+        raise ValueError(text)
+    return value
+
+
+def read_examples(path: str | os.PathLike, samples: int | None = SAMPLES_PER_TRACE) -> tuple[np.ndarray, list[str]]:
+    """Traces (examples x samples x 6) and labels of one file; `samples=None` takes the first example's count."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as error:
+        raise DataFormatError(path, 0, f"cannot read: {error}") from None
+    examples: list[list[list[float]]] = []
+    labels: list[str] = []
+    label_lines: list[int] = []
+    current: list[list[float]] | None = None
+
+    def close(line_number: int) -> None:
+        nonlocal samples
+        if current is None:
+            return
+        if samples is None:
+            samples = len(current)
+        if len(current) != samples:
+            raise DataFormatError(path, label_lines[-1],
+                                  f"example {labels[-1]!r} has {len(current)} samples, expected {samples}")
+
+    for number, raw in enumerate(text.splitlines(), start=1):
+        if not raw.strip():
+            close(number)
+            current = None
+            continue
+        fields = raw.split()
+        if current is None:
+            if raw[0].isspace() or _looks_numeric(fields[0]):
+                raise DataFormatError(path, number, "sample line without a class label before it (empty label?)", 1)
+            current = []
+            examples.append(current)
+            labels.append(raw.strip())
+            label_lines.append(number)
+            continue
+        if len(fields) != len(MEASURED_TRACES):
+            if len(fields) == 1 and not _looks_numeric(fields[0]):
+                close(number)  # next label with no blank line in between
+                current = []
+                examples.append(current)
+                labels.append(raw.strip())
+                label_lines.append(number)
+                continue
+            raise DataFormatError(path, number, f"expected {len(MEASURED_TRACES)} values, found {len(fields)}", 1)
+        row = []
+        column = 1
+        for value in fields:
+            column = raw.index(value, column - 1) + 1
+            try:
+                row.append(_parse_number(value))
+            except ValueError:
+                raise DataFormatError(path, number, f"not a number: {value!r}", column) from None
+            column += len(value)
+        current.append(row)
+    close(len(text.splitlines()) + 1)
+    if not examples:
+        raise DataFormatError(path, 1, "no examples")
+    return np.asarray(examples, dtype=float), labels
+
+
+def _looks_numeric(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def read_problem(paths, attribute_names: list[str] | None = None, samples: int | None = SAMPLES_PER_TRACE) -> Problem:
+    """One problem from one file, or from several files holding the same traces (one attribute per file)."""
+    paths = [Path(p) for p in ([paths] if isinstance(paths, (str, os.PathLike)) else paths)]
+    if not paths:
+        raise ValueError("no data file given")
+    if attribute_names is None:
+        attribute_names = ["class"] if len(paths) == 1 else [_attribute_name(p) for p in paths]
+    if len(set(attribute_names)) != len(attribute_names):
+        raise ValueError(f"attribute names must differ: {attribute_names}")
+    traces, labels = read_examples(paths[0], samples)
+    all_labels = {attribute_names[0]: labels}
+    for path, name in zip(paths[1:], attribute_names[1:]):
+        other, other_labels = read_examples(path, samples)
+        if other.shape != traces.shape:
+            raise DataFormatError(path, 1, f"{len(other)} examples of {other.shape[1]} samples, but {paths[0]} "
+                                           f"has {len(traces)} of {traces.shape[1]}: not the same traces")
+        differing = np.flatnonzero(np.any(other != traces, axis=(1, 2)))
+        if differing.size:
+            raise DataFormatError(path, _label_line(path, int(differing[0])),
+                                  f"example {int(differing[0])} has other traces than in {paths[0]}")
+        all_labels[name] = other_labels
+    return Problem(traces, {k: np.asarray(v, dtype=object) for k, v in all_labels.items()},
+                   sources=tuple(str(p) for p in paths))
+
+
+def _attribute_name(path: Path) -> str:
+    name = path.name
+    for suffix in (".txt", ".data"):
+        name = name.removesuffix(suffix)
+    return name
+
+
+def _label_line(path: Path, index: int) -> int:
+    """The line number of the label of example `index` (for error messages)."""
+    seen, previous_blank = -1, True
+    for number, raw in enumerate(path.read_text().splitlines(), start=1):
+        if raw.strip() and previous_blank:
+            seen += 1
+            if seen == index:
+                return number
+        previous_blank = not raw.strip()
+    return 1
+
+
+def format_examples(traces: np.ndarray, labels) -> str:
+    """The text of a data file in the UCI layout."""
+    traces = np.asarray(traces, dtype=float)
+    lines = []
+    for example, label in zip(traces, labels):
+        label = str(label)
+        if not label.strip() or label != label.strip() or "\n" in label or _looks_numeric(label):
+            raise ValueError(f"label {label!r} cannot be written: it must be a non-numeric word")
+        lines.append(label)
+        lines.extend("\t" + "\t".join(_format_number(v) for v in row) for row in example)
+        lines.extend(["", ""])
+    return "\n".join(lines) + "\n"
+
+
+def _format_number(value: float) -> str:
+    return str(int(value)) if float(value).is_integer() else repr(float(value))
+
+
+def write_examples(path: str | os.PathLike, traces: np.ndarray, labels) -> None:
+    """Write a data file atomically (temporary file in the same directory, then rename)."""
+    write_text_atomically(path, format_examples(traces, labels))
+
+
+def write_text_atomically(path: str | os.PathLike, text: str | bytes) -> None:
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb" if isinstance(text, bytes) else "w") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise

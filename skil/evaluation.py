@@ -1,0 +1,181 @@
+"""Leave-one-out evaluation of the learners on a problem (seed 000, sections 4.2 to 4.4).
+
+Without interpolation each original example is classified by a model trained on all the others.
+With interpolation two protocols exist:
+  paper   interpolate once over the whole set and leave out only the original example (as the seed
+          did: examples generated from the left-out one stay in training);
+  honest  interpolate inside each fold, from the training originals only.
+Several classification attributes are learned together by SKIL; 1-NN and Q* learn their combination
+as one flat class. Accuracy is given per attribute (over the examples the attribute applies to) and
+for the whole concept.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .data import Problem
+from .features import FeatureSpace
+from .induction import SKIL
+from .interpolation import interpolate as interpolate_examples
+from .knn import KNearestNeighbours, exact_squared_distances
+from .qstar import QStar
+from .spec import ProblemSpec
+
+ALGORITHMS = ("skil", "qstar", "1nn")
+PROTOCOLS = ("paper", "honest")
+WHOLE = "all"
+
+
+def make_model(algorithm: str, spec: ProblemSpec | None = None, **options):
+    """A fresh learner by its command-line name (options: k, standardize for k-NN and Q*)."""
+    if algorithm == "skil":
+        return SKIL(spec=spec)
+    if algorithm == "qstar":
+        return QStar(standardize=options.get("standardize", False))
+    if algorithm in ("1nn", "knn"):
+        return KNearestNeighbours(k=options.get("k", 1), standardize=options.get("standardize", False))
+    raise ValueError(f"unknown algorithm {algorithm!r}; expected one of {ALGORITHMS}")
+
+
+@dataclass
+class Evaluation:
+    accuracy: dict[str, float]            # attribute (or 'class') -> percent; WHOLE when several
+    examples: int
+    features: int
+    seconds: float
+    training_examples: float              # average size of the training sets
+    predictions: dict[str, list] = field(default_factory=dict)
+
+    def summary_accuracy(self):
+        """One number for one attribute, else the per-attribute dict."""
+        return next(iter(self.accuracy.values())) if len(self.accuracy) == 1 else dict(self.accuracy)
+
+
+def problem_labels(problem: Problem, spec: ProblemSpec | None) -> dict[str, np.ndarray]:
+    """Attribute labels of the examples: the problem's own, or its class decomposed by `spec`."""
+    if spec is not None and spec.label_map:
+        return spec.decompose(problem.single_labels())
+    return dict(problem.labels)
+
+
+def _joint(labels: dict[str, np.ndarray]) -> np.ndarray:
+    """One flat label per example from several attributes (for learners of one attribute)."""
+    if len(labels) == 1:
+        return next(iter(labels.values()))
+    names = list(labels)
+    return np.array(["|".join(f"{a}={v}" for a, v in zip(names, row) if v is not None)
+                     for row in zip(*(labels[a] for a in names))], dtype=object)
+
+
+def _split_joint(values: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
+    out = {a: np.full(len(values), None, dtype=object) for a in names}
+    for i, text in enumerate(values):
+        for part in filter(None, str(text).split("|")):
+            a, v = part.split("=", 1)
+            out[a][i] = v
+    return out
+
+
+def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1", traces: int = 6,
+                  interpolate: bool = False, protocol: str = "paper", spec: ProblemSpec | None = None,
+                  hierarchical: bool = True, **options) -> Evaluation:
+    """Leave-one-out accuracy over the original examples of `problem`.
+
+    hierarchical=False makes SKIL learn the combination of the attributes as one flat class.
+    """
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be one of {PROTOCOLS}, not {protocol!r}")
+    start = time.perf_counter()
+    space = FeatureSpace.parse(strategy, traces)
+    labels = problem_labels(problem, spec)
+    names = list(labels)
+    multi = len(names) > 1
+    learns_attributes = algorithm == "skil" and hierarchical and multi
+    target = labels if learns_attributes else _joint(labels)
+    X = space.transform(problem.traces)
+    n = len(X)
+    if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
+        predicted, sizes = _one_nn_folds(problem.traces, X, target, space, interpolate, protocol)
+    else:
+        predicted, sizes = _generic_folds(problem.traces, X, target, space, interpolate, protocol,
+                                          lambda: make_model(algorithm, spec if learns_attributes else None, **options))
+    if learns_attributes:
+        predicted_by_attribute = {a: np.array([row[j] for row in predicted], dtype=object) for j, a in enumerate(names)}
+    else:
+        predicted_by_attribute = _split_joint(np.asarray(predicted, dtype=object), names) if multi else {names[0]: np.asarray(predicted, dtype=object)}
+    accuracy = {}
+    for a in names:
+        applies = np.array([v is not None for v in labels[a]])
+        accuracy[a] = 100.0 * float(np.mean(predicted_by_attribute[a][applies] == labels[a][applies]))
+    if multi:
+        whole = np.ones(n, dtype=bool)
+        for a in names:
+            whole &= predicted_by_attribute[a] == labels[a]
+        accuracy[WHOLE] = 100.0 * float(whole.mean())
+    return Evaluation(accuracy, n, X.shape[1], time.perf_counter() - start, float(np.mean(sizes)),
+                      {a: v.tolist() for a, v in predicted_by_attribute.items()})
+
+
+def _interpolated(traces, target, space):
+    """Features and labels of the examples interpolated from (traces, target)."""
+    generated = interpolate_examples(traces, target)
+    features = space.transform(generated.traces) if len(generated.traces) else np.zeros((0, space.count(traces.shape[1])))
+    return features, generated.labels
+
+
+def _concat_labels(a, b):
+    if isinstance(a, dict):
+        return {k: np.concatenate([a[k], b[k]]) for k in a}
+    return np.concatenate([a, b])
+
+
+def _take(labels, index):
+    return {k: v[index] for k, v in labels.items()} if isinstance(labels, dict) else labels[index]
+
+
+def _fold_training(i, traces, X, target, space, interpolate, protocol, shared):
+    """Training features and labels for the fold that leaves out original example i."""
+    keep = np.arange(len(X)) != i
+    X_train, y_train = X[keep], _take(target, keep)
+    if not interpolate:
+        return X_train, y_train
+    X_new, y_new = shared if protocol == "paper" else _interpolated(traces[keep], y_train, space)
+    return np.vstack([X_train, X_new]), _concat_labels(y_train, y_new)
+
+
+def _generic_folds(traces, X, target, space, interpolate, protocol, factory):
+    shared = _interpolated(traces, target, space) if interpolate and protocol == "paper" else None
+    predicted, sizes = [], []
+    for i in range(len(X)):
+        X_train, y_train = _fold_training(i, traces, X, target, space, interpolate, protocol, shared)
+        model = factory().fit(X_train, y_train)
+        row = model.predict(X[i:i + 1])[0]
+        predicted.append(row)
+        sizes.append(len(X_train))
+    return predicted, sizes
+
+
+def _one_nn_folds(traces, X, target, space, interpolate, protocol):
+    """1-NN leave-one-out from distance matrices (ties go to the lowest index, originals first)."""
+    n = len(X)
+    d = exact_squared_distances(X, X)
+    np.fill_diagonal(d, np.inf)
+    if not interpolate:
+        return target[np.argmin(d, axis=1)], [n - 1] * n
+    if protocol == "paper":
+        X_new, y_new = _interpolated(traces, target, space)
+        d_all = np.hstack([d, exact_squared_distances(X, X_new)])
+        pool = np.concatenate([target, y_new])
+        return pool[np.argmin(d_all, axis=1)], [n - 1 + len(X_new)] * n
+    predicted, sizes = [], []
+    for i in range(n):
+        keep = np.arange(n) != i
+        X_new, y_new = _interpolated(traces[keep], target[keep], space)
+        distances = np.concatenate([d[i, keep], exact_squared_distances(X[i:i + 1], X_new)[0]])
+        pool = np.concatenate([target[keep], y_new])
+        predicted.append(pool[int(np.argmin(distances))])
+        sizes.append(n - 1 + len(X_new))
+    return np.asarray(predicted, dtype=object), sizes

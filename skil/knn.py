@@ -1,0 +1,76 @@
+"""k-nearest-neighbour classification with the Euclidean distance (seed 000, section 3.2)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Squared Euclidean distances between the rows of a and of b (clipped at 0)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    d = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
+    return np.maximum(d, 0.0)
+
+
+def exact_squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Squared distances computed as sums of squared differences: exact ties for integer data."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    out = np.empty((len(a), len(b)))
+    step = max(1, 2_000_000 // max(1, b.size))  # bound the temporary's memory
+    for start in range(0, len(a), step):
+        diff = a[start:start + step, None, :] - b[None, :, :]
+        out[start:start + step] = np.einsum("ijk,ijk->ij", diff, diff)
+    return out
+
+
+def vote(neighbour_labels: np.ndarray, classes: np.ndarray) -> np.ndarray:
+    """Most frequent label in each row; ties go to the nearer neighbour (the first in the row)."""
+    k = neighbour_labels.shape[1]
+    if k == 1:
+        return neighbour_labels[:, 0]
+    codes = np.searchsorted(classes, neighbour_labels)
+    counts = np.zeros((len(codes), len(classes)), dtype=int)
+    np.add.at(counts, (np.arange(len(codes))[:, None], codes), 1)
+    best = counts.max(axis=1, keepdims=True)
+    is_best = counts[np.arange(len(codes))[:, None], codes] == best
+    first = np.argmax(is_best, axis=1)
+    return neighbour_labels[np.arange(len(codes)), first]
+
+
+def nearest(d: np.ndarray, k: int) -> np.ndarray:
+    """Column indices of the k smallest entries per row; ties go to the lower index."""
+    if k == 1:
+        return np.argmin(d, axis=1)[:, None]
+    return np.argsort(d, axis=1, kind="stable")[:, :k]
+
+
+class KNearestNeighbours:
+    """k-NN; `standardize` rescales each feature to zero mean and unit deviation on the training set."""
+
+    def __init__(self, k: int = 1, standardize: bool = False):
+        self.k = k
+        self.standardize = standardize
+
+    def fit(self, X, y):
+        X = np.asarray(X, dtype=float)
+        y = np.asarray(y, dtype=object)
+        if len(X) != len(y) or len(X) == 0:
+            raise ValueError(f"{len(X)} examples and {len(y)} labels")
+        self.mean_ = X.mean(axis=0) if self.standardize else np.zeros(X.shape[1])
+        scale = X.std(axis=0) if self.standardize else np.ones(X.shape[1])
+        self.scale_ = np.where(scale > 0, scale, 1.0)
+        self.X_ = (X - self.mean_) / self.scale_
+        self.y_ = y
+        self.classes_ = np.array(sorted(set(y.tolist())), dtype=object)
+        return self
+
+    def transform(self, X) -> np.ndarray:
+        return (np.asarray(X, dtype=float) - self.mean_) / self.scale_
+
+    def predict(self, X) -> np.ndarray:
+        d = exact_squared_distances(self.transform(X), self.X_)
+        return vote(self.y_[nearest(d, min(self.k, len(self.y_)))], self.classes_)
+
+    def predict_one(self, x):
+        return self.predict(np.asarray(x, dtype=float)[None, :])[0]

@@ -70,7 +70,12 @@ def _parse_number(text: str) -> float:
 
 def read_examples(path: str | os.PathLike, samples: int | None = SAMPLES_PER_TRACE) -> tuple[np.ndarray, list[str]]:
     """Traces (examples x samples x 6) and labels of one file; `samples=None` takes the first example's count."""
-    path = Path(path)
+    traces, labels, _ = _read(Path(path), samples)
+    return traces, labels
+
+
+def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[int]]:
+    """Traces, labels and the line number of each label."""
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as error:
@@ -126,7 +131,7 @@ def read_examples(path: str | os.PathLike, samples: int | None = SAMPLES_PER_TRA
     close(len(text.splitlines()) + 1)
     if not examples:
         raise DataFormatError(path, 1, "no examples")
-    return np.asarray(examples, dtype=float), labels
+    return np.asarray(examples, dtype=float), labels, label_lines
 
 
 def _looks_numeric(token: str) -> bool:
@@ -146,16 +151,16 @@ def read_problem(paths, attribute_names: list[str] | None = None, samples: int |
         attribute_names = ["class"] if len(paths) == 1 else [_attribute_name(p) for p in paths]
     if len(set(attribute_names)) != len(attribute_names):
         raise ValueError(f"attribute names must differ: {attribute_names}")
-    traces, labels = read_examples(paths[0], samples)
+    traces, labels, _ = _read(paths[0], samples)
     all_labels = {attribute_names[0]: labels}
     for path, name in zip(paths[1:], attribute_names[1:]):
-        other, other_labels = read_examples(path, samples)
+        other, other_labels, label_lines = _read(path, samples)
         if other.shape != traces.shape:
             raise DataFormatError(path, 1, f"{len(other)} examples of {other.shape[1]} samples, but {paths[0]} "
                                            f"has {len(traces)} of {traces.shape[1]}: not the same traces")
         differing = np.flatnonzero(np.any(other != traces, axis=(1, 2)))
         if differing.size:
-            raise DataFormatError(path, _label_line(path, int(differing[0])),
+            raise DataFormatError(path, label_lines[int(differing[0])],
                                   f"example {int(differing[0])} has other traces than in {paths[0]}")
         all_labels[name] = other_labels
     return Problem(traces, {k: np.asarray(v, dtype=object) for k, v in all_labels.items()},
@@ -167,18 +172,6 @@ def _attribute_name(path: Path) -> str:
     for suffix in (".txt", ".data"):
         name = name.removesuffix(suffix)
     return name
-
-
-def _label_line(path: Path, index: int) -> int:
-    """The line number of the label of example `index` (for error messages)."""
-    seen, previous_blank = -1, True
-    for number, raw in enumerate(path.read_text().splitlines(), start=1):
-        if raw.strip() and previous_blank:
-            seen += 1
-            if seen == index:
-                return number
-        previous_blank = not raw.strip()
-    return 1
 
 
 def format_examples(traces: np.ndarray, labels) -> str:

@@ -81,10 +81,11 @@ def _split_joint(values: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
 
 def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1", traces: int = 6,
                   interpolate: bool = False, protocol: str = "paper", spec: ProblemSpec | None = None,
-                  hierarchical: bool = True, **options) -> Evaluation:
+                  hierarchical: bool = True, jobs: int = 1, **options) -> Evaluation:
     """Leave-one-out accuracy over the original examples of `problem`.
 
     hierarchical=False makes SKIL learn the combination of the attributes as one flat class.
+    jobs > 1 runs the folds in that many processes.
     """
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol must be one of {PROTOCOLS}, not {protocol!r}")
@@ -100,8 +101,8 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
     if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
         predicted, sizes = _one_nn_folds(problem.traces, X, target, space, interpolate, protocol)
     else:
-        predicted, sizes = _generic_folds(problem.traces, X, target, space, interpolate, protocol,
-                                          lambda: make_model(algorithm, spec if learns_attributes else None, **options))
+        model = (algorithm, spec if learns_attributes else None, options)
+        predicted, sizes = _generic_folds(problem.traces, X, target, space, interpolate, protocol, model, jobs)
     if learns_attributes:
         predicted_by_attribute = {a: np.array([row[j] for row in predicted], dtype=object) for j, a in enumerate(names)}
     else:
@@ -146,13 +147,26 @@ def _fold_training(i, traces, X, target, space, interpolate, protocol, shared):
     return np.vstack([X_train, X_new]), _concat_labels(y_train, y_new)
 
 
-def _generic_folds(traces, X, target, space, interpolate, protocol, factory):
+def _generic_folds(traces, X, target, space, interpolate, protocol, model, jobs):
     shared = _interpolated(traces, target, space) if interpolate and protocol == "paper" else None
+    job = (traces, X, target, space, interpolate, protocol, model, shared)
+    folds = np.arange(len(X))
+    if jobs <= 1:
+        return _run_folds(job, folds)
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    chunks = np.array_split(folds, min(jobs, len(folds)))
+    with ProcessPoolExecutor(len(chunks), mp_context=multiprocessing.get_context("fork")) as pool:
+        parts = list(pool.map(_run_folds, [job] * len(chunks), chunks))
+    return [p for part in parts for p in part[0]], [s for part in parts for s in part[1]]
+
+
+def _run_folds(job, folds):
+    traces, X, target, space, interpolate, protocol, (algorithm, spec, options), shared = job
     predicted, sizes = [], []
-    for i in range(len(X)):
+    for i in folds:
         X_train, y_train = _fold_training(i, traces, X, target, space, interpolate, protocol, shared)
-        model = factory().fit(X_train, y_train)
-        row = model.predict(X[i:i + 1])[0]
+        row = make_model(algorithm, spec, **options).fit(X_train, y_train).predict(X[i:i + 1])[0]
         predicted.append(row)
         sizes.append(len(X_train))
     return predicted, sizes

@@ -1,0 +1,150 @@
+"""Command line: evaluate, tables, rules, plot (contract in DESIGN.md)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from .data import DataFormatError, read_problem
+from .evaluation import ALGORITHMS, PROTOCOLS, leave_one_out, problem_labels
+from .features import FeatureSpace
+from .induction import SKIL
+from .spec import ProblemSpec, SpecError, builtin_spec
+
+
+def _spec(text: str | None) -> ProblemSpec | None:
+    if text is None:
+        return None
+    return ProblemSpec.load(text) if Path(text).suffix == ".json" or Path(text).exists() else builtin_spec(text)
+
+
+def _add_features(parser: argparse.ArgumentParser, strategy: str, traces: int) -> None:
+    parser.add_argument("--strategy", default=strategy, help=f"F1..F4 joined by '+', e.g. F2+F3 (default {strategy})")
+    parser.add_argument("--traces", type=int, choices=(6, 14), default=traces, help="measured traces only, or with the 2D/3D magnitudes")
+    parser.add_argument("--spec", help="SKIL problem specification: a JSON file or a shipped name "
+                                       "(approach_grasp, approach_ungrasp); decomposes the class into attributes")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m skil", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    evaluate = commands.add_parser("evaluate", help="leave-one-out accuracy of one learner on one problem")
+    evaluate.add_argument("files", nargs="+", help="UCI data files; several files with the same traces are several attributes")
+    evaluate.add_argument("--algorithm", choices=ALGORITHMS + ("knn",), default="1nn")
+    _add_features(evaluate, "F1", 6)
+    evaluate.add_argument("--interpolate", action="store_true", help="add interpolated examples (section 4.3)")
+    evaluate.add_argument("--protocol", choices=PROTOCOLS, default="paper")
+    evaluate.add_argument("--flat", action="store_true", help="SKIL learns the attributes' combination as one class")
+    evaluate.add_argument("--k", type=int, default=1, help="neighbours for --algorithm knn")
+    evaluate.add_argument("--standardize", action="store_true", help="k-NN and Q*: rescale features on the training set")
+    evaluate.add_argument("--jobs", type=int, default=1, help="processes for the folds")
+    evaluate.add_argument("--json", action="store_true")
+
+    tables = commands.add_parser("tables", help="Table I and Table II of seed 000 for every data file in DIR")
+    tables.add_argument("directory")
+    tables.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
+    tables.add_argument("--table", choices=("I", "II", "both"), default="both")
+    tables.add_argument("--json", action="store_true")
+
+    rules = commands.add_parser("rules", help="the concept hierarchy SKIL learns from FILE, and its rules")
+    rules.add_argument("files", nargs="+")
+    _add_features(rules, "F2+F3", 14)
+    rules.add_argument("--json", action="store_true")
+
+    plot = commands.add_parser("plot", help="Sammon map of a data file (Figure 6), or Figure 8 from a tables JSON")
+    plot.add_argument("file", help="a UCI data file, or the JSON written by 'tables --json'")
+    plot.add_argument("--out", required=True, help="PNG to write")
+    _add_features(plot, "F1", 6)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return {"evaluate": _evaluate, "tables": _tables, "rules": _rules, "plot": _plot}[args.command](args)
+    except (DataFormatError, SpecError, FileNotFoundError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+
+
+def _evaluate(args) -> int:
+    problem = read_problem(args.files)
+    result = leave_one_out(problem, "knn" if args.algorithm == "knn" else args.algorithm, args.strategy, args.traces,
+                           interpolate=args.interpolate, protocol=args.protocol, spec=_spec(args.spec),
+                           hierarchical=not args.flat, jobs=args.jobs, k=args.k, standardize=args.standardize)
+    report = {"files": args.files, "algorithm": args.algorithm, "strategy": FeatureSpace.parse(args.strategy).label,
+              "traces": args.traces, "interpolate": args.interpolate,
+              "protocol": args.protocol if args.interpolate else None,
+              "accuracy": result.summary_accuracy(), "examples": result.examples, "features": result.features,
+              "training_examples": result.training_examples, "seconds": round(result.seconds, 3)}
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    how = f"with interpolation ({args.protocol} protocol)" if args.interpolate else "original examples"
+    print(f"{args.algorithm} on {', '.join(args.files)}: {report['strategy']} from {args.traces} traces, "
+          f"{result.features} features, {how}")
+    print(f"leave-one-out over {result.examples} examples (training sets of {result.training_examples:.0f} on average), "
+          f"{result.seconds:.2f} s")
+    for attribute, accuracy in result.accuracy.items():
+        print(f"  accuracy {attribute}: {accuracy:.1f}%")
+    return 0
+
+
+def _tables(args) -> int:
+    from .tables import compute_tables, format_tables
+    start = time.perf_counter()
+    tables = ("I", "II") if args.table == "both" else (args.table,)
+    result = compute_tables(args.directory, jobs=args.jobs, tables=tables)
+    result["seconds"] = round(time.perf_counter() - start, 2)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(format_tables(result))
+        print(f"({len(result['rows'])} leave-one-out runs in {result['seconds']:.1f} s)")
+    return 0
+
+
+def _rules(args) -> int:
+    problem = read_problem(args.files)
+    spec = _spec(args.spec)
+    space = FeatureSpace.parse(args.strategy, args.traces)
+    X, names = space.transform_with_names(problem.traces)
+    labels = problem_labels(problem, spec)
+    target = labels if len(labels) > 1 else next(iter(labels.values()))
+    model = SKIL(spec=spec if len(labels) > 1 else None).fit(X, target, feature_names=names)
+    if args.json:
+        print(json.dumps({"taxonomy": model.taxonomy().splitlines(),
+                          "rules": [{"if": c, "then": v} for c, v in model.rules()], "nodes": len(model.nodes_)}))
+        return 0
+    print(f"Concept hierarchy learned by SKIL from {', '.join(args.files)} ({space.label}, {args.traces} traces, "
+          f"{len(names)} features):")
+    print(model.taxonomy())
+    print("\nRules:")
+    print(model.format_rules())
+    return 0
+
+
+def _plot(args) -> int:
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("error: plotting needs matplotlib (pip install 'learning-supervisor[plot]')", file=sys.stderr)
+        return 1
+    from .plots import figure8, sammon_figure
+    if args.file.endswith(".json"):
+        figure = figure8(json.loads(Path(args.file).read_text()), plt)
+    else:
+        problem = read_problem(args.file)
+        figure = sammon_figure(problem, FeatureSpace.parse(args.strategy, args.traces), plt, title=Path(args.file).name)
+    from .data import write_text_atomically
+    import io
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=90)
+    write_text_atomically(args.out, buffer.getvalue())
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,156 @@
+"""Tables I and II of seed 000 (sections 4.2 and 4.3) computed on the data files of a directory.
+
+Table I: leave-one-out accuracy of SKIL, Q* and 1-NN for the fifteen strategy rows, originals only.
+Table II: the same with example interpolation, under both protocols (paper and honest).
+The seed's printed numbers (skil/seed_tables.json) stand beside ours for the files it reports on.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .data import read_problem
+from .evaluation import ALGORITHMS, PROTOCOLS, leave_one_out
+
+SEED_TABLES = Path(__file__).parent / "seed_tables.json"
+ALGORITHM_TITLES = {"skil": "SKIL", "qstar": "Q*", "1nn": "1-NN"}
+
+
+def seed_tables() -> dict:
+    return json.loads(SEED_TABLES.read_text())
+
+
+def table_rows() -> list[tuple[int, str, int]]:
+    """(traces, strategy label, the seed's printed feature count) of the fifteen rows."""
+    return [(r["traces"], r["strategy"], r["features"]) for r in seed_tables()["table1"]["rows"]]
+
+
+def data_files(directory: str | os.PathLike) -> list[Path]:
+    """The data files of a directory: every regular file but documentation and hidden files."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"{directory}: not a directory")
+    files = sorted(p for p in directory.iterdir()
+                   if p.is_file() and not p.name.startswith(".") and p.suffix.lower() not in (".md", ".json", ".png"))
+    if not files:
+        raise FileNotFoundError(f"{directory}: no data files")
+    return files
+
+
+@dataclass
+class Cell:
+    file: str
+    table: str           # "I" or "II"
+    protocol: str | None  # None for Table I
+    traces: int
+    strategy: str
+    algorithm: str
+
+
+def _compute(cell_and_path):
+    cell, path = cell_and_path
+    _single_threaded_blas()
+    problem = read_problem(path)
+    result = leave_one_out(problem, cell.algorithm, cell.strategy, cell.traces,
+                           interpolate=cell.table == "II", protocol=cell.protocol or "paper")
+    return result.summary_accuracy(), result.features, result.training_examples, result.seconds
+
+
+def _single_threaded_blas() -> None:
+    """Worker processes share the cores: keep each BLAS to one thread where threadpoolctl exists."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    threadpool_limits(1)
+
+
+def compute_tables(directory, jobs: int | None = None, tables=("I", "II")) -> dict:
+    """Every cell of both tables for every data file of `directory`, as a JSON-ready dict."""
+    files = data_files(directory)
+    problems = {str(p): read_problem(p) for p in files}  # fail early, with the file and line
+    seed = seed_tables()
+    cells = []
+    for path in files:
+        for table in tables:
+            for protocol in ((None,) if table == "I" else PROTOCOLS):
+                for traces, strategy, _ in table_rows():
+                    for algorithm in ALGORITHMS:
+                        cells.append(Cell(path.name, table, protocol, traces, strategy, algorithm))
+    jobs = jobs or os.cpu_count() or 1
+    work = [(c, str(Path(directory) / c.file)) for c in cells]
+    # longest first, so that the pool stays busy to the end
+    work.sort(key=lambda w: (w[0].table != "II", w[0].algorithm == "1nn"))
+    if jobs > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+            results = list(pool.map(_compute, work, chunksize=1))
+    else:
+        results = [_compute(w) for w in work]
+    rows = []
+    for (cell, _), (accuracy, features, training, seconds) in zip(work, results):
+        name = seed["files"].get(cell.file)
+        table_key = "table1" if cell.table == "I" else "table2"
+        printed = _seed_value(seed[table_key], name, cell) if name else None
+        printed_features = next(f for t, s, f in table_rows() if t == cell.traces and s == cell.strategy)
+        rows.append({"file": cell.file, "problem": name, "table": cell.table, "protocol": cell.protocol,
+                     "traces": cell.traces, "strategy": cell.strategy, "algorithm": cell.algorithm,
+                     "features": features, "seed_features": printed_features, "accuracy": accuracy,
+                     "seed_accuracy": printed, "training_examples": training, "seconds": round(seconds, 3)})
+    summary = {str(p): {"examples": len(problems[str(p)]), "classes": len(problems[str(p)].attribute_values[
+        problems[str(p)].attributes[0]])} for p in files}
+    return {"directory": str(directory), "files": summary, "rows": rows}
+
+
+def _seed_value(table: dict, name: str, cell: Cell):
+    for row in table["rows"]:
+        if row["traces"] == cell.traces and row["strategy"] == cell.strategy:
+            return row["accuracy"].get(name, {}).get(cell.algorithm)
+    return None
+
+
+def format_tables(result: dict) -> str:
+    """Both tables in the seed's layout: one block per file, ours and (where printed) the seed's."""
+    seed = seed_tables()
+    out = []
+    rows = result["rows"]
+    for table, protocols in (("I", (None,)), ("II", PROTOCOLS)):
+        for protocol in protocols:
+            subset = [r for r in rows if r["table"] == table and r["protocol"] == protocol]
+            if not subset:
+                continue
+            title = ("Table I. Leave-one-out accuracy (%), original examples" if table == "I" else
+                     f"Table II. Leave-one-out accuracy (%) with example interpolation, protocol '{protocol}'")
+            out.append(title)
+            for file in sorted({r["file"] for r in subset}):
+                here = [r for r in subset if r["file"] == file]
+                name = here[0]["problem"]
+                info = next(v for k, v in result["files"].items() if Path(k).name == file)
+                seed_info = seed["table1" if table == "I" else "table2"]["problems"].get(name) if name else None
+                header = f"  {file}" + (f" = {name}" if name else "") + f": {info['classes']} classes, {info['examples']} examples"
+                if table == "II":
+                    training = sorted({round(r["training_examples"]) + 1 for r in here if r["algorithm"] == "1nn"})
+                    header += f"; with interpolation {training[0]}" + (f"-{training[-1]}" if len(training) > 1 else "")
+                    if seed_info:
+                        header += f" (seed: {seed_info['examples']})"
+                out.append(header)
+                has_seed = any(r["seed_accuracy"] is not None for r in here)
+                columns = "".join(f"{ALGORITHM_TITLES[a]:>15}" for a in ALGORITHMS)
+                out.append(f"  {'traces':>6} {'strategy':<9} {'features':>13}{columns}")
+                if has_seed:
+                    out.append(f"  {'':>6} {'':<9} {'ours (seed)':>13}" + "".join(f"{'ours (seed)':>15}" for _ in ALGORITHMS))
+                for traces, strategy, printed in table_rows():
+                    cells = {r["algorithm"]: r for r in here if r["traces"] == traces and r["strategy"] == strategy}
+                    ours = cells[ALGORITHMS[0]]["features"]
+                    features = f"{ours}" + (f" ({printed})" if has_seed or ours != printed else "")
+                    line = f"  {traces:>6} {strategy:<9} {features:>13}"
+                    for algorithm in ALGORITHMS:
+                        r = cells[algorithm]
+                        text = f"{r['accuracy']:.1f}" + (f" ({r['seed_accuracy']:.1f})" if r["seed_accuracy"] is not None else "")
+                        line += f"{text:>15}"
+                    out.append(line)
+                out.append("")
+    return "\n".join(out)

@@ -80,11 +80,13 @@ class SKIL:
         numeric = np.ones(X.shape[1], dtype=bool)
         numeric[list(self.symbolic)] = False
         self._numeric = np.flatnonzero(numeric)
-        self._order = np.ascontiguousarray(np.argsort(X[:, self._numeric], axis=0, kind="stable").T)
+        columns = self._XT[self._numeric]
+        self._order = np.argsort(columns, axis=1)  # the order among equal values never matters
+        self._sorted = np.take_along_axis(columns, self._order, axis=1)
         self._xlogx = _xlogx_table(len(X))
         self.nodes_ = []
         self._grow(np.arange(len(X)))
-        del self._X, self._XT, self._order, self._xlogx
+        del self._X, self._XT, self._order, self._sorted, self._xlogx
         return self
 
     def _grow(self, root_members: np.ndarray) -> None:
@@ -174,28 +176,34 @@ class SKIL:
         return (table[total] - table[counts].sum(axis=-1)) / np.maximum(total, 1)
 
     def _numeric_split(self, defined, codes, k):
+        """Best cut over all numeric features, from the presorted columns restricted to `defined`."""
         if not self._numeric.size:
             return np.inf, None, None
-        n = self._order.shape[1]
-        member = np.zeros(n, dtype=bool)
-        member[defined] = True
-        order = self._order[member[self._order]].reshape(len(self._numeric), defined.size)  # features x m
-        values = np.take_along_axis(self._XT[self._numeric], order, axis=1)
-        labels = codes[order]
         m = defined.size
-        rows, positions = _boundary_cuts(values, labels)
-        if not rows.size:
+        if m == self._order.shape[1]:
+            values, labels = self._sorted.ravel(), codes[self._order].ravel()
+        else:
+            member = np.zeros(self._order.shape[1], dtype=bool)
+            member[defined] = True
+            kept = member[self._order]           # features x n, each row keeps the same m examples
+            values = self._sorted[kept]          # flat: feature after feature, m sorted values each
+            labels = codes[self._order[kept]]
+        cut = _boundary_cuts(values, labels, m)
+        if not cut.size:
             return np.inf, None, None
-        left_all = np.cumsum(labels[:, :, None] == np.arange(k), axis=1, dtype=np.int32)  # features x m x k
-        left = left_all[rows, positions]
-        right = left_all[rows, -1] - left
+        row_start = cut - cut % m
+        left = np.empty((cut.size, k), dtype=np.int32)
+        right = np.empty_like(left)
+        for c in range(k):
+            seen = np.concatenate([[0], np.cumsum(labels == c, dtype=np.int32)])  # seen[j]: examples of class c before flat j
+            left[:, c] = seen[cut + 1] - seen[row_start]
+            right[:, c] = seen[row_start + m] - seen[cut + 1]
         table = self._xlogx
-        weighted = (table[positions + 1] + table[m - positions - 1]
-                    - table[left].sum(axis=1) - table[right].sum(axis=1)) / m
-        best = int(np.argmin(weighted))  # nonzero is row-major: ties go to the first feature, lowest cut
-        row, position = rows[best], positions[best]
-        threshold = (values[row, position] + values[row, position + 1]) / 2
-        return float(weighted[best]), int(self._numeric[row]), float(threshold)
+        sizes = cut - row_start + 1
+        weighted = (table[sizes] + table[m - sizes] - table[left].sum(axis=1) - table[right].sum(axis=1)) / m
+        best = int(np.argmin(weighted))  # cuts are in feature order, then position: ties go to the first
+        threshold = (values[cut[best]] + values[cut[best] + 1]) / 2
+        return float(weighted[best]), int(self._numeric[cut[best] // m]), float(threshold)
 
     def _symbolic_split(self, defined, codes, k):
         best = (np.inf, None, None)
@@ -295,22 +303,23 @@ class SKIL:
                          for c, concept in self.rules())
 
 
-def _boundary_cuts(values: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(feature row, position) of the cuts worth evaluating: between distinct values, and not between
-    two runs of equal values that hold one and the same class (such a cut never minimises entropy;
-    Fayyad and Irani 1992)."""
-    f, m = values.shape
-    new_run = np.ones((f, m), dtype=bool)
-    new_run[:, 1:] = values[:, 1:] > values[:, :-1]
-    starts = np.flatnonzero(new_run.ravel())
-    flat_labels = labels.ravel()
-    low = np.minimum.reduceat(flat_labels, starts)
-    high = np.maximum.reduceat(flat_labels, starts)
-    ends = np.append(starts[1:], f * m) - 1                  # last flat index of each run
-    same_row = (ends[:-1] // m) == (starts[1:] // m)          # run and the next one in one feature
-    uniform = (low[:-1] == high[:-1]) & (low[1:] == high[1:]) & (low[:-1] == low[1:])
-    cut = ends[:-1][same_row & ~uniform]
-    return cut // m, cut % m
+def _boundary_cuts(values: np.ndarray, labels: np.ndarray, m: int) -> np.ndarray:
+    """Flat positions p of the cuts (between p and p+1) worth evaluating in rows of m sorted values:
+    between distinct values of one feature, and not between two runs of equal values that hold one
+    and the same class (such a cut never minimises entropy; Fayyad and Irani 1992)."""
+    new_run = np.empty(values.size, dtype=bool)
+    new_run[0] = True
+    new_run[1:] = values[1:] != values[:-1]
+    new_run[::m] = True                                     # each feature's row starts a run
+    starts = np.flatnonzero(new_run)
+    run = np.cumsum(new_run, dtype=np.int32) - 1
+    impure = np.zeros(starts.size, dtype=bool)
+    mixed = ~new_run[1:] & (labels[1:] != labels[:-1])      # two classes inside one run
+    impure[run[1:][mixed]] = True
+    run_class = labels[starts]
+    same_row = starts[1:] % m != 0
+    uniform = ~impure[:-1] & ~impure[1:] & (run_class[:-1] == run_class[1:])
+    return starts[1:][same_row & ~uniform] - 1
 
 
 def _attribute_values(declared, labels) -> tuple[str, ...]:
@@ -320,7 +329,7 @@ def _attribute_values(declared, labels) -> tuple[str, ...]:
 
 def _encode(labels: np.ndarray, values: tuple[str, ...]) -> np.ndarray:
     lookup = {v: i for i, v in enumerate(values)}
-    return np.array([-1 if v is None else lookup[v] for v in labels.tolist()], dtype=np.int64)
+    return np.array([-1 if v is None else lookup[v] for v in labels.tolist()], dtype=np.int32)
 
 
 def _xlogx_table(n: int) -> np.ndarray:

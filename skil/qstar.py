@@ -30,7 +30,7 @@ class QStar:
         self.passes_ = 0
         while self.passes_ < self.max_passes:
             self.passes_ += 1
-            d = squared_distances(X, prototypes)
+            d = np.maximum(norms[:, None] + (prototypes * prototypes).sum(axis=1) - 2.0 * X @ prototypes.T, 0.0)
             d, prototypes, owners, added = self._add_misclassified(X, norms, codes, d, prototypes, owners)
             d[codes[:, None] != owners[None, :]] = np.inf
             assigned = np.argmin(d, axis=1)

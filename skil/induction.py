@@ -75,18 +75,17 @@ class SKIL:
         self.codes_ = {a: _encode(labels[a], self.values_[a]) for a in self.attributes_}
         self.n_features_in_ = X.shape[1]
         self.feature_names_ = list(feature_names) if feature_names is not None else [f"x{i}" for i in range(X.shape[1])]
-        self._X = X
         self._XT = np.ascontiguousarray(X.T)
         numeric = np.ones(X.shape[1], dtype=bool)
         numeric[list(self.symbolic)] = False
         self._numeric = np.flatnonzero(numeric)
-        columns = self._XT[self._numeric]
-        self._order = np.argsort(columns, axis=1)  # the order among equal values never matters
-        self._sorted = np.take_along_axis(columns, self._order, axis=1)
+        self._columns = self._XT[self._numeric]
+        self._order = np.argsort(self._columns, axis=1)  # the order among equal values never matters
+        self._sorted = np.take_along_axis(self._columns, self._order, axis=1)
         self._xlogx = _xlogx_table(len(X))
         self.nodes_ = []
         self._grow(np.arange(len(X)))
-        del self._X, self._XT, self._order, self._sorted, self._xlogx
+        del self._XT, self._columns, self._order, self._sorted, self._xlogx
         return self
 
     def _grow(self, root_members: np.ndarray) -> None:
@@ -180,8 +179,14 @@ class SKIL:
         if not self._numeric.size:
             return np.inf, None, None
         m = defined.size
-        if m == self._order.shape[1]:
+        n = self._order.shape[1]
+        if m == n:
             values, labels = self._sorted.ravel(), codes[self._order].ravel()
+        elif m * 8 < n:  # a small node: sorting its own columns is cheaper than filtering all of them
+            columns = self._columns[:, defined]
+            order = np.argsort(columns, axis=1)
+            values = np.take_along_axis(columns, order, axis=1).ravel()
+            labels = codes[defined][order].ravel()
         else:
             member = np.zeros(self._order.shape[1], dtype=bool)
             member[defined] = True
@@ -192,18 +197,26 @@ class SKIL:
         if not cut.size:
             return np.inf, None, None
         row_start = cut - cut % m
-        left = np.empty((cut.size, k), dtype=np.int32)
-        right = np.empty_like(left)
-        for c in range(k):
-            seen = np.concatenate([[0], np.cumsum(labels == c, dtype=np.int32)])  # seen[j]: examples of class c before flat j
-            left[:, c] = seen[cut + 1] - seen[row_start]
-            right[:, c] = seen[row_start + m] - seen[cut + 1]
+        left, right = _class_counts(labels, k, cut, row_start, m)
         table = self._xlogx
         sizes = cut - row_start + 1
         weighted = (table[sizes] + table[m - sizes] - table[left].sum(axis=1) - table[right].sum(axis=1)) / m
-        best = int(np.argmin(weighted))  # cuts are in feature order, then position: ties go to the first
+        best = self._widest_of_best(weighted, values, cut, row_start, m)
         threshold = (values[cut[best]] + values[cut[best] + 1]) / 2
         return float(weighted[best]), int(self._numeric[cut[best] // m]), float(threshold)
+
+    @staticmethod
+    def _widest_of_best(weighted, values, cut, row_start, m) -> int:
+        """Among the cuts of lowest entropy, the one with the widest gap between the values it
+        separates, relative to the feature's range in the node (a small sample ties often and a
+        narrow gap is more likely chance); then the first feature, lowest cut."""
+        ties = np.flatnonzero(weighted <= weighted.min() + 1e-12)
+        if ties.size == 1:
+            return int(ties[0])
+        c = cut[ties]
+        spread = values[row_start[ties] + m - 1] - values[row_start[ties]]
+        gap = (values[c + 1] - values[c]) / np.where(spread > 0, spread, 1.0)
+        return int(ties[np.argmax(gap)])
 
     def _symbolic_split(self, defined, codes, k):
         best = (np.inf, None, None)
@@ -312,14 +325,33 @@ def _boundary_cuts(values: np.ndarray, labels: np.ndarray, m: int) -> np.ndarray
     new_run[1:] = values[1:] != values[:-1]
     new_run[::m] = True                                     # each feature's row starts a run
     starts = np.flatnonzero(new_run)
-    run = np.cumsum(new_run, dtype=np.int32) - 1
     impure = np.zeros(starts.size, dtype=bool)
-    mixed = ~new_run[1:] & (labels[1:] != labels[:-1])      # two classes inside one run
-    impure[run[1:][mixed]] = True
+    mixed = np.flatnonzero(~new_run[1:] & (labels[1:] != labels[:-1])) + 1  # two classes inside one run
+    impure[np.searchsorted(starts, mixed, side="right") - 1] = True
     run_class = labels[starts]
     same_row = starts[1:] % m != 0
     uniform = ~impure[:-1] & ~impure[1:] & (run_class[:-1] == run_class[1:])
     return starts[1:][same_row & ~uniform] - 1
+
+
+def _class_counts(labels, k, cut, row_start, m):
+    """Examples of each class left of each cut (up to and including flat position `cut`) and right
+    of it within the cut's row. Several classes share one running sum, a bit field each."""
+    bits = max(1, int(m).bit_length())                    # a count never exceeds m < 2**bits
+    per_sum = max(1, 63 // bits)
+    mask = (1 << bits) - 1
+    left = np.empty((cut.size, k), dtype=np.int64)
+    right = np.empty_like(left)
+    for first in range(0, k, per_sum):
+        group = range(first, min(k, first + per_sum))
+        slot = labels.astype(np.int64) - first
+        packed = np.where((slot >= 0) & (slot < len(group)), np.left_shift(1, bits * slot, dtype=np.int64), 0)
+        seen = np.concatenate([[0], np.cumsum(packed)])   # seen[j]: packed counts before flat j
+        before, upto, end = seen[row_start], seen[cut + 1], seen[row_start + m]
+        for slot, c in enumerate(group):
+            left[:, c] = ((upto - before) >> (bits * slot)) & mask
+            right[:, c] = ((end - upto) >> (bits * slot)) & mask
+    return left, right
 
 
 def _attribute_values(declared, labels) -> tuple[str, ...]:

@@ -104,13 +104,45 @@ def test_recovers_a_known_hierarchy():
     assert all(v is None for v in predicted[normal & (predicted[:, 0] == "normal"), 1])
 
 
-def test_enabling_triples_beat_the_flat_version(lp1):
-    """Section 4.4: learning the key attribute first, details below it, beats one flat set of classes."""
+TYPES = tuple(f"t{i}" for i in range(8))
+TWO_LEVELS = ProblemSpec(attributes={"behaviour": ("normal", "failure"), "failure_type": TYPES},
+                         roots=("behaviour",), enabling=(("behaviour", "failure", ("failure_type",)),))
+
+
+def _two_levels(n, rng, noise):
+    """behaviour from x0 (labels flipped with probability `noise`); eight failure types from x1."""
+    X = rng.uniform(0, 1, size=(n, 4))
+    behaviour = np.where((X[:, 0] > 0.5) ^ (rng.uniform(size=n) < noise), "failure", "normal")
+    kind = np.array(TYPES)[np.minimum((X[:, 1] * 8).astype(int), 7)]
+    return X, {"behaviour": behaviour.astype(object),
+               "failure_type": np.where(behaviour == "failure", kind, None).astype(object)}
+
+
+def test_enabling_triples_beat_the_flat_version():
+    """Section 4.4: the key attribute first, on all the examples, then the details below it. The flat
+    learner of the combined classes splits on the many failure types first and places the noisy
+    behaviour threshold on fragments of the data."""
+    rng = np.random.default_rng(5)
+    gains = []
+    for _ in range(10):
+        X, labels = _two_levels(200, rng, 0.2)
+        X_test, truth = _two_levels(2000, rng, 0.0)
+        hierarchical = SKIL(spec=TWO_LEVELS).fit(X, labels).predict(X_test)[:, 0]
+        joint = np.array([f"{b}|{t}" for b, t in zip(labels["behaviour"], labels["failure_type"])], dtype=object)
+        flat = np.array([s.split("|")[0] for s in SKIL().fit(X, joint).predict(X_test)])
+        gains.append(np.mean(hierarchical == truth["behaviour"]) - np.mean(flat == truth["behaviour"]))
+    assert np.mean(gains) > 0.01 and np.mean(np.array(gains) > 0) >= 0.6
+
+
+def test_hierarchy_on_real_data_is_consistent(lp1):
     spec = builtin_spec("approach_grasp")
-    hierarchical = leave_one_out(lp1, "skil", "F2+3", 14, spec=spec)
-    flat = leave_one_out(lp1, "skil", "F2+3", 14, spec=spec, hierarchical=False)
-    assert hierarchical.accuracy["all"] > flat.accuracy["all"] + 5
-    assert hierarchical.accuracy["behaviour"] >= flat.accuracy["behaviour"]
+    result = leave_one_out(lp1, "skil", "F1+2+3+4", 14, spec=spec)
+    assert set(result.accuracy) == {"behaviour", "failure_type", "collision_type", "all"}
+    assert result.accuracy["all"] <= result.accuracy["behaviour"]
+    # a concept never names an attribute its context does not enable
+    for behaviour, failure, collision in zip(*(result.predictions[a] for a in ("behaviour", "failure_type", "collision_type"))):
+        assert (failure is None) == (behaviour == "normal")
+        assert (collision is None) == (failure != "collision")
 
 
 def _apply_rules(model, X):

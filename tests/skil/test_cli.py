@@ -1,0 +1,90 @@
+import builtins
+import json
+
+import numpy as np
+import pytest
+
+from skil.cli import main
+from skil.data import write_examples
+
+
+def _run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_evaluate_json(capsys, data_dir):
+    code, out, _ = _run(capsys, "evaluate", data_dir / "lp1.data.txt", "--algorithm", "1nn", "--strategy", "F1",
+                        "--traces", "6", "--json")
+    report = json.loads(out)
+    assert code == 0 and round(report["accuracy"], 1) == 86.4
+    assert report["examples"] == 88 and report["features"] == 90 and report["seconds"] >= 0
+
+
+def test_evaluate_several_files_is_several_attributes(capsys, tmp_path):
+    rng = np.random.default_rng(0)
+    traces = rng.integers(-50, 50, size=(40, 15, 6))
+    traces[:20, :, 2] += 200
+    write_examples(tmp_path / "lp2.data.txt", traces, ["up"] * 20 + ["down"] * 20)
+    write_examples(tmp_path / "lp3.data.txt", traces, ["big", "small"] * 20)
+    code, out, _ = _run(capsys, "evaluate", tmp_path / "lp2.data.txt", tmp_path / "lp3.data.txt",
+                        "--algorithm", "skil", "--json")
+    report = json.loads(out)
+    assert code == 0 and set(report["accuracy"]) == {"lp2", "lp3", "all"} and report["accuracy"]["lp2"] == 100.0
+
+
+def test_evaluate_hierarchy_text(capsys, data_dir):
+    code, out, _ = _run(capsys, "evaluate", data_dir / "lp4.data.txt", "--algorithm", "skil", "--strategy", "F2",
+                        "--spec", "approach_ungrasp")
+    assert code == 0 and "accuracy behaviour" in out and "accuracy failure_type" in out
+
+
+def test_bad_file_exit_1(capsys, tmp_path):
+    bad = tmp_path / "bad.data"
+    bad.write_text("normal\n\t1\t2\t3\n")
+    code, _, err = _run(capsys, "evaluate", bad)
+    assert code == 1 and f"{bad}:2" in err
+
+
+def test_usage_error_exit_2(capsys):
+    with pytest.raises(SystemExit) as caught:
+        main(["evaluate", "x", "--traces", "7"])
+    assert caught.value.code == 2
+
+
+def test_rules(capsys, data_dir):
+    code, out, _ = _run(capsys, "rules", data_dir / "lp1.data.txt", "--spec", "approach_grasp", "--json")
+    report = json.loads(out)
+    assert code == 0 and report["rules"] and all("behaviour" in r["then"] for r in report["rules"])
+
+
+def test_tables_on_a_small_directory(capsys, tmp_path):
+    rng = np.random.default_rng(1)
+    traces = rng.integers(-20, 20, size=(10, 15, 6))
+    traces[:5, :, 0] += 100
+    write_examples(tmp_path / "tiny.data.txt", traces, ["a"] * 5 + ["b"] * 5)
+    code, out, _ = _run(capsys, "tables", tmp_path, "--table", "I", "--jobs", "1", "--json")
+    rows = json.loads(out)["rows"]
+    assert code == 0 and len(rows) == 45 and all(r["seed_accuracy"] is None for r in rows)
+    code, out, _ = _run(capsys, "tables", tmp_path, "--table", "I", "--jobs", "1")
+    assert "Table I" in out and "tiny.data.txt" in out
+
+
+def test_plot(capsys, data_dir, tmp_path):
+    out_file = tmp_path / "map.png"
+    code, out, _ = _run(capsys, "plot", data_dir / "lp1.data.txt", "--out", out_file)
+    assert code == 0 and out_file.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_without_matplotlib(capsys, data_dir, tmp_path, monkeypatch):
+    real_import = builtins.__import__
+
+    def no_matplotlib(name, *args, **kwargs):
+        if name.startswith("matplotlib"):
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_matplotlib)
+    code, _, err = _run(capsys, "plot", data_dir / "lp1.data.txt", "--out", tmp_path / "x.png")
+    assert code == 1 and "matplotlib" in err

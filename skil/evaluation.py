@@ -121,10 +121,15 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
 
 
 def _interpolated(traces, target, space):
-    """Features and labels of the examples interpolated from (traces, target)."""
+    """Features, labels and parents of the examples interpolated from (traces, target).
+
+    A generated example depends only on its two parents, and whether two examples are neighbours
+    depends only on them, so interpolating inside fold i (honest protocol) gives exactly the
+    examples interpolated from the whole set whose parents are not i, in the same order.
+    """
     generated = interpolate_examples(traces, target)
     features = space.transform(generated.traces) if len(generated.traces) else np.zeros((0, space.count(traces.shape[1])))
-    return features, generated.labels
+    return features, generated.labels, generated.parents
 
 
 def _concat_labels(a, b):
@@ -137,19 +142,22 @@ def _take(labels, index):
     return {k: v[index] for k, v in labels.items()} if isinstance(labels, dict) else labels[index]
 
 
-def _fold_training(i, traces, X, target, space, interpolate, protocol, shared):
+def _fold_training(i, X, target, interpolate, protocol, pool):
     """Training features and labels for the fold that leaves out original example i."""
     keep = np.arange(len(X)) != i
     X_train, y_train = X[keep], _take(target, keep)
     if not interpolate:
         return X_train, y_train
-    X_new, y_new = shared if protocol == "paper" else _interpolated(traces[keep], y_train, space)
+    X_new, y_new, parents = pool
+    if protocol == "honest":
+        own = ~np.any(parents == i, axis=1)
+        X_new, y_new = X_new[own], _take(y_new, own)
     return np.vstack([X_train, X_new]), _concat_labels(y_train, y_new)
 
 
 def _generic_folds(traces, X, target, space, interpolate, protocol, model, jobs):
-    shared = _interpolated(traces, target, space) if interpolate and protocol == "paper" else None
-    job = (traces, X, target, space, interpolate, protocol, model, shared)
+    pool = _interpolated(traces, target, space) if interpolate else None
+    job = (X, target, interpolate, protocol, model, pool)
     folds = np.arange(len(X))
     if jobs <= 1:
         return _run_folds(job, folds)
@@ -162,10 +170,10 @@ def _generic_folds(traces, X, target, space, interpolate, protocol, model, jobs)
 
 
 def _run_folds(job, folds):
-    traces, X, target, space, interpolate, protocol, (algorithm, spec, options), shared = job
+    X, target, interpolate, protocol, (algorithm, spec, options), pool = job
     predicted, sizes = [], []
     for i in folds:
-        X_train, y_train = _fold_training(i, traces, X, target, space, interpolate, protocol, shared)
+        X_train, y_train = _fold_training(i, X, target, interpolate, protocol, pool)
         row = make_model(algorithm, spec, **options).fit(X_train, y_train).predict(X[i:i + 1])[0]
         predicted.append(row)
         sizes.append(len(X_train))
@@ -179,17 +187,14 @@ def _one_nn_folds(traces, X, target, space, interpolate, protocol):
     np.fill_diagonal(d, np.inf)
     if not interpolate:
         return target[np.argmin(d, axis=1)], [n - 1] * n
-    if protocol == "paper":
-        X_new, y_new = _interpolated(traces, target, space)
-        d_all = np.hstack([d, exact_squared_distances(X, X_new)])
-        pool = np.concatenate([target, y_new])
-        return pool[np.argmin(d_all, axis=1)], [n - 1 + len(X_new)] * n
-    predicted, sizes = [], []
-    for i in range(n):
-        keep = np.arange(n) != i
-        X_new, y_new = _interpolated(traces[keep], target[keep], space)
-        distances = np.concatenate([d[i, keep], exact_squared_distances(X[i:i + 1], X_new)[0]])
-        pool = np.concatenate([target[keep], y_new])
-        predicted.append(pool[int(np.argmin(distances))])
-        sizes.append(n - 1 + len(X_new))
-    return np.asarray(predicted, dtype=object), sizes
+    X_new, y_new, parents = _interpolated(traces, target, space)
+    d_new = exact_squared_distances(X, X_new)
+    sizes = np.full(n, n - 1 + len(X_new))
+    if protocol == "honest":
+        own = np.zeros((n, len(X_new)), dtype=bool)  # own[i, g]: example g was generated from i
+        own[parents[:, 0], np.arange(len(X_new))] = True
+        own[parents[:, 1], np.arange(len(X_new))] = True
+        d_new[own] = np.inf
+        sizes -= own.sum(axis=1)
+    pool = np.concatenate([target, y_new])
+    return pool[np.argmin(np.hstack([d, d_new]), axis=1)], sizes.tolist()

@@ -2,25 +2,31 @@ import numpy as np
 
 from skil import evaluation
 from skil.data import Problem
+from skil.features import FeatureSpace
+from skil.interpolation import interpolate
 from skil.evaluation import leave_one_out
 
 
-def test_honest_protocol_never_trains_on_the_left_out_example(lp1, monkeypatch):
-    """Every interpolated example used in fold i has parents among the training originals only."""
-    seen = []
-    original = evaluation.interpolate_examples
+def test_honest_folds_equal_interpolation_inside_the_fold(lp1):
+    """The honest protocol filters the whole set's interpolation by parent: check that this is the
+    same, example for example and in the same order, as interpolating from the fold's originals."""
+    y = lp1.single_labels()
+    everything = interpolate(lp1.traces, y)
+    for i in (0, 17, 40, 87):
+        keep = np.arange(len(lp1)) != i
+        inside = interpolate(lp1.traces[keep], y[keep])
+        own = np.any(everything.parents == i, axis=1)
+        assert np.array_equal(inside.traces, everything.traces[~own])
+        assert inside.labels.tolist() == everything.labels[~own].tolist()
 
-    def spy(traces, labels):
-        result = original(traces, labels)
-        seen.append(traces)
-        return result
 
-    monkeypatch.setattr(evaluation, "interpolate_examples", spy)
-    leave_one_out(lp1, "knn", "F1", 6, interpolate=True, protocol="honest", k=1)
-    assert len(seen) == len(lp1)
-    for i, traces in enumerate(seen):
-        assert len(traces) == len(lp1) - 1
-        assert not np.any(np.all(traces == lp1.traces[i], axis=(1, 2)))
+def test_honest_protocol_never_trains_on_the_left_out_example(lp1):
+    X_new, y_new, parents = evaluation._interpolated(lp1.traces, lp1.single_labels(), FeatureSpace())
+    X = FeatureSpace().transform(lp1.traces)
+    for i in (3, 50):
+        X_train, _ = evaluation._fold_training(i, X, lp1.single_labels(), True, "honest", (X_new, y_new, parents))
+        assert len(X_train) == len(lp1) - 1 + np.sum(~np.any(parents == i, axis=1))
+        assert not np.any(np.all(X_train == X[i], axis=1))
 
 
 def test_paper_protocol_leaks_and_honest_does_not(lp1):

@@ -203,6 +203,9 @@ def write_text_atomically(path: str | os.PathLike, text: str | bytes) -> None:
     try:
         with os.fdopen(handle, "wb" if isinstance(text, bytes) else "w") as stream:
             stream.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp creates 0600; give the file ordinary permissions
         os.replace(temporary, path)
     except BaseException:
         if os.path.exists(temporary):

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from .data import DataFormatError, read_problem
-from .evaluation import ALGORITHMS, PROTOCOLS, leave_one_out, problem_labels
+from .evaluation import ALGORITHMS, EXTRA_ALGORITHMS, PROTOCOLS, leave_one_out, problem_labels
 from .features import FeatureSpace
 from .induction import SKIL
 from .spec import ProblemSpec, SpecError, builtin_spec
@@ -33,13 +33,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     evaluate = commands.add_parser("evaluate", help="leave-one-out accuracy of one learner on one problem")
     evaluate.add_argument("files", nargs="+", help="UCI data files; several files with the same traces are several attributes")
-    evaluate.add_argument("--algorithm", choices=ALGORITHMS + ("knn",), default="1nn")
+    evaluate.add_argument("--algorithm", choices=ALGORITHMS + EXTRA_ALGORITHMS, default="1nn",
+                          help="the seed's skil, qstar, 1nn; or knn (with --k) or forest (SKIL trees, --trees)")
     _add_features(evaluate, "F1", 6)
     evaluate.add_argument("--interpolate", action="store_true", help="add interpolated examples (section 4.3)")
     evaluate.add_argument("--protocol", choices=PROTOCOLS, default="paper")
     evaluate.add_argument("--flat", action="store_true", help="SKIL learns the attributes' combination as one class")
     evaluate.add_argument("--k", type=int, default=1, help="neighbours for --algorithm knn")
     evaluate.add_argument("--standardize", action="store_true", help="k-NN and Q*: rescale features on the training set")
+    evaluate.add_argument("--trees", type=int, default=100, help="trees for --algorithm forest")
     evaluate.add_argument("--jobs", type=int, default=1, help="processes for the folds")
     evaluate.add_argument("--json", action="store_true")
 
@@ -72,9 +74,10 @@ def main(argv=None) -> int:
 
 def _evaluate(args) -> int:
     problem = read_problem(args.files)
-    result = leave_one_out(problem, "knn" if args.algorithm == "knn" else args.algorithm, args.strategy, args.traces,
+    result = leave_one_out(problem, args.algorithm, args.strategy, args.traces,
                            interpolate=args.interpolate, protocol=args.protocol, spec=_spec(args.spec),
-                           hierarchical=not args.flat, jobs=args.jobs, k=args.k, standardize=args.standardize)
+                           hierarchical=not args.flat, jobs=args.jobs, k=args.k, standardize=args.standardize,
+                           n_trees=args.trees)
     report = {"files": args.files, "algorithm": args.algorithm, "strategy": FeatureSpace.parse(args.strategy).label,
               "traces": args.traces, "interpolate": args.interpolate,
               "protocol": args.protocol if args.interpolate else None,

@@ -18,26 +18,30 @@ import numpy as np
 
 from .data import Problem
 from .features import FeatureSpace
+from .forest import SKILForest
 from .induction import SKIL
 from .interpolation import interpolate as interpolate_examples
 from .knn import KNearestNeighbours, exact_squared_distances
 from .qstar import QStar
 from .spec import ProblemSpec
 
-ALGORITHMS = ("skil", "qstar", "1nn")
+ALGORITHMS = ("skil", "qstar", "1nn")   # the seed's
+EXTRA_ALGORITHMS = ("knn", "forest")     # k-NN with k > 1, a forest of SKIL trees
 PROTOCOLS = ("paper", "honest")
 WHOLE = "all"
 
 
 def make_model(algorithm: str, spec: ProblemSpec | None = None, **options):
-    """A fresh learner by its command-line name (options: k, standardize for k-NN and Q*)."""
+    """A fresh learner by its command-line name (options: k, standardize for k-NN and Q*; n_trees)."""
     if algorithm == "skil":
         return SKIL(spec=spec)
+    if algorithm == "forest":
+        return SKILForest(n_trees=options.get("n_trees", 100), spec=spec)
     if algorithm == "qstar":
         return QStar(standardize=options.get("standardize", False))
     if algorithm in ("1nn", "knn"):
         return KNearestNeighbours(k=options.get("k", 1), standardize=options.get("standardize", False))
-    raise ValueError(f"unknown algorithm {algorithm!r}; expected one of {ALGORITHMS}")
+    raise ValueError(f"unknown algorithm {algorithm!r}; expected one of {ALGORITHMS + EXTRA_ALGORITHMS}")
 
 
 @dataclass
@@ -94,7 +98,7 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
     labels = problem_labels(problem, spec)
     names = list(labels)
     multi = len(names) > 1
-    learns_attributes = algorithm == "skil" and hierarchical and multi
+    learns_attributes = algorithm in ("skil", "forest") and hierarchical and multi
     target = labels if learns_attributes else _joint(labels)
     X = space.transform(problem.traces)
     n = len(X)

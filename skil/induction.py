@@ -47,13 +47,18 @@ class SKIL:
     spec: a ProblemSpec (attributes, roots, enabling triples); None means independent attributes.
     symbolic: indices of symbolic features (tested by value, one branch per value seen).
     min_split: nodes with fewer examples become leaves. max_depth: None for unbounded.
+    max_features: None to consider every numeric feature at each node, or how many to draw at
+    random per node (as in a random forest; `random_state` seeds the draw).
     """
 
-    def __init__(self, spec: ProblemSpec | None = None, symbolic=(), min_split: int = 2, max_depth: int | None = None):
+    def __init__(self, spec: ProblemSpec | None = None, symbolic=(), min_split: int = 2, max_depth: int | None = None,
+                 max_features: int | None = None, random_state: int = 0):
         self.spec = spec
         self.symbolic = tuple(symbolic)
         self.min_split = min_split
         self.max_depth = max_depth
+        self.max_features = max_features
+        self.random_state = random_state
 
     # ---- fitting -------------------------------------------------------------------------------
     def fit(self, X, y, feature_names=None):
@@ -83,9 +88,10 @@ class SKIL:
         self._order = np.argsort(self._columns, axis=1)  # the order among equal values never matters
         self._sorted = np.take_along_axis(self._columns, self._order, axis=1)
         self._xlogx = _xlogx_table(len(X))
+        self._rng = np.random.default_rng(self.random_state)
         self.nodes_ = []
         self._grow(np.arange(len(X)))
-        del self._XT, self._columns, self._order, self._sorted, self._xlogx
+        del self._XT, self._columns, self._order, self._sorted, self._xlogx, self._rng
         return self
 
     def _grow(self, root_members: np.ndarray) -> None:
@@ -156,6 +162,9 @@ class SKIL:
     def _best_test(self, members, active):
         """(attribute, feature, threshold or None) of lowest conditional entropy, or None if nothing informs."""
         best = None
+        rows = np.arange(self._numeric.size)
+        if self.max_features is not None and self.max_features < rows.size:
+            rows = np.sort(self._rng.choice(rows.size, self.max_features, replace=False))
         for attribute in active:
             codes = self.codes_[attribute]
             defined = members[codes[members] >= 0]
@@ -163,7 +172,7 @@ class SKIL:
                 continue
             k = len(self.values_[attribute])
             prior = self._node_entropy(np.bincount(codes[defined], minlength=k)[None, :], defined.size)[0]
-            for entropy, feature, split in (self._numeric_split(defined, codes, k), self._symbolic_split(defined, codes, k)):
+            for entropy, feature, split in (self._numeric_split(defined, codes, k, rows), self._symbolic_split(defined, codes, k)):
                 if feature is None or prior - entropy <= MIN_GAIN:
                     continue
                 if best is None or entropy < best[0] - 1e-12:
@@ -174,25 +183,29 @@ class SKIL:
         table = self._xlogx
         return (table[total] - table[counts].sum(axis=-1)) / np.maximum(total, 1)
 
-    def _numeric_split(self, defined, codes, k):
-        """Best cut over all numeric features, from the presorted columns restricted to `defined`."""
-        if not self._numeric.size:
+    def _numeric_split(self, defined, codes, k, rows):
+        """Best cut over the numeric features `rows` (indices into the numeric features), from the
+        presorted columns restricted to the examples `defined`."""
+        if not rows.size:
             return np.inf, None, None
         m = defined.size
         n = self._order.shape[1]
+        every = rows.size == self._numeric.size  # avoid copying the columns when all are used
+        order = self._order if every else self._order[rows]
+        presorted = self._sorted if every else self._sorted[rows]
         if m == n:
-            values, labels = self._sorted.ravel(), codes[self._order].ravel()
+            values, labels = presorted.ravel(), codes[order].ravel()
         elif m * 8 < n:  # a small node: sorting its own columns is cheaper than filtering all of them
-            columns = self._columns[:, defined]
-            order = np.argsort(columns, axis=1)
-            values = np.take_along_axis(columns, order, axis=1).ravel()
-            labels = codes[defined][order].ravel()
+            columns = (self._columns if every else self._columns[rows])[:, defined]
+            local = np.argsort(columns, axis=1)
+            values = np.take_along_axis(columns, local, axis=1).ravel()
+            labels = codes[defined][local].ravel()
         else:
-            member = np.zeros(self._order.shape[1], dtype=bool)
+            member = np.zeros(n, dtype=bool)
             member[defined] = True
-            kept = member[self._order]           # features x n, each row keeps the same m examples
-            values = self._sorted[kept]          # flat: feature after feature, m sorted values each
-            labels = codes[self._order[kept]]
+            kept = member[order]                 # features x n, each row keeps the same m examples
+            values = presorted[kept]             # flat: feature after feature, m sorted values each
+            labels = codes[order[kept]]
         cut = _boundary_cuts(values, labels, m)
         if not cut.size:
             return np.inf, None, None
@@ -203,7 +216,7 @@ class SKIL:
         weighted = (table[sizes] + table[m - sizes] - table[left].sum(axis=1) - table[right].sum(axis=1)) / m
         best = self._widest_of_best(weighted, values, cut, row_start, m)
         threshold = (values[cut[best]] + values[cut[best] + 1]) / 2
-        return float(weighted[best]), int(self._numeric[cut[best] // m]), float(threshold)
+        return float(weighted[best]), int(self._numeric[rows[cut[best] // m]]), float(threshold)
 
     @staticmethod
     def _widest_of_best(weighted, values, cut, row_start, m) -> int:

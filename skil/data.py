@@ -85,7 +85,7 @@ def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[
     label_lines: list[int] = []
     current: list[list[float]] | None = None
 
-    def close(line_number: int) -> None:
+    def close() -> None:
         nonlocal samples
         if current is None:
             return
@@ -95,28 +95,26 @@ def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[
             raise DataFormatError(path, label_lines[-1],
                                   f"example {labels[-1]!r} has {len(current)} samples, expected {samples}")
 
+    def start(label: str, number: int) -> list:
+        examples.append([])
+        labels.append(label)
+        label_lines.append(number)
+        return examples[-1]
+
     for number, raw in enumerate(text.splitlines(), start=1):
-        if not raw.strip():
-            close(number)
+        fields = raw.split()
+        if not fields:
+            close()
             current = None
             continue
-        fields = raw.split()
-        if current is None:
-            if raw[0].isspace() or _looks_numeric(fields[0]):
-                raise DataFormatError(path, number, "sample line without a class label before it (empty label?)", 1)
-            current = []
-            examples.append(current)
-            labels.append(raw.strip())
-            label_lines.append(number)
+        is_label = len(fields) == 1 and not _looks_numeric(fields[0])
+        if is_label:
+            close()  # a label ends the example before it, even without a blank line
+            current = start(raw.strip(), number)
             continue
+        if current is None:
+            raise DataFormatError(path, number, "sample line without a class label before it (empty label?)", 1)
         if len(fields) != len(MEASURED_TRACES):
-            if len(fields) == 1 and not _looks_numeric(fields[0]):
-                close(number)  # next label with no blank line in between
-                current = []
-                examples.append(current)
-                labels.append(raw.strip())
-                label_lines.append(number)
-                continue
             raise DataFormatError(path, number, f"expected {len(MEASURED_TRACES)} values, found {len(fields)}", 1)
         row = []
         column = 1
@@ -128,7 +126,7 @@ def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[
                 raise DataFormatError(path, number, f"not a number: {value!r}", column) from None
             column += len(value)
         current.append(row)
-    close(len(text.splitlines()) + 1)
+    close()
     if not examples:
         raise DataFormatError(path, 1, "no examples")
     return np.asarray(examples, dtype=float), labels, label_lines
@@ -180,8 +178,8 @@ def format_examples(traces: np.ndarray, labels) -> str:
     lines = []
     for example, label in zip(traces, labels):
         label = str(label)
-        if not label.strip() or label != label.strip() or "\n" in label or _looks_numeric(label):
-            raise ValueError(f"label {label!r} cannot be written: it must be a non-numeric word")
+        if not label or any(c.isspace() for c in label) or _looks_numeric(label):
+            raise ValueError(f"label {label!r} cannot be written: it must be one non-numeric word")
         lines.append(label)
         lines.extend("\t" + "\t".join(_format_number(v) for v in row) for row in example)
         lines.extend(["", ""])

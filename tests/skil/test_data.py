@@ -77,9 +77,17 @@ def test_several_files_become_attributes(tmp_path):
     assert "example 1" in str(caught.value) and caught.value.line == 19
 
 
-def test_label_that_cannot_be_written():
+@pytest.mark.parametrize("label", ["12", "", "two words", "-3.5"])
+def test_label_that_cannot_be_written(label):
     with pytest.raises(ValueError):
-        format_examples(np.zeros((1, 15, 6)), ["12"])
+        format_examples(np.zeros((1, 15, 6)), [label])
+
+
+def test_labels_without_blank_lines_and_inferred_sample_count(tmp_path):
+    path = tmp_path / "short.data"
+    path.write_text("a\n" + "1 2 3 4 5 6\n" * 4 + "b\n" + "6 5 4 3 2 1\n" * 4)
+    traces, labels = read_examples(path, samples=None)
+    assert traces.shape == (2, 4, 6) and labels == ["a", "b"]
 
 
 labels = st.text(alphabet="abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=12)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import sys
 import time
 from pathlib import Path
@@ -20,6 +21,12 @@ from skil.evaluation import ALGORITHMS, PROTOCOLS, leave_one_out  # noqa: E402
 from skil.tables import compute_tables, data_files  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data" / "robot_failures"
+
+
+def _cpu_seconds() -> float:
+    """User + system time of this process and of its finished worker processes."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def main() -> None:
@@ -50,10 +57,12 @@ def main() -> None:
                     "training_examples": round(result.training_examples, 1), "accuracy": round(result.accuracy["class"], 1),
                     "seconds": round(time.perf_counter() - start, 3), "target_seconds": 5.0})
     if not args.skip_tables:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), _cpu_seconds()
         tables = compute_tables(args.data, jobs=args.jobs)
         report["tables"] = {"files": len(problems), "leave_one_out_runs": len(tables["rows"]), "jobs": args.jobs,
-                            "seconds": round(time.perf_counter() - start, 2), "target_seconds": 120.0}
+                            "seconds": round(time.perf_counter() - start, 2),
+                            "cpu_seconds": round(_cpu_seconds() - cpu, 2), "target_seconds": 120.0,
+                            "load_average_1min": round(os.getloadavg()[0], 2)}
     print(json.dumps(report))
 
 

@@ -35,3 +35,18 @@ def test_forest_with_several_attributes():
     predicted = SKILForest(n_trees=15).fit(X, labels).predict(X)
     assert predicted.shape == (60, 2)
     assert np.mean(predicted[:, 0] == labels["p"]) > 0.9 and np.mean(predicted[:, 1] == labels["q"]) > 0.9
+
+
+def test_trace_classifier_on_raw_traces(lp4):
+    from skil.diagnoser import TraceClassifier
+    from skil.spec import builtin_spec
+    train = np.arange(len(lp4)) % 4 != 0
+    model = TraceClassifier("skil", "F4", 6).fit(lp4.traces[train], lp4.single_labels()[train])
+    predicted = model.predict(lp4.traces[~train])
+    assert np.mean(predicted == lp4.single_labels()[~train]) > 0.8
+    assert model.predict_one(lp4.traces[0]) == predicted[0]
+    spec = builtin_spec("approach_ungrasp")
+    hierarchical = TraceClassifier("skil", "F4", 6, interpolate=True, spec=spec).fit(
+        lp4.traces, spec.decompose(lp4.single_labels()))
+    concept = hierarchical.predict_one(lp4.traces[5])
+    assert set(concept) == {"behaviour", "failure_type"}

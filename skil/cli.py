@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import sys
 import time
 from pathlib import Path
 
-from .data import DataFormatError, read_problem
+from .data import DataFormatError, read_problem, write_text_atomically
 from .evaluation import ALGORITHMS, EXTRA_ALGORITHMS, PROTOCOLS, leave_one_out, problem_labels
 from .features import FeatureSpace
 from .induction import SKIL
@@ -144,8 +145,6 @@ def _plot(args) -> int:
     else:
         problem = read_problem(args.file)
         figure = sammon_figure(problem, FeatureSpace.parse(args.strategy, args.traces), plt, title=Path(args.file).name)
-    from .data import write_text_atomically
-    import io
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=90)
     write_text_atomically(args.out, buffer.getvalue())

@@ -10,7 +10,7 @@ import numpy as np
 
 from .evaluation import make_model
 from .features import FeatureSpace
-from .interpolation import interpolate as interpolate_examples
+from .interpolation import concat_labels, interpolate as interpolate_examples
 from .spec import ProblemSpec
 
 
@@ -33,8 +33,7 @@ class TraceClassifier:
         if self.interpolate:
             generated = interpolate_examples(traces, y)
             traces = np.concatenate([traces, generated.traces])
-            y = ({a: np.concatenate([np.asarray(v, dtype=object), generated.labels[a]]) for a, v in y.items()}
-                 if isinstance(y, dict) else np.concatenate([np.asarray(y, dtype=object), generated.labels]))
+            y = concat_labels(y, generated.labels)
         X, self.feature_names_ = self.space_.transform_with_names(traces)
         self.model_ = make_model(self.algorithm, self.spec, **self.options)
         if self.algorithm == "skil":  # names make the taxonomy and rules readable

@@ -20,7 +20,7 @@ from .data import Problem
 from .features import FeatureSpace
 from .forest import SKILForest
 from .induction import SKIL
-from .interpolation import interpolate as interpolate_examples
+from .interpolation import concat_labels, interpolate as interpolate_examples
 from .knn import KNearestNeighbours, exact_squared_distances
 from .qstar import QStar
 from .spec import ProblemSpec
@@ -136,12 +136,6 @@ def _interpolated(traces, target, space):
     return features, generated.labels, generated.parents
 
 
-def _concat_labels(a, b):
-    if isinstance(a, dict):
-        return {k: np.concatenate([a[k], b[k]]) for k in a}
-    return np.concatenate([a, b])
-
-
 def _take(labels, index):
     return {k: v[index] for k, v in labels.items()} if isinstance(labels, dict) else labels[index]
 
@@ -156,7 +150,7 @@ def _fold_training(i, X, target, interpolate, protocol, pool):
     if protocol == "honest":
         own = ~np.any(parents == i, axis=1)
         X_new, y_new = X_new[own], _take(y_new, own)
-    return np.vstack([X_train, X_new]), _concat_labels(y_train, y_new)
+    return np.vstack([X_train, X_new]), concat_labels(y_train, y_new)
 
 
 def _generic_folds(traces, X, target, space, interpolate, protocol, model, jobs):

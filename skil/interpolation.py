@@ -59,3 +59,10 @@ def interpolate(traces: np.ndarray, labels: dict[str, np.ndarray] | np.ndarray) 
     new = np.where(mask, averaged, traces[motivating])
     new_labels = {k: v[motivating] for k, v in label_sets.items()}
     return Interpolated(new, new_labels["class"] if single else new_labels, np.stack([motivating, neighbour], axis=1))
+
+
+def concat_labels(first, second):
+    """Labels of two example sets one after the other (arrays, or dicts attribute -> array)."""
+    if isinstance(first, dict):
+        return {k: np.concatenate([np.asarray(first[k], dtype=object), second[k]]) for k in first}
+    return np.concatenate([np.asarray(first, dtype=object), second])

@@ -113,6 +113,8 @@ def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[
             current = start(raw.strip(), number)
             continue
         if current is None:
+            if not _looks_numeric(fields[0]):
+                raise DataFormatError(path, number, f"expected a class label (one word), found {raw.strip()[:40]!r}", 1)
             raise DataFormatError(path, number, "sample line without a class label before it (empty label?)", 1)
         if len(fields) != len(MEASURED_TRACES):
             raise DataFormatError(path, number, f"expected {len(MEASURED_TRACES)} values, found {len(fields)}", 1)

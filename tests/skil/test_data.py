@@ -51,6 +51,11 @@ def test_missing_label_is_an_error(tmp_path):
     assert error.line == 19 and "label" in str(error)
 
 
+def test_not_a_data_file(tmp_path):
+    error, _ = _error(tmp_path, "# Robot Execution Failures\n\nSome text.\n")
+    assert error.line == 1 and "class label (one word)" in str(error)
+
+
 def test_wrong_field_count(tmp_path):
     text = _example() + "collision\n\t1\t2\t3\t4\t5\n" + "\t1\t1\t1\t1\t1\t1\n" * 14
     error, _ = _error(tmp_path, text)

@@ -1,0 +1,83 @@
+"""Q*: supervised clustering into class prototypes (seed 000, section 3.2; TOOLDIAG's Q*).
+
+Learning starts from one prototype per class (its mean). Each pass visits the training examples in
+order; an example the current prototypes misclassify becomes a new prototype of its class. Then every
+prototype moves to the mean of the examples of its class that are nearest to it (a prototype left
+with none is dropped). Passes repeat until no prototype is added and no example changes prototype
+(the prototypes are then fixed), or `max_passes`. New examples get the class of the nearest prototype.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .knn import KNearestNeighbours, squared_distances
+
+
+class QStar:
+    def __init__(self, max_passes: int = 20, standardize: bool = False):
+        self.max_passes = max_passes
+        self.standardize = standardize
+
+    def fit(self, X, y):
+        scaler = KNearestNeighbours(standardize=self.standardize).fit(X, y)
+        X, y = scaler.X_, scaler.y_
+        self.classes_ = scaler.classes_
+        codes = np.searchsorted(self.classes_, y)
+        norms = (X * X).sum(axis=1)
+        prototypes = np.stack([X[codes == c].mean(axis=0) for c in range(len(self.classes_))])
+        owners = np.arange(len(self.classes_))
+        previous = None
+        self.passes_ = 0
+        while self.passes_ < self.max_passes:
+            self.passes_ += 1
+            d = np.maximum(norms[:, None] + (prototypes * prototypes).sum(axis=1) - 2.0 * X @ prototypes.T, 0.0)
+            d, prototypes, owners, added = self._add_misclassified(X, norms, codes, d, prototypes, owners)
+            d[codes[:, None] != owners[None, :]] = np.inf
+            assigned = np.argmin(d, axis=1)
+            if not added and previous is not None and np.array_equal(assigned, previous):
+                break
+            prototypes, owners, assigned = self._move(X, assigned, prototypes, owners)
+            previous = assigned
+        self.prototypes_ = prototypes
+        self.prototype_classes_ = self.classes_[owners]
+        self.mean_, self.scale_ = scaler.mean_, scaler.scale_
+        return self
+
+    @staticmethod
+    def _add_misclassified(X, norms, codes, d, prototypes, owners):
+        """One pass in order: each misclassified example becomes a prototype (distances kept up to date)."""
+        nearest = np.argmin(d, axis=1)
+        best = d[np.arange(len(X)), nearest]
+        nearest_class = owners[nearest]
+        new_rows, new_columns = [], []
+        for i in range(len(X)):
+            if nearest_class[i] != codes[i]:
+                column = np.maximum(norms + norms[i] - 2.0 * (X @ X[i]), 0.0)
+                column[i] = 0.0
+                closer = column < best
+                best[closer] = column[closer]
+                nearest_class[closer] = codes[i]
+                new_rows.append(i)
+                new_columns.append(column)
+        if not new_rows:
+            return d, prototypes, owners, 0
+        return (np.hstack([d, np.stack(new_columns, axis=1)]), np.vstack([prototypes, X[new_rows]]),
+                np.concatenate([owners, codes[new_rows]]), len(new_rows))
+
+    @staticmethod
+    def _move(X, assigned, prototypes, owners):
+        """Each prototype to the mean of its examples; prototypes without examples are dropped."""
+        counts = np.bincount(assigned, minlength=len(prototypes))
+        membership = np.zeros((len(prototypes), len(X)))
+        membership[assigned, np.arange(len(X))] = 1.0
+        keep = counts > 0
+        means = (membership @ X)[keep] / counts[keep][:, None]
+        renumber = np.cumsum(keep) - 1
+        return means, owners[keep], renumber[assigned]
+
+    def predict(self, X) -> np.ndarray:
+        X = (np.asarray(X, dtype=float) - self.mean_) / self.scale_
+        return self.prototype_classes_[np.argmin(squared_distances(X, self.prototypes_), axis=1)]
+
+    def predict_one(self, x):
+        return self.predict(np.asarray(x, dtype=float)[None, :])[0]

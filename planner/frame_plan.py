@@ -1,0 +1,75 @@
+"""Planning a problem of a golog knowledge base: read the operator frames, ground, add the
+knowledge base's domain knowledge (cost-to-go estimate, state equivalence) and search."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from golog.kb import KnowledgeBase
+
+from planner.frames import FrameTask, read_task
+from planner.ground import GroundTask
+from planner.grounding import ground_task
+from planner.knowledge import SequencingEstimate, object_symmetry
+from planner.search import SearchResult, solve
+from planner.search.result import UNSOLVABLE
+
+KNOWLEDGE = ("all", "estimate", "symmetry", "none")
+
+
+@dataclass
+class FramePlan:
+    """A search result with the task it was found for and where the time went."""
+
+    frame_task: FrameTask
+    ground: GroundTask
+    result: SearchResult
+    reading_seconds: float
+    grounding_seconds: float
+    knowledge_seconds: float
+    estimate_at_start: float | None = None
+
+
+def plan_problem(
+    kb: KnowledgeBase,
+    problem: str = "cranfield_problem",
+    search: str = "astar",
+    heuristic: str = "blind",
+    knowledge: str = "all",
+    time_limit: float | None = None,
+    memory_limit: float | None = None,
+) -> FramePlan:
+    """Plan `problem` (a planning_problem frame) with the search and heuristic named;
+    `knowledge` says which of the knowledge base's domain knowledge to use."""
+    if knowledge not in KNOWLEDGE:
+        raise ValueError(f"unknown knowledge {knowledge!r}; choose from {', '.join(KNOWLEDGE)}")
+    start = time.perf_counter()
+    frame_task = read_task(kb, problem)
+    read = time.perf_counter()
+    ground = ground_task(frame_task.task)
+    grounded = time.perf_counter()
+    estimate = equivalence = None
+    if knowledge in ("all", "estimate"):
+        estimate = SequencingEstimate.from_knowledge(kb, ground)
+    if knowledge in ("all", "symmetry"):
+        equivalence = object_symmetry(kb, ground)
+    prepared = time.perf_counter()
+    at_start = None
+    if ground.unsolvable_reason:
+        reached = set(ground.facts) | set(ground.static_facts)
+        lost = [f for f in frame_task.goal if f not in reached]
+        if lost:
+            ground.unsolvable_reason += " (" + frame_task.explain_unreachable(reached, lost[0]) + ")"
+    if estimate is not None and not ground.unsolvable_reason:
+        at_start, why = estimate.estimate(ground.init)
+        if why:
+            result = SearchResult(UNSOLVABLE, reason=f"the domain knowledge proves it: {why}",
+                                  evaluated=1, algorithm=search)
+            return FramePlan(frame_task, ground, result, read - start, grounded - read,
+                             prepared - grounded, at_start)
+    result = solve(ground, search, heuristic, cost_to_go=estimate, equivalence=equivalence,
+                   time_limit=time_limit, memory_limit=memory_limit)
+    return FramePlan(frame_task, ground, result, read - start, grounded - read,
+                     prepared - grounded, at_start)
+

@@ -1,0 +1,186 @@
+"""Task operations (seed 001, Figure 7): each step of a plan with its operator, parameters,
+ground preconditions and goals, monitoring profile and links to the next step; stored in the
+knowledge base as `task_operation` frames of a `task_plan`, and expanded into elementary
+operations through the operator's `get_op_expansion` method.
+
+The preconditions are those of the step in the state the plan reaches it in: Keep then Del, with
+`all(C, List, Goal)` written out element by element, and an implication `[Conds] -> [Concls]`
+inside it written as its conclusions for each way the conditions hold in that state (Figure 7:
+`not(defective(o#15))` for the assembled neighbour peg1 represented by o#15).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from golog.terms import Struct, Var as LogicVar, deref, list_items, make_list, resolve
+from golog.writer import term_to_text
+
+from planner.frames import FrameTask, conjunction, fact_of, fact_term, _is_negative, _is_quantified
+from planner.ground import GroundOperator
+from planner.validate import ValidationResult, validate_plan
+
+
+@dataclass
+class TaskOperation:
+    """One step of a plan. Terms are golog terms; `state` is the set of facts it starts from."""
+
+    name: str
+    operator: str
+    parameters: list
+    preconditions: list
+    goals: list
+    elementary: list = field(default_factory=list)
+    next_operation: str | None = None
+    monitoring_profile: object = None
+
+    @property
+    def head(self):
+        return Struct(self.operator, tuple(self.parameters)) if self.parameters else self.operator
+
+    def text(self) -> str:
+        return term_to_text(self.head)
+
+
+def _member(term, facts) -> Struct:
+    return Struct("member", (term, facts))
+
+
+def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tuple]):
+    """(head, preconditions, goals) of ground operator `op` in `state`, as golog terms."""
+    kb = frame_task.kb
+    operator = frame_task.operators[op.schema].fresh()
+    params = operator.parameters()
+    if len(params) != len(op.args):
+        raise ValueError(f"{op.name}: {len(op.args)} arguments for {len(params)} parameters")
+    trail_goal = conjunction([Struct("=", (v, a)) for v, a in zip(params, op.args)] + operator.info)
+    facts = make_list([fact_term(f) for f in sorted(state)])
+    for _ in kb.engine.solve(trail_goal):
+        preconditions = []
+        for condition in operator.keep:
+            preconditions.extend(_written_out(kb, condition, facts))
+        preconditions.extend(resolve(t) for t in operator.delete)
+        goals = [resolve(t) for t in operator.add]
+        return resolve(operator.head), preconditions, goals
+    raise ValueError(f"{op.name}: its operator's Info conditions fail for these parameters")
+
+
+def _written_out(kb, condition, facts) -> list:
+    condition = deref(condition)
+    if not _is_quantified(condition):
+        return [resolve(condition)]
+    variable, listed, goal = condition.args
+    out = []
+    for item in list_items(resolve(listed)) or []:
+        variable = deref(variable)
+        variable.ref = item
+        try:
+            goal_now = deref(goal)
+            if isinstance(goal_now, Struct) and goal_now.name == "->" and len(goal_now.args) == 2:
+                conditions = list_items(goal_now.args[0]) or [goal_now.args[0]]
+                conclusions = list_items(goal_now.args[1]) or [goal_now.args[1]]
+                positive = [c for c in conditions if not _is_negative(c)]
+                tests = [c for c in conditions if _is_negative(c)]
+                query = conjunction([_member(c, facts) for c in positive] + tests)
+                for _ in kb.engine.solve(query):
+                    out.extend(resolve(c) for c in conclusions)
+            else:
+                out.append(resolve(goal))
+        finally:
+            variable.ref = None
+    return out
+
+
+def task_operations(frame_task: FrameTask, plan: Sequence[GroundOperator],
+                    plan_name: str = "plan") -> list[TaskOperation]:
+    """The plan's steps as task operations, with their elementary expansions."""
+    state = set(frame_task.initial)
+    steps = []
+    for index, op in enumerate(plan, 1):
+        head, preconditions, goals = ground_conditions(frame_task, op, state)
+        operator = op.schema
+        name = f"{plan_name}_{index:02d}_{operator}"
+        steps.append(TaskOperation(name, operator, list(deref(head).args) if isinstance(deref(head), Struct) else [],
+                                   preconditions, goals, expand(frame_task, head)))
+        deletes = {fact_of(t) for t in _terms(frame_task, op, "delete")}
+        state = (state - deletes) | {fact_of(t) for t in goals}
+    for step, following in zip(steps, steps[1:]):
+        step.next_operation = following.name
+    return steps
+
+
+def _terms(frame_task: FrameTask, op: GroundOperator, part: str) -> list:
+    operator = frame_task.operators[op.schema].fresh()
+    for v, a in zip(operator.parameters(), op.args):
+        deref(v).ref = a
+    try:
+        return [resolve(t) for t in getattr(operator, part)]
+    finally:
+        for v in operator.parameters():
+            v.ref = None
+
+
+def expand(frame_task: FrameTask, head) -> list:
+    """The elementary operations of a task operation (its operator's get_op_expansion)."""
+    expansion = LogicVar("E")
+    goal = Struct("task_expansion", (head, expansion))
+    for _ in frame_task.kb.engine.solve(goal):
+        return list_items(resolve(expansion)) or []
+    raise ValueError(f"{term_to_text(head)}: get_op_expansion gives no expansion")
+
+
+def store_plan(frame_task: FrameTask, steps: Sequence[TaskOperation], plan_name: str = "plan") -> None:
+    """Store the plan in the knowledge base: a task_plan frame and one task_operation frame
+    per step (in_plan, next_operation and the inverses the relations keep)."""
+    frames = frame_task.kb.frames
+    if frames.exists(plan_name):
+        for old in list(frames.get_values(plan_name, "plan_operations") or []):
+            frames.delete_frame(old)
+        frames.delete_frame(plan_name)
+    frames.new_frame(plan_name)
+    frames.new_value(plan_name, "isa", "task_plan")
+    for step in steps:
+        if frames.exists(step.name):
+            frames.delete_frame(step.name)
+        frames.new_frame(step.name)
+        frames.new_value(step.name, "isa", "task_operation")
+        frames.new_value(step.name, "in_plan", plan_name)
+        frames.new_value(step.name, "operator", step.operator)
+        frames.new_value(step.name, "parameters", make_list(step.parameters))
+        frames.new_value(step.name, "preconditions", make_list(step.preconditions))
+        frames.new_value(step.name, "goals", make_list(step.goals))
+        frames.new_values(step.name, "monitoring_profile", [])
+    for step in reversed(steps):  # each frame's next_operation before its previous_operation
+        if step.next_operation:
+            frames.new_value(step.name, "next_operation", step.next_operation)
+
+
+def step_names(frame_task: FrameTask, heads: Sequence[str]) -> list[str]:
+    """Plan steps written as operator heads (`get_tool(sony_scara, gp_1, toolp_1)`) as the
+    planner's step names, completing the parameters the head does not show (feed_part's next
+    object name) from the operator's instances."""
+    names = []
+    for text in heads:
+        term = deref(frame_task.kb.reader.read_term(text))
+        schema = term if isinstance(term, str) else term.name
+        args = () if isinstance(term, str) else tuple(str(deref(a)) for a in term.args)
+        try:
+            task_schema = frame_task.task.schema(schema)
+        except KeyError:
+            names.append(f"({schema} {' '.join(args)})")
+            continue
+        order = [v.name for v, _ in task_schema.parameters]
+        full = args
+        for binding in task_schema.binder(frame_task.task, task_schema):
+            values = tuple(binding.values[n] for n in order)
+            if values[: len(args)] == args:
+                full = values
+                break
+        names.append("(" + " ".join((schema, *full)) + ")")
+    return names
+
+
+def check_plan(frame_task: FrameTask, heads: Sequence[str]) -> ValidationResult:
+    """Re-execute a plan written as operator heads; says which step and precondition failed."""
+    return validate_plan(frame_task.task, step_names(frame_task, heads))

@@ -56,11 +56,6 @@ def plan_problem(
         equivalence = object_symmetry(kb, ground)
     prepared = time.perf_counter()
     at_start = None
-    if ground.unsolvable_reason:
-        reached = set(ground.facts) | set(ground.static_facts)
-        lost = [f for f in frame_task.goal if f not in reached]
-        if lost:
-            ground.unsolvable_reason += " (" + frame_task.explain_unreachable(reached, lost[0]) + ")"
     if estimate is not None and not ground.unsolvable_reason:
         at_start, why = estimate.estimate(ground.init)
         if why:

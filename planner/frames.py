@@ -253,49 +253,6 @@ class FrameTask:
     goal: list[tuple] = field(default_factory=list)
     instances: dict = field(default_factory=dict)  # operator -> its Info solutions
 
-    def explain_unreachable(self, reached: set[tuple], fact: tuple, depth: int = 6) -> str:
-        """Why `fact` holds in no state reachable (ignoring deletes) when the facts that can
-        hold are `reached`: the chain of first missing preconditions back to one that no
-        operation can bring about."""
-        return "; ".join(self._missing(reached, fact, depth, set()))
-
-    def _missing(self, reached, fact, depth, visiting) -> list[str]:
-        shown = term_to_text(fact_term(fact))
-        adders = []
-        for name, instances in self.instances.items():
-            for instance in instances:
-                for atom in instance.adds:
-                    binding = _match(atom, fact, dict(instance.values))
-                    if binding is not None:
-                        adders.append((name, instance, binding))
-        if not adders:
-            return [f"{shown} is not in the initial state and no operator adds it"]
-        if depth == 0 or fact in visiting:
-            return [f"{shown} is only added by operations that need it already"]
-        visiting = visiting | {fact}
-        index: dict[str, list[tuple]] = {}
-        for known in sorted(reached):
-            index.setdefault(known[0], []).append(known)
-        for name, instance, binding in adders:
-            for atom in instance.positive:
-                if next(_join([atom], index, binding), None) is not None:
-                    continue
-                pattern = tuple(binding.get(t.name, "_") if isinstance(t, Var) else t
-                                for t in atom.args)
-                lead = f"{shown} needs {name} with {term_to_text(fact_term((atom.predicate, *pattern)))}"
-                if "_" in pattern:
-                    return [lead + ", which holds in no reachable state"]
-                return [lead] + self._missing(reached, (atom.predicate, *pattern), depth - 1, visiting)
-        return [f"{shown} is reachable"]
-
-    def head_text(self, schema: str, args: Sequence[str]) -> str:
-        """`assemble_component(sony_scara, gp_2, ...)`: the step as its frame head."""
-        return term_to_text(self.head_term(schema, args))
-
-    def head_term(self, schema: str, args: Sequence[str]):
-        shown = list(args[: self.head_arity[schema]])
-        return Struct(schema, tuple(shown)) if shown else schema
-
 
 def _match(pattern: Atom, fact: tuple, binding: dict) -> dict | None:
     if pattern.predicate != fact[0] or len(pattern.args) != len(fact) - 1:

@@ -96,6 +96,7 @@ class SequencingEstimate:
     items: list[Item]
     resources: list[Resource]
     kinds: dict[str, list[str]]  # kind -> objects usable for its items
+    all_kinds: dict[str, str]  # object -> kind
     places: dict[int, tuple[str, str, str | None, str | None]]  # bit -> (object, place, resource, value)
     new_cost: dict[str, float]
     fetch_cost: float
@@ -151,7 +152,7 @@ class SequencingEstimate:
                     places[bit] = (obj, str(place), None, None)
         new_cost = {str(deref(k)): _number(c) for k, c in _call(kb, "new_objects", None, None)}
         ((fetch,), *_), ((buffer,), *_) = _call(kb, "fetch_cost", None), _call(kb, "buffer_cost", None)
-        return cls(ground, items, resources, {k: sorted(v) for k, v in usable.items()}, places,
+        return cls(ground, items, resources, {k: sorted(v) for k, v in usable.items()}, kind_of, places,
                    new_cost, _number(fetch), _number(buffer))
 
     # ------------------------------------------------------------ evaluation
@@ -193,12 +194,16 @@ class SequencingEstimate:
         stores: dict[str, frozenset] = {}
         for kind, count in needed.items():
             entry = free.get(kind)
-            available = len(entry["objects"] - entry["used"]) if entry else 0
-            if available < count:
-                if kind not in self.new_cost:
-                    return INF, (f"{count} goal items need an object of kind {kind}, but only "
-                                 f"{available} usable ones are left")
-                total += (count - available) * self.new_cost[kind]
+            existing = entry["objects"] if entry else set()
+            available = len(existing - entry["used"]) if entry else 0
+            creatable = len(self._usable.get(kind, set()) - existing) if kind in self.new_cost else 0
+            if available + creatable < count:
+                unusable = sorted(o for o, k in self._all_kinds.items()
+                                  if k == kind and o not in self._usable.get(kind, ()))
+                return INF, (f"{count} goal items need an object of kind {kind}, but only "
+                             f"{available + creatable} usable ones are left"
+                             + (f" ({', '.join(unusable)} cannot be used)" if unusable else ""))
+            total += max(0, count - available) * self.new_cost.get(kind, 0)
             if entry and entry["held"]:
                 total -= self.fetch_cost
             if kind in self.new_cost or (entry and (entry["held"] or entry["loose"])):
@@ -257,6 +262,7 @@ class SequencingEstimate:
             self._place_mask |= 1 << bit
         self._usable = {k: set(v) for k, v in self.kinds.items()}
         self._kind_of = {obj: kind for kind, objs in self.kinds.items() for obj in objs}
+        self._all_kinds = self.all_kinds
         self._resource_index = {r.name: k for k, r in enumerate(self.resources)}
 
 

@@ -78,7 +78,7 @@ def _one(kb: KnowledgeBase, query: str) -> dict | None:
 
 
 def _facts(kb: KnowledgeBase, slot: str) -> list:
-    return [term_to_text(f) for f in kb.get_value(PROBLEM, slot)]
+    return [term_to_text(f) for f in list_items(kb.get_value(PROBLEM, slot))]
 
 
 def make_variant(kb: KnowledgeBase, args) -> str:
@@ -141,7 +141,7 @@ def _take_object(kb: KnowledgeBase, initial: list[str], part: str) -> str:
     for fact in sorted(initial):
         if fact.startswith("part_in_pallet("):
             obj = fact[len("part_in_pallet("):].split(",")[0]
-            if _one(kb, f"object_type({obj}, {part})") and f"defective({obj})" not in initial:
+            if _one(kb, f"object_type({obj}, {part})") is not None and f"defective({obj})" not in initial:
                 initial.remove(fact)
                 return obj
     for fact in sorted(initial):
@@ -153,6 +153,17 @@ def _take_object(kb: KnowledgeBase, initial: list[str], part: str) -> str:
                 initial.append(f"next_object_name({feeder}, {term_to_text(answer['N'])})")
                 return obj
     raise VariantError(f"no object of type {part} is left to represent an assembled component")
+
+
+def _missing_tool_note(kb: KnowledgeBase, tools: list[str]) -> str:
+    """Which components need the missing tools (part_tool/2 of their part types)."""
+    notes = []
+    for tool in tools:
+        needing = sorted(term_to_text(a["C"]) for a in kb.query(
+            f"part_tool(Part, {tool}), mate(_, C, Part, _, _, _)"))
+        notes.append(f"{tool} is missing from the magazine and no operation can attach it; "
+                     f"{', '.join(needing) or 'no component'} need it")
+    return "; ".join(notes) + ": "
 
 
 # ---------------------------------------------------------------- report
@@ -217,6 +228,8 @@ def main(argv: list[str] | None = None) -> int:
     except (LoadError, FrameError, GroundingError, VariantError) as error:
         return _fail(args, str(error))
     steps = []
+    if not plan.result.solved and args.missing_tool:
+        plan.result.reason = _missing_tool_note(kb, args.missing_tool) + plan.result.reason
     if plan.result.solved:
         check = validate_plan(plan.frame_task.task, plan.result.plan_strings())
         if not check.valid:

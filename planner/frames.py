@@ -194,7 +194,7 @@ class FrameOperator:
         if any(part is None for part in lists):
             raise FrameError(f"operator {name}: Info, Keep, Del and Add must be lists")
         head = deref(head)
-        if not isinstance(head, Struct) or head.name != name:
+        if head != name and not (isinstance(head, Struct) and head.name == name):
             raise FrameError(f"operator {name}: the head {term_to_text(head)} must be {name}(...)")
         cost = kb.get_value(name, "op_cost")
         if not isinstance(cost, int | float) or cost < 0:
@@ -336,7 +336,7 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
             op.cost,
         )
         schemas.append(schema)
-        arity[name] = len(op.head.args)
+        arity[name] = len(op.head.args) if isinstance(op.head, Struct) else 0
         instances[name] = list(_instances(kb, op, params, translator))
         kept[name] = op
     for fact in [*initial, *goal]:

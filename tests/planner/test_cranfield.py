@@ -1,0 +1,233 @@
+"""examples/cranfield/plan.py: the 53-operation plan found and proven optimal, the JSON
+contract, Figure 7 frames, PDDL export checked by other planners, and the variants."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from planner.frame_plan import plan_problem
+from planner.operation import check_plan
+from planner.positive import without_negative_preconditions
+from planner.pddl_writer import export_pddl
+from tests.cranfield.test_plan_53 import PLAN_53, SEED_COUNTS
+from tests.planner.cranfield_variants import load, reduced
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "examples" / "cranfield" / "plan.py"
+CONTRACT = {"status", "length", "cost", "optimal", "expanded", "seconds",
+            "elementary_operations", "plan"}
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("cranfield_plan", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+PLAN_SCRIPT = _script()
+
+
+def run(capsys, *args) -> tuple[int, str]:
+    status = PLAN_SCRIPT.main(list(args))
+    return status, capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def cranfield():
+    kb = load()
+    return kb, plan_problem(kb)
+
+
+def test_the_plan_has_53_operations_and_is_proven_optimal(cranfield):
+    kb, plan = cranfield
+    result = plan.result
+    assert result.solved and result.optimal
+    assert result.length == 53 and result.cost == 53
+    assert plan.estimate_at_start == 53
+    counts = Counter(op.schema for op in result.plan)
+    # what every optimal plan has, as the seed's: 17 assemblies, 17 picks, 3 feeds, the fixture
+    for operator in ("assemble_component", "feed_part", "set_fixture_for_product"):
+        assert counts[operator] == SEED_COUNTS[operator]
+    assert counts["pick_part_from_pallet"] + counts["pick_part_from_feeder"] == 17
+    # and 15 tool and pallet operations, split 12 + 3 where the seed's split is 10 + 5
+    switching = ("get_tool", "store_tool", "feed_pallet", "putaway_pallet")
+    assert sum(counts[o] for o in switching) == sum(SEED_COUNTS[o] for o in switching) == 15
+
+
+def test_the_seeds_plan_is_an_optimal_plan_too(cranfield):
+    _, plan = cranfield
+    check = check_plan(plan.frame_task, PLAN_53)
+    assert check.valid and check.cost == plan.result.cost
+    assert Counter(step.split("(")[0] for step in PLAN_53) == SEED_COUNTS
+
+
+def test_json_contract(capsys):
+    status, out = run(capsys, "--json")
+    report = json.loads(out)
+    assert status == 0 and CONTRACT <= report.keys()
+    assert report["status"] == "solved" and report["optimal"] is True
+    assert report["length"] == len(report["plan"]) == 53 and report["cost"] == 53
+    assert report["plan"][0].split("(")[0] in {"feed_pallet", "get_tool", "set_fixture_for_product"}
+    assert report["elementary_operations"] > 53
+
+
+def test_human_report_numbers_operations_with_their_expansions(capsys):
+    status, out = run(capsys)
+    lines = out.splitlines()
+    assert status == 0
+    assert lines[0].startswith(" 1. ") and any(line.startswith("53. ") for line in lines)
+    assert any(line.startswith("      transfer(sony_scara, ") for line in lines)
+    assert "53 task operations (cost 53, optimal)" in out
+
+
+def test_show_prints_a_task_operation_frame(capsys):
+    status, out = run(capsys, "--json")
+    plan = json.loads(out)["plan"]
+    number = next(i for i, s in enumerate(plan, 1) if s.startswith("assemble_component") and "cranf_cb1" in s)
+    status, out = run(capsys, "--show", str(number))
+    assert status == 0
+    assert out.startswith(f"Frame: cranfield_plan_{number:02d}_assemble_component {{\n"
+                          "isa: task_operation\nin_plan: cranfield_plan\noperator: assemble_component\n")
+    assert "  assembled(cranf_peg2, cranfield_benchmark, fix_1),\n" in out
+    status, out = run(capsys, "--show", "54")
+    assert status == 1
+
+
+def test_runs_are_deterministic(cranfield):
+    kb, plan = cranfield
+    again = plan_problem(load())
+    assert again.result.plan_strings() == plan.result.plan_strings()
+    assert again.result.expanded == plan.result.expanded
+
+
+@pytest.mark.slow
+def test_deterministic_across_hash_seeds():
+    outputs = []
+    for seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        done = subprocess.run([sys.executable, str(SCRIPT), "--json"], capture_output=True,
+                              text=True, env=env, check=True)
+        report = json.loads(done.stdout)
+        outputs.append((report["plan"], report["expanded"]))
+    assert outputs[0] == outputs[1]
+
+
+def test_export_pddl_writes_the_same_problem(tmp_path, capsys):
+    status, _ = run(capsys, "--json", "--export-pddl", str(tmp_path))
+    assert status == 0
+    domain = (tmp_path / "domain.pddl").read_text()
+    assert domain.count("(:action ") == 399
+    assert "(:goal" in (tmp_path / "problem.pddl").read_text()
+
+
+def test_plan_passes_unified_planning_validator(tmp_path, cranfield):
+    up = pytest.importorskip("unified_planning")
+    from unified_planning.engines import ValidationResultStatus
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import PlanValidator, get_environment
+
+    get_environment().credits_stream = None
+    _, plan = cranfield
+    domain, problem = export_pddl(plan.ground, tmp_path)
+    reader = PDDLReader()
+    task = reader.parse_problem(str(domain), str(problem))
+    steps = [name.strip("()").replace(" ", "_").replace("#", "_") for name in plan.result.plan_strings()]
+
+    def valid(steps):
+        up_plan = reader.parse_plan_string(task, "\n".join(f"({s})" for s in steps))
+        with PlanValidator(problem_kind=task.kind, plan_kind=up_plan.kind) as validator:
+            return validator.validate(task, up_plan).status == ValidationResultStatus.VALID
+
+    assert up is not None and valid(steps)
+    assert not valid(steps[:-1])
+
+
+@pytest.mark.parametrize("variant", ["pegs_and_a_pin", "two_pallets"])
+def test_pyperplan_finds_the_same_optimum_on_reduced_variants(tmp_path, variant):
+    """pyperplan reads no negative preconditions: it gets the same ground task compiled to
+    STRIPS (planner/positive.py)."""
+    pytest.importorskip("pyperplan")
+    from tests.planner.test_cranfield_knowledge import VARIANTS
+
+    kb = reduced(*VARIANTS[variant])
+    ours = plan_problem(kb)
+    domain, problem = export_pddl(without_negative_preconditions(ours.ground), tmp_path)
+    subprocess.run([sys.executable, "-m", "pyperplan", "-s", "astar", "-H", "lmcut",
+                    str(domain), str(problem)], capture_output=True, check=True, timeout=120)
+    solution = Path(str(problem) + ".soln").read_text().split("\n")
+    assert len([line for line in solution if line.strip()]) == ours.result.cost
+
+
+# ---------------------------------------------------------------- variants
+
+
+def test_defective_pin_is_unsolvable_and_names_it(capsys):
+    status, out = run(capsys, "--json", "--defective", "p_o3")
+    report = json.loads(out)
+    assert status == 1 and report["status"] == "unsolvable"
+    assert "lock_pin" in report["reason"] and "p_o3 cannot be used" in report["reason"]
+
+
+def test_defective_spare_side_plate_is_planned_around(capsys):
+    # sp_o4 is never needed: the plan is as long as the cranfield's
+    status, out = run(capsys, "--json", "--defective", "sp_o4")
+    report = json.loads(out)
+    assert status == 0 and report["cost"] == 53 and report["optimal"]
+    assert not any("sp_o4" in step for step in report["plan"])
+
+
+def test_defective_first_side_plate_blocks_its_feeder(capsys):
+    status, out = run(capsys, "--json", "--defective", "sp_o1")
+    report = json.loads(out)
+    assert status == 1 and report["status"] == "unsolvable"
+    assert "assembled cranf_sp1" in report["reason"]
+
+
+def test_assembled_components_shorten_the_plan(capsys):
+    status, out = run(capsys, "--json", "--assembled", "cranf_cb1")
+    report = json.loads(out)
+    # cb1 follows peg1 and peg2, which follow sp1: four components and the fixture are done
+    assert status == 0 and report["optimal"]
+    assert report["problem"] == "cranfield_variant"
+    assert not any("cranf_cb1" in s or "cranf_peg1" in s or "set_fixture" in s for s in report["plan"])
+    assert report["cost"] < 53
+    kb = load()
+    PLAN_SCRIPT.make_variant(kb, PLAN_SCRIPT.build_parser().parse_args(["--assembled", "cranf_cb1"]))
+    check = check_plan(plan_problem(kb, "cranfield_variant").frame_task, report["plan"])
+    assert check.valid
+
+
+def test_missing_tool_is_unsolvable_and_names_the_tool(capsys):
+    status, out = run(capsys, "--json", "--missing-tool", "gp_3")
+    report = json.loads(out)
+    assert status == 1 and report["status"] == "unsolvable"
+    assert report["reason"].startswith("gp_3 is missing from the magazine")
+    assert "cranf_peg1" in report["reason"]
+
+
+def test_bad_variant_options_are_reported(capsys):
+    for option, value in (("--defective", "p_o99"), ("--assembled", "cranf_x"),
+                          ("--missing-tool", "gp_9")):
+        status, out = run(capsys, "--json", option, value)
+        assert status == 1
+        assert value in json.loads(out)["reason"]
+
+
+def test_domain_independent_configurations_run_with_a_time_limit(capsys):
+    status, out = run(capsys, "--json", "--knowledge", "none", "--heuristic", "hff",
+                      "--search", "gbfs", "--time-limit", "20")
+    report = json.loads(out)
+    assert status == 0 and report["status"] == "solved" and not report["optimal"]
+    status, out = run(capsys, "--json", "--knowledge", "none", "--heuristic", "lmcut",
+                      "--time-limit", "0.5")
+    report = json.loads(out)
+    assert status == 1 and report["status"] == "out_of_time"

@@ -26,11 +26,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from golog.kb import KnowledgeBase  # noqa: E402
-from planner.frame_plan import plan_problem  # noqa: E402
-from planner.pddl_writer import export_pddl  # noqa: E402
-from planner.positive import without_negative_preconditions  # noqa: E402
-from planner.validate import validate_plan  # noqa: E402
+from golog.kb import KnowledgeBase
+from planner.frame_plan import plan_problem
+from planner.pddl_writer import export_pddl
+from planner.positive import without_negative_preconditions
+from planner.validate import validate_plan
 
 KB_FILE = ROOT / "examples" / "cranfield" / "cranfield.golog"
 
@@ -51,13 +51,20 @@ def load() -> KnowledgeBase:
     return kb
 
 
-def ours(search: str, heuristic: str, knowledge: str, time_limit: float, repeat: int) -> dict:
+def ours(
+    search: str, heuristic: str, knowledge: str, time_limit: float, repeat: int
+) -> dict:
     """The fastest of `repeat` runs (one when the first runs out of time)."""
     best = None
     for _ in range(repeat):
         kb = load()
-        plan = plan_problem(kb, search=search, heuristic=heuristic, knowledge=knowledge,
-                            time_limit=time_limit)
+        plan = plan_problem(
+            kb,
+            search=search,
+            heuristic=heuristic,
+            knowledge=knowledge,
+            time_limit=time_limit,
+        )
         result = plan.result
         row = {
             "status": result.status,
@@ -67,10 +74,16 @@ def ours(search: str, heuristic: str, knowledge: str, time_limit: float, repeat:
             "expanded": result.expanded,
             "generated": result.generated,
             "seconds": round(result.seconds, 4),
-            "seconds_with_grounding": round(plan.reading_seconds + plan.grounding_seconds
-                                            + plan.knowledge_seconds + result.seconds, 4),
+            "seconds_with_grounding": round(
+                plan.reading_seconds
+                + plan.grounding_seconds
+                + plan.knowledge_seconds
+                + result.seconds,
+                4,
+            ),
             "valid": validate_plan(plan.frame_task.task, result.plan_strings()).valid
-            if result.solved else None,
+            if result.solved
+            else None,
         }
         if best is None or row["seconds"] < best["seconds"]:
             best = row
@@ -81,18 +94,37 @@ def ours(search: str, heuristic: str, knowledge: str, time_limit: float, repeat:
 
 def ground_problem(directory: Path) -> tuple[tuple[Path, Path], tuple[Path, Path]]:
     """The benchmark's ground problem as PDDL, as it is and compiled to STRIPS."""
-    plan = plan_problem(load(), knowledge="none", search="gbfs", heuristic="hff", time_limit=1)
+    plan = plan_problem(
+        load(), knowledge="none", search="gbfs", heuristic="hff", time_limit=1
+    )
     plain = export_pddl(plan.ground, directory / "adl")
-    strips = export_pddl(without_negative_preconditions(plan.ground), directory / "strips")
+    strips = export_pddl(
+        without_negative_preconditions(plan.ground), directory / "strips"
+    )
     return plain, strips
 
 
-def pyperplan(files: tuple[Path, Path], search: str, heuristic: str, time_limit: float) -> dict:
-    command = [sys.executable, "-m", "pyperplan", "-l", "info", "-s", search, "-H", heuristic,
-               str(files[0]), str(files[1])]
+def pyperplan(
+    files: tuple[Path, Path], search: str, heuristic: str, time_limit: float
+) -> dict:
+    command = [
+        sys.executable,
+        "-m",
+        "pyperplan",
+        "-l",
+        "info",
+        "-s",
+        search,
+        "-H",
+        heuristic,
+        str(files[0]),
+        str(files[1]),
+    ]
     start = time.perf_counter()
     try:
-        run = subprocess.run(command, capture_output=True, text=True, timeout=time_limit)
+        run = subprocess.run(
+            command, capture_output=True, text=True, timeout=time_limit, check=False
+        )
     except subprocess.TimeoutExpired:
         return {"status": "out_of_time", "seconds": time_limit}
     out = run.stdout + run.stderr
@@ -113,21 +145,50 @@ def fast_downward(files: tuple[Path, Path], time_limit: float) -> dict:
         import up_fast_downward
     except ImportError:
         return {"status": "not_installed"}
-    binary = Path(up_fast_downward.__file__).parent / "downward" / "builds" / "release" / "bin" / "downward"
+    binary = (
+        Path(up_fast_downward.__file__).parent
+        / "downward"
+        / "builds"
+        / "release"
+        / "bin"
+        / "downward"
+    )
     with tempfile.TemporaryDirectory() as work:
         sas = Path(work) / "output.sas"
-        translate = subprocess.run([sys.executable, "-m", "fast_downward.translate", str(files[0]),
-                                    str(files[1]), "--sas-file", str(sas)],
-                                   cwd=work, capture_output=True, text=True)
+        translate = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "fast_downward.translate",
+                str(files[0]),
+                str(files[1]),
+                "--sas-file",
+                str(sas),
+            ],
+            cwd=work,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         if translate.returncode != 0:
             return {"status": "error", "reason": translate.stderr.strip()[-300:]}
         with open(sas) as stdin:
             try:
-                run = subprocess.run([str(binary), "--search", "astar(lmcut())"], stdin=stdin,
-                                     cwd=work, capture_output=True, text=True, timeout=time_limit)
+                run = subprocess.run(
+                    [str(binary), "--search", "astar(lmcut())"],
+                    stdin=stdin,
+                    cwd=work,
+                    capture_output=True,
+                    text=True,
+                    timeout=time_limit,
+                    check=False,
+                )
                 out, status = run.stdout + run.stderr, None
             except subprocess.TimeoutExpired as stop:
-                out, status = (stop.stdout or b"").decode(errors="replace"), "out_of_time"
+                out, status = (
+                    (stop.stdout or b"").decode(errors="replace"),
+                    "out_of_time",
+                )
     bounds = [int(b) for b in re.findall(r"f = (\d+)", out)]
     expanded = re.findall(r"Expanded (\d+) state", out)
     cost = re.search(r"Plan cost: (\d+)", out)
@@ -144,19 +205,34 @@ def fast_downward(files: tuple[Path, Path], time_limit: float) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--time-limit", type=float, default=60, metavar="S")
-    parser.add_argument("--repeat", type=int, default=5, help="runs of each of our solved configurations")
-    parser.add_argument("--quick", action="store_true", help="our fast configurations only")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=5,
+        help="runs of each of our solved configurations",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="our fast configurations only"
+    )
     args = parser.parse_args(argv)
     report: dict = {"time_limit": args.time_limit, "ours": {}, "others": {}}
-    for search, heuristic, knowledge in (QUICK if args.quick else OURS):
+    for search, heuristic, knowledge in QUICK if args.quick else OURS:
         name = f"{search}_{heuristic}_knowledge_{knowledge}"
-        report["ours"][name] = ours(search, heuristic, knowledge, args.time_limit, args.repeat)
+        report["ours"][name] = ours(
+            search, heuristic, knowledge, args.time_limit, args.repeat
+        )
     if not args.quick:
         with tempfile.TemporaryDirectory() as work:
             plain, strips = ground_problem(Path(work))
-            report["others"]["pyperplan_astar_lmcut"] = pyperplan(strips, "astar", "lmcut", args.time_limit)
-            report["others"]["pyperplan_gbfs_hff"] = pyperplan(strips, "gbf", "hff", args.time_limit)
-            report["others"]["fast_downward_astar_lmcut"] = fast_downward(plain, args.time_limit)
+            report["others"]["pyperplan_astar_lmcut"] = pyperplan(
+                strips, "astar", "lmcut", args.time_limit
+            )
+            report["others"]["pyperplan_gbfs_hff"] = pyperplan(
+                strips, "gbf", "hff", args.time_limit
+            )
+            report["others"]["fast_downward_astar_lmcut"] = fast_downward(
+                plain, args.time_limit
+            )
     reference = report["ours"]["astar_blind_knowledge_all"]
     ratios = {}
     for group in ("ours", "others"):
@@ -166,7 +242,10 @@ def main(argv: list[str] | None = None) -> int:
             ratios[name] = {
                 "seconds_over_ours": round(row["seconds"] / reference["seconds"], 1),
                 "expanded_over_ours": round(row["expanded"] / reference["expanded"], 1)
-                if row.get("expanded") else None,
+                if row.get("expanded")
+                else None,
+                # out of time: the ratios are lower bounds
+                "lower_bound": row.get("status") != "solved",
                 "cost_equals_optimum": row.get("status") == "solved"
                 and row.get("cost", row.get("length")) == reference["cost"],
             }

@@ -7,7 +7,6 @@ import time
 from dataclasses import dataclass
 
 from golog.kb import KnowledgeBase
-
 from planner.frames import FrameTask, read_task
 from planner.ground import GroundTask
 from planner.grounding import ground_task
@@ -43,7 +42,9 @@ def plan_problem(
     """Plan `problem` (a planning_problem frame) with the search and heuristic named;
     `knowledge` says which of the knowledge base's domain knowledge to use."""
     if knowledge not in KNOWLEDGE:
-        raise ValueError(f"unknown knowledge {knowledge!r}; choose from {', '.join(KNOWLEDGE)}")
+        raise ValueError(
+            f"unknown knowledge {knowledge!r}; choose from {', '.join(KNOWLEDGE)}"
+        )
     start = time.perf_counter()
     frame_task = read_task(kb, problem)
     read = time.perf_counter()
@@ -59,12 +60,36 @@ def plan_problem(
     if estimate is not None and not ground.unsolvable_reason:
         at_start, why = estimate.estimate(ground.init)
         if why:
-            result = SearchResult(UNSOLVABLE, reason=f"the domain knowledge proves it: {why}",
-                                  evaluated=1, algorithm=search)
-            return FramePlan(frame_task, ground, result, read - start, grounded - read,
-                             prepared - grounded, at_start)
-    result = solve(ground, search, heuristic, cost_to_go=estimate, equivalence=equivalence,
-                   time_limit=time_limit, memory_limit=memory_limit)
-    return FramePlan(frame_task, ground, result, read - start, grounded - read,
-                     prepared - grounded, at_start)
-
+            result = SearchResult(
+                UNSOLVABLE,
+                reason=f"the domain knowledge proves it: {why}",
+                evaluated=1,
+                algorithm=search,
+            )
+            return FramePlan(
+                frame_task,
+                ground,
+                result,
+                read - start,
+                grounded - read,
+                prepared - grounded,
+                at_start,
+            )
+    result = solve(
+        ground,
+        search,
+        heuristic,
+        cost_to_go=estimate,
+        equivalence=equivalence,
+        time_limit=time_limit,
+        memory_limit=memory_limit,
+    )
+    return FramePlan(
+        frame_task,
+        ground,
+        result,
+        read - start,
+        grounded - read,
+        prepared - grounded,
+        at_start,
+    )

@@ -12,13 +12,13 @@ implication over state atoms. The planning problem is read from a `planning_prob
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, Var as LogicVar, deref, list_items, make_list, rename, resolve
+from golog.terms import Struct, deref, list_items, make_list, rename, resolve
+from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
-
 from planner.task import (
     TRUE,
     And,
@@ -57,7 +57,9 @@ def fact_of(term) -> tuple:
     term = deref(resolve(term))
     if isinstance(term, str):
         return (term,)
-    if not isinstance(term, Struct) or any(isinstance(deref(a), LogicVar) for a in term.args):
+    if not isinstance(term, Struct) or any(
+        isinstance(deref(a), LogicVar) for a in term.args
+    ):
         raise FrameError(f"{term_to_text(term)} is not a ground fact")
     return (term.name, *(_constant(a) for a in term.args))
 
@@ -92,14 +94,22 @@ class _Translator:
         if isinstance(term, LogicVar):
             return self.var(term)
         if isinstance(term, Struct):
-            raise FrameError(f"{self.where}: {term_to_text(term)} is not a constant or variable")
+            raise FrameError(
+                f"{self.where}: {term_to_text(term)} is not a constant or variable"
+            )
         return str(term)
 
     def atom(self, term) -> Atom:
         term = deref(term)
         if isinstance(term, str):
             return Atom(term, ())
-        if not isinstance(term, Struct) or term.name in ("not", "\\+", "all", "->", ","):
+        if not isinstance(term, Struct) or term.name in (
+            "not",
+            "\\+",
+            "all",
+            "->",
+            ",",
+        ):
             raise FrameError(f"{self.where}: {term_to_text(term)} is not a state fact")
         return Atom(term.name, tuple(self.term(a) for a in term.args))
 
@@ -127,7 +137,10 @@ class _Translator:
                     variable.ref = None
             return And(tuple(parts))
         if isinstance(term, Struct) and term.name == "->" and len(term.args) == 2:
-            return Imply(self.conditions(term.args[0], bound), self.conditions(term.args[1], bound))
+            return Imply(
+                self.conditions(term.args[0], bound),
+                self.conditions(term.args[1], bound),
+            )
         return self.atom(term)
 
     def conditions(self, term, bound: set[str]):
@@ -164,7 +177,9 @@ def _is_quantified(term) -> bool:
 
 def _is_negative(term) -> bool:
     term = deref(term)
-    return isinstance(term, Struct) and term.name in ("not", "\\+") and len(term.args) == 1
+    return (
+        isinstance(term, Struct) and term.name in ("not", "\\+") and len(term.args) == 1
+    )
 
 
 # ---------------------------------------------------------------- operators
@@ -184,32 +199,57 @@ class FrameOperator:
     expansion: str | None
 
     @classmethod
-    def read(cls, kb: KnowledgeBase, name: str) -> "FrameOperator":
+    def read(cls, kb: KnowledgeBase, name: str) -> FrameOperator:
         functionality = kb.get_value(name, "op_functionality")
         parts = list_items(rename(functionality)) if functionality != "nil" else None
         if parts is None or len(parts) != 5:
-            raise FrameError(f"operator {name}: op_functionality must be [Head, Info, Keep, Del, Add]")
+            raise FrameError(
+                f"operator {name}: op_functionality must be [Head, Info, Keep, Del, Add]"
+            )
         head, *lists = parts
         lists = [list_items(part) for part in lists]
         if any(part is None for part in lists):
             raise FrameError(f"operator {name}: Info, Keep, Del and Add must be lists")
         head = deref(head)
         if head != name and not (isinstance(head, Struct) and head.name == name):
-            raise FrameError(f"operator {name}: the head {term_to_text(head)} must be {name}(...)")
+            raise FrameError(
+                f"operator {name}: the head {term_to_text(head)} must be {name}(...)"
+            )
         cost = kb.get_value(name, "op_cost")
         if not isinstance(cost, int | float) or cost < 0:
-            raise FrameError(f"operator {name}: op_cost must be a number >= 0, not {cost}")
+            raise FrameError(
+                f"operator {name}: op_cost must be a number >= 0, not {cost}"
+            )
         expansion = kb.get_value(name, "get_op_expansion")
-        return cls(name, cost, head, *lists, None if expansion == "nil" else str(expansion))
+        return cls(
+            name, cost, head, *lists, None if expansion == "nil" else str(expansion)
+        )
 
-    def fresh(self) -> "FrameOperator":
+    def fresh(self) -> FrameOperator:
         """A copy with fresh variables."""
         head, info, keep, delete, add = list_items(
-            rename(make_list([self.head, make_list(self.info), make_list(self.keep),
-                              make_list(self.delete), make_list(self.add)]))
+            rename(
+                make_list(
+                    [
+                        self.head,
+                        make_list(self.info),
+                        make_list(self.keep),
+                        make_list(self.delete),
+                        make_list(self.add),
+                    ]
+                )
+            )
         )
-        return FrameOperator(self.name, self.cost, head, list_items(info), list_items(keep),
-                             list_items(delete), list_items(add), self.expansion)
+        return FrameOperator(
+            self.name,
+            self.cost,
+            head,
+            list_items(info),
+            list_items(keep),
+            list_items(delete),
+            list_items(add),
+            self.expansion,
+        )
 
     def parameters(self) -> list[LogicVar]:
         """The head's variables, then the other variables of its state literals (such as the
@@ -220,14 +260,6 @@ class FrameOperator:
                 for v in _variables(literal):
                     found.setdefault(id(v), v)
         return list(found.values())
-
-    def info_solutions(self, kb: KnowledgeBase) -> Iterable["FrameOperator"]:
-        """One resolved copy of the operator per solution of Info in the knowledge base."""
-        op = self.fresh()
-        for _ in kb.engine.solve(conjunction(op.info)):
-            yield FrameOperator(op.name, op.cost, resolve(op.head), [],
-                                [resolve(t) for t in op.keep], [resolve(t) for t in op.delete],
-                                [resolve(t) for t in op.add], op.expansion).fresh()
 
 
 def task_operators(kb: KnowledgeBase) -> list[str]:
@@ -251,7 +283,6 @@ class FrameTask:
     problem: str
     initial: list[tuple] = field(default_factory=list)
     goal: list[tuple] = field(default_factory=list)
-    instances: dict = field(default_factory=dict)  # operator -> its Info solutions
 
 
 def _match(pattern: Atom, fact: tuple, binding: dict) -> dict | None:
@@ -297,7 +328,9 @@ def problem_facts(kb: KnowledgeBase, problem: str, slot: str) -> list[tuple]:
     value = kb.get_value(problem, slot)
     items = list_items(value) if value != "nil" else None
     if items is None:
-        raise FrameError(f"{problem}.{slot} must be a list of ground facts, not {term_to_text(value)}")
+        raise FrameError(
+            f"{problem}.{slot} must be a list of ground facts, not {term_to_text(value)}"
+        )
     return [fact_of(item) for item in items]
 
 
@@ -308,14 +341,21 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
     goal = problem_facts(kb, problem, "goal")
     operators = {name: FrameOperator.read(kb, name) for name in task_operators(kb)}
     if not operators:
-        raise FrameError("the knowledge base has no task-level operators (tasklevel_operator)")
+        raise FrameError(
+            "the knowledge base has no task-level operators (tasklevel_operator)"
+        )
     translator = _Translator("")
     schemas, instances, arity, kept = [], {}, {}, {}
     predicates: dict[str, Predicate] = {}
 
     def declare(atom: Atom) -> None:
-        predicates.setdefault(atom.predicate, Predicate(
-            atom.predicate, tuple((Var(f"a{i}"), OBJECT) for i in range(len(atom.args)))))
+        predicates.setdefault(
+            atom.predicate,
+            Predicate(
+                atom.predicate,
+                tuple((Var(f"a{i}"), OBJECT) for i in range(len(atom.args))),
+            ),
+        )
 
     for name, op in operators.items():
         translator.where = f"operator {name}"
@@ -323,7 +363,9 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
         params = op.parameters()
         param_vars = [translator.var(v) for v in params]
         bound = {v.name for v in param_vars}
-        keep = [translator.condition(t, bound) for t in op.keep if not _is_quantified(t)]
+        keep = [
+            translator.condition(t, bound) for t in op.keep if not _is_quantified(t)
+        ]
         deletes = [translator.atom(t) for t in op.delete]
         adds = [translator.atom(t) for t in op.add]
         for atom in [*deletes, *adds, *(k for k in keep if isinstance(k, Atom))]:
@@ -332,7 +374,8 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
             name,
             tuple((v, OBJECT) for v in param_vars),
             And((*keep, *deletes)),
-            tuple(Effect(a, delete=True) for a in deletes) + tuple(Effect(a) for a in adds),
+            tuple(Effect(a, delete=True) for a in deletes)
+            + tuple(Effect(a) for a in adds),
             op.cost,
         )
         schemas.append(schema)
@@ -358,7 +401,7 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
         init=set(initial),
         goal=And(tuple(Atom(f[0], tuple(f[1:])) for f in goal)),
     )
-    return FrameTask(kb, task, kept, arity, problem, initial, goal, instances)
+    return FrameTask(kb, task, kept, arity, problem, initial, goal)
 
 
 def _fixed_binder(bindings: list[Binding]):
@@ -368,7 +411,9 @@ def _fixed_binder(bindings: list[Binding]):
     return binder
 
 
-def _instances(kb: KnowledgeBase, op: FrameOperator, params: list[LogicVar], translator):
+def _instances(
+    kb: KnowledgeBase, op: FrameOperator, params: list[LogicVar], translator
+):
     """The operator's Info solutions: the parameters Info bound, the positive preconditions and
     the added facts (with the other parameters as variables), and the all/3 conditions."""
     bound = {translator.var(v).name for v in params}
@@ -377,15 +422,24 @@ def _instances(kb: KnowledgeBase, op: FrameOperator, params: list[LogicVar], tra
         for v in params:
             value = deref(v)
             if isinstance(value, Struct):
-                raise FrameError(f"operator {op.name}: Info bound {v.name} to the compound "
-                                 f"{term_to_text(resolve(value))}; parameters must be constants")
+                raise FrameError(
+                    f"operator {op.name}: Info bound {v.name} to the compound "
+                    f"{term_to_text(resolve(value))}; parameters must be constants"
+                )
             if not isinstance(value, LogicVar):
                 values[translator.var(v).name] = str(value)
         positive = [translator.atom(t) for t in op.delete] + [
-            translator.atom(t) for t in op.keep if not _is_quantified(t) and not _is_negative(t)]
+            translator.atom(t)
+            for t in op.keep
+            if not _is_quantified(t) and not _is_negative(t)
+        ]
         adds = [translator.atom(t) for t in op.add]
-        quantified = [translator.condition(t, bound) for t in op.keep if _is_quantified(t)]
-        yield _Instance(values, positive, adds, And(tuple(quantified)) if quantified else TRUE)
+        quantified = [
+            translator.condition(t, bound) for t in op.keep if _is_quantified(t)
+        ]
+        yield _Instance(
+            values, positive, adds, And(tuple(quantified)) if quantified else TRUE
+        )
 
 
 def _reachable_bindings(schemas: list[Schema], instances: dict, initial: list[tuple]):
@@ -410,15 +464,21 @@ def _reachable_bindings(schemas: list[Schema], instances: dict, initial: list[tu
                         raise FrameError(
                             f"operator {schema.name}: parameters "
                             f"{', '.join(n.rsplit('_', 1)[0] for n in missing)} are bound neither "
-                            f"by Info nor by a positive Keep or Del precondition")
+                            f"by Info nor by a positive Keep or Del precondition"
+                        )
                     key = tuple(binding[n] for n in names)
                     if key in known:
                         continue
                     known[key] = Binding({n: binding[n] for n in names}, instance.extra)
                     changed = True
                     for atom in instance.adds:
-                        fact = (atom.predicate, *(binding[t.name] if isinstance(t, Var) else t
-                                                  for t in atom.args))
+                        fact = (
+                            atom.predicate,
+                            *(
+                                binding[t.name] if isinstance(t, Var) else t
+                                for t in atom.args
+                            ),
+                        )
                         if fact not in reached:
                             new_facts.add(fact)
         for fact in sorted(new_facts):

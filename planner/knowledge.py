@@ -21,9 +21,9 @@ from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, Var as LogicVar, deref, resolve
+from golog.terms import Struct, deref, resolve
+from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
-
 from planner.frames import fact_of, fact_term
 from planner.ground import GroundTask, bits
 
@@ -49,7 +49,7 @@ def _call(kb: KnowledgeBase, name: str, *args):
 def _number(kb_value) -> float:
     value = deref(kb_value)
     if not isinstance(value, int | float):
-        raise ValueError(f"expected a number, got {term_to_text(value)}")
+        raise TypeError(f"expected a number, got {term_to_text(value)}")
     return value
 
 
@@ -97,7 +97,9 @@ class SequencingEstimate:
     resources: list[Resource]
     kinds: dict[str, list[str]]  # kind -> objects usable for its items
     all_kinds: dict[str, str]  # object -> kind
-    places: dict[int, tuple[str, str, str | None, str | None]]  # bit -> (object, place, resource, value)
+    places: dict[
+        int, tuple[str, str, str | None, str | None]
+    ]  # bit -> (object, place, resource, value)
     new_cost: dict[str, float]
     fetch_cost: float
     buffer_cost: float
@@ -105,9 +107,13 @@ class SequencingEstimate:
     _memo: dict = field(default_factory=dict)
 
     @classmethod
-    def from_knowledge(cls, kb: KnowledgeBase, ground: GroundTask) -> "SequencingEstimate":
+    def from_knowledge(
+        cls, kb: KnowledgeBase, ground: GroundTask
+    ) -> SequencingEstimate:
         index = ground.fact_index
-        goal_facts = set(ground.state_facts(ground.goal[0].pos)) if ground.goal else set()
+        goal_facts = (
+            set(ground.state_facts(ground.goal[0].pos)) if ground.goal else set()
+        )
         items: list[Item] = []
         for done, kind, cost in _call(kb, "goal_item", None, None, None):
             fact = fact_of(done)
@@ -127,13 +133,24 @@ class SequencingEstimate:
                 for _ in kb.engine.solve(Struct("=", (held, fact_term(fact)))):
                     values[bit] = str(deref(value))
             empty_fact = fact_of(empty)
-            resources.append(Resource(term_to_text(name), values, index.get(empty_fact),
-                                      _number(acquire), _number(release), empty_fact in goal_facts))
+            resources.append(
+                Resource(
+                    term_to_text(name),
+                    values,
+                    index.get(empty_fact),
+                    _number(acquire),
+                    _number(release),
+                    empty_fact in goal_facts,
+                )
+            )
         for done, name, value in _call(kb, "item_needs", None, None, None):
             fact = fact_of(done)
             if fact in position:
                 items[position[fact]].needs[term_to_text(name)] = str(deref(value))
-        kind_of = {str(deref(o)): str(deref(k)) for o, k in _call(kb, "object_kind", None, None)}
+        kind_of = {
+            str(deref(o)): str(deref(k))
+            for o, k in _call(kb, "object_kind", None, None)
+        }
         # an object is usable for a kind's items when some operator making an item true names it
         usable: dict[str, set] = {}
         done_bits = {item.bit: item.kind for item in items}
@@ -141,19 +158,40 @@ class SequencingEstimate:
             for bit in bits(op.add):
                 kind = done_bits.get(bit)
                 if kind is not None:
-                    usable.setdefault(kind, set()).update(a for a in op.args if kind_of.get(a) == kind)
+                    usable.setdefault(kind, set()).update(
+                        a for a in op.args if kind_of.get(a) == kind
+                    )
         places = {}
         for bit, fact in enumerate(ground.facts):
             for _, obj, place in _call(kb, "object_place", fact_term(fact), None, None):
                 obj, place = str(deref(obj)), deref(place)
                 if isinstance(place, Struct) and place.name == "store":
-                    places[bit] = (obj, "store", term_to_text(place.args[0]), str(deref(place.args[1])))
+                    places[bit] = (
+                        obj,
+                        "store",
+                        term_to_text(place.args[0]),
+                        str(deref(place.args[1])),
+                    )
                 else:
                     places[bit] = (obj, str(place), None, None)
-        new_cost = {str(deref(k)): _number(c) for k, c in _call(kb, "new_objects", None, None)}
-        ((fetch,), *_), ((buffer,), *_) = _call(kb, "fetch_cost", None), _call(kb, "buffer_cost", None)
-        return cls(ground, items, resources, {k: sorted(v) for k, v in usable.items()}, kind_of, places,
-                   new_cost, _number(fetch), _number(buffer))
+        new_cost = {
+            str(deref(k)): _number(c) for k, c in _call(kb, "new_objects", None, None)
+        }
+        ((fetch,), *_), ((buffer,), *_) = (
+            _call(kb, "fetch_cost", None),
+            _call(kb, "buffer_cost", None),
+        )
+        return cls(
+            ground,
+            items,
+            resources,
+            {k: sorted(v) for k, v in usable.items()},
+            kind_of,
+            places,
+            new_cost,
+            _number(fetch),
+            _number(buffer),
+        )
 
     # ------------------------------------------------------------ evaluation
 
@@ -163,18 +201,33 @@ class SequencingEstimate:
     def estimate(self, state: int) -> tuple[float, str]:
         """The estimate and, when it is infinite, why."""
         self.evaluations += 1
-        remaining = [i for i, item in enumerate(self.items) if not state >> item.bit & 1]
+        remaining = [
+            i for i, item in enumerate(self.items) if not state >> item.bit & 1
+        ]
         if not remaining:
-            return sum(r.release for r in self.resources
-                       if r.release_at_end and r.current(state) != NONE), ""
-        free: dict[str, dict] = {}  # kind -> {"held": n, "loose": n, stores: {(res, value)}}
+            return sum(
+                r.release
+                for r in self.resources
+                if r.release_at_end and r.current(state) != NONE
+            ), ""
+        free: dict[
+            str, dict
+        ] = {}  # kind -> {"held": n, "loose": n, stores: {(res, value)}}
         for bit in bits(state & self._place_mask):
             obj, place, resource, value = self.places[bit]
             kind = self._kind_of.get(obj)
             if kind is None or obj not in self._usable.get(kind, ()):
                 continue
-            entry = free.setdefault(kind, {"objects": set(), "used": set(), "held": 0,
-                                           "loose": 0, "stores": set()})
+            entry = free.setdefault(
+                kind,
+                {
+                    "objects": set(),
+                    "used": set(),
+                    "held": 0,
+                    "loose": 0,
+                    "stores": set(),
+                },
+            )
             entry["objects"].add(obj)
             if place == "used":
                 entry["used"].add(obj)
@@ -196,13 +249,22 @@ class SequencingEstimate:
             entry = free.get(kind)
             existing = entry["objects"] if entry else set()
             available = len(existing - entry["used"]) if entry else 0
-            creatable = len(self._usable.get(kind, set()) - existing) if kind in self.new_cost else 0
+            creatable = (
+                len(self._usable.get(kind, set()) - existing)
+                if kind in self.new_cost
+                else 0
+            )
             if available + creatable < count:
-                unusable = sorted(o for o, k in self._all_kinds.items()
-                                  if k == kind and o not in self._usable.get(kind, ()))
-                return INF, (f"{count} goal items need an object of kind {kind}, but only "
-                             f"{available + creatable} usable ones are left"
-                             + (f" ({', '.join(unusable)} cannot be used)" if unusable else ""))
+                unusable = sorted(
+                    o
+                    for o, k in self._all_kinds.items()
+                    if k == kind and o not in self._usable.get(kind, ())
+                )
+                return INF, (
+                    f"{count} goal items need an object of kind {kind}, but only "
+                    f"{available + creatable} usable ones are left"
+                    + (f" ({', '.join(unusable)} cannot be used)" if unusable else "")
+                )
             total += max(0, count - available) * self.new_cost.get(kind, 0)
             if entry and entry["held"]:
                 total -= self.fetch_cost
@@ -224,8 +286,11 @@ class SequencingEstimate:
         if cached is not None:
             return cached
         if not mask:
-            result = sum(r.release for r, value in zip(self.resources, held)
-                         if r.release_at_end and value != NONE)
+            result = sum(
+                r.release
+                for r, value in zip(self.resources, held)
+                if r.release_at_end and value != NONE
+            )
             memo[key] = result
             return result
         best = INF
@@ -248,7 +313,9 @@ class SequencingEstimate:
                     k = self._resource_index[resource_name]
                     moved = list(after)
                     moved[k] = value
-                    options.append((base + self.resources[k].switch(after[k], value), tuple(moved)))
+                    options.append(
+                        (base + self.resources[k].switch(after[k], value), tuple(moved))
+                    )
             rest = mask & ~(1 << i)
             for cost, state in options:
                 if cost < best:
@@ -272,18 +339,24 @@ class SequencingEstimate:
 def object_symmetry(kb: KnowledgeBase, ground: GroundTask) -> Callable[[int], Hashable]:
     """A canonical key: states that differ only by a renaming of interchangeable objects (same
     `object_kind`, same static facts, never two in one fact) get the same key."""
-    kind_of = {str(deref(o)): str(deref(k)) for o, k in _call(kb, "object_kind", None, None)}
+    kind_of = {
+        str(deref(o)): str(deref(k)) for o, k in _call(kb, "object_kind", None, None)
+    }
     static_signature: dict[str, list] = {}
     for fact in sorted(ground.static_facts):
         for obj in set(fact[1:]) & kind_of.keys():
             static_signature.setdefault(obj, []).append(
-                tuple("*" if a == obj else a for a in fact))
+                tuple("*" if a == obj else a for a in fact)
+            )
     mentions: dict[int, list[str]] = {}
     for bit, fact in enumerate(ground.facts):
         mentions[bit] = [a for a in fact[1:] if a in kind_of]
     together = {o for objs in mentions.values() if len(objs) > 1 for o in objs}
-    group_of = {obj: (kind, tuple(static_signature.get(obj, ())))
-                for obj, kind in kind_of.items() if obj not in together}
+    group_of = {
+        obj: (kind, tuple(static_signature.get(obj, ())))
+        for obj, kind in kind_of.items()
+        if obj not in together
+    }
     groups = sorted(set(group_of.values()))
     group_index = {g: i for i, g in enumerate(groups)}
     pattern_ids: dict[tuple, int] = {}

@@ -11,13 +11,21 @@ inside it written as its conclusions for each way the conditions hold in that st
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from golog.terms import Struct, Var as LogicVar, deref, list_items, make_list, resolve
+from golog.terms import Struct, deref, list_items, make_list, resolve
+from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
-
-from planner.frames import FrameTask, conjunction, fact_of, fact_term, _is_negative, _is_quantified
+from planner.frames import (
+    FrameTask,
+    _is_negative,
+    _is_quantified,
+    conjunction,
+    fact_of,
+    fact_term,
+)
 from planner.ground import GroundOperator
 from planner.validate import ValidationResult, validate_plan
 
@@ -37,7 +45,11 @@ class TaskOperation:
 
     @property
     def head(self):
-        return Struct(self.operator, tuple(self.parameters)) if self.parameters else self.operator
+        return (
+            Struct(self.operator, tuple(self.parameters))
+            if self.parameters
+            else self.operator
+        )
 
     def text(self) -> str:
         return term_to_text(self.head)
@@ -53,8 +65,12 @@ def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tupl
     operator = frame_task.operators[op.schema].fresh()
     params = operator.parameters()
     if len(params) != len(op.args):
-        raise ValueError(f"{op.name}: {len(op.args)} arguments for {len(params)} parameters")
-    trail_goal = conjunction([Struct("=", (v, a)) for v, a in zip(params, op.args)] + operator.info)
+        raise ValueError(
+            f"{op.name}: {len(op.args)} arguments for {len(params)} parameters"
+        )
+    trail_goal = conjunction(
+        [Struct("=", (v, a)) for v, a in zip(params, op.args)] + operator.info
+    )
     facts = make_list([fact_term(f) for f in sorted(state)])
     for _ in kb.engine.solve(trail_goal):
         preconditions = []
@@ -63,7 +79,9 @@ def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tupl
         preconditions.extend(resolve(t) for t in operator.delete)
         goals = [resolve(t) for t in operator.add]
         return resolve(operator.head), preconditions, goals
-    raise ValueError(f"{op.name}: its operator's Info conditions fail for these parameters")
+    raise ValueError(
+        f"{op.name}: its operator's Info conditions fail for these parameters"
+    )
 
 
 def _written_out(kb, condition, facts) -> list:
@@ -77,7 +95,11 @@ def _written_out(kb, condition, facts) -> list:
         variable.ref = item
         try:
             goal_now = deref(goal)
-            if isinstance(goal_now, Struct) and goal_now.name == "->" and len(goal_now.args) == 2:
+            if (
+                isinstance(goal_now, Struct)
+                and goal_now.name == "->"
+                and len(goal_now.args) == 2
+            ):
                 conditions = list_items(goal_now.args[0]) or [goal_now.args[0]]
                 conclusions = list_items(goal_now.args[1]) or [goal_now.args[1]]
                 positive = [c for c in conditions if not _is_negative(c)]
@@ -92,8 +114,9 @@ def _written_out(kb, condition, facts) -> list:
     return out
 
 
-def task_operations(frame_task: FrameTask, plan: Sequence[GroundOperator],
-                    plan_name: str = "plan") -> list[TaskOperation]:
+def task_operations(
+    frame_task: FrameTask, plan: Sequence[GroundOperator], plan_name: str = "plan"
+) -> list[TaskOperation]:
     """The plan's steps as task operations, with their elementary expansions."""
     state = set(frame_task.initial)
     steps = []
@@ -101,11 +124,19 @@ def task_operations(frame_task: FrameTask, plan: Sequence[GroundOperator],
         head, preconditions, goals = ground_conditions(frame_task, op, state)
         operator = op.schema
         name = f"{plan_name}_{index:02d}_{operator}"
-        steps.append(TaskOperation(name, operator, list(deref(head).args) if isinstance(deref(head), Struct) else [],
-                                   preconditions, goals, expand(frame_task, head)))
+        steps.append(
+            TaskOperation(
+                name,
+                operator,
+                list(deref(head).args) if isinstance(deref(head), Struct) else [],
+                preconditions,
+                goals,
+                expand(frame_task, head),
+            )
+        )
         deletes = {fact_of(t) for t in _terms(frame_task, op, "delete")}
         state = (state - deletes) | {fact_of(t) for t in goals}
-    for step, following in zip(steps, steps[1:]):
+    for step, following in itertools.pairwise(steps):
         step.next_operation = following.name
     return steps
 
@@ -130,7 +161,9 @@ def expand(frame_task: FrameTask, head) -> list:
     raise ValueError(f"{term_to_text(head)}: get_op_expansion gives no expansion")
 
 
-def store_plan(frame_task: FrameTask, steps: Sequence[TaskOperation], plan_name: str = "plan") -> None:
+def store_plan(
+    frame_task: FrameTask, steps: Sequence[TaskOperation], plan_name: str = "plan"
+) -> None:
     """Store the plan in the knowledge base: a task_plan frame and one task_operation frame
     per step (in_plan, next_operation and the inverses the relations keep)."""
     frames = frame_task.kb.frames
@@ -151,7 +184,9 @@ def store_plan(frame_task: FrameTask, steps: Sequence[TaskOperation], plan_name:
         frames.new_value(step.name, "preconditions", make_list(step.preconditions))
         frames.new_value(step.name, "goals", make_list(step.goals))
         frames.new_values(step.name, "monitoring_profile", [])
-    for step in reversed(steps):  # each frame's next_operation before its previous_operation
+    for step in reversed(
+        steps
+    ):  # each frame's next_operation before its previous_operation
         if step.next_operation:
             frames.new_value(step.name, "next_operation", step.next_operation)
 

@@ -17,8 +17,10 @@ def without_negative_preconditions(task: GroundTask) -> GroundTask:
     have one precondition clause and no conditional effects (a `ValueError` says which not)."""
     for op in task.operators:
         if len(op.clauses) != 1 or op.conditional:
-            raise ValueError(f"{op.name}: only one precondition clause and no conditional "
-                             f"effects can be compiled to STRIPS")
+            raise ValueError(
+                f"{op.name}: only one precondition clause and no conditional "
+                f"effects can be compiled to STRIPS"
+            )
     if len(task.goal) != 1:
         raise ValueError("the goal must be one conjunction")
     negated = 0
@@ -47,16 +49,28 @@ def without_negative_preconditions(task: GroundTask) -> GroundTask:
     operators = []
     for op in task.operators:
         clause = op.clauses[0]
-        operators.append(GroundOperator(
-            op.name, op.schema, op.args, op.cost,
-            (Clause(clause.pos | positive(clause.neg), 0),),
-            op.add | flipped(op.delete & ~op.add),
-            op.delete | flipped(op.add),
-        ))
+        operators.append(
+            GroundOperator(
+                op.name,
+                op.schema,
+                op.args,
+                op.cost,
+                (Clause(clause.pos | positive(clause.neg), 0),),
+                op.add | flipped(op.delete & ~op.add),
+                op.delete | flipped(op.add),
+            )
+        )
     init = task.init
     for i, j in complement.items():
         if not init >> i & 1:
             init |= 1 << j
     goal = (Clause(task.goal[0].pos | positive(task.goal[0].neg), 0),)
-    return GroundTask(task.name, facts, operators, init, goal,
-                      static_facts=task.static_facts, unsolvable_reason=task.unsolvable_reason)
+    return GroundTask(
+        task.name,
+        facts,
+        operators,
+        init,
+        goal,
+        static_facts=task.static_facts,
+        unsolvable_reason=task.unsolvable_reason,
+    )

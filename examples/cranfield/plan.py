@@ -24,17 +24,17 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from golog.kb import KnowledgeBase, LoadError  # noqa: E402
-from golog.terms import list_items  # noqa: E402
-from golog.writer import term_to_text  # noqa: E402
-from planner.frame_plan import KNOWLEDGE, plan_problem  # noqa: E402
-from planner.frames import FrameError  # noqa: E402
-from planner.heuristics import HEURISTICS  # noqa: E402
-from planner.normal_form import GroundingError  # noqa: E402
-from planner.operation import store_plan, task_operations  # noqa: E402
-from planner.pddl_writer import export_pddl  # noqa: E402
-from planner.search import SEARCHES  # noqa: E402
-from planner.validate import validate_plan  # noqa: E402
+from golog.kb import KnowledgeBase, LoadError
+from golog.terms import list_items
+from golog.writer import term_to_text
+from planner.frame_plan import KNOWLEDGE, plan_problem
+from planner.frames import FrameError
+from planner.heuristics import HEURISTICS
+from planner.normal_form import GroundingError
+from planner.operation import store_plan, task_operations
+from planner.pddl_writer import export_pddl
+from planner.search import SEARCHES
+from planner.validate import validate_plan
 
 KB_FILE = Path(__file__).resolve().parent / "cranfield.golog"
 PROBLEM = "cranfield_problem"
@@ -47,25 +47,58 @@ class VariantError(ValueError):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--show", type=int, metavar="N", help="print task operation N as a frame")
-    parser.add_argument("--export-pddl", metavar="DIR", help="write the ground problem as PDDL")
+    parser.add_argument(
+        "--show", type=int, metavar="N", help="print task operation N as a frame"
+    )
+    parser.add_argument(
+        "--export-pddl", metavar="DIR", help="write the ground problem as PDDL"
+    )
     parser.add_argument("--search", choices=SEARCHES, default="astar")
-    parser.add_argument("--heuristic", choices=list(HEURISTICS), default="blind",
-                        help="domain-independent heuristic (combined by max with the estimate)")
-    parser.add_argument("--knowledge", choices=KNOWLEDGE, default="all",
-                        help="domain knowledge from the knowledge base: the cost-to-go estimate, "
-                             "state equivalence, both or none")
-    parser.add_argument("--time-limit", type=float, metavar="S", help="search time budget (s)")
-    parser.add_argument("--memory-limit", type=float, metavar="MB", help="memory budget (MB)")
-    parser.add_argument("--defective", action="append", default=[], metavar="OBJ",
-                        help="an object known to be defective (repeatable)")
-    parser.add_argument("--assembled", action="append", default=[], metavar="COMP",
-                        help="a component already assembled, with those it follows (repeatable)")
-    parser.add_argument("--missing-tool", action="append", default=[], metavar="T",
-                        help="a tool missing from the magazine (repeatable)")
+    parser.add_argument(
+        "--heuristic",
+        choices=list(HEURISTICS),
+        default="blind",
+        help="domain-independent heuristic (combined by max with the estimate)",
+    )
+    parser.add_argument(
+        "--knowledge",
+        choices=KNOWLEDGE,
+        default="all",
+        help="domain knowledge from the knowledge base: the cost-to-go estimate, "
+        "state equivalence, both or none",
+    )
+    parser.add_argument(
+        "--time-limit", type=float, metavar="S", help="search time budget (s)"
+    )
+    parser.add_argument(
+        "--memory-limit", type=float, metavar="MB", help="memory budget (MB)"
+    )
+    parser.add_argument(
+        "--defective",
+        action="append",
+        default=[],
+        metavar="OBJ",
+        help="an object known to be defective (repeatable)",
+    )
+    parser.add_argument(
+        "--assembled",
+        action="append",
+        default=[],
+        metavar="COMP",
+        help="a component already assembled, with those it follows (repeatable)",
+    )
+    parser.add_argument(
+        "--missing-tool",
+        action="append",
+        default=[],
+        metavar="T",
+        help="a tool missing from the magazine (repeatable)",
+    )
     parser.add_argument("--kb", default=str(KB_FILE), help="the knowledge base to load")
     return parser
 
@@ -90,16 +123,24 @@ def make_variant(kb: KnowledgeBase, args) -> str:
     goal = _facts(kb, "goal")
     for obj in args.defective:
         if _one(kb, f"object_type({obj}, _)") is None:
-            raise VariantError(f"--defective {obj}: no object of that name (see object_type/2)")
+            raise VariantError(
+                f"--defective {obj}: no object of that name (see object_type/2)"
+            )
         initial.append(f"defective({obj})")
     for tool in args.missing_tool:
-        place = next((f for f in initial if f.startswith(f"tool_in_magazine({tool}, ")), None)
+        place = next(
+            (f for f in initial if f.startswith(f"tool_in_magazine({tool}, ")), None
+        )
         if place is None:
-            raise VariantError(f"--missing-tool {tool}: no tool of that name in the magazine")
+            raise VariantError(
+                f"--missing-tool {tool}: no tool of that name in the magazine"
+            )
         initial.remove(place)
         initial.append(f"toolplace_empty({place.split(', ')[1].rstrip(')')})")
     for component in _with_preceding(kb, args.assembled):
-        answer = _one(kb, f"mate(Prod, {component}, Part, _, _, _), product_fixture(Prod, Fix)")
+        answer = _one(
+            kb, f"mate(Prod, {component}, Part, _, _, _), product_fixture(Prod, Fix)"
+        )
         prod, part, fix = (term_to_text(answer[k]) for k in ("Prod", "Part", "Fix"))
         obj = _take_object(kb, initial, part)
         initial.append(f"assembled({component}, {prod}, {fix})")
@@ -107,9 +148,11 @@ def make_variant(kb: KnowledgeBase, args) -> str:
         if f"fixture_available({fix})" in initial:
             initial.remove(f"fixture_available({fix})")
             initial.append(f"fixture_with_product({fix}, {prod})")
-    kb.load_text(f"Frame: {VARIANT} {{\nisa: {PROBLEM}\n"
-                 f"initial_state: [{', '.join(initial)}]\ngoal: [{', '.join(goal)}]\n}}\n",
-                 "<variant>")
+    kb.load_text(
+        f"Frame: {VARIANT} {{\nisa: {PROBLEM}\n"
+        f"initial_state: [{', '.join(initial)}]\ngoal: [{', '.join(goal)}]\n}}\n",
+        "<variant>",
+    )
     return VARIANT
 
 
@@ -120,7 +163,9 @@ def _with_preceding(kb: KnowledgeBase, components: list[str]) -> list[str]:
     def visit(component: str) -> None:
         answer = _one(kb, f"mate(_, {component}, _, _, Prec, _)")
         if answer is None:
-            raise VariantError(f"--assembled {component}: not a component of the product")
+            raise VariantError(
+                f"--assembled {component}: not a component of the product"
+            )
         for before in _items(answer["Prec"]):
             visit(before)
         if component not in ordered:
@@ -140,29 +185,43 @@ def _take_object(kb: KnowledgeBase, initial: list[str], part: str) -> str:
     feeder's next new object (the feeder then gives the following name)."""
     for fact in sorted(initial):
         if fact.startswith("part_in_pallet("):
-            obj = fact[len("part_in_pallet("):].split(",")[0]
-            if _one(kb, f"object_type({obj}, {part})") is not None and f"defective({obj})" not in initial:
+            obj = fact[len("part_in_pallet(") :].split(",")[0]
+            if (
+                _one(kb, f"object_type({obj}, {part})") is not None
+                and f"defective({obj})" not in initial
+            ):
                 initial.remove(fact)
                 return obj
     for fact in sorted(initial):
         if fact.startswith("next_object_name("):
-            feeder, obj = fact[len("next_object_name("):-1].split(", ")
-            answer = _one(kb, f"part_feeder({part}, {feeder}), feeder_new_object({feeder}, {obj}, N)")
+            feeder, obj = fact[len("next_object_name(") : -1].split(", ")
+            answer = _one(
+                kb,
+                f"part_feeder({part}, {feeder}), feeder_new_object({feeder}, {obj}, N)",
+            )
             if answer is not None and obj != "no_more_objects":
                 initial.remove(fact)
-                initial.append(f"next_object_name({feeder}, {term_to_text(answer['N'])})")
+                initial.append(
+                    f"next_object_name({feeder}, {term_to_text(answer['N'])})"
+                )
                 return obj
-    raise VariantError(f"no object of type {part} is left to represent an assembled component")
+    raise VariantError(
+        f"no object of type {part} is left to represent an assembled component"
+    )
 
 
 def _missing_tool_note(kb: KnowledgeBase, tools: list[str]) -> str:
     """Which components need the missing tools (part_tool/2 of their part types)."""
     notes = []
     for tool in tools:
-        needing = sorted(term_to_text(a["C"]) for a in kb.query(
-            f"part_tool(Part, {tool}), mate(_, C, Part, _, _, _)"))
-        notes.append(f"{tool} is missing from the magazine and no operation can attach it; "
-                     f"{', '.join(needing) or 'no component'} need it")
+        needing = sorted(
+            term_to_text(a["C"])
+            for a in kb.query(f"part_tool(Part, {tool}), mate(_, C, Part, _, _, _)")
+        )
+        notes.append(
+            f"{tool} is missing from the magazine and no operation can attach it; "
+            f"{', '.join(needing) or 'no component'} need it"
+        )
     return "; ".join(notes) + ": "
 
 
@@ -185,7 +244,9 @@ def summary(plan, steps, kb_seconds: float) -> dict:
         "problem": plan.frame_task.problem,
         "algorithm": result.algorithm,
         "estimate_at_start": plan.estimate_at_start,
-        "operator_counts": dict(sorted(Counter(step.operator for step in steps).items())),
+        "operator_counts": dict(
+            sorted(Counter(step.operator for step in steps).items())
+        ),
         "facts": len(plan.ground.facts),
         "ground_operators": len(plan.ground.operators),
         "seconds_loading_kb": round(kb_seconds, 4),
@@ -203,16 +264,20 @@ def print_report(report: dict, steps) -> None:
     print()
     if report["status"] == "solved":
         counts = ", ".join(f"{n} {op}" for op, n in report["operator_counts"].items())
-        print(f"{report['length']} task operations (cost {report['cost']:g}, "
-              f"{'optimal' if report['optimal'] else 'not proven optimal'}), "
-              f"{report['elementary_operations']} elementary operations: {counts}")
+        print(
+            f"{report['length']} task operations (cost {report['cost']:g}, "
+            f"{'optimal' if report['optimal'] else 'not proven optimal'}), "
+            f"{report['elementary_operations']} elementary operations: {counts}"
+        )
     else:
         print(f"no plan: {report['status']}: {report['reason']}")
-    print(f"search: {report['algorithm']}, {report['expanded']} states expanded, "
-          f"{report['generated']} generated, {report['seconds']:.3f} s "
-          f"(knowledge base {report['seconds_loading_kb']:.2f} s, operators "
-          f"{report['seconds_reading_operators']:.2f} s, grounding {report['seconds_grounding']:.2f} s, "
-          f"domain knowledge {report['seconds_domain_knowledge']:.2f} s)")
+    print(
+        f"search: {report['algorithm']}, {report['expanded']} states expanded, "
+        f"{report['generated']} generated, {report['seconds']:.3f} s "
+        f"(knowledge base {report['seconds_loading_kb']:.2f} s, operators "
+        f"{report['seconds_reading_operators']:.2f} s, grounding {report['seconds_grounding']:.2f} s, "
+        f"domain knowledge {report['seconds_domain_knowledge']:.2f} s)"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -223,13 +288,22 @@ def main(argv: list[str] | None = None) -> int:
         kb.load(args.kb)
         kb_seconds = time.perf_counter() - start
         problem = make_variant(kb, args)
-        plan = plan_problem(kb, problem, args.search, args.heuristic, args.knowledge,
-                            args.time_limit, args.memory_limit)
+        plan = plan_problem(
+            kb,
+            problem,
+            args.search,
+            args.heuristic,
+            args.knowledge,
+            args.time_limit,
+            args.memory_limit,
+        )
     except (LoadError, FrameError, GroundingError, VariantError) as error:
         return _fail(args, str(error))
     steps = []
     if not plan.result.solved and args.missing_tool:
-        plan.result.reason = _missing_tool_note(kb, args.missing_tool) + plan.result.reason
+        plan.result.reason = (
+            _missing_tool_note(kb, args.missing_tool) + plan.result.reason
+        )
     if plan.result.solved:
         check = validate_plan(plan.frame_task.task, plan.result.plan_strings())
         if not check.valid:
@@ -244,7 +318,9 @@ def main(argv: list[str] | None = None) -> int:
     report = summary(plan, steps, kb_seconds)
     if args.show is not None:
         if not 1 <= args.show <= len(steps):
-            return _fail(args, f"--show {args.show}: the plan has {len(steps)} task operations")
+            return _fail(
+                args, f"--show {args.show}: the plan has {len(steps)} task operations"
+            )
         frame = kb.show_frame(steps[args.show - 1].name)
         report["frame"] = frame
     if args.json:
@@ -254,7 +330,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print_report(report, steps)
         if args.export_pddl:
-            print(f"wrote {args.export_pddl}/domain.pddl and {args.export_pddl}/problem.pddl")
+            print(
+                f"wrote {args.export_pddl}/domain.pddl and {args.export_pddl}/problem.pddl"
+            )
     return 0 if plan.result.solved else 1
 
 

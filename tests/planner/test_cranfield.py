@@ -15,15 +15,23 @@ import pytest
 
 from planner.frame_plan import plan_problem
 from planner.operation import check_plan
-from planner.positive import without_negative_preconditions
 from planner.pddl_writer import export_pddl
+from planner.positive import without_negative_preconditions
 from tests.cranfield.test_plan_53 import PLAN_53, SEED_COUNTS
 from tests.planner.cranfield_variants import load, reduced
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "examples" / "cranfield" / "plan.py"
-CONTRACT = {"status", "length", "cost", "optimal", "expanded", "seconds",
-            "elementary_operations", "plan"}
+CONTRACT = {
+    "status",
+    "length",
+    "cost",
+    "optimal",
+    "expanded",
+    "seconds",
+    "elementary_operations",
+    "plan",
+}
 
 
 def _script():
@@ -48,7 +56,7 @@ def cranfield():
 
 
 def test_the_plan_has_53_operations_and_is_proven_optimal(cranfield):
-    kb, plan = cranfield
+    _kb, plan = cranfield
     result = plan.result
     assert result.solved and result.optimal
     assert result.length == 53 and result.cost == 53
@@ -60,7 +68,11 @@ def test_the_plan_has_53_operations_and_is_proven_optimal(cranfield):
     assert counts["pick_part_from_pallet"] + counts["pick_part_from_feeder"] == 17
     # and 15 tool and pallet operations, split 12 + 3 where the seed's split is 10 + 5
     switching = ("get_tool", "store_tool", "feed_pallet", "putaway_pallet")
-    assert sum(counts[o] for o in switching) == sum(SEED_COUNTS[o] for o in switching) == 15
+    assert (
+        sum(counts[o] for o in switching)
+        == sum(SEED_COUNTS[o] for o in switching)
+        == 15
+    )
 
 
 def test_the_seeds_plan_is_an_optimal_plan_too(cranfield):
@@ -76,7 +88,11 @@ def test_json_contract(capsys):
     assert status == 0 and CONTRACT <= report.keys()
     assert report["status"] == "solved" and report["optimal"] is True
     assert report["length"] == len(report["plan"]) == 53 and report["cost"] == 53
-    assert report["plan"][0].split("(")[0] in {"feed_pallet", "get_tool", "set_fixture_for_product"}
+    assert report["plan"][0].split("(")[0] in {
+        "feed_pallet",
+        "get_tool",
+        "set_fixture_for_product",
+    }
     assert report["elementary_operations"] > 53
 
 
@@ -84,7 +100,9 @@ def test_human_report_numbers_operations_with_their_expansions(capsys):
     status, out = run(capsys)
     lines = out.splitlines()
     assert status == 0
-    assert lines[0].startswith(" 1. ") and any(line.startswith("53. ") for line in lines)
+    assert lines[0].startswith(" 1. ") and any(
+        line.startswith("53. ") for line in lines
+    )
     assert any(line.startswith("      transfer(sony_scara, ") for line in lines)
     assert "53 task operations (cost 53, optimal)" in out
 
@@ -92,18 +110,24 @@ def test_human_report_numbers_operations_with_their_expansions(capsys):
 def test_show_prints_a_task_operation_frame(capsys):
     status, out = run(capsys, "--json")
     plan = json.loads(out)["plan"]
-    number = next(i for i, s in enumerate(plan, 1) if s.startswith("assemble_component") and "cranf_cb1" in s)
+    number = next(
+        i
+        for i, s in enumerate(plan, 1)
+        if s.startswith("assemble_component") and "cranf_cb1" in s
+    )
     status, out = run(capsys, "--show", str(number))
     assert status == 0
-    assert out.startswith(f"Frame: cranfield_plan_{number:02d}_assemble_component {{\n"
-                          "isa: task_operation\nin_plan: cranfield_plan\noperator: assemble_component\n")
+    assert out.startswith(
+        f"Frame: cranfield_plan_{number:02d}_assemble_component {{\n"
+        "isa: task_operation\nin_plan: cranfield_plan\noperator: assemble_component\n"
+    )
     assert "  assembled(cranf_peg2, cranfield_benchmark, fix_1),\n" in out
     status, out = run(capsys, "--show", "54")
     assert status == 1
 
 
 def test_runs_are_deterministic(cranfield):
-    kb, plan = cranfield
+    _kb, plan = cranfield
     again = plan_problem(load())
     assert again.result.plan_strings() == plan.result.plan_strings()
     assert again.result.expanded == plan.result.expanded
@@ -114,8 +138,13 @@ def test_deterministic_across_hash_seeds():
     outputs = []
     for seed in ("1", "2"):
         env = {**os.environ, "PYTHONHASHSEED": seed}
-        done = subprocess.run([sys.executable, str(SCRIPT), "--json"], capture_output=True,
-                              text=True, env=env, check=True)
+        done = subprocess.run(
+            [sys.executable, str(SCRIPT), "--json"],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=True,
+        )
         report = json.loads(done.stdout)
         outputs.append((report["plan"], report["expanded"]))
     assert outputs[0] == outputs[1]
@@ -140,12 +169,17 @@ def test_plan_passes_unified_planning_validator(tmp_path, cranfield):
     domain, problem = export_pddl(plan.ground, tmp_path)
     reader = PDDLReader()
     task = reader.parse_problem(str(domain), str(problem))
-    steps = [name.strip("()").replace(" ", "_").replace("#", "_") for name in plan.result.plan_strings()]
+    steps = [
+        name.strip("()").replace(" ", "_").replace("#", "_")
+        for name in plan.result.plan_strings()
+    ]
 
     def valid(steps):
         up_plan = reader.parse_plan_string(task, "\n".join(f"({s})" for s in steps))
         with PlanValidator(problem_kind=task.kind, plan_kind=up_plan.kind) as validator:
-            return validator.validate(task, up_plan).status == ValidationResultStatus.VALID
+            return (
+                validator.validate(task, up_plan).status == ValidationResultStatus.VALID
+            )
 
     assert up is not None and valid(steps)
     assert not valid(steps[:-1])
@@ -161,8 +195,22 @@ def test_pyperplan_finds_the_same_optimum_on_reduced_variants(tmp_path, variant)
     kb = reduced(*VARIANTS[variant])
     ours = plan_problem(kb)
     domain, problem = export_pddl(without_negative_preconditions(ours.ground), tmp_path)
-    subprocess.run([sys.executable, "-m", "pyperplan", "-s", "astar", "-H", "lmcut",
-                    str(domain), str(problem)], capture_output=True, check=True, timeout=120)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pyperplan",
+            "-s",
+            "astar",
+            "-H",
+            "lmcut",
+            str(domain),
+            str(problem),
+        ],
+        capture_output=True,
+        check=True,
+        timeout=120,
+    )
     solution = Path(str(problem) + ".soln").read_text().split("\n")
     assert len([line for line in solution if line.strip()]) == ours.result.cost
 
@@ -198,10 +246,15 @@ def test_assembled_components_shorten_the_plan(capsys):
     # cb1 follows peg1 and peg2, which follow sp1: four components and the fixture are done
     assert status == 0 and report["optimal"]
     assert report["problem"] == "cranfield_variant"
-    assert not any("cranf_cb1" in s or "cranf_peg1" in s or "set_fixture" in s for s in report["plan"])
+    assert not any(
+        "cranf_cb1" in s or "cranf_peg1" in s or "set_fixture" in s
+        for s in report["plan"]
+    )
     assert report["cost"] < 53
     kb = load()
-    PLAN_SCRIPT.make_variant(kb, PLAN_SCRIPT.build_parser().parse_args(["--assembled", "cranf_cb1"]))
+    PLAN_SCRIPT.make_variant(
+        kb, PLAN_SCRIPT.build_parser().parse_args(["--assembled", "cranf_cb1"])
+    )
     check = check_plan(plan_problem(kb, "cranfield_variant").frame_task, report["plan"])
     assert check.valid
 
@@ -215,19 +268,40 @@ def test_missing_tool_is_unsolvable_and_names_the_tool(capsys):
 
 
 def test_bad_variant_options_are_reported(capsys):
-    for option, value in (("--defective", "p_o99"), ("--assembled", "cranf_x"),
-                          ("--missing-tool", "gp_9")):
+    for option, value in (
+        ("--defective", "p_o99"),
+        ("--assembled", "cranf_x"),
+        ("--missing-tool", "gp_9"),
+    ):
         status, out = run(capsys, "--json", option, value)
         assert status == 1
         assert value in json.loads(out)["reason"]
 
 
 def test_domain_independent_configurations_run_with_a_time_limit(capsys):
-    status, out = run(capsys, "--json", "--knowledge", "none", "--heuristic", "hff",
-                      "--search", "gbfs", "--time-limit", "20")
+    status, out = run(
+        capsys,
+        "--json",
+        "--knowledge",
+        "none",
+        "--heuristic",
+        "hff",
+        "--search",
+        "gbfs",
+        "--time-limit",
+        "20",
+    )
     report = json.loads(out)
     assert status == 0 and report["status"] == "solved" and not report["optimal"]
-    status, out = run(capsys, "--json", "--knowledge", "none", "--heuristic", "lmcut",
-                      "--time-limit", "0.5")
+    status, out = run(
+        capsys,
+        "--json",
+        "--knowledge",
+        "none",
+        "--heuristic",
+        "lmcut",
+        "--time-limit",
+        "0.5",
+    )
     report = json.loads(out)
     assert status == 1 and report["status"] == "out_of_time"

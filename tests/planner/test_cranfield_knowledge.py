@@ -17,13 +17,30 @@ from tests.planner.cranfield_variants import load, reduced
 
 # (components, objects in the pallets, side plate names, cross bar names)
 VARIANTS = {
-    "pegs_and_a_pin": (["cranf_sp1", "cranf_peg1", "cranf_peg2", "cranf_p1"],
-                       ["peg_o1", "peg_o2", "p_o1"], 1, 0),
-    "cross_bar": (["cranf_sp1", "cranf_peg1", "cranf_peg2", "cranf_cb1"], ["peg_o1", "peg_o2"], 2, 1),
-    "two_pallets": (["cranf_sp1", "cranf_peg1", "cranf_peg3", "cranf_p7", "cranf_sft1"],
-                    ["peg_o1", "peg_o3", "p_o3", "sft_o1"], 1, 0),
-    "both_plates": (["cranf_sp1", "cranf_peg1", "cranf_lv1", "cranf_sft1", "cranf_sp2", "cranf_p3"],
-                    ["peg_o1", "sft_o1", "lv_o1", "p_o5"], 2, 0),
+    "pegs_and_a_pin": (
+        ["cranf_sp1", "cranf_peg1", "cranf_peg2", "cranf_p1"],
+        ["peg_o1", "peg_o2", "p_o1"],
+        1,
+        0,
+    ),
+    "cross_bar": (
+        ["cranf_sp1", "cranf_peg1", "cranf_peg2", "cranf_cb1"],
+        ["peg_o1", "peg_o2"],
+        2,
+        1,
+    ),
+    "two_pallets": (
+        ["cranf_sp1", "cranf_peg1", "cranf_peg3", "cranf_p7", "cranf_sft1"],
+        ["peg_o1", "peg_o3", "p_o3", "sft_o1"],
+        1,
+        0,
+    ),
+    "both_plates": (
+        ["cranf_sp1", "cranf_peg1", "cranf_lv1", "cranf_sft1", "cranf_sp2", "cranf_p3"],
+        ["peg_o1", "sft_o1", "lv_o1", "p_o5"],
+        2,
+        0,
+    ),
 }
 
 
@@ -61,7 +78,9 @@ def test_estimate_never_exceeds_the_exact_cost_to_go(variant):
     name, kb, ground, exact = variant
     estimate = SequencingEstimate.from_knowledge(kb, ground)
     over = [(s, estimate(s), h) for s, h in exact.items() if estimate(s) > h]
-    assert not over, f"{name}: {len(over)} states overestimated, e.g. {ground.describe(over[0][0])}"
+    assert not over, (
+        f"{name}: {len(over)} states overestimated, e.g. {ground.describe(over[0][0])}"
+    )
     # and it is informative: exact on the initial state, and never infinite where a plan exists
     assert estimate(ground.init) == exact[ground.init]
     solvable = [s for s, h in exact.items() if h < INF]
@@ -70,23 +89,25 @@ def test_estimate_never_exceeds_the_exact_cost_to_go(variant):
 
 
 def test_equivalent_states_have_equal_cost_to_go(variant):
-    name, kb, ground, exact = variant
+    _name, kb, ground, exact = variant
     key = object_symmetry(kb, ground)
     classes: dict = {}
     for state, h in exact.items():
         classes.setdefault(key(state), set()).add(h)
     assert all(len(costs) == 1 for costs in classes.values())
-    assert len(classes) < len(exact)   # every variant has two objects of one kind
+    assert len(classes) < len(exact)  # every variant has two objects of one kind
 
 
 def test_astar_with_the_knowledge_finds_the_breadth_first_optimum(variant):
-    name, kb, ground, exact = variant
+    _name, kb, ground, exact = variant
     with_knowledge = plan_problem(kb)
     blind = plan_problem(kb, search="bfs", knowledge="none")
     assert with_knowledge.result.optimal and blind.result.solved
     assert with_knowledge.result.cost == blind.result.cost == exact[ground.init]
     assert with_knowledge.result.expanded < blind.result.expanded
-    each = {k: plan_problem(kb, knowledge=k).result.cost for k in ("estimate", "symmetry")}
+    each = {
+        k: plan_problem(kb, knowledge=k).result.cost for k in ("estimate", "symmetry")
+    }
     assert set(each.values()) == {blind.result.cost}
 
 

@@ -305,3 +305,48 @@ def test_domain_independent_configurations_run_with_a_time_limit(capsys):
     )
     report = json.loads(out)
     assert status == 1 and report["status"] == "out_of_time"
+
+
+@pytest.mark.parametrize("variant", ["pegs_and_a_pin", "both_plates"])
+def test_fast_downward_finds_the_same_optimum_on_reduced_variants(tmp_path, variant):
+    fd = pytest.importorskip("up_fast_downward")
+    from tests.planner.test_cranfield_knowledge import VARIANTS
+
+    binary = (
+        Path(fd.__file__).parent
+        / "downward"
+        / "builds"
+        / "release"
+        / "bin"
+        / "downward"
+    )
+    if not binary.exists():
+        pytest.skip("up-fast-downward has no search binary")
+    ours = plan_problem(reduced(*VARIANTS[variant]))
+    domain, problem = export_pddl(ours.ground, tmp_path)
+    sas = tmp_path / "output.sas"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fast_downward.translate",
+            str(domain),
+            str(problem),
+            "--sas-file",
+            str(sas),
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        check=True,
+    )
+    with open(sas) as stdin:
+        run = subprocess.run(
+            [str(binary), "--search", "astar(lmcut())"],
+            stdin=stdin,
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=120,
+        )
+    assert f"Plan cost: {ours.result.cost:g}\n" in run.stdout

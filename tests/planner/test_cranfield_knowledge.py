@@ -8,6 +8,8 @@ from __future__ import annotations
 from collections import deque
 
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from planner.frame_plan import plan_problem
 from planner.frames import read_task
@@ -115,3 +117,78 @@ def test_the_full_benchmark_estimate_is_the_optimum():
     kb = load()
     ground = ground_task(read_task(kb).task)
     assert SequencingEstimate.from_knowledge(kb, ground)(ground.init) == 53
+
+
+PRECEDING = {
+    "cranf_peg1": ["cranf_sp1"],
+    "cranf_peg2": ["cranf_sp1"],
+    "cranf_peg3": ["cranf_sp1"],
+    "cranf_peg4": ["cranf_sp1"],
+    "cranf_sft1": ["cranf_sp1"],
+    "cranf_cb1": ["cranf_peg1", "cranf_peg2"],
+    "cranf_lv1": ["cranf_sft1"],
+    "cranf_p1": ["cranf_peg1"],
+    "cranf_p2": ["cranf_peg2"],
+    "cranf_p7": ["cranf_peg3"],
+    "cranf_p8": ["cranf_peg4"],
+}
+PALLET_OBJECTS = {
+    "spacer_peg": ["peg_o1", "peg_o2", "peg_o3", "peg_o4"],
+    "lock_pin": [f"p_o{i}" for i in range(1, 9)],
+    "shaft": ["sft_o1"],
+    "lever": ["lv_o1"],
+}
+PART = {
+    "cranf_sp1": "side_plate",
+    "cranf_cb1": "cross_bar",
+    "cranf_sft1": "shaft",
+    "cranf_lv1": "lever",
+    **{f"cranf_peg{i}": "spacer_peg" for i in range(1, 5)},
+    **{f"cranf_p{i}": "lock_pin" for i in (1, 2, 7, 8)},
+}
+
+
+def closed(components: set[str]) -> list[str]:
+    """`components` with every component they must follow."""
+    found, stack = set(), list(components)
+    while stack:
+        component = stack.pop()
+        if component not in found:
+            found.add(component)
+            stack.extend(PRECEDING.get(component, ()))
+    return sorted(found)
+
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None)
+@given(
+    chosen=st.sets(st.sampled_from(sorted(PART)), min_size=1, max_size=3),
+    spares=st.sets(
+        st.sampled_from(["spacer_peg", "lock_pin", "side_plate"]), max_size=2
+    ),
+)
+def test_estimate_is_admissible_on_random_reduced_variants(chosen, spares):
+    components = closed(chosen)
+    assume(len(components) + len(spares) <= 4)  # keeps the explicit state graph small
+    needed = {}
+    for component in components:
+        needed[PART[component]] = needed.get(PART[component], 0) + 1
+    for kind in spares:
+        needed[kind] = needed.get(kind, 0) + 1
+    objects = [
+        obj
+        for kind, objs in PALLET_OBJECTS.items()
+        for obj in objs[: needed.get(kind, 0)]
+    ]
+    kb = reduced(
+        components, objects, needed.get("side_plate", 0), needed.get("cross_bar", 0)
+    )
+    ground = ground_task(read_task(kb).task)
+    exact = exact_cost_to_go(ground)
+    estimate = SequencingEstimate.from_knowledge(kb, ground)
+    assert all(estimate(state) <= cost for state, cost in exact.items())
+    key = object_symmetry(kb, ground)
+    classes: dict = {}
+    for state, cost in exact.items():
+        classes.setdefault(key(state), set()).add(cost)
+    assert all(len(costs) == 1 for costs in classes.values())

@@ -5,6 +5,7 @@
     python examples/cranfield/plan.py --json                # the DESIGN.md contract
     python examples/cranfield/plan.py --show 30             # task operation 30 as a frame (Figure 7)
     python examples/cranfield/plan.py --export-pddl out/    # the same ground problem as PDDL
+    python examples/cranfield/plan.py --export-pddl out/ --strips   # ... as STRIPS, for pyperplan
     python examples/cranfield/plan.py --assembled cranf_sp1 --defective p_o3 --missing-tool gp_3
     python examples/cranfield/plan.py --knowledge none --heuristic lmcut --time-limit 60
 
@@ -33,6 +34,7 @@ from planner.heuristics import HEURISTICS
 from planner.normal_form import GroundingError
 from planner.operation import store_plan, task_operations
 from planner.pddl_writer import export_pddl
+from planner.positive import without_negative_preconditions
 from planner.search import SEARCHES
 from planner.validate import validate_plan
 
@@ -57,6 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--export-pddl", metavar="DIR", help="write the ground problem as PDDL"
+    )
+    parser.add_argument(
+        "--strips",
+        action="store_true",
+        help="with --export-pddl: negative preconditions compiled away (for pyperplan)",
     )
     parser.add_argument("--search", choices=SEARCHES, default="astar")
     parser.add_argument(
@@ -312,7 +319,12 @@ def main(argv: list[str] | None = None) -> int:
         store_plan(plan.frame_task, steps, PLAN)
     if args.export_pddl:
         try:
-            export_pddl(plan.ground, args.export_pddl)
+            ground = (
+                without_negative_preconditions(plan.ground)
+                if args.strips
+                else plan.ground
+            )
+            export_pddl(ground, args.export_pddl)
         except (OSError, ValueError) as error:
             return _fail(args, f"--export-pddl {args.export_pddl}: {error}")
     report = summary(plan, steps, kb_seconds)

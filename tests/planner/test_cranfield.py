@@ -350,3 +350,15 @@ def test_fast_downward_finds_the_same_optimum_on_reduced_variants(tmp_path, vari
             timeout=120,
         )
     assert f"Plan cost: {ours.result.cost:g}\n" in run.stdout
+
+
+def test_export_pddl_strips_has_no_negative_preconditions(tmp_path, capsys):
+    status, _ = run(capsys, "--json", "--export-pddl", str(tmp_path), "--strips")
+    domain = (tmp_path / "domain.pddl").read_text()
+    assert (
+        status == 0 and "(not_assembled cranf_cb1 cranfield_benchmark fix_1)" in domain
+    )
+    preconditions = [
+        part.split(":effect")[0] for part in domain.split(":precondition")[1:]
+    ]
+    assert not any("(not " in text for text in preconditions)

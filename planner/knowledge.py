@@ -31,8 +31,8 @@ INF = float("inf")
 NONE = "none"
 
 
-def _answers(kb: KnowledgeBase, goal) -> list[dict]:
-    """Solutions of a goal term: each a tuple of the resolved arguments of the goal."""
+def _answers(kb: KnowledgeBase, goal) -> list:
+    """The goal term resolved under each of its solutions."""
     found = []
     for _ in kb.engine.solve(goal):
         found.append(resolve(goal))
@@ -57,7 +57,6 @@ def _number(kb_value) -> float:
 class Resource:
     name: str
     values: dict[int, str]  # fact bit -> value held
-    empty_bit: int | None
     acquire: float
     release: float
     release_at_end: bool
@@ -103,7 +102,6 @@ class SequencingEstimate:
     new_cost: dict[str, float]
     fetch_cost: float
     buffer_cost: float
-    evaluations: int = 0
     _memo: dict = field(default_factory=dict)
 
     @classmethod
@@ -137,7 +135,6 @@ class SequencingEstimate:
                 Resource(
                     term_to_text(name),
                     values,
-                    index.get(empty_fact),
                     _number(acquire),
                     _number(release),
                     empty_fact in goal_facts,
@@ -200,7 +197,6 @@ class SequencingEstimate:
 
     def estimate(self, state: int) -> tuple[float, str]:
         """The estimate and, when it is infinite, why."""
-        self.evaluations += 1
         remaining = [
             i for i, item in enumerate(self.items) if not state >> item.bit & 1
         ]

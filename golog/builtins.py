@@ -629,6 +629,7 @@ def _assert(engine, clause, at_end: bool) -> bool:
     head, _ = _clause_parts(clause)
     proc = _user_procedure(engine, head, create=True)
     proc.dynamic = True
+    engine.mark_defined(proc)
     engine.add_clause(clause, at_end)
     return True
 
@@ -700,6 +701,7 @@ def _dynamic(engine, spec) -> bool:
         if proc.kind != USER:
             raise permission_error("modify", "static_procedure", Struct("/", (name, arity)))
         proc.dynamic = True
+        engine.mark_defined(proc)
     return True
 
 

@@ -23,7 +23,7 @@ _CLAUSES, _GENERATOR, _ALTERNATIVE, _CATCH, _REACTIVATE, _DEAD = range(6)
 class Procedure:
     """A predicate: user clauses, a Python built-in, or a control construct of the machine."""
 
-    __slots__ = ("name", "arity", "kind", "clauses", "function", "dynamic", "_index", "_all")
+    __slots__ = ("name", "arity", "kind", "clauses", "function", "dynamic", "_index", "_all", "order")
 
     def __init__(self, name: str, arity: int, kind: int = USER, function: Callable | None = None):
         self.name, self.arity, self.kind, self.function = name, arity, kind, function
@@ -31,6 +31,9 @@ class Procedure:
         self.dynamic = False
         self._index: dict | None = None
         self._all: list = []
+        #: When the procedure got its first clause or was declared dynamic (for listing in
+        #: definition order; a body goal creates its procedure earlier, on first reference).
+        self.order: int | None = None
 
     @property
     def indicator(self) -> Struct:
@@ -121,6 +124,7 @@ class Engine:
         #: generator of solutions, or None to raise the usual existence error.
         self.fallback: Callable | None = None
         self.inferences = 0
+        self._definitions = 0
         from golog import builtins
 
         builtins.install(self)
@@ -160,11 +164,17 @@ class Engine:
         if proc.kind != USER:
             raise permission_error("modify", "static_procedure", proc.indicator)
         entry = ClauseEntry(head, body, self._compile(head, body), first_argument_key(head))
+        self.mark_defined(proc)
         if at_end:
             proc.clauses.append(entry)
         else:
             proc.clauses.insert(0, entry)
         proc.changed()
+
+    def mark_defined(self, proc: Procedure) -> None:
+        if proc.order is None:
+            self._definitions += 1
+            proc.order = self._definitions
 
     def remove_clause(self, proc: Procedure, entry: ClauseEntry) -> None:
         proc.clauses = [c for c in proc.clauses if c is not entry]

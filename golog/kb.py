@@ -226,7 +226,10 @@ class KnowledgeBase:
 
     # saving
     def user_procedures(self):
-        return [p for key, p in self.engine.procedures.items() if key not in self._system and (p.clauses or p.dynamic)]
+        """The knowledge base's own predicates, in the order they were defined."""
+        defined = [p for key, p in self.engine.procedures.items()
+                   if key not in self._system and (p.clauses or p.dynamic)]
+        return sorted(defined, key=lambda p: p.order or 0)
 
     def to_text(self) -> str:
         """The whole knowledge base as text that :meth:`load_text` reads back equal."""

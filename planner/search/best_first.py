@@ -22,6 +22,8 @@ from planner.search.result import (
     Budget,
     BudgetExceeded,
     SearchResult,
+    exhausted,
+    unsolved,
 )
 from planner.search.space import SearchSpace
 
@@ -123,31 +125,7 @@ def best_first_search(
                     (succ_h if greedy else new_g + succ_h, succ_h, next(tie), new_g, succ_key),
                 )
     except BudgetExceeded as stop:
-        return SearchResult(
-            stop.status,
-            expanded=expanded,
-            generated=generated,
-            evaluated=evaluated,
-            seconds=budget.elapsed(),
-            reason=stop.reason,
-            algorithm=algorithm,
-        )
+        return unsolved(stop.status, stop.reason, budget, algorithm, expanded, generated, evaluated)
     except MemoryError:
-        return SearchResult(
-            OUT_OF_MEMORY,
-            expanded=expanded,
-            generated=generated,
-            evaluated=evaluated,
-            seconds=budget.elapsed(),
-            reason="out of memory",
-            algorithm=algorithm,
-        )
-    return SearchResult(
-        UNSOLVABLE,
-        expanded=expanded,
-        generated=generated,
-        evaluated=evaluated,
-        seconds=budget.elapsed(),
-        algorithm=algorithm,
-        reason=f"no goal state among the {len(g_of)} states reachable from the initial state",
-    )
+        return unsolved(OUT_OF_MEMORY, "out of memory", budget, algorithm, expanded, generated, evaluated)
+    return unsolved(UNSOLVABLE, exhausted(len(g_of)), budget, algorithm, expanded, generated, evaluated)

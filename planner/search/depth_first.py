@@ -21,6 +21,8 @@ from planner.search.result import (
     Budget,
     BudgetExceeded,
     SearchResult,
+    exhausted,
+    unsolved,
 )
 from planner.search.space import SearchSpace
 
@@ -82,33 +84,10 @@ def depth_first_search(
             else:
                 stack.pop()
     except BudgetExceeded as stop:
-        return SearchResult(
-            stop.status,
-            expanded=expanded,
-            generated=generated,
-            evaluated=evaluated,
-            seconds=budget.elapsed(),
-            reason=stop.reason,
-            algorithm="dfs",
-        )
+        return unsolved(stop.status, stop.reason, budget, "dfs", expanded, generated, evaluated)
     except MemoryError:
-        return SearchResult(
-            OUT_OF_MEMORY,
-            expanded=expanded,
-            generated=generated,
-            seconds=budget.elapsed(),
-            reason="out of memory",
-            algorithm="dfs",
-        )
-    return SearchResult(
-        UNSOLVABLE,
-        expanded=expanded,
-        generated=generated,
-        evaluated=evaluated,
-        seconds=budget.elapsed(),
-        algorithm="dfs",
-        reason=f"no goal state among the {len(space.g)} states reachable from the initial state",
-    )
+        return unsolved(OUT_OF_MEMORY, "out of memory", budget, "dfs", expanded, generated, evaluated)
+    return unsolved(UNSOLVABLE, exhausted(len(space.g)), budget, "dfs", expanded, generated, evaluated)
 
 
 def breadth_first_search(
@@ -160,28 +139,7 @@ def breadth_first_search(
                         return found(succ_key)
                     queue.append(succ_key)
     except BudgetExceeded as stop:
-        return SearchResult(
-            stop.status,
-            expanded=expanded,
-            generated=generated,
-            seconds=budget.elapsed(),
-            reason=stop.reason,
-            algorithm="bfs",
-        )
+        return unsolved(stop.status, stop.reason, budget, "bfs", expanded, generated)
     except MemoryError:
-        return SearchResult(
-            OUT_OF_MEMORY,
-            expanded=expanded,
-            generated=generated,
-            seconds=budget.elapsed(),
-            reason="out of memory",
-            algorithm="bfs",
-        )
-    return SearchResult(
-        UNSOLVABLE,
-        expanded=expanded,
-        generated=generated,
-        seconds=budget.elapsed(),
-        algorithm="bfs",
-        reason=f"no goal state among the {len(space.g)} states reachable from the initial state",
-    )
+        return unsolved(OUT_OF_MEMORY, "out of memory", budget, "bfs", expanded, generated)
+    return unsolved(UNSOLVABLE, exhausted(len(space.g)), budget, "bfs", expanded, generated)

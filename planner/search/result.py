@@ -104,3 +104,16 @@ class Budget:
                         OUT_OF_MEMORY,
                         f"memory limit of {self.memory_limit:g} MB reached ({used:.0f} MB in use)",
                     )
+
+
+def unsolved(status: str, reason: str, budget: "Budget", algorithm: str, expanded: int,
+             generated: int, evaluated: int = 0) -> SearchResult:
+    """The result of a search that stopped without a plan."""
+    return SearchResult(status, expanded=expanded, generated=generated, evaluated=evaluated,
+                        seconds=budget.elapsed(), reason=reason, algorithm=algorithm)
+
+
+def exhausted(states: int) -> str:
+    """The reason given when every reachable state was explored without reaching the goal."""
+    return f"no goal state among the {states} states reachable from the initial state"
+

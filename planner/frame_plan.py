@@ -57,39 +57,13 @@ def plan_problem(
         equivalence = object_symmetry(kb, ground)
     prepared = time.perf_counter()
     at_start = None
+    why = ""
     if estimate is not None and not ground.unsolvable_reason:
         at_start, why = estimate.estimate(ground.init)
-        if why:
-            result = SearchResult(
-                UNSOLVABLE,
-                reason=f"the domain knowledge proves it: {why}",
-                evaluated=1,
-                algorithm=search,
-            )
-            return FramePlan(
-                frame_task,
-                ground,
-                result,
-                read - start,
-                grounded - read,
-                prepared - grounded,
-                at_start,
-            )
-    result = solve(
-        ground,
-        search,
-        heuristic,
-        cost_to_go=estimate,
-        equivalence=equivalence,
-        time_limit=time_limit,
-        memory_limit=memory_limit,
-    )
-    return FramePlan(
-        frame_task,
-        ground,
-        result,
-        read - start,
-        grounded - read,
-        prepared - grounded,
-        at_start,
-    )
+    if why:
+        result = SearchResult(UNSOLVABLE, reason=f"the domain knowledge proves it: {why}", evaluated=1,
+                              algorithm=search)
+    else:
+        result = solve(ground, search, heuristic, cost_to_go=estimate, equivalence=equivalence,
+                       time_limit=time_limit, memory_limit=memory_limit)
+    return FramePlan(frame_task, ground, result, read - start, grounded - read, prepared - grounded, at_start)

@@ -100,35 +100,29 @@ class Instantiator:
 
 
 def conjoin(parts) -> GroundFormula:
-    kept = []
-    for part in parts:
-        if part is False:
-            return False
-        if part is True:
-            continue
-        if part[0] == "and":
-            kept.extend(part[1])
-        else:
-            kept.append(part)
-    if not kept:
-        return True
-    return kept[0] if len(kept) == 1 else ("and", kept)
+    return _junction(parts, "and", absorbing=False)
 
 
 def disjoin(parts) -> GroundFormula:
+    return _junction(parts, "or", absorbing=True)
+
+
+def _junction(parts, name: str, absorbing: bool) -> GroundFormula:
+    """The flattened ``and``/``or`` of ``parts``; ``absorbing`` is the constant that decides it
+    (False for a conjunction, True for a disjunction), its negation is dropped."""
     kept = []
     for part in parts:
-        if part is True:
-            return True
-        if part is False:
+        if part is absorbing:
+            return absorbing
+        if part is (not absorbing):
             continue
-        if part[0] == "or":
+        if part[0] == name:
             kept.extend(part[1])
         else:
             kept.append(part)
     if not kept:
-        return False
-    return kept[0] if len(kept) == 1 else ("or", kept)
+        return not absorbing
+    return kept[0] if len(kept) == 1 else (name, kept)
 
 
 def dnf(formula: GroundFormula, limit: int, where: str) -> list[tuple[frozenset, frozenset]]:

@@ -5,7 +5,11 @@ justification edges; the cut is the set of relaxed operators whose supporter is 
 the state without entering the goal zone and which add a goal-zone fact. The cut's cheapest cost
 is added to h and subtracted from every cost owner in the cut; h_max is then repaired only from
 the operators whose cost dropped (costs only fall, so values only fall). The reachable part of
-the justification graph (N0) is found bit-parallel: one integer OR per fact.
+the justification graph (N0) is found bit-parallel: one integer OR per fact, and only until the
+supporters of all the zone's achievers are reached.
+
+Costs are kept per relaxed operator (the copies of one cost owner always carry the same cost),
+so the inner loops index flat lists and never go through the owner.
 """
 
 from __future__ import annotations
@@ -26,21 +30,12 @@ class LMCutHeuristic:
 
     def __call__(self, state: int) -> float:
         r = self.relaxed
-        cost = r.cost[:]
-        fact_cost, op_value, supporter, _ = r.explore(state, cost, additive=False)
+        cost = [r.cost[c] for c in r.owner]  # per relaxed operator
+        fact_cost, op_value, supporter, supported, reach_mask = self._explore(state, cost)
         goal = r.goal_fact
         if fact_cost[goal] == INF:
             return INF
-        pre, eff, eff_mask, owner = r.pre, r.eff, r.eff_mask, r.owner
-        achievers, copies = r.achievers, r.copies
-        # The justification graph: supported[f] lists the reached operators whose supporter is
-        # f, reach_mask[f] is the set (bit mask) of the facts they add.
-        supported = [[] for _ in range(r.num_facts)]
-        reach_mask = [0] * r.num_facts
-        for o, s in enumerate(supporter):
-            if s >= 0:
-                supported[s].append(o)
-                reach_mask[s] |= eff_mask[o]
+        owner, achievers, copies = r.owner, r.achievers, r.copies
         h_max = fact_cost[goal]
         start_mask = state | 1 << r.true_fact
         h = 0
@@ -54,16 +49,25 @@ class LMCutHeuristic:
                     s = supporter[o]
                     if s < 0:
                         continue
-                    if cost[owner[o]] == 0:
+                    if cost[o] == 0:
                         if not zone >> s & 1:
                             zone |= 1 << s
                             stack.append(s)
                     else:
                         zone_achievers.append(o)
-            # N0: facts reachable from the state without entering the zone (bit-parallel)
+            # only the supporters of zone achievers outside the zone can start a cut edge
+            candidates = []
+            wanted = 0
+            for o in zone_achievers:
+                s = supporter[o]
+                if not zone >> s & 1:
+                    candidates.append(o)
+                    wanted |= 1 << s
+            # N0: facts reachable from the state without entering the zone (bit-parallel),
+            # explored until every wanted supporter is reached
             outside = ~zone
             reached = frontier = start_mask & outside
-            while frontier:
+            while frontier and reached & wanted != wanted:
                 new = 0
                 while frontier:
                     low = frontier & -frontier
@@ -72,72 +76,82 @@ class LMCutHeuristic:
                 frontier = new & outside & ~reached
                 reached |= frontier
             # the cut: operators from N0 into the zone
-            cut_owners = {
-                owner[o]
-                for o in zone_achievers
-                if reached >> supporter[o] & 1 and not zone >> supporter[o] & 1
-            }
-            m = min([cost[c] for c in cut_owners])
+            cut = [o for o in candidates if reached >> supporter[o] & 1]
+            m = min([cost[o] for o in cut])
             h += m
-            for c in cut_owners:
-                cost[c] -= m
-            self._repair(
-                cut_owners,
-                cost,
-                fact_cost,
-                op_value,
-                supporter,
-                supported,
-                reach_mask,
-                pre,
-                eff,
-                eff_mask,
-                owner,
-                copies,
-            )
+            lowered = [o for c in {owner[o] for o in cut} for o in copies[c]]
+            for o in lowered:
+                cost[o] -= m
+            self._repair(lowered, cost, fact_cost, op_value, supporter, supported, reach_mask, r)
         # With conditional effects the relaxed copies of one operator share its cost, and the
         # cuts can sum to less than h_max (which is admissible too): take the better bound.
         return max(h, h_max)
 
-    @staticmethod
-    def _repair(
-        changed_owners,
-        cost,
-        fact_cost,
-        op_value,
-        supporter,
-        supported,
-        reach_mask,
-        pre,
-        eff,
-        eff_mask,
-        owner,
-        copies,
-    ) -> None:
-        """Lower h_max values after the costs of `changed_owners` dropped; keep the
-        justification graph (supporters) up to date."""
+    def _explore(self, state: int, cost: list[float]):
+        """h_max from `state` with the justification graph: (fact_cost, op_value, supporter,
+        supported, reach_mask). `supported[f]` lists the reached operators whose supporter (last
+        precondition reached) is f, `reach_mask[f]` is the set (bit mask) of the facts they add."""
+        r = self.relaxed
+        precondition_of, eff, eff_mask = r.precondition_of, r.eff, r.eff_mask
+        fact_cost = [INF] * r.num_facts
+        op_value = [0] * r.num_ops
+        supporter = [-1] * r.num_ops
+        supported = [[] for _ in range(r.num_facts)]
+        reach_mask = [0] * r.num_facts
+        unsatisfied = r.pre_count[:]
         heap = []
-        for c in changed_owners:
-            for o in copies[c]:
-                if supporter[o] < 0:
+        for f in r.start_facts(state):
+            fact_cost[f] = 0
+            heap.append((0, f))
+        while heap:
+            c, f = heappop(heap)
+            if c > fact_cost[f]:
+                continue
+            for o in precondition_of[f]:
+                left = unsatisfied[o] - 1
+                unsatisfied[o] = left
+                if left:
                     continue
-                value = op_value[o] + cost[c]
+                # facts come out of the queue cheapest first: f is o's costliest precondition
+                supporter[o] = f
+                supported[f].append(o)
+                reach_mask[f] |= eff_mask[o]
+                op_value[o] = c
+                value = c + cost[o]
                 for e in eff[o]:
                     if value < fact_cost[e]:
                         fact_cost[e] = value
                         heappush(heap, (value, e))
+        return fact_cost, op_value, supporter, supported, reach_mask
+
+    @staticmethod
+    def _repair(
+        lowered, cost, fact_cost, op_value, supporter, supported, reach_mask, relaxed
+    ) -> None:
+        """Lower h_max values after the costs of the relaxed operators `lowered` dropped; keep
+        the justification graph (supporters) up to date."""
+        pre, eff, eff_mask = relaxed.pre, relaxed.eff, relaxed.eff_mask
+        heap = []
+        for o in lowered:
+            if supporter[o] < 0:
+                continue
+            value = op_value[o] + cost[o]
+            for e in eff[o]:
+                if value < fact_cost[e]:
+                    fact_cost[e] = value
+                    heappush(heap, (value, e))
         while heap:
             c, f = heappop(heap)
             if c > fact_cost[f]:
                 continue
             moved = False
-            for o in supported[f][:]:
-                best, best_fact = -1, -1
-                for p in pre[o]:
-                    if fact_cost[p] > best:
-                        best, best_fact = fact_cost[p], p
+            for o in supported[f]:
+                best = -1
+                for p in pre[o]:  # the first costliest precondition becomes the supporter
+                    v = fact_cost[p]
+                    if v > best:
+                        best, best_fact = v, p
                 if best_fact != f:
-                    supported[f].remove(o)
                     supported[best_fact].append(o)
                     reach_mask[best_fact] |= eff_mask[o]
                     supporter[o] = best_fact
@@ -145,13 +159,14 @@ class LMCutHeuristic:
                 elif best >= op_value[o]:
                     continue
                 op_value[o] = best
-                value = best + cost[owner[o]]
+                value = best + cost[o]
                 for e in eff[o]:
                     if value < fact_cost[e]:
                         fact_cost[e] = value
                         heappush(heap, (value, e))
             if moved:
+                ops = supported[f] = [o for o in supported[f] if supporter[o] == f]
                 mask = 0
-                for o in supported[f]:
+                for o in ops:
                     mask |= eff_mask[o]
                 reach_mask[f] = mask

@@ -1,0 +1,152 @@
+"""The optimised LM-cut must be the same heuristic as the straightforward implementation it
+replaced (kept here only as the reference): the same value on every state, so A* expands the
+same nodes. Checked on states sampled from the PDDL tasks, on arbitrary fact sets (dead ends
+and unreachable states included) and on random tasks with zero costs and conditional effects."""
+
+import random
+from heapq import heappop, heappush
+
+import pytest
+from hypothesis import given
+
+from planner.grounding import ground_task
+from planner.heuristics import INF, LMCutHeuristic, RelaxedTask
+from tests.planner.helpers import ADL_TASKS, STRIPS_TASKS, load
+from tests.planner.test_properties import SETTINGS, SHARED_COST, random_tasks, to_task
+
+
+def reference_lmcut(r: RelaxedTask, state: int) -> float:
+    """LM-cut as first written: h_max exploration, goal zone, bit-parallel N0 over the whole
+    justification graph, the cut, and the incremental h_max repair."""
+    cost = r.cost[:]
+    fact_cost, op_value, supporter, _ = r.explore(state, cost, additive=False)
+    goal = r.goal_fact
+    if fact_cost[goal] == INF:
+        return INF
+    pre, eff, eff_mask, owner = r.pre, r.eff, r.eff_mask, r.owner
+    supported = [[] for _ in range(r.num_facts)]
+    reach_mask = [0] * r.num_facts
+    for o, s in enumerate(supporter):
+        if s >= 0:
+            supported[s].append(o)
+            reach_mask[s] |= eff_mask[o]
+    h_max = fact_cost[goal]
+    start_mask = state | 1 << r.true_fact
+    h = 0
+    while fact_cost[goal] > 0:
+        zone = 1 << goal
+        stack = [goal]
+        zone_achievers = []
+        while stack:
+            for o in r.achievers[stack.pop()]:
+                s = supporter[o]
+                if s < 0:
+                    continue
+                if cost[owner[o]] == 0:
+                    if not zone >> s & 1:
+                        zone |= 1 << s
+                        stack.append(s)
+                else:
+                    zone_achievers.append(o)
+        outside = ~zone
+        reached = frontier = start_mask & outside
+        while frontier:
+            new = 0
+            while frontier:
+                low = frontier & -frontier
+                new |= reach_mask[low.bit_length() - 1]
+                frontier ^= low
+            frontier = new & outside & ~reached
+            reached |= frontier
+        cut_owners = {
+            owner[o]
+            for o in zone_achievers
+            if reached >> supporter[o] & 1 and not zone >> supporter[o] & 1
+        }
+        m = min([cost[c] for c in cut_owners])
+        h += m
+        for c in cut_owners:
+            cost[c] -= m
+        heap = []
+        for c in cut_owners:
+            for o in r.copies[c]:
+                if supporter[o] < 0:
+                    continue
+                value = op_value[o] + cost[c]
+                for e in eff[o]:
+                    if value < fact_cost[e]:
+                        fact_cost[e] = value
+                        heappush(heap, (value, e))
+        while heap:
+            c, f = heappop(heap)
+            if c > fact_cost[f]:
+                continue
+            moved = False
+            for o in supported[f][:]:
+                best, best_fact = -1, -1
+                for p in pre[o]:
+                    if fact_cost[p] > best:
+                        best, best_fact = fact_cost[p], p
+                if best_fact != f:
+                    supported[f].remove(o)
+                    supported[best_fact].append(o)
+                    reach_mask[best_fact] |= eff_mask[o]
+                    supporter[o] = best_fact
+                    moved = True
+                elif best >= op_value[o]:
+                    continue
+                op_value[o] = best
+                value = best + cost[owner[o]]
+                for e in eff[o]:
+                    if value < fact_cost[e]:
+                        fact_cost[e] = value
+                        heappush(heap, (value, e))
+            if moved:
+                mask = 0
+                for o in supported[f]:
+                    mask |= eff_mask[o]
+                reach_mask[f] = mask
+    return max(h, h_max)
+
+
+def sampled_states(ground, count: int, seed: int) -> list[int]:
+    """Up to `count` reachable states (random-order exploration from the initial state) and
+    `count // 4` arbitrary fact sets."""
+    rng = random.Random(seed)
+    states, seen, frontier = [], {ground.init}, [ground.init]
+    while frontier and len(states) < count:
+        state = frontier.pop(rng.randrange(len(frontier)))
+        states.append(state)
+        for op in ground.applicable(state):
+            successor = op.apply(state)
+            if successor not in seen:
+                seen.add(successor)
+                frontier.append(successor)
+    n = len(ground.facts)
+    states += [rng.getrandbits(n) for _ in range(count // 4)]
+    return states
+
+
+@pytest.mark.parametrize("domain, problem", STRIPS_TASKS + ADL_TASKS)
+def test_same_values_as_the_reference_on_sampled_states(domain, problem):
+    _, ground = load(domain, problem)
+    heuristic = LMCutHeuristic(ground)
+    states = sampled_states(ground, 300, seed=len(domain) + len(problem))
+    values = [heuristic(s) for s in states]
+    assert values == [reference_lmcut(heuristic.relaxed, s) for s in states]
+    assert len(set(values)) > 1  # the states are not all alike
+
+
+@SETTINGS
+@given(random_tasks())
+def test_same_values_as_the_reference_on_random_tasks(spec):
+    ground = ground_task(to_task(spec))
+    heuristic = LMCutHeuristic(ground)
+    for state in range(1 << len(ground.facts)):  # every fact set
+        assert heuristic(state) == reference_lmcut(heuristic.relaxed, state), state
+
+
+def test_shared_cost_example_matches_the_reference():
+    ground = ground_task(to_task(SHARED_COST))
+    heuristic = LMCutHeuristic(ground)
+    assert heuristic(ground.init) == reference_lmcut(heuristic.relaxed, ground.init) == 2

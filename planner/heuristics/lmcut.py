@@ -27,9 +27,11 @@ class LMCutHeuristic:
 
     def __init__(self, task: GroundTask, relaxed: RelaxedTask | None = None) -> None:
         self.relaxed = relaxed or RelaxedTask(task)
+        self.relevant = self.relaxed.goal_relevant()
 
     def __call__(self, state: int) -> float:
-        r = self.relaxed
+        r = self.relevant
+        state &= r.relevant_mask
         cost = [r.cost[c] for c in r.owner]  # per relaxed operator
         fact_cost, op_value, supporter, supported, reach_mask = self._explore(state, cost)
         goal = r.goal_fact
@@ -91,7 +93,7 @@ class LMCutHeuristic:
         """h_max from `state` with the justification graph: (fact_cost, op_value, supporter,
         supported, reach_mask). `supported[f]` lists the reached operators whose supporter (last
         precondition reached) is f, `reach_mask[f]` is the set (bit mask) of the facts they add."""
-        r = self.relaxed
+        r = self.relevant
         precondition_of, eff, eff_mask = r.precondition_of, r.eff, r.eff_mask
         fact_cost = [INF] * r.num_facts
         op_value = [0] * r.num_ops

@@ -14,6 +14,7 @@ GOAL (added by one zero-cost relaxed operator per goal clause).
 
 from __future__ import annotations
 
+from copy import copy
 from heapq import heappop, heappush
 
 from planner.ground import GroundTask, bits, mask_of
@@ -26,6 +27,7 @@ class RelaxedTask:
 
     def __init__(self, task: GroundTask) -> None:
         n = len(task.facts)
+        self.relevant_mask = (1 << n + 2) - 1  # every fact
         self.true_fact, self.goal_fact = n, n + 1
         self.num_facts = n + 2
         self.pre: list[list[int]] = []
@@ -42,6 +44,10 @@ class RelaxedTask:
         for clause in task.goal:
             self.cost.append(0)
             self._add(list(bits(clause.pos)), [self.goal_fact], len(self.cost) - 1)
+        self._index()
+
+    def _index(self) -> None:
+        """Build the indexes by fact and by cost owner from `pre`, `eff` and `owner`."""
         self.num_ops = len(self.pre)
         self.pre_count = [len(p) for p in self.pre]
         self.precondition_of: list[list[int]] = [[] for _ in range(self.num_facts)]
@@ -55,6 +61,32 @@ class RelaxedTask:
         self.copies: list[list[int]] = [[] for _ in self.cost]
         for o, owner in enumerate(self.owner):
             self.copies[owner].append(o)
+
+    def goal_relevant(self) -> RelaxedTask:
+        """The same relaxed task restricted to what can matter for GOAL: the operators adding a
+        relevant fact (GOAL, or a precondition of such an operator), with their effects on
+        relevant facts only. Facts keep their indices; `relevant_mask` holds the relevant ones.
+        Costs, supporters and justification paths of relevant facts only ever involve relevant
+        operators, so h_max and LM-cut of GOAL are the same on both."""
+        relevant = 1 << self.goal_fact
+        stack = [self.goal_fact]
+        keep = set()
+        while stack:
+            for o in self.achievers[stack.pop()]:
+                if o not in keep:
+                    keep.add(o)
+                    for p in self.pre[o]:
+                        if not relevant >> p & 1:
+                            relevant |= 1 << p
+                            stack.append(p)
+        part = copy(self)
+        kept = sorted(keep)
+        part.pre = [self.pre[o] for o in kept]
+        part.eff = [[e for e in self.eff[o] if relevant >> e & 1] for o in kept]
+        part.owner = [self.owner[o] for o in kept]
+        part.relevant_mask = relevant
+        part._index()
+        return part
 
     def _add(self, pre: list[int], eff: list[int], owner: int) -> None:
         if not eff:

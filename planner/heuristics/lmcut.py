@@ -20,6 +20,9 @@ from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF, RelaxedTask
 
 
+MEMO_LIMIT = 1 << 20  # remembered values, at most
+
+
 class LMCutHeuristic:
     """The LM-cut lower bound (admissible)."""
 
@@ -28,8 +31,24 @@ class LMCutHeuristic:
     def __init__(self, task: GroundTask, relaxed: RelaxedTask | None = None) -> None:
         self.relaxed = relaxed or RelaxedTask(task)
         self.relevant = self.relaxed.goal_relevant()
+        # States that differ only in goal-irrelevant facts have the same value: remember values
+        # by relevant part where there are irrelevant facts (the search caches by state already).
+        everything = (1 << len(task.facts)) - 1
+        self._memo = {} if everything & ~self.relevant.relevant_mask else None
 
     def __call__(self, state: int) -> float:
+        memo = self._memo
+        if memo is None:
+            return self._evaluate(state)
+        state &= self.relevant.relevant_mask
+        h = memo.get(state)
+        if h is None:
+            if len(memo) >= MEMO_LIMIT:
+                memo.clear()
+            h = memo[state] = self._evaluate(state)
+        return h
+
+    def _evaluate(self, state: int) -> float:
         r = self.relevant
         state &= r.relevant_mask
         cost = [r.cost[c] for c in r.owner]  # per relaxed operator

@@ -150,3 +150,18 @@ def test_shared_cost_example_matches_the_reference():
     ground = ground_task(to_task(SHARED_COST))
     heuristic = LMCutHeuristic(ground)
     assert heuristic(ground.init) == reference_lmcut(heuristic.relaxed, ground.init) == 2
+
+
+def test_goal_irrelevant_facts_do_not_change_the_value():
+    # logistics p02 has facts no goal achiever depends on; the heuristic remembers values by
+    # the relevant part of a state, which must be safe against the full computation.
+    _, ground = load("logistics", "p02.pddl")
+    heuristic = LMCutHeuristic(ground)
+    irrelevant = ((1 << len(ground.facts)) - 1) & ~heuristic.relevant.relevant_mask
+    assert irrelevant
+    rng = random.Random(7)
+    for state in sampled_states(ground, 150, seed=3):
+        variant = state ^ (rng.getrandbits(len(ground.facts)) & irrelevant)
+        expected = reference_lmcut(heuristic.relaxed, variant)
+        assert expected == reference_lmcut(heuristic.relaxed, state)
+        assert heuristic(state) == heuristic(variant) == expected

@@ -31,6 +31,7 @@ class LMCutHeuristic:
     def __init__(self, task: GroundTask, relaxed: RelaxedTask | None = None) -> None:
         self.relaxed = relaxed or RelaxedTask(task)
         self.relevant = self.relaxed.goal_relevant()
+        self._op_cost = [self.relevant.cost[c] for c in self.relevant.owner]
         # States that differ only in goal-irrelevant facts have the same value: remember values
         # by relevant part where there are irrelevant facts (the search caches by state already).
         everything = (1 << len(task.facts)) - 1
@@ -51,7 +52,7 @@ class LMCutHeuristic:
     def _evaluate(self, state: int) -> float:
         r = self.relevant
         state &= r.relevant_mask
-        cost = [r.cost[c] for c in r.owner]  # per relaxed operator
+        cost = self._op_cost[:]  # per relaxed operator
         fact_cost, op_value, supporter, supported, reach_mask = self._explore(state, cost)
         goal = r.goal_fact
         if fact_cost[goal] == INF:

@@ -19,8 +19,7 @@ from heapq import heappop, heappush
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF, RelaxedTask
 
-
-MEMO_LIMIT = 1 << 20  # remembered values, at most
+MEMO_LIMIT = 1 << 18  # remembered values, at most (the search keeps its own per state)
 
 
 class LMCutHeuristic:

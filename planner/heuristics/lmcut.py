@@ -8,8 +8,10 @@ the operators whose cost dropped (costs only fall, so values only fall). The rea
 the justification graph (N0) is found bit-parallel: one integer OR per fact, and only until the
 supporters of all the zone's achievers are reached.
 
-Costs are kept per relaxed operator (the copies of one cost owner always carry the same cost),
-so the inner loops index flat lists and never go through the owner.
+Everything runs on the goal-relevant part of the relaxed task (`RelaxedTask.goal_relevant`),
+so a state's value depends on its relevant facts only and is remembered by them. Costs are kept
+per relaxed operator (the copies of one cost owner always carry the same cost), so the inner
+loops index flat lists and never go through the owner.
 """
 
 from __future__ import annotations

@@ -234,6 +234,8 @@ def load_layout(path: str | Path | None = None) -> Layout:
             text = Path(path).read_text()
         except OSError as exc:
             raise LayoutError(f"{path}: cannot read ({exc.strerror})") from None
+        except UnicodeDecodeError as exc:
+            raise LayoutError(f"{path}: not UTF-8 text (byte {exc.start})") from None
         source = str(path)
     return _parse(text, source)
 

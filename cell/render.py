@@ -285,6 +285,8 @@ def _read(file):
         text = Path(file).read_text()
     except OSError as exc:
         raise RenderError(f"{file}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise RenderError(f"{file}: not UTF-8 text (byte {exc.start})") from None
     try:
         return read_uci(text, str(file))
     except FormatError as exc:

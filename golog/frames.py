@@ -335,18 +335,18 @@ class FrameStore:
         """Every slot visible from the frame with the frame it comes from, local ones first."""
         frame = self.frame(frame_name)
         seen: dict[str, str] = {}
-        self._collect(frame, Restriction("all"), True, (frame.name,), seen)
-        return list(seen.items())
+        self._collect(frame, Restriction("all"), True, (frame.name,), seen, None)
+        return [(slot, origin) for slot, origin in seen.items() if self.slot_path(frame.name, slot)]
 
-    def _collect(self, frame, restriction, may_hop, path, seen):
+    def _collect(self, frame, restriction, may_hop, path, seen, inverse):
         for slot in frame.slots:
-            if restriction.lets_through(slot) and slot not in seen:
+            if restriction.lets_through(slot) and slot not in seen and slot != inverse:
                 seen[slot] = frame.name
         for transitive in (True, False) if may_hop else (True,):
             for parent, relation in self._parents(frame, "", restriction, transitive):
                 if parent not in path:
                     self._collect(self.frames[parent], relation.restriction, may_hop and transitive,
-                                  path + (parent,), seen)
+                                  path + (parent,), seen, relation.inverse)
 
     def specialises(self, frame_name, ancestor) -> bool:
         """True when ``ancestor`` is the frame itself or reached from it through ``isa``."""

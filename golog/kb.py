@@ -22,7 +22,7 @@ class LoadError(Exception):
 
     def __init__(self, filename: str, line: int, message: str):
         self.filename, self.line, self.message = filename, line, message
-        super().__init__(f"{filename}:{line}: {message}")
+        super().__init__(f"{filename}:{line}: {message}" if line else f"{filename}: {message}")
 
 
 class KnowledgeBase:
@@ -131,6 +131,10 @@ class KnowledgeBase:
             text = path.read_text()
         except OSError as error:
             raise LoadError(str(path), 0, f"cannot read: {error.strerror}") from None
+        except UnicodeDecodeError as error:
+            data = path.read_bytes()
+            line = data.count(b"\n", 0, error.start) + 1
+            raise LoadError(str(path), line, f"not UTF-8 text (byte {error.start})") from None
         self._loading.append(path)
         try:
             self.load_text(text, str(path))

@@ -410,7 +410,14 @@ def _readable(terminal: str) -> str:
         "MINUS": "'-'",
         "EQUAL": "'='",
     }
-    return names.get(terminal, repr(terminal.lower()))
+    if terminal in names:
+        return names[terminal]
+    try:  # an anonymous terminal (a keyword written in the grammar): show its text
+        pattern = _parser().get_terminal(terminal).pattern
+    except KeyError:
+        return repr(terminal.lower())
+    text = pattern.value if pattern.type == "str" else pattern.value.replace("\\", "")
+    return repr(text.split("(?")[0] if "(?" in text else text)
 
 
 # ---------------------------------------------------------------- definitions to a checked task
@@ -612,4 +619,6 @@ def parse_task(domain_file: str | Path, problem_file: str | Path) -> Task:
             texts.append(Path(path).read_text())
         except OSError as error:
             raise PDDLError(f"{path}: cannot read: {error.strerror}") from None
+        except UnicodeDecodeError as error:
+            raise PDDLError(f"{path}: not UTF-8 text (byte {error.start})") from None
     return parse_task_text(texts[0], texts[1], str(domain_file), str(problem_file))

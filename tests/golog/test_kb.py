@@ -153,3 +153,10 @@ def test_a_knowledge_base_saves_to_text_and_loads_back_equal(kb):
     again.load_text(text)
     assert again.snapshot() == kb.snapshot()
     assert again.to_text() == text
+
+
+def test_a_file_that_is_not_utf8_is_a_load_error_naming_the_line(tmp_path):
+    path = tmp_path / "latin1.golog"
+    path.write_bytes(b"p(1).\n% caf\xe9\n")
+    with pytest.raises(LoadError, match=r"latin1.golog:2: not UTF-8 text"):
+        KnowledgeBase().load(path)

@@ -68,10 +68,11 @@ class QStar:
     def _move(X, assigned, prototypes, owners):
         """Each prototype to the mean of its examples; prototypes without examples are dropped."""
         counts = np.bincount(assigned, minlength=len(prototypes))
-        membership = np.zeros((len(prototypes), len(X)))
-        membership[assigned, np.arange(len(X))] = 1.0
         keep = counts > 0
-        means = (membership @ X)[keep] / counts[keep][:, None]
+        sizes = counts[keep]
+        # sums over the examples grouped by prototype: linear in the examples, not examples x prototypes
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        means = np.add.reduceat(X[np.argsort(assigned, kind="stable")], starts, axis=0) / sizes[:, None]
         renumber = np.cumsum(keep) - 1
         return means, owners[keep], renumber[assigned]
 

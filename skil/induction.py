@@ -355,11 +355,12 @@ def _class_counts(labels, k, cut, row_start, m):
     mask = (1 << bits) - 1
     left = np.empty((cut.size, k), dtype=np.int64)
     right = np.empty_like(left)
+    seen = np.zeros(labels.size + 1, dtype=np.int64)       # seen[j]: packed counts before flat j
     for first in range(0, k, per_sum):
         group = range(first, min(k, first + per_sum))
-        slot = labels.astype(np.int64) - first
-        packed = np.where((slot >= 0) & (slot < len(group)), np.left_shift(1, bits * slot, dtype=np.int64), 0)
-        seen = np.concatenate([[0], np.cumsum(packed)])   # seen[j]: packed counts before flat j
+        weight = np.zeros(k, dtype=np.int64)               # each class of the group: one in its bit field
+        weight[first:group.stop] = np.left_shift(1, bits * np.arange(len(group)), dtype=np.int64)
+        np.cumsum(weight[labels], out=seen[1:])
         before, upto, end = seen[row_start], seen[cut + 1], seen[row_start + m]
         for slot, c in enumerate(group):
             left[:, c] = ((upto - before) >> (bits * slot)) & mask

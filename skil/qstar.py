@@ -50,15 +50,20 @@ class QStar:
         best = d[np.arange(len(X)), nearest]
         nearest_class = owners[nearest]
         new_rows, new_columns = [], []
-        for i in range(len(X)):
-            if nearest_class[i] != codes[i]:
-                column = np.maximum(norms + norms[i] - 2.0 * (X @ X[i]), 0.0)
-                column[i] = 0.0
-                closer = column < best
-                best[closer] = column[closer]
-                nearest_class[closer] = codes[i]
-                new_rows.append(i)
-                new_columns.append(column)
+        i = 0
+        while True:  # jump to the next misclassified example in order: the others change nothing
+            wrong = np.flatnonzero(nearest_class[i:] != codes[i:])
+            if not wrong.size:
+                break
+            i += int(wrong[0])
+            column = np.maximum(norms + norms[i] - 2.0 * (X @ X[i]), 0.0)
+            column[i] = 0.0
+            closer = column < best
+            best[closer] = column[closer]
+            nearest_class[closer] = codes[i]
+            new_rows.append(i)
+            new_columns.append(column)
+            i += 1
         if not new_rows:
             return d, prototypes, owners, 0
         return (np.hstack([d, np.stack(new_columns, axis=1)]), np.vstack([prototypes, X[new_rows]]),

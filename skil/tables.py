@@ -81,15 +81,25 @@ def compute_tables(directory, jobs: int | None = None, tables=("I", "II")) -> di
                         cells.append(Cell(path.name, table, protocol, traces, strategy, algorithm))
     jobs = jobs or os.cpu_count() or 1
     work = [(c, str(Path(directory) / c.file)) for c in cells]
-    # longest first, so that the pool stays busy to the end
-    work.sort(key=lambda w: (w[0].table != "II", w[0].algorithm == "1nn"))
+    work.sort(key=lambda w: (w[0].table != "II", w[0].algorithm == "1nn"))  # the order of the rows
+    # computed longest first (interpolated, then most features x examples): the pool stays busy to the end
+    size = {(t, s): f for t, s, f in table_rows()}
+
+    def cost(i):
+        cell, path = work[i]
+        return cell.table != "II", cell.algorithm == "1nn", -size[cell.traces, cell.strategy] * len(problems[path])
+
+    schedule = sorted(range(len(work)), key=cost)
     if jobs > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
-            results = list(pool.map(_compute, work, chunksize=1))
+            computed = list(pool.map(_compute, [work[i] for i in schedule], chunksize=1))
     else:
-        results = [_compute(w) for w in work]
+        computed = [_compute(work[i]) for i in schedule]
+    results = [None] * len(work)
+    for i, result in zip(schedule, computed):
+        results[i] = result
     rows = []
     for (cell, _), (accuracy, features, training, seconds) in zip(work, results):
         name = seed["files"].get(cell.file)

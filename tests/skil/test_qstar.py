@@ -1,4 +1,5 @@
 import numpy as np
+from hypothesis import given, settings, strategies as st
 
 from skil.evaluation import leave_one_out
 from skil.qstar import QStar
@@ -27,3 +28,40 @@ def test_deterministic(lp1):
     a = leave_one_out(lp1, "qstar", "F2", 6)
     b = leave_one_out(lp1, "qstar", "F2", 6)
     assert a.predictions == b.predictions and 75 < a.accuracy["class"] <= 100
+
+
+def _plain_qstar(X, y, max_passes=20):
+    """Q* as the module docstring states it, one example and one prototype at a time."""
+    classes = sorted(set(y))
+    prototypes = [X[y == c].mean(axis=0) for c in classes]
+    owners = list(classes)
+    previous = None
+    for _ in range(max_passes):
+        added = False
+        for i in range(len(X)):
+            nearest = min(range(len(prototypes)), key=lambda p: ((X[i] - prototypes[p]) ** 2).sum())
+            if owners[nearest] != y[i]:
+                prototypes.append(X[i].copy())
+                owners.append(y[i])
+                added = True
+        assigned = [min((p for p in range(len(prototypes)) if owners[p] == y[i]),
+                        key=lambda p: ((X[i] - prototypes[p]) ** 2).sum()) for i in range(len(X))]
+        if not added and assigned == previous:
+            break
+        used = sorted(set(assigned))
+        prototypes = [X[[i for i in range(len(X)) if assigned[i] == p]].mean(axis=0) for p in used]
+        owners = [owners[p] for p in used]
+        previous = [used.index(p) for p in assigned]
+    return np.array(prototypes), np.array(owners, dtype=object)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(6, 40), classes=st.integers(2, 4))
+def test_matches_a_plain_implementation(seed, n, classes):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, 3))
+    y = np.array([f"c{i % classes}" for i in rng.permutation(n)], dtype=object)
+    model = QStar().fit(X, y)
+    prototypes, owners = _plain_qstar(X, y)
+    assert model.prototypes_.shape == prototypes.shape
+    assert np.allclose(model.prototypes_, prototypes) and list(model.prototype_classes_) == list(owners)

@@ -50,15 +50,20 @@ class QStar:
         best = d[np.arange(len(X)), nearest]
         nearest_class = owners[nearest]
         new_rows, new_columns = [], []
-        for i in range(len(X)):
-            if nearest_class[i] != codes[i]:
-                column = np.maximum(norms + norms[i] - 2.0 * (X @ X[i]), 0.0)
-                column[i] = 0.0
-                closer = column < best
-                best[closer] = column[closer]
-                nearest_class[closer] = codes[i]
-                new_rows.append(i)
-                new_columns.append(column)
+        i = 0
+        while True:  # jump to the next misclassified example in order: the others change nothing
+            wrong = np.flatnonzero(nearest_class[i:] != codes[i:])
+            if not wrong.size:
+                break
+            i += int(wrong[0])
+            column = np.maximum(norms + norms[i] - 2.0 * (X @ X[i]), 0.0)
+            column[i] = 0.0
+            closer = column < best
+            best[closer] = column[closer]
+            nearest_class[closer] = codes[i]
+            new_rows.append(i)
+            new_columns.append(column)
+            i += 1
         if not new_rows:
             return d, prototypes, owners, 0
         return (np.hstack([d, np.stack(new_columns, axis=1)]), np.vstack([prototypes, X[new_rows]]),
@@ -68,10 +73,11 @@ class QStar:
     def _move(X, assigned, prototypes, owners):
         """Each prototype to the mean of its examples; prototypes without examples are dropped."""
         counts = np.bincount(assigned, minlength=len(prototypes))
-        membership = np.zeros((len(prototypes), len(X)))
-        membership[assigned, np.arange(len(X))] = 1.0
         keep = counts > 0
-        means = (membership @ X)[keep] / counts[keep][:, None]
+        sizes = counts[keep]
+        # sums over the examples grouped by prototype: linear in the examples, not examples x prototypes
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        means = np.add.reduceat(X[np.argsort(assigned, kind="stable")], starts, axis=0) / sizes[:, None]
         renumber = np.cumsum(keep) - 1
         return means, owners[keep], renumber[assigned]
 

@@ -21,11 +21,12 @@ def _spec(text: str | None) -> ProblemSpec | None:
     return ProblemSpec.load(text) if Path(text).suffix == ".json" or Path(text).exists() else builtin_spec(text)
 
 
-def _add_features(parser: argparse.ArgumentParser, strategy: str, traces: int) -> None:
+def _add_features(parser: argparse.ArgumentParser, strategy: str, traces: int, spec: bool = True) -> None:
     parser.add_argument("--strategy", default=strategy, help=f"F1..F4 joined by '+', e.g. F2+F3 (default {strategy})")
     parser.add_argument("--traces", type=int, choices=(6, 14), default=traces, help="measured traces only, or with the 2D/3D magnitudes")
-    parser.add_argument("--spec", help="SKIL problem specification: a JSON file or a shipped name "
-                                       "(approach_grasp, approach_ungrasp); decomposes the class into attributes")
+    if spec:
+        parser.add_argument("--spec", help="SKIL problem specification: a JSON file or a shipped name "
+                                           "(approach_grasp, approach_ungrasp); decomposes the class into attributes")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -59,8 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     plot = commands.add_parser("plot", help="Sammon map of a data file (Figure 6), or Figure 8 from a tables JSON")
     plot.add_argument("file", help="a UCI data file, or the JSON written by 'tables --json'")
-    plot.add_argument("--out", required=True, help="PNG to write")
-    _add_features(plot, "F1", 6)
+    plot.add_argument("--out", required=True, help="PNG file to write")
+    _add_features(plot, "F1", 6, spec=False)
     return parser
 
 
@@ -68,8 +69,14 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"evaluate": _evaluate, "tables": _tables, "rules": _rules, "plot": _plot}[args.command](args)
-    except (DataFormatError, SpecError, FileNotFoundError, ValueError) as error:
+    except (DataFormatError, SpecError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # the reader of our output went away (`| head`): not an error
+        sys.stderr.close()
+        return 0
+    except OSError as error:
+        print(f"error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 1
 
 
@@ -140,8 +147,17 @@ def _plot(args) -> int:
         print("error: plotting needs matplotlib (pip install 'learning-supervisor[plot]')", file=sys.stderr)
         return 1
     from .plots import figure8, sammon_figure
+    if not args.out.lower().endswith(".png"):
+        raise ValueError(f"--out {args.out}: plots are written as PNG, use a .png file name")
     if args.file.endswith(".json"):
-        figure = figure8(json.loads(Path(args.file).read_text()), plt)
+        try:
+            table = json.loads(Path(args.file).read_text())
+            rows = table["rows"]
+        except (json.JSONDecodeError, KeyError, TypeError) as error:
+            raise ValueError(f"{args.file}: not the JSON written by 'python -m skil tables --json' ({error})") from None
+        if not rows:
+            raise ValueError(f"{args.file}: the table has no rows")
+        figure = figure8(table, plt)
     else:
         problem = read_problem(args.file)
         figure = sammon_figure(problem, FeatureSpace.parse(args.strategy, args.traces), plt, title=Path(args.file).name)

@@ -102,6 +102,10 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
     target = labels if learns_attributes else _joint(labels)
     X = space.transform(problem.traces)
     n = len(X)
+    if n < 2:
+        raise ValueError(f"leave-one-out needs at least 2 examples, the problem has {n}")
+    if options.get("k", 1) < 1:
+        raise ValueError(f"k must be at least 1, not {options['k']}")
     if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
         predicted, sizes = _one_nn_folds(problem.traces, X, target, space, interpolate, protocol)
     else:

@@ -71,10 +71,11 @@ class ProblemSpec:
                        enabling=tuple(EnablingTriple(a, v, tuple(b)) for a, v, b in data.get("enabling", ())),
                        label_map={k: dict(v) for k, v in data.get("labels", {}).items()},
                        name=data.get("name", ""))
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
             if isinstance(error, SpecError):
                 raise
-            raise SpecError(f"malformed specification: {error!r}") from None
+            raise SpecError('malformed specification: expected {"attributes": {name: [values]}, '
+                            '"enabling": [[attribute, value, [attributes]]], ...} ' + f"({error!r})") from None
 
     @classmethod
     def load(cls, path: str | Path) -> "ProblemSpec":

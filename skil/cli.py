@@ -108,7 +108,11 @@ def _tables(args) -> int:
     from .tables import compute_tables, format_tables
     start = time.perf_counter()
     tables = ("I", "II") if args.table == "both" else (args.table,)
-    result = compute_tables(args.directory, jobs=args.jobs, tables=tables)
+    def progress(done: int, total: int) -> None:
+        print(f"\r{done}/{total} leave-one-out runs", end="\n" if done == total else "", file=sys.stderr, flush=True)
+
+    result = compute_tables(args.directory, jobs=args.jobs, tables=tables,
+                            progress=progress if sys.stderr.isatty() else None)
     result["seconds"] = round(time.perf_counter() - start, 2)
     if args.json:
         print(json.dumps(result))

@@ -67,8 +67,9 @@ def _single_threaded_blas() -> None:
     threadpool_limits(1)
 
 
-def compute_tables(directory, jobs: int | None = None, tables=("I", "II")) -> dict:
-    """Every cell of both tables for every data file of `directory`, as a JSON-ready dict."""
+def compute_tables(directory, jobs: int | None = None, tables=("I", "II"), progress=None) -> dict:
+    """Every cell of both tables for every data file of `directory`, as a JSON-ready dict;
+    `progress(done, total)` is called as the leave-one-out runs finish."""
     files = data_files(directory)
     problems = {str(p): read_problem(p) for p in files}  # fail early, with the file and line
     seed = seed_tables()
@@ -90,13 +91,21 @@ def compute_tables(directory, jobs: int | None = None, tables=("I", "II")) -> di
         return cell.table != "II", cell.algorithm == "1nn", -size[cell.traces, cell.strategy] * len(problems[path])
 
     schedule = sorted(range(len(work)), key=cost)
+    ordered = [work[i] for i in schedule]
+    computed = []
     if jobs > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
-            computed = list(pool.map(_compute, [work[i] for i in schedule], chunksize=1))
+            for result in pool.map(_compute, ordered, chunksize=1):
+                computed.append(result)
+                if progress:
+                    progress(len(computed), len(ordered))
     else:
-        computed = [_compute(work[i]) for i in schedule]
+        for item in ordered:
+            computed.append(_compute(item))
+            if progress:
+                progress(len(computed), len(ordered))
     results = [None] * len(work)
     for i, result in zip(schedule, computed):
         results[i] = result

@@ -36,12 +36,12 @@ def _dataset(args) -> int:
         examples = generate(args.problem, args.examples, args.seed, args.magnitude,
                             args.classes.split(",") if args.classes else None)
     except ValueError as exc:
-        print(str(exc), file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         return 1
     try:
         files = write(examples, args.out, args.attributes)
     except OSError as exc:
-        print(f"cannot write {args.out}: {exc.strerror}", file=sys.stderr)
+        print(f"error: cannot write {args.out}: {exc.strerror}", file=sys.stderr)
         return 1
     seconds = time.perf_counter() - t
     classes: dict[str, int] = {}
@@ -72,7 +72,7 @@ def _render(args) -> int:
         else:
             info = render_cell(args.out)
     except RenderError as exc:
-        print(str(exc), file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         return 1
     print(json.dumps(info) if args.json else f"wrote {info['file']}")
     return 0
@@ -83,7 +83,7 @@ def _trace(args) -> int:
     try:
         info = render_trace(args.file, args.out, args.index, args.nominal, args.k, args.label)
     except RenderError as exc:
-        print(str(exc), file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.json:
         print(json.dumps(info))

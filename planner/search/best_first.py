@@ -17,12 +17,12 @@ from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF
 from planner.search.result import (
     OUT_OF_MEMORY,
-    SOLVED,
     UNSOLVABLE,
     Budget,
     BudgetExceeded,
     SearchResult,
     exhausted,
+    solved,
     unsolved,
 )
 from planner.search.space import SearchSpace
@@ -94,18 +94,8 @@ def best_first_search(
             expanded += 1
             state = space.state[key]
             if task.goal_reached(state):
-                plan = space.plan(key)
-                return SearchResult(
-                    SOLVED,
-                    plan,
-                    sum(op.cost for op in plan),
-                    expanded,
-                    generated,
-                    evaluated,
-                    budget.elapsed(),
-                    optimal=admissible and not greedy,
-                    algorithm=algorithm,
-                )
+                return solved(space.plan(key), budget, algorithm, expanded, generated, evaluated,
+                              optimal=admissible and not greedy)
             for op in task.applicable(state):
                 successor = op.apply(state)
                 generated += 1

@@ -16,12 +16,12 @@ from planner.heuristics.relaxation import INF
 from planner.search.best_first import Heuristic, combined
 from planner.search.result import (
     OUT_OF_MEMORY,
-    SOLVED,
     UNSOLVABLE,
     Budget,
     BudgetExceeded,
     SearchResult,
     exhausted,
+    solved,
     unsolved,
 )
 from planner.search.space import SearchSpace
@@ -52,17 +52,7 @@ def depth_first_search(
                 budget.check()
                 state = space.state[key]
                 if task.goal_reached(state):
-                    plan = space.plan(key)
-                    return SearchResult(
-                        SOLVED,
-                        plan,
-                        sum(op.cost for op in plan),
-                        expanded,
-                        generated,
-                        evaluated,
-                        budget.elapsed(),
-                        algorithm="dfs",
-                    )
+                    return solved(space.plan(key), budget, "dfs", expanded, generated, evaluated)
                 expanded += 1
                 children = []
                 for op in task.applicable(state):
@@ -107,18 +97,7 @@ def breadth_first_search(
     unit = task.unit_cost
 
     def found(key) -> SearchResult:
-        plan = space.plan(key)
-        return SearchResult(
-            SOLVED,
-            plan,
-            sum(op.cost for op in plan),
-            expanded,
-            generated,
-            0,
-            budget.elapsed(),
-            optimal=unit,
-            algorithm="bfs",
-        )
+        return solved(space.plan(key), budget, "bfs", expanded, generated, optimal=unit)
 
     if task.goal_reached(task.init):
         return found(root)

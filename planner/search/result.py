@@ -117,3 +117,10 @@ def exhausted(states: int) -> str:
     """The reason given when every reachable state was explored without reaching the goal."""
     return f"no goal state among the {states} states reachable from the initial state"
 
+
+def solved(plan: list, budget: "Budget", algorithm: str, expanded: int, generated: int,
+           evaluated: int = 0, optimal: bool = False) -> SearchResult:
+    """The result of a search that found ``plan``."""
+    return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded, generated, evaluated,
+                        budget.elapsed(), optimal=optimal, algorithm=algorithm)
+

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, deref, list_items, make_list, rename, resolve
+from golog.terms import Struct, deref, list_items, make_list, rename, resolve, term_variables
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
 from planner.task import (
@@ -152,22 +152,10 @@ class _Translator:
     def universal(self, goal, bound: set[str]):
         """`goal` with its variables outside `bound` universally quantified."""
         body = self.condition(goal, bound)
-        free = [v for v in _variables(goal) if self.var(v).name not in bound]
+        free = [v for v in term_variables(goal) if self.var(v).name not in bound]
         if not free:
             return body
         return Forall(tuple((self.var(v), OBJECT) for v in free), body)
-
-
-def _variables(term) -> list[LogicVar]:
-    seen: dict[int, LogicVar] = {}
-    stack = [term]
-    while stack:
-        t = deref(stack.pop())
-        if isinstance(t, LogicVar):
-            seen.setdefault(id(t), t)
-        elif isinstance(t, Struct):
-            stack.extend(reversed(t.args))
-    return list(seen.values())
 
 
 def _is_quantified(term) -> bool:
@@ -254,10 +242,10 @@ class FrameOperator:
     def parameters(self) -> list[LogicVar]:
         """The head's variables, then the other variables of its state literals (such as the
         next object name of feed_part), in order of appearance."""
-        found = {id(v): v for v in _variables(self.head)}
+        found = {id(v): v for v in term_variables(self.head)}
         for literal in [*self.keep, *self.delete, *self.add]:
             if not _is_quantified(literal):
-                for v in _variables(literal):
+                for v in term_variables(literal):
                     found.setdefault(id(v), v)
         return list(found.values())
 

@@ -12,6 +12,11 @@ Everything runs on the goal-relevant part of the relaxed task (`RelaxedTask.goal
 so a state's value depends on its relevant facts only and is remembered by them. Costs are kept
 per relaxed operator (the copies of one cost owner always carry the same cost), so the inner
 loops index flat lists and never go through the owner.
+
+The per-state computation also exists compiled (`_lmcut.c`, built at install where a C compiler
+is found): the same algorithm step for step, so the same value on every state, about ten times
+faster. `LMCutHeuristic` uses it when it was built; `_evaluate` here is the reference the tests
+compare it with and the fallback.
 """
 
 from __future__ import annotations
@@ -21,6 +26,11 @@ from heapq import heappop, heappush
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF, RelaxedTask
 
+try:
+    from planner.heuristics._lmcut import Kernel
+except ImportError:  # not built: no C compiler at install, or run from an unbuilt checkout
+    Kernel = None
+
 MEMO_LIMIT = 1 << 18  # remembered values, at most (the search keeps its own per state)
 
 
@@ -29,10 +39,25 @@ class LMCutHeuristic:
 
     admissible = True
 
-    def __init__(self, task: GroundTask, relaxed: RelaxedTask | None = None) -> None:
+    def __init__(
+        self, task: GroundTask, relaxed: RelaxedTask | None = None, compiled: bool | None = None
+    ) -> None:
+        """`compiled`: use the compiled computation (True: it must be built; None: if built)."""
+        if compiled and Kernel is None:
+            raise RuntimeError("the compiled LM-cut (planner.heuristics._lmcut) is not built")
         self.relaxed = relaxed or RelaxedTask(task)
-        self.relevant = self.relaxed.goal_relevant()
-        self._op_cost = [self.relevant.cost[c] for c in self.relevant.owner]
+        self.relevant = r = self.relaxed.goal_relevant()
+        self._op_cost = [r.cost[c] for c in r.owner]
+        self.compiled = Kernel is not None and compiled is not False
+        if self.compiled:
+            self._kernel = Kernel(
+                r.num_facts, r.true_fact, r.goal_fact, r.pre, r.eff, r.owner, self._op_cost,
+                len(r.cost),
+            )
+            self._state_bytes = (len(task.facts) + 7) // 8
+            # integer costs give integer values, as the Python computation returns them
+            self._integral = all(float(c).is_integer() for c in r.cost)
+            self._evaluate = self._evaluate_compiled
         # States that differ only in goal-irrelevant facts have the same value: remember values
         # by relevant part where there are irrelevant facts (the search caches by state already).
         everything = (1 << len(task.facts)) - 1
@@ -49,6 +74,11 @@ class LMCutHeuristic:
                 memo.clear()
             h = memo[state] = self._evaluate(state)
         return h
+
+    def _evaluate_compiled(self, state: int) -> float:
+        state &= self.relevant.relevant_mask
+        h = self._kernel.evaluate(state.to_bytes(self._state_bytes, "little"))
+        return int(h) if self._integral and h != INF else h
 
     def _evaluate(self, state: int) -> float:
         r = self.relevant

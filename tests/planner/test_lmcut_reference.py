@@ -1,7 +1,8 @@
-"""The optimised LM-cut must be the same heuristic as the straightforward implementation it
-replaced (kept here only as the reference): the same value on every state, so A* expands the
-same nodes. Checked on states sampled from the PDDL tasks, on arbitrary fact sets (dead ends
-and unreachable states included) and on random tasks with zero costs and conditional effects."""
+"""The optimised LM-cut, in Python and compiled, must be the same heuristic as the
+straightforward implementation it replaced (kept here only as the reference): the same value on
+every state, so A* expands the same nodes. Checked on states sampled from the PDDL tasks, on
+arbitrary fact sets (dead ends and unreachable states included) and on random tasks with zero
+costs and conditional effects."""
 
 import random
 from heapq import heappop, heappush
@@ -11,6 +12,7 @@ from hypothesis import given
 
 from planner.grounding import ground_task
 from planner.heuristics import INF, LMCutHeuristic, RelaxedTask
+from planner.heuristics.lmcut import Kernel
 from tests.planner.helpers import ADL_TASKS, STRIPS_TASKS, load
 from tests.planner.test_properties import SETTINGS, SHARED_COST, random_tasks, to_task
 
@@ -109,6 +111,19 @@ def reference_lmcut(r: RelaxedTask, state: int) -> float:
     return max(h, h_max)
 
 
+IMPLEMENTATIONS = pytest.mark.parametrize(
+    "compiled",
+    [
+        False,
+        pytest.param(
+            True,
+            marks=pytest.mark.skipif(Kernel is None, reason="planner.heuristics._lmcut not built"),
+        ),
+    ],
+    ids=["python", "compiled"],
+)
+
+
 def sampled_states(ground, count: int, seed: int) -> list[int]:
     """Up to `count` reachable states (random-order exploration from the initial state) and
     `count // 4` arbitrary fact sets."""
@@ -127,36 +142,40 @@ def sampled_states(ground, count: int, seed: int) -> list[int]:
     return states
 
 
+@IMPLEMENTATIONS
 @pytest.mark.parametrize("domain, problem", STRIPS_TASKS + ADL_TASKS)
-def test_same_values_as_the_reference_on_sampled_states(domain, problem):
+def test_same_values_as_the_reference_on_sampled_states(domain, problem, compiled):
     _, ground = load(domain, problem)
-    heuristic = LMCutHeuristic(ground)
+    heuristic = LMCutHeuristic(ground, compiled=compiled)
     states = sampled_states(ground, 300, seed=len(domain) + len(problem))
     values = [heuristic(s) for s in states]
     assert values == [reference_lmcut(heuristic.relaxed, s) for s in states]
     assert len(set(values)) > 1  # the states are not all alike
 
 
+@IMPLEMENTATIONS
 @SETTINGS
 @given(random_tasks())
-def test_same_values_as_the_reference_on_random_tasks(spec):
+def test_same_values_as_the_reference_on_random_tasks(compiled, spec):
     ground = ground_task(to_task(spec))
-    heuristic = LMCutHeuristic(ground)
+    heuristic = LMCutHeuristic(ground, compiled=compiled)
     for state in range(1 << len(ground.facts)):  # every fact set
         assert heuristic(state) == reference_lmcut(heuristic.relaxed, state), state
 
 
-def test_shared_cost_example_matches_the_reference():
+@IMPLEMENTATIONS
+def test_shared_cost_example_matches_the_reference(compiled):
     ground = ground_task(to_task(SHARED_COST))
-    heuristic = LMCutHeuristic(ground)
+    heuristic = LMCutHeuristic(ground, compiled=compiled)
     assert heuristic(ground.init) == reference_lmcut(heuristic.relaxed, ground.init) == 2
 
 
-def test_goal_irrelevant_facts_do_not_change_the_value():
+@IMPLEMENTATIONS
+def test_goal_irrelevant_facts_do_not_change_the_value(compiled):
     # logistics p02 has facts no goal achiever depends on; the heuristic remembers values by
     # the relevant part of a state, which must be safe against the full computation.
     _, ground = load("logistics", "p02.pddl")
-    heuristic = LMCutHeuristic(ground)
+    heuristic = LMCutHeuristic(ground, compiled=compiled)
     irrelevant = ((1 << len(ground.facts)) - 1) & ~heuristic.relevant.relevant_mask
     assert irrelevant
     rng = random.Random(7)
@@ -165,3 +184,33 @@ def test_goal_irrelevant_facts_do_not_change_the_value():
         expected = reference_lmcut(heuristic.relaxed, variant)
         assert expected == reference_lmcut(heuristic.relaxed, state)
         assert heuristic(state) == heuristic(variant) == expected
+
+
+@pytest.mark.skipif(Kernel is None, reason="planner.heuristics._lmcut not built")
+def test_compiled_and_python_computations_agree_step_for_step():
+    # Not only the values: both return ints for integer costs and inf for dead ends, and the
+    # compiled one is what the heuristic uses by default where it is built.
+    _, ground = load("depot", "p01.pddl")
+    python = LMCutHeuristic(ground, compiled=False)
+    compiled = LMCutHeuristic(ground)
+    assert compiled.compiled and not python.compiled
+    for state in sampled_states(ground, 200, seed=11):
+        expected = python(state)
+        got = compiled(state)
+        assert got == expected and type(got) is type(expected), state
+    assert compiled(0) == python(0) == INF
+
+
+def test_compiled_kernel_rejects_malformed_tasks():
+    if Kernel is None:
+        pytest.skip("planner.heuristics._lmcut not built")
+    with pytest.raises(ValueError, match="pre\\[0\\]: index 5 out of range"):
+        Kernel(3, 1, 2, [[5]], [[2]], [0], [1.0], 1)
+    with pytest.raises(ValueError, match="pre\\[0\\] is empty"):
+        Kernel(3, 1, 2, [[]], [[2]], [0], [1.0], 1)
+    with pytest.raises(ValueError, match="owner"):
+        Kernel(3, 1, 2, [[1]], [[2]], [4], [1.0], 1)
+    kernel = Kernel(3, 1, 2, [[1]], [[2]], [0], [1.0], 1)
+    assert kernel.evaluate(b"") == 1.0
+    with pytest.raises(ValueError, match="beyond the 3 facts"):
+        kernel.evaluate(b"\x08")

@@ -1,0 +1,695 @@
+/* LM-cut's per-state computation, compiled: the same algorithm, step for step, as
+ * LMCutHeuristic._evaluate in lmcut.py (which stays the reference and the fallback where this
+ * module was not built). Same processing order, same supporter choice among ties, same
+ * justification-graph bookkeeping, so both give the same value on every state; the tests check it.
+ *
+ * Kernel(num_facts, true_fact, goal_fact, pre, eff, owner, op_cost, num_owners)
+ *   pre, eff: one list of fact indices per relaxed operator; owner: its cost owner;
+ *   op_cost: its cost (the owner's cost).
+ * Kernel.evaluate(state: bytes) -> float
+ *   the LM-cut value of the state given as a little-endian fact bitset (inf: a dead end).
+ */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+    double value;
+    int fact;
+} Entry;
+
+typedef struct {
+    Entry *items;
+    Py_ssize_t size, capacity;
+} Heap;
+
+typedef struct {
+    int *items;
+    Py_ssize_t size, capacity;
+} IntList;
+
+typedef struct {
+    int *start; /* n + 1 offsets into items */
+    int *items;
+} Csr;
+
+typedef struct {
+    PyObject_HEAD
+    int num_facts, num_ops, num_owners, words, true_fact, goal_fact;
+    Csr pre, eff, precondition_of, achievers, copies;
+    int *owner;
+    double *op_cost;
+    uint64_t *eff_mask; /* num_ops * words */
+    /* work space, reused by every evaluation */
+    double *cost, *fact_cost, *op_value;
+    int *supporter, *unsatisfied, *stack, *owner_mark;
+    int mark;
+    IntList *supported; /* per fact: reached operators whose supporter it is (may hold stale ones) */
+    uint64_t *reach_mask; /* num_facts * words: facts the operators of `supported` add */
+    uint64_t *zone, *wanted, *reached, *frontier, *fresh, *start_mask;
+    IntList zone_achievers, candidates, cut, lowered;
+    Heap heap;
+} Kernel;
+
+/* ---- small containers ---- */
+
+static int
+list_append(IntList *list, int value)
+{
+    if (list->size == list->capacity) {
+        Py_ssize_t capacity = list->capacity ? 2 * list->capacity : 8;
+        int *items = PyMem_Realloc(list->items, capacity * sizeof(int));
+        if (!items) {
+            PyErr_NoMemory();
+            return -1;
+        }
+        list->items = items;
+        list->capacity = capacity;
+    }
+    list->items[list->size++] = value;
+    return 0;
+}
+
+static inline int
+entry_less(Entry a, Entry b)
+{
+    /* the order of Python's (value, fact) tuples */
+    return a.value < b.value || (a.value == b.value && a.fact < b.fact);
+}
+
+static int
+heap_push(Heap *heap, double value, int fact)
+{
+    if (heap->size == heap->capacity) {
+        Py_ssize_t capacity = heap->capacity ? 2 * heap->capacity : 64;
+        Entry *items = PyMem_Realloc(heap->items, capacity * sizeof(Entry));
+        if (!items) {
+            PyErr_NoMemory();
+            return -1;
+        }
+        heap->items = items;
+        heap->capacity = capacity;
+    }
+    Entry entry = {value, fact};
+    Py_ssize_t i = heap->size++;
+    while (i > 0) {
+        Py_ssize_t parent = (i - 1) / 2;
+        if (!entry_less(entry, heap->items[parent]))
+            break;
+        heap->items[i] = heap->items[parent];
+        i = parent;
+    }
+    heap->items[i] = entry;
+    return 0;
+}
+
+static Entry
+heap_pop(Heap *heap)
+{
+    Entry top = heap->items[0];
+    Entry last = heap->items[--heap->size];
+    Py_ssize_t n = heap->size, i = 0;
+    for (;;) {
+        Py_ssize_t child = 2 * i + 1;
+        if (child >= n)
+            break;
+        if (child + 1 < n && entry_less(heap->items[child + 1], heap->items[child]))
+            child++;
+        if (!entry_less(heap->items[child], last))
+            break;
+        heap->items[i] = heap->items[child];
+        i = child;
+    }
+    if (n > 0)
+        heap->items[i] = last;
+    return top;
+}
+
+#define HAS(mask, bit) (((mask)[(bit) >> 6] >> ((bit) & 63)) & 1)
+#define SET(mask, bit) ((mask)[(bit) >> 6] |= (uint64_t)1 << ((bit) & 63))
+
+/* ---- construction ---- */
+
+static int
+csr_from_lists(PyObject *lists, Py_ssize_t expected, int limit, const char *name, Csr *out)
+{
+    PyObject *seq = PySequence_Fast(lists, name);
+    if (!seq)
+        return -1;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq), total = 0;
+    if (n != expected) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd lists, expected %zd", name, n, expected);
+        Py_DECREF(seq);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Py_ssize_t size = PyObject_Length(PySequence_Fast_GET_ITEM(seq, i));
+        if (size < 0) {
+            Py_DECREF(seq);
+            return -1;
+        }
+        total += size;
+    }
+    out->start = PyMem_Calloc(n + 1, sizeof(int));
+    out->items = PyMem_Calloc(total ? total : 1, sizeof(int));
+    if (!out->start || !out->items) {
+        Py_DECREF(seq);
+        PyErr_NoMemory();
+        return -1;
+    }
+    Py_ssize_t k = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *inner = PySequence_Fast(PySequence_Fast_GET_ITEM(seq, i), name);
+        if (!inner) {
+            Py_DECREF(seq);
+            return -1;
+        }
+        for (Py_ssize_t j = 0; j < PySequence_Fast_GET_SIZE(inner); j++) {
+            long value = PyLong_AsLong(PySequence_Fast_GET_ITEM(inner, j));
+            if (value == -1 && PyErr_Occurred()) {
+                Py_DECREF(inner);
+                Py_DECREF(seq);
+                return -1;
+            }
+            if (value < 0 || value >= limit) {
+                PyErr_Format(PyExc_ValueError, "%s[%zd]: index %ld out of range 0..%d", name, i,
+                             value, limit - 1);
+                Py_DECREF(inner);
+                Py_DECREF(seq);
+                return -1;
+            }
+            out->items[k++] = (int)value;
+        }
+        out->start[i + 1] = (int)k;
+        Py_DECREF(inner);
+    }
+    Py_DECREF(seq);
+    return 0;
+}
+
+/* the transpose of `csr` (n rows over m columns): for each column, the rows holding it */
+static int
+csr_transpose(const Csr *csr, int n, int m, Csr *out)
+{
+    int total = csr->start[n];
+    out->start = PyMem_Calloc(m + 1, sizeof(int));
+    out->items = PyMem_Calloc(total ? total : 1, sizeof(int));
+    int *fill = PyMem_Calloc(m ? m : 1, sizeof(int));
+    if (!out->start || !out->items || !fill) {
+        PyMem_Free(fill);
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (int k = 0; k < total; k++)
+        out->start[csr->items[k] + 1]++;
+    for (int c = 0; c < m; c++)
+        out->start[c + 1] += out->start[c];
+    for (int row = 0; row < n; row++) /* rows in increasing order, as the Python index is built */
+        for (int k = csr->start[row]; k < csr->start[row + 1]; k++) {
+            int c = csr->items[k];
+            out->items[out->start[c] + fill[c]++] = row;
+        }
+    PyMem_Free(fill);
+    return 0;
+}
+
+static void
+csr_free(Csr *csr)
+{
+    PyMem_Free(csr->start);
+    PyMem_Free(csr->items);
+}
+
+static void
+Kernel_dealloc(Kernel *self)
+{
+    csr_free(&self->pre);
+    csr_free(&self->eff);
+    csr_free(&self->precondition_of);
+    csr_free(&self->achievers);
+    csr_free(&self->copies);
+    PyMem_Free(self->owner);
+    PyMem_Free(self->op_cost);
+    PyMem_Free(self->eff_mask);
+    PyMem_Free(self->cost);
+    PyMem_Free(self->fact_cost);
+    PyMem_Free(self->op_value);
+    PyMem_Free(self->supporter);
+    PyMem_Free(self->unsatisfied);
+    PyMem_Free(self->stack);
+    PyMem_Free(self->owner_mark);
+    if (self->supported)
+        for (int f = 0; f < self->num_facts; f++)
+            PyMem_Free(self->supported[f].items);
+    PyMem_Free(self->supported);
+    PyMem_Free(self->reach_mask);
+    PyMem_Free(self->zone);
+    PyMem_Free(self->zone_achievers.items);
+    PyMem_Free(self->candidates.items);
+    PyMem_Free(self->cut.items);
+    PyMem_Free(self->lowered.items);
+    PyMem_Free(self->heap.items);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static int
+Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
+{
+    static char *keywords[] = {"num_facts", "true_fact", "goal_fact", "pre", "eff",
+                               "owner", "op_cost", "num_owners", NULL};
+    int num_facts, true_fact, goal_fact, num_owners;
+    PyObject *pre, *eff, *owner, *op_cost;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "iiiOOOOi", keywords, &num_facts, &true_fact,
+                                     &goal_fact, &pre, &eff, &owner, &op_cost, &num_owners))
+        return -1;
+    if (self->owner) {
+        PyErr_SetString(PyExc_RuntimeError, "Kernel is already initialised");
+        return -1;
+    }
+    if (num_facts <= 0 || true_fact < 0 || true_fact >= num_facts || goal_fact < 0 ||
+        goal_fact >= num_facts || num_owners < 0) {
+        PyErr_SetString(PyExc_ValueError, "Kernel: fact counts out of range");
+        return -1;
+    }
+    Py_ssize_t num_ops = PyObject_Length(pre);
+    if (num_ops < 0)
+        return -1;
+    self->num_facts = num_facts;
+    self->num_ops = (int)num_ops;
+    self->num_owners = num_owners;
+    self->true_fact = true_fact;
+    self->goal_fact = goal_fact;
+    self->words = (num_facts + 63) / 64;
+    if (csr_from_lists(pre, num_ops, num_facts, "pre", &self->pre) < 0 ||
+        csr_from_lists(eff, num_ops, num_facts, "eff", &self->eff) < 0)
+        return -1;
+    int no = self->num_ops, nf = num_facts, w = self->words;
+    for (int o = 0; o < no; o++)
+        if (self->pre.start[o + 1] == self->pre.start[o]) {
+            PyErr_Format(PyExc_ValueError, "pre[%d] is empty", o);
+            return -1;
+        }
+    self->owner = PyMem_Calloc(no ? no : 1, sizeof(int));
+    self->op_cost = PyMem_Calloc(no ? no : 1, sizeof(double));
+    if (!self->owner || !self->op_cost) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    PyObject *owners = PySequence_Fast(owner, "owner");
+    PyObject *costs = owners ? PySequence_Fast(op_cost, "op_cost") : NULL;
+    if (!costs) {
+        Py_XDECREF(owners);
+        return -1;
+    }
+    if (PySequence_Fast_GET_SIZE(owners) != no || PySequence_Fast_GET_SIZE(costs) != no) {
+        PyErr_SetString(PyExc_ValueError, "owner and op_cost need one entry per operator");
+        Py_DECREF(owners);
+        Py_DECREF(costs);
+        return -1;
+    }
+    for (int o = 0; o < no; o++) {
+        long c = PyLong_AsLong(PySequence_Fast_GET_ITEM(owners, o));
+        double value = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(costs, o));
+        if (PyErr_Occurred() || c < 0 || c >= num_owners || !(value >= 0)) {
+            if (!PyErr_Occurred())
+                PyErr_Format(PyExc_ValueError, "operator %d: owner %ld or cost %g out of range",
+                             o, c, value);
+            Py_DECREF(owners);
+            Py_DECREF(costs);
+            return -1;
+        }
+        self->owner[o] = (int)c;
+        self->op_cost[o] = value;
+    }
+    Py_DECREF(owners);
+    Py_DECREF(costs);
+    Csr by_owner;
+    by_owner.start = PyMem_Calloc(no + 1, sizeof(int));
+    by_owner.items = self->owner;
+    if (!by_owner.start) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (int o = 0; o < no; o++)
+        by_owner.start[o + 1] = o + 1;
+    int failed = csr_transpose(&by_owner, no, num_owners, &self->copies) < 0 ||
+                 csr_transpose(&self->pre, no, nf, &self->precondition_of) < 0 ||
+                 csr_transpose(&self->eff, no, nf, &self->achievers) < 0;
+    PyMem_Free(by_owner.start);
+    if (failed)
+        return -1;
+    self->eff_mask = PyMem_Calloc((size_t)(no ? no : 1) * w, sizeof(uint64_t));
+    self->cost = PyMem_Calloc(no ? no : 1, sizeof(double));
+    self->fact_cost = PyMem_Calloc(nf, sizeof(double));
+    self->op_value = PyMem_Calloc(no ? no : 1, sizeof(double));
+    self->supporter = PyMem_Calloc(no ? no : 1, sizeof(int));
+    self->unsatisfied = PyMem_Calloc(no ? no : 1, sizeof(int));
+    self->stack = PyMem_Calloc(nf, sizeof(int));
+    self->owner_mark = PyMem_Calloc(num_owners ? num_owners : 1, sizeof(int));
+    self->supported = PyMem_Calloc(nf, sizeof(IntList));
+    self->reach_mask = PyMem_Calloc((size_t)nf * w, sizeof(uint64_t));
+    self->zone = PyMem_Calloc((size_t)6 * w, sizeof(uint64_t));
+    if (!self->eff_mask || !self->cost || !self->fact_cost || !self->op_value ||
+        !self->supporter || !self->unsatisfied || !self->stack || !self->owner_mark ||
+        !self->supported || !self->reach_mask || !self->zone) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    self->wanted = self->zone + w;
+    self->reached = self->zone + 2 * w;
+    self->frontier = self->zone + 3 * w;
+    self->fresh = self->zone + 4 * w;
+    self->start_mask = self->zone + 5 * w;
+    for (int o = 0; o < no; o++)
+        for (int k = self->eff.start[o]; k < self->eff.start[o + 1]; k++)
+            SET(self->eff_mask + (size_t)o * w, self->eff.items[k]);
+    return 0;
+}
+
+/* ---- the computation ---- */
+
+static inline int
+support(Kernel *self, int f, int o)
+{
+    int w = self->words;
+    if (list_append(&self->supported[f], o) < 0)
+        return -1;
+    uint64_t *mask = self->reach_mask + (size_t)f * w, *add = self->eff_mask + (size_t)o * w;
+    for (int i = 0; i < w; i++)
+        mask[i] |= add[i];
+    return 0;
+}
+
+/* o was reached with precondition value `value`: lower its effects' costs */
+static inline int
+relax_effects(Kernel *self, int o, double value)
+{
+    for (int k = self->eff.start[o]; k < self->eff.start[o + 1]; k++) {
+        int e = self->eff.items[k];
+        if (value < self->fact_cost[e]) {
+            self->fact_cost[e] = value;
+            if (heap_push(&self->heap, value, e) < 0)
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* h_max from the start facts with the justification graph (LMCutHeuristic._explore) */
+static int
+explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
+{
+    int nf = self->num_facts, no = self->num_ops, w = self->words;
+    for (int f = 0; f < nf; f++) {
+        self->fact_cost[f] = HUGE_VAL;
+        self->supported[f].size = 0;
+    }
+    memset(self->reach_mask, 0, (size_t)nf * w * sizeof(uint64_t));
+    memset(self->start_mask, 0, w * sizeof(uint64_t));
+    for (int o = 0; o < no; o++) {
+        self->op_value[o] = 0;
+        self->supporter[o] = -1;
+        self->unsatisfied[o] = self->pre.start[o + 1] - self->pre.start[o];
+        self->cost[o] = self->op_cost[o];
+    }
+    self->heap.size = 0;
+    for (Py_ssize_t byte = 0; byte < length; byte++)
+        for (int bit = 0; bit < 8; bit++)
+            if (state[byte] >> bit & 1) {
+                int f = (int)(byte * 8 + bit);
+                if (f >= nf) {
+                    PyErr_Format(PyExc_ValueError, "state holds fact %d, beyond the %d facts", f,
+                                 nf);
+                    return -1;
+                }
+                self->fact_cost[f] = 0;
+                SET(self->start_mask, f);
+                if (heap_push(&self->heap, 0, f) < 0)
+                    return -1;
+            }
+    self->fact_cost[self->true_fact] = 0;
+    SET(self->start_mask, self->true_fact);
+    if (heap_push(&self->heap, 0, self->true_fact) < 0)
+        return -1;
+    while (self->heap.size) {
+        Entry top = heap_pop(&self->heap);
+        int f = top.fact;
+        double c = top.value;
+        if (c > self->fact_cost[f])
+            continue;
+        for (int k = self->precondition_of.start[f]; k < self->precondition_of.start[f + 1]; k++) {
+            int o = self->precondition_of.items[k];
+            if (--self->unsatisfied[o])
+                continue;
+            /* facts come out cheapest first: f is o's costliest precondition */
+            self->supporter[o] = f;
+            if (support(self, f, o) < 0)
+                return -1;
+            self->op_value[o] = c;
+            if (relax_effects(self, o, c + self->cost[o]) < 0)
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* lower h_max after the costs of `lowered` dropped (LMCutHeuristic._repair) */
+static int
+repair(Kernel *self)
+{
+    int w = self->words;
+    self->heap.size = 0;
+    for (Py_ssize_t i = 0; i < self->lowered.size; i++) {
+        int o = self->lowered.items[i];
+        if (self->supporter[o] < 0)
+            continue;
+        if (relax_effects(self, o, self->op_value[o] + self->cost[o]) < 0)
+            return -1;
+    }
+    while (self->heap.size) {
+        Entry top = heap_pop(&self->heap);
+        int f = top.fact;
+        double c = top.value;
+        if (c > self->fact_cost[f])
+            continue;
+        int moved = 0;
+        IntList *ops = &self->supported[f];
+        for (Py_ssize_t i = 0; i < ops->size; i++) {
+            int o = ops->items[i];
+            double best = -1;
+            int best_fact = -1;
+            for (int k = self->pre.start[o]; k < self->pre.start[o + 1]; k++) {
+                int p = self->pre.items[k];
+                double v = self->fact_cost[p];
+                if (v > best) { /* the first costliest precondition becomes the supporter */
+                    best = v;
+                    best_fact = p;
+                }
+            }
+            if (best_fact != f) {
+                if (support(self, best_fact, o) < 0)
+                    return -1;
+                self->supporter[o] = best_fact;
+                moved = 1;
+            }
+            else if (best >= self->op_value[o])
+                continue;
+            self->op_value[o] = best;
+            if (relax_effects(self, o, best + self->cost[o]) < 0)
+                return -1;
+        }
+        if (moved) {
+            Py_ssize_t kept = 0;
+            uint64_t *mask = self->reach_mask + (size_t)f * w;
+            memset(mask, 0, w * sizeof(uint64_t));
+            for (Py_ssize_t i = 0; i < ops->size; i++) {
+                int o = ops->items[i];
+                if (self->supporter[o] != f)
+                    continue;
+                ops->items[kept++] = o;
+                uint64_t *add = self->eff_mask + (size_t)o * w;
+                for (int j = 0; j < w; j++)
+                    mask[j] |= add[j];
+            }
+            ops->size = kept;
+        }
+    }
+    return 0;
+}
+
+/* one cut: the goal zone, N0, the cut and its cost (LMCutHeuristic._evaluate's loop body);
+ * returns the cut's cost, or -1 with an exception set */
+static double
+cut_round(Kernel *self)
+{
+    int w = self->words, goal = self->goal_fact;
+    uint64_t *zone = self->zone, *wanted = self->wanted, *reached = self->reached;
+    uint64_t *frontier = self->frontier, *fresh = self->fresh;
+    memset(zone, 0, w * sizeof(uint64_t));
+    memset(wanted, 0, w * sizeof(uint64_t));
+    SET(zone, goal);
+    int top = 0;
+    self->stack[top++] = goal;
+    self->zone_achievers.size = 0;
+    while (top) {
+        int f = self->stack[--top];
+        for (int k = self->achievers.start[f]; k < self->achievers.start[f + 1]; k++) {
+            int o = self->achievers.items[k];
+            int s = self->supporter[o];
+            if (s < 0)
+                continue;
+            if (self->cost[o] == 0) {
+                if (!HAS(zone, s)) {
+                    SET(zone, s);
+                    self->stack[top++] = s;
+                }
+            }
+            else if (list_append(&self->zone_achievers, o) < 0)
+                return -1;
+        }
+    }
+    self->candidates.size = 0;
+    for (Py_ssize_t i = 0; i < self->zone_achievers.size; i++) {
+        int o = self->zone_achievers.items[i];
+        int s = self->supporter[o];
+        if (!HAS(zone, s)) {
+            if (list_append(&self->candidates, o) < 0)
+                return -1;
+            SET(wanted, s);
+        }
+    }
+    /* N0: reachable from the state without entering the zone, until every wanted supporter is */
+    int any = 0;
+    for (int i = 0; i < w; i++) {
+        reached[i] = frontier[i] = self->start_mask[i] & ~zone[i];
+        any |= frontier[i] != 0;
+    }
+    for (;;) {
+        int complete = 1;
+        for (int i = 0; i < w; i++)
+            if ((reached[i] & wanted[i]) != wanted[i])
+                complete = 0;
+        if (!any || complete)
+            break;
+        memset(fresh, 0, w * sizeof(uint64_t));
+        for (int i = 0; i < w; i++)
+            for (uint64_t bits = frontier[i]; bits; bits &= bits - 1) {
+                int f = i * 64 + __builtin_ctzll(bits);
+                uint64_t *mask = self->reach_mask + (size_t)f * w;
+                for (int j = 0; j < w; j++)
+                    fresh[j] |= mask[j];
+            }
+        any = 0;
+        for (int i = 0; i < w; i++) {
+            frontier[i] = fresh[i] & ~zone[i] & ~reached[i];
+            reached[i] |= frontier[i];
+            any |= frontier[i] != 0;
+        }
+    }
+    double m = HUGE_VAL;
+    self->cut.size = 0;
+    for (Py_ssize_t i = 0; i < self->candidates.size; i++) {
+        int o = self->candidates.items[i];
+        if (HAS(reached, self->supporter[o])) {
+            if (list_append(&self->cut, o) < 0)
+                return -1;
+            if (self->cost[o] < m)
+                m = self->cost[o];
+        }
+    }
+    if (!self->cut.size) {
+        PyErr_SetString(PyExc_RuntimeError, "LM-cut found an empty cut");
+        return -1;
+    }
+    /* every copy of every cost owner in the cut pays m */
+    if (++self->mark == 0) {
+        memset(self->owner_mark, 0, self->num_owners * sizeof(int));
+        self->mark = 1;
+    }
+    self->lowered.size = 0;
+    for (Py_ssize_t i = 0; i < self->cut.size; i++) {
+        int c = self->owner[self->cut.items[i]];
+        if (self->owner_mark[c] == self->mark)
+            continue;
+        self->owner_mark[c] = self->mark;
+        for (int k = self->copies.start[c]; k < self->copies.start[c + 1]; k++) {
+            int o = self->copies.items[k];
+            self->cost[o] -= m;
+            if (list_append(&self->lowered, o) < 0)
+                return -1;
+        }
+    }
+    return m;
+}
+
+static PyObject *
+Kernel_evaluate(Kernel *self, PyObject *arg)
+{
+    if (!self->owner) {
+        PyErr_SetString(PyExc_RuntimeError, "Kernel is not initialised");
+        return NULL;
+    }
+    char *state;
+    Py_ssize_t length;
+    if (PyBytes_AsStringAndSize(arg, &state, &length) < 0)
+        return NULL;
+    if (explore(self, (const unsigned char *)state, length) < 0)
+        return NULL;
+    int goal = self->goal_fact;
+    if (self->fact_cost[goal] == HUGE_VAL)
+        return PyFloat_FromDouble(HUGE_VAL);
+    double h_max = self->fact_cost[goal], h = 0;
+    while (self->fact_cost[goal] > 0) {
+        double m = cut_round(self);
+        if (m < 0 || repair(self) < 0)
+            return NULL;
+        h += m;
+    }
+    /* with conditional effects the cuts can sum to less than h_max: take the better bound */
+    return PyFloat_FromDouble(h > h_max ? h : h_max);
+}
+
+static PyMethodDef Kernel_methods[] = {
+    {"evaluate", (PyCFunction)Kernel_evaluate, METH_O,
+     "evaluate(state: bytes) -> float: the LM-cut value of a little-endian fact bitset."},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject KernelType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "planner.heuristics._lmcut.Kernel",
+    .tp_doc = PyDoc_STR("LM-cut on a goal-relevant relaxed task, compiled."),
+    .tp_basicsize = sizeof(Kernel),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Kernel_init,
+    .tp_dealloc = (destructor)Kernel_dealloc,
+    .tp_methods = Kernel_methods,
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT,
+    .m_name = "planner.heuristics._lmcut",
+    .m_doc = "LM-cut's per-state computation, compiled (see lmcut.py).",
+    .m_size = -1,
+};
+
+PyMODINIT_FUNC
+PyInit__lmcut(void)
+{
+    if (PyType_Ready(&KernelType) < 0)
+        return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (!m)
+        return NULL;
+    Py_INCREF(&KernelType);
+    if (PyModule_AddObject(m, "Kernel", (PyObject *)&KernelType) < 0) {
+        Py_DECREF(&KernelType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

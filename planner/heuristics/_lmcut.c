@@ -43,15 +43,14 @@ typedef struct {
     Csr pre, eff, precondition_of, achievers, copies;
     int *owner;
     double *op_cost;
-    uint64_t *eff_mask; /* num_ops * words */
     /* work space, reused by every evaluation */
     double *cost, *fact_cost, *op_value;
-    int *supporter, *unsatisfied, *stack, *owner_mark;
+    int *supporter, *unsatisfied, *stack, *candidate_mark, *owner_mark;
     int mark;
-    IntList *supported; /* per fact: reached operators whose supporter it is (may hold stale ones) */
-    uint64_t *reach_mask; /* num_facts * words: facts the operators of `supported` add */
-    uint64_t *zone, *wanted, *reached, *frontier, *fresh, *start_mask;
-    IntList zone_achievers, candidates, cut, lowered;
+    IntList *supported; /* per fact: the reached operators whose supporter it is */
+    IntList start;      /* the state's facts and TRUE */
+    uint64_t *zone, *blocked;
+    IntList costly, lowered;
     Heap heap;
 } Kernel;
 
@@ -234,23 +233,21 @@ Kernel_dealloc(Kernel *self)
     csr_free(&self->copies);
     PyMem_Free(self->owner);
     PyMem_Free(self->op_cost);
-    PyMem_Free(self->eff_mask);
     PyMem_Free(self->cost);
     PyMem_Free(self->fact_cost);
     PyMem_Free(self->op_value);
     PyMem_Free(self->supporter);
     PyMem_Free(self->unsatisfied);
     PyMem_Free(self->stack);
+    PyMem_Free(self->candidate_mark);
     PyMem_Free(self->owner_mark);
     if (self->supported)
         for (int f = 0; f < self->num_facts; f++)
             PyMem_Free(self->supported[f].items);
     PyMem_Free(self->supported);
-    PyMem_Free(self->reach_mask);
+    PyMem_Free(self->start.items);
     PyMem_Free(self->zone);
-    PyMem_Free(self->zone_achievers.items);
-    PyMem_Free(self->candidates.items);
-    PyMem_Free(self->cut.items);
+    PyMem_Free(self->costly.items);
     PyMem_Free(self->lowered.items);
     PyMem_Free(self->heap.items);
     Py_TYPE(self)->tp_free((PyObject *)self);
@@ -342,47 +339,27 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
     PyMem_Free(by_owner.start);
     if (failed)
         return -1;
-    self->eff_mask = PyMem_Calloc((size_t)(no ? no : 1) * w, sizeof(uint64_t));
     self->cost = PyMem_Calloc(no ? no : 1, sizeof(double));
     self->fact_cost = PyMem_Calloc(nf, sizeof(double));
     self->op_value = PyMem_Calloc(no ? no : 1, sizeof(double));
     self->supporter = PyMem_Calloc(no ? no : 1, sizeof(int));
     self->unsatisfied = PyMem_Calloc(no ? no : 1, sizeof(int));
     self->stack = PyMem_Calloc(nf, sizeof(int));
+    self->candidate_mark = PyMem_Calloc(no ? no : 1, sizeof(int));
     self->owner_mark = PyMem_Calloc(num_owners ? num_owners : 1, sizeof(int));
     self->supported = PyMem_Calloc(nf, sizeof(IntList));
-    self->reach_mask = PyMem_Calloc((size_t)nf * w, sizeof(uint64_t));
-    self->zone = PyMem_Calloc((size_t)6 * w, sizeof(uint64_t));
-    if (!self->eff_mask || !self->cost || !self->fact_cost || !self->op_value ||
-        !self->supporter || !self->unsatisfied || !self->stack || !self->owner_mark ||
-        !self->supported || !self->reach_mask || !self->zone) {
+    self->zone = PyMem_Calloc((size_t)2 * w, sizeof(uint64_t));
+    if (!self->cost || !self->fact_cost || !self->op_value || !self->supporter ||
+        !self->unsatisfied || !self->stack || !self->candidate_mark || !self->owner_mark ||
+        !self->supported || !self->zone) {
         PyErr_NoMemory();
         return -1;
     }
-    self->wanted = self->zone + w;
-    self->reached = self->zone + 2 * w;
-    self->frontier = self->zone + 3 * w;
-    self->fresh = self->zone + 4 * w;
-    self->start_mask = self->zone + 5 * w;
-    for (int o = 0; o < no; o++)
-        for (int k = self->eff.start[o]; k < self->eff.start[o + 1]; k++)
-            SET(self->eff_mask + (size_t)o * w, self->eff.items[k]);
+    self->blocked = self->zone + w;
     return 0;
 }
 
 /* ---- the computation ---- */
-
-static inline int
-support(Kernel *self, int f, int o)
-{
-    int w = self->words;
-    if (list_append(&self->supported[f], o) < 0)
-        return -1;
-    uint64_t *mask = self->reach_mask + (size_t)f * w, *add = self->eff_mask + (size_t)o * w;
-    for (int i = 0; i < w; i++)
-        mask[i] |= add[i];
-    return 0;
-}
 
 /* o was reached with precondition value `value`: lower its effects' costs */
 static inline int
@@ -403,13 +380,11 @@ relax_effects(Kernel *self, int o, double value)
 static int
 explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
 {
-    int nf = self->num_facts, no = self->num_ops, w = self->words;
+    int nf = self->num_facts, no = self->num_ops;
     for (int f = 0; f < nf; f++) {
         self->fact_cost[f] = HUGE_VAL;
         self->supported[f].size = 0;
     }
-    memset(self->reach_mask, 0, (size_t)nf * w * sizeof(uint64_t));
-    memset(self->start_mask, 0, w * sizeof(uint64_t));
     for (int o = 0; o < no; o++) {
         self->op_value[o] = 0;
         self->supporter[o] = -1;
@@ -417,6 +392,7 @@ explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
         self->cost[o] = self->op_cost[o];
     }
     self->heap.size = 0;
+    self->start.size = 0;
     for (Py_ssize_t byte = 0; byte < length; byte++)
         for (int bit = 0; bit < 8; bit++)
             if (state[byte] >> bit & 1) {
@@ -427,13 +403,12 @@ explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
                     return -1;
                 }
                 self->fact_cost[f] = 0;
-                SET(self->start_mask, f);
-                if (heap_push(&self->heap, 0, f) < 0)
+                if (list_append(&self->start, f) < 0 || heap_push(&self->heap, 0, f) < 0)
                     return -1;
             }
     self->fact_cost[self->true_fact] = 0;
-    SET(self->start_mask, self->true_fact);
-    if (heap_push(&self->heap, 0, self->true_fact) < 0)
+    if (list_append(&self->start, self->true_fact) < 0 ||
+        heap_push(&self->heap, 0, self->true_fact) < 0)
         return -1;
     while (self->heap.size) {
         Entry top = heap_pop(&self->heap);
@@ -447,7 +422,7 @@ explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
                 continue;
             /* facts come out cheapest first: f is o's costliest precondition */
             self->supporter[o] = f;
-            if (support(self, f, o) < 0)
+            if (list_append(&self->supported[f], o) < 0)
                 return -1;
             self->op_value[o] = c;
             if (relax_effects(self, o, c + self->cost[o]) < 0)
@@ -461,7 +436,6 @@ explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
 static int
 repair(Kernel *self)
 {
-    int w = self->words;
     self->heap.size = 0;
     for (Py_ssize_t i = 0; i < self->lowered.size; i++) {
         int o = self->lowered.items[i];
@@ -491,7 +465,7 @@ repair(Kernel *self)
                 }
             }
             if (best_fact != f) {
-                if (support(self, best_fact, o) < 0)
+                if (list_append(&self->supported[best_fact], o) < 0)
                     return -1;
                 self->supporter[o] = best_fact;
                 moved = 1;
@@ -504,17 +478,9 @@ repair(Kernel *self)
         }
         if (moved) {
             Py_ssize_t kept = 0;
-            uint64_t *mask = self->reach_mask + (size_t)f * w;
-            memset(mask, 0, w * sizeof(uint64_t));
-            for (Py_ssize_t i = 0; i < ops->size; i++) {
-                int o = ops->items[i];
-                if (self->supporter[o] != f)
-                    continue;
-                ops->items[kept++] = o;
-                uint64_t *add = self->eff_mask + (size_t)o * w;
-                for (int j = 0; j < w; j++)
-                    mask[j] |= add[j];
-            }
+            for (Py_ssize_t i = 0; i < ops->size; i++)
+                if (self->supporter[ops->items[i]] == f)
+                    ops->items[kept++] = ops->items[i];
             ops->size = kept;
         }
     }
@@ -522,19 +488,17 @@ repair(Kernel *self)
 }
 
 /* one cut: the goal zone, N0, the cut and its cost (LMCutHeuristic._evaluate's loop body);
- * returns the cut's cost, or -1 with an exception set */
+ * lowers the cut's costs and returns the cut's cost, or -1 with an exception set */
 static double
 cut_round(Kernel *self)
 {
-    int w = self->words, goal = self->goal_fact;
-    uint64_t *zone = self->zone, *wanted = self->wanted, *reached = self->reached;
-    uint64_t *frontier = self->frontier, *fresh = self->fresh;
+    int w = self->words, goal = self->goal_fact, no = self->num_ops;
+    uint64_t *zone = self->zone, *blocked = self->blocked;
     memset(zone, 0, w * sizeof(uint64_t));
-    memset(wanted, 0, w * sizeof(uint64_t));
     SET(zone, goal);
     int top = 0;
     self->stack[top++] = goal;
-    self->zone_achievers.size = 0;
+    self->costly.size = 0;
     while (top) {
         int f = self->stack[--top];
         for (int k = self->achievers.start[f]; k < self->achievers.start[f + 1]; k++) {
@@ -548,81 +512,80 @@ cut_round(Kernel *self)
                     self->stack[top++] = s;
                 }
             }
-            else if (list_append(&self->zone_achievers, o) < 0)
+            else if (list_append(&self->costly, o) < 0)
                 return -1;
         }
     }
-    self->candidates.size = 0;
-    for (Py_ssize_t i = 0; i < self->zone_achievers.size; i++) {
-        int o = self->zone_achievers.items[i];
-        int s = self->supporter[o];
-        if (!HAS(zone, s)) {
-            if (list_append(&self->candidates, o) < 0)
-                return -1;
-            SET(wanted, s);
+    /* only the zone's costly achievers with no precondition inside can be in the cut */
+    if (++self->mark == 0) {
+        memset(self->candidate_mark, 0, no * sizeof(int));
+        memset(self->owner_mark, 0, self->num_owners * sizeof(int));
+        self->mark = 1;
+    }
+    int mark = self->mark;
+    Py_ssize_t left = 0;
+    for (Py_ssize_t i = 0; i < self->costly.size; i++) {
+        int o = self->costly.items[i];
+        if (self->candidate_mark[o] == mark)
+            continue;
+        int inside = 0;
+        for (int k = self->pre.start[o]; k < self->pre.start[o + 1] && !inside; k++)
+            inside = HAS(zone, self->pre.items[k]);
+        if (!inside) {
+            self->candidate_mark[o] = mark;
+            left++;
         }
     }
-    /* N0: reachable from the state without entering the zone, until every wanted supporter is */
-    int any = 0;
-    for (int i = 0; i < w; i++) {
-        reached[i] = frontier[i] = self->start_mask[i] & ~zone[i];
-        any |= frontier[i] != 0;
-    }
-    for (;;) {
-        int complete = 1;
-        for (int i = 0; i < w; i++)
-            if ((reached[i] & wanted[i]) != wanted[i])
-                complete = 0;
-        if (!any || complete)
-            break;
-        memset(fresh, 0, w * sizeof(uint64_t));
-        for (int i = 0; i < w; i++)
-            for (uint64_t bits = frontier[i]; bits; bits &= bits - 1) {
-                int f = i * 64 + __builtin_ctzll(bits);
-                uint64_t *mask = self->reach_mask + (size_t)f * w;
-                for (int j = 0; j < w; j++)
-                    fresh[j] |= mask[j];
-            }
-        any = 0;
-        for (int i = 0; i < w; i++) {
-            frontier[i] = fresh[i] & ~zone[i] & ~reached[i];
-            reached[i] |= frontier[i];
-            any |= frontier[i] != 0;
+    /* N0: what the state reaches in the delete relaxation without entering the zone; an
+     * operator applicable there that adds a zone fact is in the cut. Until all are found. */
+    for (int o = 0; o < no; o++)
+        self->unsatisfied[o] = self->pre.start[o + 1] - self->pre.start[o];
+    memcpy(blocked, zone, w * sizeof(uint64_t));
+    top = 0;
+    for (Py_ssize_t i = 0; i < self->start.size; i++) {
+        int f = self->start.items[i];
+        if (!HAS(blocked, f)) {
+            SET(blocked, f);
+            self->stack[top++] = f;
         }
     }
     double m = HUGE_VAL;
-    self->cut.size = 0;
-    for (Py_ssize_t i = 0; i < self->candidates.size; i++) {
-        int o = self->candidates.items[i];
-        if (HAS(reached, self->supporter[o])) {
-            if (list_append(&self->cut, o) < 0)
-                return -1;
-            if (self->cost[o] < m)
-                m = self->cost[o];
+    self->lowered.size = 0;
+    while (top && left) {
+        int f = self->stack[--top];
+        for (int k = self->precondition_of.start[f]; k < self->precondition_of.start[f + 1]; k++) {
+            int o = self->precondition_of.items[k];
+            if (--self->unsatisfied[o])
+                continue;
+            if (self->candidate_mark[o] == mark) {
+                left--;
+                if (self->cost[o] < m)
+                    m = self->cost[o];
+                int c = self->owner[o];
+                if (self->owner_mark[c] != mark) {
+                    self->owner_mark[c] = mark;
+                    for (int j = self->copies.start[c]; j < self->copies.start[c + 1]; j++)
+                        if (list_append(&self->lowered, self->copies.items[j]) < 0)
+                            return -1;
+                }
+                continue;
+            }
+            for (int j = self->eff.start[o]; j < self->eff.start[o + 1]; j++) {
+                int e = self->eff.items[j];
+                if (!HAS(blocked, e)) {
+                    SET(blocked, e);
+                    self->stack[top++] = e;
+                }
+            }
         }
     }
-    if (!self->cut.size) {
+    if (!self->lowered.size) {
         PyErr_SetString(PyExc_RuntimeError, "LM-cut found an empty cut");
         return -1;
     }
     /* every copy of every cost owner in the cut pays m */
-    if (++self->mark == 0) {
-        memset(self->owner_mark, 0, self->num_owners * sizeof(int));
-        self->mark = 1;
-    }
-    self->lowered.size = 0;
-    for (Py_ssize_t i = 0; i < self->cut.size; i++) {
-        int c = self->owner[self->cut.items[i]];
-        if (self->owner_mark[c] == self->mark)
-            continue;
-        self->owner_mark[c] = self->mark;
-        for (int k = self->copies.start[c]; k < self->copies.start[c + 1]; k++) {
-            int o = self->copies.items[k];
-            self->cost[o] -= m;
-            if (list_append(&self->lowered, o) < 0)
-                return -1;
-        }
-    }
+    for (Py_ssize_t i = 0; i < self->lowered.size; i++)
+        self->cost[self->lowered.items[i]] -= m;
     return m;
 }
 

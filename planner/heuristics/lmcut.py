@@ -1,12 +1,17 @@
 """LM-cut (Helmert and Domshlak 2009) with incremental h_max updates between cuts.
 
 Each round: h_max with supporters; the goal zone is what reaches GOAL through zero-cost
-justification edges; the cut is the set of relaxed operators whose supporter is reachable from
-the state without entering the goal zone and which add a goal-zone fact. The cut's cheapest cost
-is added to h and subtracted from every cost owner in the cut; h_max is then repaired only from
-the operators whose cost dropped (costs only fall, so values only fall). The reachable part of
-the justification graph (N0) is found bit-parallel: one integer OR per fact, and only until the
-supporters of all the zone's achievers are reached.
+justification edges; N0 is what the state reaches in the delete relaxation without entering the
+zone, and the cut is the set of relaxed operators applicable in N0 that add a zone fact. The
+cut's cheapest cost is added to h and subtracted from every cost owner in the cut; h_max is then
+repaired only from the operators whose cost dropped (costs only fall, so values only fall).
+
+N0 asks for all of an operator's preconditions, as pyperplan does, where the paper's
+justification graph asks only for its supporter: the cut is a landmark either way (a relaxed
+plan's first operator into the zone is applicable in N0), and the all-preconditions cut is never
+larger for the same supporters, so values are higher where supporters tie (logistics: 767
+expansions for A* instead of 1,023 on tests/planner/pddl/logistics/p03). N0 is explored only
+until every candidate (a costly zone achiever with no precondition in the zone) is found.
 
 Everything runs on the goal-relevant part of the relaxed task (`RelaxedTask.goal_relevant`),
 so a state's value depends on its relevant facts only and is remembered by them. Costs are kept
@@ -84,19 +89,20 @@ class LMCutHeuristic:
         r = self.relevant
         state &= r.relevant_mask
         cost = self._op_cost[:]  # per relaxed operator
-        fact_cost, op_value, supporter, supported, reach_mask = self._explore(state, cost)
+        fact_cost, op_value, supporter, supported = self._explore(state, cost)
         goal = r.goal_fact
         if fact_cost[goal] == INF:
             return INF
-        owner, achievers, copies = r.owner, r.achievers, r.copies
+        owner, achievers, copies, eff = r.owner, r.achievers, r.copies, r.eff
+        pre_mask, precondition_of = r.pre_mask, r.precondition_of
+        start = r.start_facts(state)
         h_max = fact_cost[goal]
-        start_mask = state | 1 << r.true_fact
         h = 0
         while fact_cost[goal] > 0:
             # goal zone: facts that reach GOAL through zero-cost justification edges
             zone = 1 << goal
             stack = [goal]
-            zone_achievers = []
+            costly = []
             while stack:
                 for o in achievers[stack.pop()]:
                     s = supporter[o]
@@ -107,50 +113,56 @@ class LMCutHeuristic:
                             zone |= 1 << s
                             stack.append(s)
                     else:
-                        zone_achievers.append(o)
-            # only the supporters of zone achievers outside the zone can start a cut edge
-            candidates = []
-            wanted = 0
-            for o in zone_achievers:
-                s = supporter[o]
-                if not zone >> s & 1:
-                    candidates.append(o)
-                    wanted |= 1 << s
-            # N0: facts reachable from the state without entering the zone (bit-parallel),
-            # explored until every wanted supporter is reached
-            outside = ~zone
-            reached = frontier = start_mask & outside
-            while frontier and reached & wanted != wanted:
-                new = 0
-                while frontier:
-                    low = frontier & -frontier
-                    new |= reach_mask[low.bit_length() - 1]
-                    frontier ^= low
-                frontier = new & outside & ~reached
-                reached |= frontier
-            # the cut: operators from N0 into the zone
-            cut = [o for o in candidates if reached >> supporter[o] & 1]
-            m = min([cost[o] for o in cut])
+                        costly.append(o)
+            # only the zone's costly achievers with no precondition inside can be in the cut
+            candidates = {o for o in costly if not pre_mask[o] & zone}
+            # N0: what the state reaches in the delete relaxation without entering the zone; an
+            # operator applicable there that adds a zone fact is in the cut. Explored until
+            # every candidate is found.
+            unsatisfied = r.pre_count[:]
+            blocked = zone
+            queue = []
+            for f in start:
+                if not blocked >> f & 1:
+                    blocked |= 1 << f
+                    queue.append(f)
+            left = len(candidates)
+            m = INF
+            cut_owners = set()
+            while queue and left:
+                for o in precondition_of[queue.pop()]:
+                    unsatisfied[o] -= 1
+                    if unsatisfied[o]:
+                        continue
+                    if o in candidates:
+                        left -= 1
+                        cut_owners.add(owner[o])
+                        if cost[o] < m:
+                            m = cost[o]
+                        continue
+                    for e in eff[o]:
+                        if not blocked >> e & 1:
+                            blocked |= 1 << e
+                            queue.append(e)
             h += m
-            lowered = [o for c in {owner[o] for o in cut} for o in copies[c]]
+            lowered = [o for c in cut_owners for o in copies[c]]
             for o in lowered:
                 cost[o] -= m
-            self._repair(lowered, cost, fact_cost, op_value, supporter, supported, reach_mask, r)
+            self._repair(lowered, cost, fact_cost, op_value, supporter, supported, r)
         # With conditional effects the relaxed copies of one operator share its cost, and the
         # cuts can sum to less than h_max (which is admissible too): take the better bound.
         return max(h, h_max)
 
     def _explore(self, state: int, cost: list[float]):
         """h_max from `state` with the justification graph: (fact_cost, op_value, supporter,
-        supported, reach_mask). `supported[f]` lists the reached operators whose supporter (last
-        precondition reached) is f, `reach_mask[f]` is the set (bit mask) of the facts they add."""
+        supported). `supported[f]` lists the reached operators whose supporter (last
+        precondition reached) is f."""
         r = self.relevant
-        precondition_of, eff, eff_mask = r.precondition_of, r.eff, r.eff_mask
+        precondition_of, eff = r.precondition_of, r.eff
         fact_cost = [INF] * r.num_facts
         op_value = [0] * r.num_ops
         supporter = [-1] * r.num_ops
         supported = [[] for _ in range(r.num_facts)]
-        reach_mask = [0] * r.num_facts
         unsatisfied = r.pre_count[:]
         heap = []
         for f in r.start_facts(state):
@@ -168,22 +180,19 @@ class LMCutHeuristic:
                 # facts come out of the queue cheapest first: f is o's costliest precondition
                 supporter[o] = f
                 supported[f].append(o)
-                reach_mask[f] |= eff_mask[o]
                 op_value[o] = c
                 value = c + cost[o]
                 for e in eff[o]:
                     if value < fact_cost[e]:
                         fact_cost[e] = value
                         heappush(heap, (value, e))
-        return fact_cost, op_value, supporter, supported, reach_mask
+        return fact_cost, op_value, supporter, supported
 
     @staticmethod
-    def _repair(
-        lowered, cost, fact_cost, op_value, supporter, supported, reach_mask, relaxed
-    ) -> None:
+    def _repair(lowered, cost, fact_cost, op_value, supporter, supported, relaxed) -> None:
         """Lower h_max values after the costs of the relaxed operators `lowered` dropped; keep
         the justification graph (supporters) up to date."""
-        pre, eff, eff_mask = relaxed.pre, relaxed.eff, relaxed.eff_mask
+        pre, eff = relaxed.pre, relaxed.eff
         heap = []
         for o in lowered:
             if supporter[o] < 0:
@@ -206,7 +215,6 @@ class LMCutHeuristic:
                         best, best_fact = v, p
                 if best_fact != f:
                     supported[best_fact].append(o)
-                    reach_mask[best_fact] |= eff_mask[o]
                     supporter[o] = best_fact
                     moved = True
                 elif best >= op_value[o]:
@@ -218,8 +226,4 @@ class LMCutHeuristic:
                         fact_cost[e] = value
                         heappush(heap, (value, e))
             if moved:
-                ops = supported[f] = [o for o in supported[f] if supporter[o] == f]
-                mask = 0
-                for o in ops:
-                    mask |= eff_mask[o]
-                reach_mask[f] = mask
+                supported[f] = [o for o in supported[f] if supporter[o] == f]

@@ -57,7 +57,7 @@ class RelaxedTask:
                 self.precondition_of[f].append(o)
             for f in self.eff[o]:
                 self.achievers[f].append(o)
-        self.eff_mask = [mask_of(e) for e in self.eff]
+        self.pre_mask = [mask_of(p) for p in self.pre]
         self.copies: list[list[int]] = [[] for _ in self.cost]
         for o, owner in enumerate(self.owner):
             self.copies[owner].append(o)

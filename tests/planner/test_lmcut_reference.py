@@ -1,6 +1,6 @@
-"""The optimised LM-cut, in Python and compiled, must be the same heuristic as the
-straightforward implementation it replaced (kept here only as the reference): the same value on
-every state, so A* expands the same nodes. Checked on states sampled from the PDDL tasks, on
+"""The optimised LM-cut, in Python and compiled, must be the same heuristic as a plain
+implementation (here only as the reference): the same value on every state, so A* expands the
+same nodes. Checked on states sampled from the PDDL tasks, on
 arbitrary fact sets (dead ends and unreachable states included) and on random tasks with zero
 costs and conditional effects."""
 
@@ -18,54 +18,46 @@ from tests.planner.test_properties import SETTINGS, SHARED_COST, random_tasks, t
 
 
 def reference_lmcut(r: RelaxedTask, state: int) -> float:
-    """LM-cut as first written: h_max exploration, goal zone, bit-parallel N0 over the whole
-    justification graph, the cut, and the incremental h_max repair."""
-    cost = r.cost[:]
+    """LM-cut written plainly on the whole relaxed task: h_max exploration, goal zone, N0 as a
+    fixpoint over all operators, the cut, and the incremental h_max repair (whose choice of
+    supporter among tied preconditions, the first in precondition order, decides the value)."""
+    cost = r.cost[:]  # per cost owner
     fact_cost, op_value, supporter, _ = r.explore(state, cost, additive=False)
     goal = r.goal_fact
     if fact_cost[goal] == INF:
         return INF
-    pre, eff, eff_mask, owner = r.pre, r.eff, r.eff_mask, r.owner
+    pre, eff, owner = r.pre, r.eff, r.owner
     supported = [[] for _ in range(r.num_facts)]
-    reach_mask = [0] * r.num_facts
     for o, s in enumerate(supporter):
         if s >= 0:
             supported[s].append(o)
-            reach_mask[s] |= eff_mask[o]
     h_max = fact_cost[goal]
-    start_mask = state | 1 << r.true_fact
     h = 0
     while fact_cost[goal] > 0:
-        zone = 1 << goal
+        zone = {goal}
         stack = [goal]
-        zone_achievers = []
         while stack:
             for o in r.achievers[stack.pop()]:
                 s = supporter[o]
-                if s < 0:
-                    continue
-                if cost[owner[o]] == 0:
-                    if not zone >> s & 1:
-                        zone |= 1 << s
-                        stack.append(s)
-                else:
-                    zone_achievers.append(o)
-        outside = ~zone
-        reached = frontier = start_mask & outside
-        while frontier:
-            new = 0
-            while frontier:
-                low = frontier & -frontier
-                new |= reach_mask[low.bit_length() - 1]
-                frontier ^= low
-            frontier = new & outside & ~reached
-            reached |= frontier
+                if s >= 0 and cost[owner[o]] == 0 and s not in zone:
+                    zone.add(s)
+                    stack.append(s)
+        # N0: apply every operator whose preconditions are all reached and which adds no zone
+        # fact, until nothing changes; the cut: the operators applicable in N0 adding a zone fact
+        reached = (set(r.start_facts(state))) - zone
+        changed = True
+        while changed:
+            changed = False
+            for o in range(r.num_ops):
+                if set(pre[o]) <= reached and not zone & set(eff[o]):
+                    if not set(eff[o]) <= reached:
+                        reached |= set(eff[o])
+                        changed = True
         cut_owners = {
-            owner[o]
-            for o in zone_achievers
-            if reached >> supporter[o] & 1 and not zone >> supporter[o] & 1
+            owner[o] for o in range(r.num_ops) if set(pre[o]) <= reached and zone & set(eff[o])
         }
         m = min([cost[c] for c in cut_owners])
+        assert m > 0
         h += m
         for c in cut_owners:
             cost[c] -= m
@@ -83,7 +75,6 @@ def reference_lmcut(r: RelaxedTask, state: int) -> float:
             c, f = heappop(heap)
             if c > fact_cost[f]:
                 continue
-            moved = False
             for o in supported[f][:]:
                 best, best_fact = -1, -1
                 for p in pre[o]:
@@ -92,9 +83,7 @@ def reference_lmcut(r: RelaxedTask, state: int) -> float:
                 if best_fact != f:
                     supported[f].remove(o)
                     supported[best_fact].append(o)
-                    reach_mask[best_fact] |= eff_mask[o]
                     supporter[o] = best_fact
-                    moved = True
                 elif best >= op_value[o]:
                     continue
                 op_value[o] = best
@@ -103,11 +92,6 @@ def reference_lmcut(r: RelaxedTask, state: int) -> float:
                     if value < fact_cost[e]:
                         fact_cost[e] = value
                         heappush(heap, (value, e))
-            if moved:
-                mask = 0
-                for o in supported[f]:
-                    mask |= eff_mask[o]
-                reach_mask[f] = mask
     return max(h, h_max)
 
 

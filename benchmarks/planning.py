@@ -3,11 +3,12 @@
     python benchmarks/planning.py [--quick] [--no-fast-downward]
 
 For each task (each search timed --repeat times, the fastest kept, as the machine may be busy):
-A* with LM-cut (expansions, search seconds, expansions per second) for us, for
-pyperplan (imported in-process) and for Fast Downward (from the `up-fast-downward` package, run
-as a subprocess, when installed); greedy best-first search with h_FF for us and pyperplan. ADL
-tasks are run by us and Fast Downward only (pyperplan reads STRIPS only). Prints one JSON object;
-the `summary` holds the ratios the targets are stated in.
+A* with LM-cut (expansions, search seconds, expansions per second) for us (with the compiled
+LM-cut where it is built, and with the Python one), for pyperplan (imported in-process) and for
+Fast Downward (from the `up-fast-downward` package, run as a subprocess, when installed); greedy
+best-first search with h_FF for us and pyperplan. ADL tasks are run by us and Fast Downward only
+(pyperplan reads STRIPS only). Prints one JSON object; the `summary` holds the ratios the targets
+are stated in.
 """
 
 from __future__ import annotations
@@ -29,8 +30,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from planner.grounding import ground_task  # noqa: E402
+from planner.heuristics import LMCutHeuristic  # noqa: E402
+from planner.heuristics.lmcut import Kernel  # noqa: E402
 from planner.pddl import parse_task  # noqa: E402
-from planner.search import solve  # noqa: E402
+from planner.search import best_first_search, solve  # noqa: E402
 from planner.validate import validate_plan  # noqa: E402
 
 PDDL = ROOT / "tests" / "planner" / "pddl"
@@ -38,12 +41,16 @@ STRIPS = [
     ("gripper", "p03"),
     ("gripper", "p04"),
     ("gripper", "p05"),
+    ("gripper", "p06"),
+    ("gripper", "p07"),
     ("blocks", "p04-0"),
     ("blocks", "p05-0"),
     ("blocks", "p06-0"),
     ("blocks", "p07-0"),
+    ("blocks", "p08-0"),
     ("logistics", "p01"),
     ("logistics", "p02"),
+    ("logistics", "p03"),
     ("depot", "p01"),
 ]
 ADL = [("assembly", "p01"), ("assembly", "p02"), ("briefcase", "p01"), ("transport", "p01")]
@@ -58,12 +65,27 @@ def rate(expanded: int, seconds: float) -> float:
     return round(expanded / seconds, 1) if seconds > 0 else None
 
 
-def ours(domain_file: Path, problem_file: Path, search: str, heuristic: str, repeat: int) -> dict:
+def ours(
+    domain_file: Path,
+    problem_file: Path,
+    search: str,
+    heuristic: str,
+    repeat: int,
+    compiled: bool | None = None,
+) -> dict:
+    """`compiled=False`: A* with the Python LM-cut (`search` and `heuristic` must be astar, lmcut)."""
     start = time.perf_counter()
     task = parse_task(domain_file, problem_file)
     ground = ground_task(task)
     prepared = time.perf_counter() - start
-    result = min((solve(ground, search, heuristic) for _ in range(repeat)), key=lambda r: r.seconds)
+
+    def run():
+        if compiled is False:
+            lmcut = LMCutHeuristic(ground, compiled=False)
+            return best_first_search(ground, lmcut, admissible=True)
+        return solve(ground, search, heuristic)
+
+    result = min((run() for _ in range(repeat)), key=lambda r: r.seconds)
     return {
         "status": result.status,
         "length": result.length,
@@ -213,6 +235,10 @@ def main(argv: list[str] | None = None) -> int:
             "astar_lmcut": {"ours": ours(domain_file, problem_file, "astar", "lmcut", args.repeat)},
             "gbfs_hff": {"ours": ours(domain_file, problem_file, "gbfs", "hff", args.repeat)},
         }
+        if Kernel is not None:
+            row["astar_lmcut"]["ours_python_lmcut"] = ours(
+                domain_file, problem_file, "astar", "lmcut", args.repeat, compiled=False
+            )
         if strips:
             row["astar_lmcut"]["pyperplan"] = pyperplan(
                 domain_file, problem_file, greedy=False, repeat=args.repeat
@@ -225,12 +251,18 @@ def main(argv: list[str] | None = None) -> int:
             row["speed_ratio"] = round(
                 mine["expanded_per_second"] / theirs["expanded_per_second"], 2
             )
+            if Kernel is not None:
+                python = row["astar_lmcut"]["ours_python_lmcut"]
+                row["speed_ratio_python_lmcut"] = round(
+                    python["expanded_per_second"] / theirs["expanded_per_second"], 2
+                )
         if binary is not None:
             row["astar_lmcut"]["fast_downward"] = fast_downward(binary, domain_file, problem_file)
         rows.append(row)
         print(f"{row['task']}: done", file=sys.stderr)
     compared = [r for r in rows if "speed_ratio" in r]
     summary = {
+        "lmcut_compiled": Kernel is not None,
         "strips_tasks": len(compared),
         "same_optimal_length_as_pyperplan": all(
             r["astar_lmcut"]["ours"]["length"] == r["astar_lmcut"]["pyperplan"]["length"]
@@ -241,13 +273,27 @@ def main(argv: list[str] | None = None) -> int:
         "speed_ratio_min": min(r["speed_ratio"] for r in compared),
         "speed_ratio_median": statistics.median(r["speed_ratio"] for r in compared),
         "speed_ratio_max": max(r["speed_ratio"] for r in compared),
+        **(
+            {
+                f"speed_ratio_python_lmcut_{name}": round(
+                    fn(r["speed_ratio_python_lmcut"] for r in compared), 2
+                )
+                for name, fn in (("min", min), ("median", statistics.median), ("max", max))
+            }
+            if Kernel is not None
+            else {}
+        ),
         "gbfs_hff_solves_all_pyperplan_solves": all(
             r["gbfs_hff"]["ours"]["status"] == "solved"
             for r in compared
             if r["gbfs_hff"]["pyperplan"]["status"] == "solved"
         ),
         "all_plans_valid": all(
-            r[k]["ours"]["valid"] for r in rows for k in ("astar_lmcut", "gbfs_hff")
+            result["valid"]
+            for r in rows
+            for k in ("astar_lmcut", "gbfs_hff")
+            for name, result in r[k].items()
+            if name.startswith("ours")
         ),
         "fast_downward": binary is not None,
     }

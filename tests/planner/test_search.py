@@ -29,6 +29,21 @@ def test_astar_is_optimal_on_the_larger_logistics_task(tasks):
     _check_optimal(tasks, LARGE, ["lmcut"])
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "key", [("gripper", "p06.pddl"), ("gripper", "p07.pddl"), ("blocks", "p08-0.pddl")], ids="/".join
+)
+def test_astar_with_lmcut_is_optimal_on_the_benchmark_only_tasks(key):
+    # too large for breadth-first search; A* with h_max (another admissible heuristic, another
+    # code path) is the reference
+    task, ground = load(*key)
+    reference = solve(ground, "astar", "hmax")
+    result = solve(ground, "astar", "lmcut")
+    assert result.optimal and result.cost == reference.cost
+    assert result.expanded < reference.expanded
+    assert validate_plan(task, result.plan_strings()).valid
+
+
 def _check_optimal(tasks, key, heuristics):
     task, ground = tasks[key]
     reference = solve(ground, "bfs" if ground.unit_cost else "ucs")

@@ -14,6 +14,8 @@ from .files import write_atomic
 from .sensors import CHANNELS
 from .uci import FormatError, read_uci
 
+UCI_SAMPLE_MS = 21  # the UCI sets' 15 samples cover 315 ms, as do the cell's datasets
+
 COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pallet_system": "#e0c9a6",
            "pallet": "#f3e2c3", "tool_place": "#cfcfcf", "stored_tool": "#fdae6b", "tool": "#e6550d",
            "finger": "#a63603", "side_plate": "#6baed6", "cross_bar": "#74c476", "shaft": "#9e9ac8",
@@ -259,19 +261,30 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
     outside = int(env.outside(trace).sum())
     out = Path(out)
     title = f"{Path(file).name} #{index}: {labels[index]}"
+    band = f"nominal: mean ± {k:g} sd of {len(normal)} runs"
     if out.suffix.lower() == ".svg":
-        _write(out, _svg_trace(trace, env, title))
+        legend = (f"blue: {band} (line: mean); red: this run ({labels[index]}); "
+                  f"x: sample, one per {UCI_SAMPLE_MS} ms; y: sensor counts")
+        _write(out, _svg_trace(trace, env, title, legend))
     elif out.suffix.lower() == ".png":
         plt = _matplotlib()
         fig, axes = plt.subplots(2, 3, figsize=(7.5, 3.8), dpi=80, sharex=True)
         lo, hi = env.bounds()
         for c, ax in enumerate(axes.ravel()):
-            ax.fill_between(range(15), lo[:, c], hi[:, c], color="#c6dbef", label="nominal")
-            ax.plot(env.mean_[:, c], color="#6baed6", lw=0.8)
-            ax.plot(trace[:, c], color="#de2d26", lw=1.4, marker=".", label=labels[index])
+            ax.fill_between(range(15), lo[:, c], hi[:, c], color="#c6dbef", label=band)
+            ax.plot(env.mean_[:, c], color="#6baed6", lw=0.8, label="nominal mean")
+            ax.plot(trace[:, c], color="#de2d26", lw=1.4, marker=".", label=f"this run: {labels[index]}")
             ax.set_title(CHANNELS[c], fontsize=8)
+            ax.set_xticks(range(0, 15, 2))
             ax.tick_params(labelsize=6)
+        for ax in axes[1]:
+            ax.set_xlabel(f"sample (one per {UCI_SAMPLE_MS} ms)", fontsize=7)
+        for ax in axes[:, 0]:
+            ax.set_ylabel("sensor counts", fontsize=7)
+        handles, names = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="lower center", ncol=3, fontsize=7, frameon=False)
         fig.suptitle(title, fontsize=9)
+        fig.tight_layout(rect=(0, 0.07, 1, 0.95))
         _save_figure(fig, out)
         plt.close(fig)
     else:
@@ -293,10 +306,10 @@ def _read(file):
         raise RenderError(str(exc)) from None
 
 
-def _svg_trace(trace, env: Envelope, title: str) -> str:
+def _svg_trace(trace, env: Envelope, title: str, legend: str) -> str:
     pw, ph, m = 230, 130, 34
     lo, hi = env.bounds()
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{3 * pw + 20}" height="{2 * ph + 50}" '
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{3 * pw + 20}" height="{2 * ph + 64}" '
            'font-family="sans-serif" font-size="10">',
            f'<text x="10" y="16" font-size="12">{escape(title)}</text>']
     for c in range(6):
@@ -319,5 +332,6 @@ def _svg_trace(trace, env: Envelope, title: str) -> str:
         out.append(f'<text x="{ox + m + 4}" y="{oy + 24}">{CHANNELS[c]}</text>')
         out.append(f'<text x="{ox + m - 3}" y="{oy + 16}" text-anchor="end">{vmax:.0f}</text>')
         out.append(f'<text x="{ox + m - 3}" y="{oy + ph - 20}" text-anchor="end">{vmin:.0f}</text>')
+    out.append(f'<text x="10" y="{2 * ph + 52}">{escape(legend)}</text>')
     out.append("</svg>\n")
     return "\n".join(out)

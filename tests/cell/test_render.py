@@ -37,7 +37,10 @@ def test_trace_svg_against_the_real_data(tmp_path, capsys, real_lp1):
     info = json.loads(capsys.readouterr().out)
     assert info["nominal_runs"] == 21 and info["label"] != "normal"
     assert info["outside"] > 20          # a failure leaves the nominal envelope
-    ET.fromstring(out.read_text())
+    texts = [t.text for t in ET.fromstring(out.read_text()).iter("{http://www.w3.org/2000/svg}text")]
+    legend = texts[-1]                   # what the colours and axes mean
+    assert "mean ± 2 sd of 21 runs" in legend and info["label"] in legend
+    assert "sensor counts" in legend
 
 
 def test_trace_errors_name_the_file(tmp_path, capsys):

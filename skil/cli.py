@@ -39,13 +39,14 @@ def build_parser() -> argparse.ArgumentParser:
                           help="the seed's skil, qstar, 1nn; or knn (with --k) or forest (SKIL trees, --trees)")
     _add_features(evaluate, "F1", 6)
     evaluate.add_argument("--interpolate", action="store_true", help="add interpolated examples (section 4.3)")
-    evaluate.add_argument("--protocol", choices=PROTOCOLS, default="paper")
+    evaluate.add_argument("--protocol", choices=PROTOCOLS, help="with --interpolate (default paper)")
     evaluate.add_argument("--flat", action="store_true", help="SKIL learns the attributes' combination as one class")
-    evaluate.add_argument("--k", type=int, default=1, help="neighbours for --algorithm knn")
+    evaluate.add_argument("--k", type=int, help="neighbours for --algorithm knn (default 1)")
     evaluate.add_argument("--standardize", action="store_true", help="k-NN and Q*: rescale features on the training set")
-    evaluate.add_argument("--trees", type=int, default=100, help="trees for --algorithm forest")
+    evaluate.add_argument("--trees", type=int, help="trees for --algorithm forest (default 100)")
     evaluate.add_argument("--jobs", type=int, default=1, help="processes for the folds")
     evaluate.add_argument("--json", action="store_true")
+    evaluate.set_defaults(check=lambda args: _check_evaluate(evaluate, args))
 
     tables = commands.add_parser("tables", help="Table I and Table II of seed 000 for every data file in DIR")
     tables.add_argument("directory")
@@ -65,8 +66,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_evaluate(parser: argparse.ArgumentParser, args) -> None:
+    """Refuse options that would be ignored with the others given; fill in their defaults."""
+    if args.protocol is not None and not args.interpolate:
+        parser.error("--protocol applies only with --interpolate")
+    args.protocol = args.protocol or "paper"
+    if args.k is not None and args.algorithm != "knn":
+        parser.error(f"--k applies only to --algorithm knn, not {args.algorithm}")
+    args.k = 1 if args.k is None else args.k
+    if args.k < 1:
+        parser.error(f"--k must be at least 1, not {args.k}")
+    if args.trees is not None and args.algorithm != "forest":
+        parser.error(f"--trees applies only to --algorithm forest, not {args.algorithm}")
+    args.trees = 100 if args.trees is None else args.trees
+    if args.trees < 1:
+        parser.error(f"--trees must be at least 1, not {args.trees}")
+    if args.flat and args.algorithm not in ("skil", "forest"):
+        parser.error(f"--flat applies only to --algorithm skil or forest, not {args.algorithm}")
+    if args.standardize and args.algorithm not in ("qstar", "1nn", "knn"):
+        parser.error(f"--standardize applies only to qstar, 1nn and knn, not {args.algorithm}")
+    if args.jobs < 1:
+        parser.error(f"--jobs must be at least 1, not {args.jobs}")
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if hasattr(args, "check"):
+        args.check(args)
     try:
         return {"evaluate": _evaluate, "tables": _tables, "rules": _rules, "plot": _plot}[args.command](args)
     except (DataFormatError, SpecError, ValueError) as error:

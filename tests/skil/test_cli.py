@@ -53,6 +53,26 @@ def test_usage_error_exit_2(capsys):
     assert caught.value.code == 2
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--protocol", "honest"], "--protocol applies only with --interpolate"),
+        (["--k", "3"], "--k applies only to --algorithm knn, not 1nn"),
+        (["--algorithm", "knn", "--k", "0"], "--k must be at least 1"),
+        (["--algorithm", "skil", "--trees", "5"], "--trees applies only to --algorithm forest"),
+        (["--flat"], "--flat applies only to --algorithm skil or forest"),
+        (["--algorithm", "skil", "--standardize"], "--standardize applies only to qstar"),
+        (["--jobs", "0"], "--jobs must be at least 1"),
+    ],
+)
+def test_options_that_would_be_ignored_are_usage_errors(capsys, options, message):
+    # checked before any file is read, so the file need not exist
+    with pytest.raises(SystemExit) as caught:
+        main(["evaluate", "missing.data", *options])
+    assert caught.value.code == 2
+    assert message in capsys.readouterr().err
+
+
 def test_rules(capsys, data_dir):
     code, out, _ = _run(capsys, "rules", data_dir / "lp1.data.txt", "--spec", "approach_grasp", "--json")
     report = json.loads(out)

@@ -51,7 +51,7 @@ def figure8_summary(tables: dict, protocol: str = "paper") -> dict:
 
 def figure8(tables: dict, plt, protocol: str = "honest"):
     summary = figure8_summary(tables, protocol)
-    figure, axes = plt.subplots(1, len(summary), figsize=(4 * len(summary), 3.5), squeeze=False)
+    figure, axes = plt.subplots(1, len(summary), figsize=(4 * len(summary), 3.8), squeeze=False)
     bars = ("a", "b", "c", "d")
     for axis, (file, by_algorithm) in zip(axes[0], summary.items()):
         for offset, algorithm in enumerate(by_algorithm):
@@ -60,7 +60,10 @@ def figure8(tables: dict, plt, protocol: str = "honest"):
         axis.set_xticks(range(len(bars)), bars)
         axis.set_ylim(40, 100)
         axis.set_title(f"{file} (d: {protocol} protocol)", fontsize=9)
-        axis.legend(fontsize=7)
+    axes[0, 0].set_ylabel("leave-one-out accuracy (%)", fontsize=8)
+    # one legend for all panels, below them, where it covers no bar
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    figure.legend(handles, names, loc="lower center", ncol=len(names), fontsize=8, frameon=False)
     figure.suptitle("a worst three, b no processing, c best three, d best three with interpolation", fontsize=8)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0.08, 1, 1))
     return figure

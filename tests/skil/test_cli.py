@@ -108,3 +108,25 @@ def test_plot_without_matplotlib(capsys, data_dir, tmp_path, monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_matplotlib)
     code, _, err = _run(capsys, "plot", data_dir / "lp1.data.txt", "--out", tmp_path / "x.png")
     assert code == 1 and "matplotlib" in err
+
+
+def test_figure8_has_one_legend_below_the_panels():
+    plt = pytest.importorskip("matplotlib.pyplot")
+    from skil.plots import ALGORITHM_TITLES, figure8
+
+    rows = []
+    for file in ("lp1", "lp3"):
+        for algorithm in ALGORITHM_TITLES:
+            for i, strategy in enumerate(("F1", "F2", "F3", "F4")):
+                common = dict(file=file, algorithm=algorithm, traces=6, strategy=strategy)
+                rows.append(dict(common, table="I", protocol=None, accuracy=70.0 + i))
+                rows.append(dict(common, table="II", protocol="honest", accuracy=90.0 + i))
+    figure = figure8({"rows": rows}, plt)
+    try:
+        assert all(axis.get_legend() is None for axis in figure.axes)
+        (legend,) = figure.legends
+        assert [t.get_text() for t in legend.get_texts()] == list(ALGORITHM_TITLES.values())
+        bars = [patch for patch in figure.axes[0].patches]
+        assert max(bar.get_height() for bar in bars) == 92.0  # d: mean of the best three, 91-93
+    finally:
+        plt.close(figure)

@@ -3,15 +3,17 @@
  * module was not built). Same processing order, same supporter choice among ties, same
  * justification-graph bookkeeping, so both give the same value on every state; the tests check it.
  *
- * Kernel(num_facts, true_fact, goal_fact, pre, eff, owner, op_cost, num_owners)
- *   pre, eff: one list of fact indices per relaxed operator; owner: its cost owner;
- *   op_cost: its cost (the owner's cost).
+ * Kernel(num_facts, true_fact, goal_fact, pre, eff, owner, owner_cost)
+ *   pre, eff: one list of fact indices per relaxed operator; owner: its cost owner (an index
+ *   into owner_cost, the costs).
  * Kernel.evaluate(state: bytes) -> float
- *   the LM-cut value of the state given as a little-endian fact bitset (inf: a dead end).
+ *   the LM-cut value of the state given as a little-endian fact bitset (inf: a dead end); the
+ *   state may not hold TRUE or GOAL.
  */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -45,8 +47,9 @@ typedef struct {
     double *op_cost;
     /* work space, reused by every evaluation */
     double *cost, *fact_cost, *op_value;
-    int *supporter, *unsatisfied, *stack, *candidate_mark, *owner_mark;
-    int mark;
+    int *supporter, *unsatisfied, *stack;
+    unsigned *candidate_mark, *owner_mark, mark; /* marks of the current cut round */
+    int started, ready;                           /* __init__ was called; it succeeded */
     IntList *supported; /* per fact: the reached operators whose supporter it is */
     IntList start;      /* the state's facts and TRUE */
     uint64_t *zone, *blocked;
@@ -133,42 +136,55 @@ heap_pop(Heap *heap)
 
 /* ---- construction ---- */
 
+/* `lists` (one list of indices in 0..limit-1 per row, `expected` rows) as a Csr */
 static int
 csr_from_lists(PyObject *lists, Py_ssize_t expected, int limit, const char *name, Csr *out)
 {
     PyObject *seq = PySequence_Fast(lists, name);
     if (!seq)
         return -1;
-    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq), total = 0;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq), total = 0, capacity = 64;
     if (n != expected) {
         PyErr_Format(PyExc_ValueError, "%s: %zd lists, expected %zd", name, n, expected);
         Py_DECREF(seq);
         return -1;
     }
-    for (Py_ssize_t i = 0; i < n; i++) {
-        Py_ssize_t size = PyObject_Length(PySequence_Fast_GET_ITEM(seq, i));
-        if (size < 0) {
-            Py_DECREF(seq);
-            return -1;
-        }
-        total += size;
-    }
     out->start = PyMem_Calloc(n + 1, sizeof(int));
-    out->items = PyMem_Calloc(total ? total : 1, sizeof(int));
+    out->items = PyMem_Malloc(capacity * sizeof(int));
     if (!out->start || !out->items) {
         Py_DECREF(seq);
         PyErr_NoMemory();
         return -1;
     }
-    Py_ssize_t k = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
+        /* each inner sequence is read once, through one fast view: no length can change under us */
         PyObject *inner = PySequence_Fast(PySequence_Fast_GET_ITEM(seq, i), name);
         if (!inner) {
             Py_DECREF(seq);
             return -1;
         }
-        for (Py_ssize_t j = 0; j < PySequence_Fast_GET_SIZE(inner); j++) {
-            long value = PyLong_AsLong(PySequence_Fast_GET_ITEM(inner, j));
+        Py_ssize_t size = PySequence_Fast_GET_SIZE(inner);
+        if (size > INT_MAX - total) {
+            PyErr_Format(PyExc_OverflowError, "%s: too many entries", name);
+            Py_DECREF(inner);
+            Py_DECREF(seq);
+            return -1;
+        }
+        if (total + size > capacity) {
+            while (total + size > capacity)
+                capacity *= 2;
+            int *items = PyMem_Realloc(out->items, capacity * sizeof(int));
+            if (!items) {
+                Py_DECREF(inner);
+                Py_DECREF(seq);
+                PyErr_NoMemory();
+                return -1;
+            }
+            out->items = items;
+        }
+        PyObject **values = PySequence_Fast_ITEMS(inner);
+        for (Py_ssize_t j = 0; j < size; j++) {
+            long value = PyLong_AsLong(values[j]);
             if (value == -1 && PyErr_Occurred()) {
                 Py_DECREF(inner);
                 Py_DECREF(seq);
@@ -181,9 +197,9 @@ csr_from_lists(PyObject *lists, Py_ssize_t expected, int limit, const char *name
                 Py_DECREF(seq);
                 return -1;
             }
-            out->items[k++] = (int)value;
+            out->items[total++] = (int)value;
         }
-        out->start[i + 1] = (int)k;
+        out->start[i + 1] = (int)total;
         Py_DECREF(inner);
     }
     Py_DECREF(seq);
@@ -257,27 +273,32 @@ static int
 Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
 {
     static char *keywords[] = {"num_facts", "true_fact", "goal_fact", "pre", "eff",
-                               "owner", "op_cost", "num_owners", NULL};
-    int num_facts, true_fact, goal_fact, num_owners;
-    PyObject *pre, *eff, *owner, *op_cost;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "iiiOOOOi", keywords, &num_facts, &true_fact,
-                                     &goal_fact, &pre, &eff, &owner, &op_cost, &num_owners))
+                               "owner", "owner_cost", NULL};
+    int num_facts, true_fact, goal_fact;
+    PyObject *pre, *eff, *owner, *owner_cost;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "iiiOOOO", keywords, &num_facts, &true_fact,
+                                     &goal_fact, &pre, &eff, &owner, &owner_cost))
         return -1;
-    if (self->owner) {
-        PyErr_SetString(PyExc_RuntimeError, "Kernel is already initialised");
-        return -1;
-    }
-    if (num_facts <= 0 || true_fact < 0 || true_fact >= num_facts || goal_fact < 0 ||
-        goal_fact >= num_facts || num_owners < 0) {
-        PyErr_SetString(PyExc_ValueError, "Kernel: fact counts out of range");
+    if (self->started) { /* buffers of a first call, finished or failed, are never overwritten */
+        PyErr_SetString(PyExc_RuntimeError, "a Kernel is initialised once");
         return -1;
     }
-    Py_ssize_t num_ops = PyObject_Length(pre);
-    if (num_ops < 0)
+    self->started = 1;
+    if (num_facts <= 0 || num_facts > INT_MAX - 64 || true_fact < 0 || true_fact >= num_facts ||
+        goal_fact < 0 || goal_fact >= num_facts || true_fact == goal_fact) {
+        PyErr_SetString(PyExc_ValueError, "Kernel: num_facts, true_fact or goal_fact out of range");
         return -1;
+    }
+    Py_ssize_t num_ops = PyObject_Length(pre), num_owners = PyObject_Length(owner_cost);
+    if (num_ops < 0 || num_owners < 0)
+        return -1;
+    if (num_ops > INT_MAX - 1 || num_owners > INT_MAX - 1) {
+        PyErr_SetString(PyExc_OverflowError, "Kernel: too many operators");
+        return -1;
+    }
     self->num_facts = num_facts;
     self->num_ops = (int)num_ops;
-    self->num_owners = num_owners;
+    self->num_owners = (int)num_owners;
     self->true_fact = true_fact;
     self->goal_fact = goal_fact;
     self->words = (num_facts + 63) / 64;
@@ -296,34 +317,53 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
         PyErr_NoMemory();
         return -1;
     }
-    PyObject *owners = PySequence_Fast(owner, "owner");
-    PyObject *costs = owners ? PySequence_Fast(op_cost, "op_cost") : NULL;
-    if (!costs) {
-        Py_XDECREF(owners);
+    /* costs are per owner, so the copies of one owner cannot disagree */
+    PyObject *costs = PySequence_Fast(owner_cost, "owner_cost");
+    if (!costs)
         return -1;
-    }
-    if (PySequence_Fast_GET_SIZE(owners) != no || PySequence_Fast_GET_SIZE(costs) != no) {
-        PyErr_SetString(PyExc_ValueError, "owner and op_cost need one entry per operator");
-        Py_DECREF(owners);
+    if (PySequence_Fast_GET_SIZE(costs) != num_owners) {
+        PyErr_SetString(PyExc_RuntimeError, "owner_cost changed size");
         Py_DECREF(costs);
         return -1;
     }
-    for (int o = 0; o < no; o++) {
+    double *by_owner_cost = PyMem_Calloc(num_owners ? num_owners : 1, sizeof(double));
+    if (!by_owner_cost) {
+        Py_DECREF(costs);
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t c = 0; c < num_owners; c++) {
+        double value = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(costs, c));
+        if (value == -1.0 && PyErr_Occurred())
+            break;
+        if (!(value >= 0)) { /* negative or NaN */
+            PyErr_Format(PyExc_ValueError, "owner_cost[%zd] is %R, not a cost >= 0", c,
+                         PySequence_Fast_GET_ITEM(costs, c));
+            break;
+        }
+        by_owner_cost[c] = value;
+    }
+    Py_DECREF(costs);
+    PyObject *owners = PyErr_Occurred() ? NULL : PySequence_Fast(owner, "owner");
+    if (owners && PySequence_Fast_GET_SIZE(owners) != no)
+        PyErr_Format(PyExc_ValueError, "owner: %zd entries, expected one per operator (%d)",
+                     PySequence_Fast_GET_SIZE(owners), no);
+    for (int o = 0; owners && o < no && !PyErr_Occurred(); o++) {
         long c = PyLong_AsLong(PySequence_Fast_GET_ITEM(owners, o));
-        double value = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(costs, o));
-        if (PyErr_Occurred() || c < 0 || c >= num_owners || !(value >= 0)) {
-            if (!PyErr_Occurred())
-                PyErr_Format(PyExc_ValueError, "operator %d: owner %ld or cost %g out of range",
-                             o, c, value);
-            Py_DECREF(owners);
-            Py_DECREF(costs);
-            return -1;
+        if (c == -1 && PyErr_Occurred())
+            break;
+        if (c < 0 || c >= num_owners) {
+            PyErr_Format(PyExc_ValueError, "owner[%d]: %ld out of range 0..%zd", o, c,
+                         num_owners - 1);
+            break;
         }
         self->owner[o] = (int)c;
-        self->op_cost[o] = value;
+        self->op_cost[o] = by_owner_cost[c];
     }
-    Py_DECREF(owners);
-    Py_DECREF(costs);
+    Py_XDECREF(owners);
+    PyMem_Free(by_owner_cost);
+    if (PyErr_Occurred())
+        return -1;
     Csr by_owner;
     by_owner.start = PyMem_Calloc(no + 1, sizeof(int));
     by_owner.items = self->owner;
@@ -333,7 +373,7 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
     }
     for (int o = 0; o < no; o++)
         by_owner.start[o + 1] = o + 1;
-    int failed = csr_transpose(&by_owner, no, num_owners, &self->copies) < 0 ||
+    int failed = csr_transpose(&by_owner, no, self->num_owners, &self->copies) < 0 ||
                  csr_transpose(&self->pre, no, nf, &self->precondition_of) < 0 ||
                  csr_transpose(&self->eff, no, nf, &self->achievers) < 0;
     PyMem_Free(by_owner.start);
@@ -345,8 +385,8 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
     self->supporter = PyMem_Calloc(no ? no : 1, sizeof(int));
     self->unsatisfied = PyMem_Calloc(no ? no : 1, sizeof(int));
     self->stack = PyMem_Calloc(nf, sizeof(int));
-    self->candidate_mark = PyMem_Calloc(no ? no : 1, sizeof(int));
-    self->owner_mark = PyMem_Calloc(num_owners ? num_owners : 1, sizeof(int));
+    self->candidate_mark = PyMem_Calloc(no ? no : 1, sizeof(unsigned));
+    self->owner_mark = PyMem_Calloc(self->num_owners ? self->num_owners : 1, sizeof(unsigned));
     self->supported = PyMem_Calloc(nf, sizeof(IntList));
     self->zone = PyMem_Calloc((size_t)2 * w, sizeof(uint64_t));
     if (!self->cost || !self->fact_cost || !self->op_value || !self->supporter ||
@@ -356,6 +396,7 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
         return -1;
     }
     self->blocked = self->zone + w;
+    self->ready = 1;
     return 0;
 }
 
@@ -396,12 +437,14 @@ explore(Kernel *self, const unsigned char *state, Py_ssize_t length)
     for (Py_ssize_t byte = 0; byte < length; byte++)
         for (int bit = 0; bit < 8; bit++)
             if (state[byte] >> bit & 1) {
-                int f = (int)(byte * 8 + bit);
-                if (f >= nf) {
-                    PyErr_Format(PyExc_ValueError, "state holds fact %d, beyond the %d facts", f,
-                                 nf);
+                Py_ssize_t fact = byte * 8 + bit;
+                if (fact >= nf || fact == self->true_fact || fact == self->goal_fact) {
+                    PyErr_Format(PyExc_ValueError,
+                                 "state holds fact %zd: not one of the task's %d facts, or TRUE "
+                                 "or GOAL", fact, nf);
                     return -1;
                 }
+                int f = (int)fact;
                 self->fact_cost[f] = 0;
                 if (list_append(&self->start, f) < 0 || heap_push(&self->heap, 0, f) < 0)
                     return -1;
@@ -518,11 +561,11 @@ cut_round(Kernel *self)
     }
     /* only the zone's costly achievers with no precondition inside can be in the cut */
     if (++self->mark == 0) {
-        memset(self->candidate_mark, 0, no * sizeof(int));
-        memset(self->owner_mark, 0, self->num_owners * sizeof(int));
+        memset(self->candidate_mark, 0, no * sizeof(unsigned));
+        memset(self->owner_mark, 0, self->num_owners * sizeof(unsigned));
         self->mark = 1;
     }
-    int mark = self->mark;
+    unsigned mark = self->mark;
     Py_ssize_t left = 0;
     for (Py_ssize_t i = 0; i < self->costly.size; i++) {
         int o = self->costly.items[i];
@@ -592,7 +635,7 @@ cut_round(Kernel *self)
 static PyObject *
 Kernel_evaluate(Kernel *self, PyObject *arg)
 {
-    if (!self->owner) {
+    if (!self->ready) {
         PyErr_SetString(PyExc_RuntimeError, "Kernel is not initialised");
         return NULL;
     }

@@ -47,22 +47,29 @@ class LMCutHeuristic:
     def __init__(
         self, task: GroundTask, relaxed: RelaxedTask | None = None, compiled: bool | None = None
     ) -> None:
-        """`compiled`: use the compiled computation (True: it must be built; None: if built)."""
-        if compiled and Kernel is None:
-            raise RuntimeError("the compiled LM-cut (planner.heuristics._lmcut) is not built")
+        """`compiled`: use the compiled computation (True: it must be used; None: where it is
+        built and the costs allow)."""
         self.relaxed = relaxed or RelaxedTask(task)
         self.relevant = r = self.relaxed.goal_relevant()
         self._op_cost = [r.cost[c] for c in r.owner]
-        self.compiled = Kernel is not None and compiled is not False
+        costs = set(self._op_cost)  # what values are sums of
+        # values are ints for integer costs and floats otherwise, from either computation
+        self._integral = all(float(c).is_integer() for c in costs)
+        # the compiled one computes in doubles, exact for integers up to 2**53
+        exact = all(not isinstance(c, int) or abs(c) <= 2**53 for c in costs)
+        if compiled and (Kernel is None or not exact):
+            raise RuntimeError(
+                "the compiled LM-cut (planner.heuristics._lmcut) is not built"
+                if Kernel is None
+                else "the compiled LM-cut needs integer costs of at most 2**53"
+            )
+        self.compiled = Kernel is not None and compiled is not False and exact
         if self.compiled:
             self._kernel = Kernel(
-                r.num_facts, r.true_fact, r.goal_fact, r.pre, r.eff, r.owner, self._op_cost,
-                len(r.cost),
+                r.num_facts, r.true_fact, r.goal_fact, r.pre, r.eff, r.owner, r.cost
             )
             self._state_bytes = (len(task.facts) + 7) // 8
-            # integer costs give integer values, as the Python computation returns them
-            self._integral = all(float(c).is_integer() for c in r.cost)
-            self._evaluate = self._evaluate_compiled
+        self._compute = self._evaluate_compiled if self.compiled else self._evaluate
         # States that differ only in goal-irrelevant facts have the same value: remember values
         # by relevant part where there are irrelevant facts (the search caches by state already).
         everything = (1 << len(task.facts)) - 1
@@ -71,19 +78,22 @@ class LMCutHeuristic:
     def __call__(self, state: int) -> float:
         memo = self._memo
         if memo is None:
-            return self._evaluate(state)
+            return self._value(state)
         state &= self.relevant.relevant_mask
         h = memo.get(state)
         if h is None:
             if len(memo) >= MEMO_LIMIT:
                 memo.clear()
-            h = memo[state] = self._evaluate(state)
+            h = memo[state] = self._value(state)
         return h
+
+    def _value(self, state: int) -> float:
+        h = self._compute(state)
+        return int(h) if self._integral and h != INF else float(h)
 
     def _evaluate_compiled(self, state: int) -> float:
         state &= self.relevant.relevant_mask
-        h = self._kernel.evaluate(state.to_bytes(self._state_bytes, "little"))
-        return int(h) if self._integral and h != INF else h
+        return self._kernel.evaluate(state.to_bytes(self._state_bytes, "little"))
 
     def _evaluate(self, state: int) -> float:
         r = self.relevant

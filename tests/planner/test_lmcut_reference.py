@@ -188,13 +188,56 @@ def test_compiled_and_python_computations_agree_step_for_step():
 def test_compiled_kernel_rejects_malformed_tasks():
     if Kernel is None:
         pytest.skip("planner.heuristics._lmcut not built")
+    # facts 0, TRUE = 1, GOAL = 2; one operator from TRUE to GOAL owned by cost 0
     with pytest.raises(ValueError, match="pre\\[0\\]: index 5 out of range"):
-        Kernel(3, 1, 2, [[5]], [[2]], [0], [1.0], 1)
+        Kernel(3, 1, 2, [[5]], [[2]], [0], [1.0])
     with pytest.raises(ValueError, match="pre\\[0\\] is empty"):
-        Kernel(3, 1, 2, [[]], [[2]], [0], [1.0], 1)
-    with pytest.raises(ValueError, match="owner"):
-        Kernel(3, 1, 2, [[1]], [[2]], [4], [1.0], 1)
-    kernel = Kernel(3, 1, 2, [[1]], [[2]], [0], [1.0], 1)
+        Kernel(3, 1, 2, [[]], [[2]], [0], [1.0])
+    with pytest.raises(ValueError, match="owner\\[0\\]: 4 out of range"):
+        Kernel(3, 1, 2, [[1]], [[2]], [4], [1.0])
+    with pytest.raises(ValueError, match="owner_cost\\[0\\] is -1.0, not a cost >= 0"):
+        Kernel(3, 1, 2, [[1]], [[2]], [0], [-1.0])
+
+    class Liar(list):  # a length that is not the number of items
+        def __len__(self):
+            return 0
+
+    with pytest.raises(ValueError, match="index"):
+        Kernel(3, 1, 2, [Liar([7] * 1000)], [[2]], [0], [1.0])
+    kernel = Kernel(3, 1, 2, [Liar([1] * 1000)], [[2]], [0], [1.0])  # the items are what count
     assert kernel.evaluate(b"") == 1.0
-    with pytest.raises(ValueError, match="beyond the 3 facts"):
+    with pytest.raises(ValueError, match="fact 3"):
         kernel.evaluate(b"\x08")
+    with pytest.raises(ValueError, match="TRUE or GOAL"):
+        kernel.evaluate(b"\x02")
+    with pytest.raises(RuntimeError, match="initialised once"):
+        kernel.__init__(3, 1, 2, [[1]], [[2]], [0], [1.0])
+    broken = Kernel.__new__(Kernel)
+    with pytest.raises(ValueError):
+        broken.__init__(3, 1, 2, [[1]], [[2]], [0], [-1.0])
+    with pytest.raises(RuntimeError, match="not initialised"):
+        broken.evaluate(b"")
+
+
+def one_step(cost):
+    """p holds, q is the goal, one operator of `cost` adds q."""
+    return ground_task(to_task((["p", "q"], [("a", ["p"], [], ["q"], [], [], cost)], ["p"], ["q"])))
+
+
+def test_costs_beyond_doubles_use_the_exact_python_computation():
+    ground = one_step(2**53 + 1)
+    heuristic = LMCutHeuristic(ground)
+    assert not heuristic.compiled and heuristic(ground.init) == 2**53 + 1
+    if Kernel is not None:
+        with pytest.raises(RuntimeError, match="2\\*\\*53"):
+            LMCutHeuristic(ground, compiled=True)
+
+
+@IMPLEMENTATIONS
+def test_values_are_ints_for_integer_costs_and_floats_otherwise(compiled):
+    for cost, kind in ((3, int), (0.5, float)):
+        ground = one_step(cost)
+        heuristic = LMCutHeuristic(ground, compiled=compiled)
+        goal_state = 1 << ground.fact_index[("q",)]
+        assert heuristic(ground.init) == cost and type(heuristic(ground.init)) is kind
+        assert heuristic(goal_state) == 0 and type(heuristic(goal_state)) is kind

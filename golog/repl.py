@@ -67,6 +67,7 @@ class Browser:
         self.readline = _load_readline() if use_readline else None
         self.kb.engine.output = self.out
         self.line_number = 0
+        self.errors = 0  # error messages given (a query that fails is an answer, not an error)
         self.finished = False
         #: command name -> the method that runs it with the rest of the line
         self.commands: dict[str, Callable[[str], None]] = {
@@ -76,7 +77,8 @@ class Browser:
 
     # the loop
     def run(self) -> int:
-        """Read and answer until end of input or ``:quit``; the exit status (always 0)."""
+        """Read and answer until end of input or ``:quit``; the exit status: 1 when input that
+        is not from a terminal gave an error (so scripts can tell), else 0."""
         if self.readline is not None:
             self._start_readline()
         try:
@@ -87,7 +89,7 @@ class Browser:
         finally:
             if self.readline is not None:
                 self._save_history()
-        return 0
+        return 1 if self.errors and not self.interactive else 0
 
     def _loop(self) -> None:
         pending: list[str] = []
@@ -371,6 +373,7 @@ class Browser:
         self.out.flush()
 
     def _error(self, text: str) -> None:
+        self.errors += 1
         self.out.flush()
         self.err.write(text + "\n")
         self.err.flush()

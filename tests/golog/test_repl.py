@@ -66,7 +66,8 @@ def browse(text: str, kb_text: str = TAXONOMY, interactive: bool = False, kb=Non
         kb.load_text(kb_text, "test.golog")
     out, err = io.StringIO(), io.StringIO()
     status = Browser(kb, io.StringIO(text), out, err, interactive=interactive, **options).run()
-    assert status == 0
+    # from a pipe, any error message makes the exit status 1; at a terminal it stays 0
+    assert status == (1 if err.getvalue() and not interactive else 0)
     return out.getvalue(), err.getvalue(), kb
 
 
@@ -386,7 +387,7 @@ def test_through_a_pipe_as_a_subprocess(tmp_path):
     script = "?- show_frame(assemble_component).\n:frames\n?- op_cost(F, C).\n?- foo(.\n"
     done = subprocess.run([sys.executable, "-m", "golog", str(kb)], input=script, text=True,
                           capture_output=True, cwd=ROOT, timeout=60)
-    assert done.returncode == 0
+    assert done.returncode == 1  # the syntax error on line 4; the other lines were answered
     assert done.stdout.startswith("Frame: assemble_component {\n")
     assert done.stdout.endswith("}\nYes\nassemble_component\nF = assemble_component\nC = 1\nYes\n")
     assert "?-" not in done.stdout.replace("?- show", "")         # no prompt, no banner

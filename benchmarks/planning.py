@@ -262,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{row['task']}: done", file=sys.stderr)
     compared = [r for r in rows if "speed_ratio" in r]
     summary = {
+        "ratios": "ours / pyperplan (expansions, expansions per second)",
         "lmcut_compiled": Kernel is not None,
         "strips_tasks": len(compared),
         "same_optimal_length_as_pyperplan": all(
@@ -297,6 +298,8 @@ def main(argv: list[str] | None = None) -> int:
         ),
         "fast_downward": binary is not None,
     }
+    if binary is None and not args.no_fast_downward:
+        summary["fast_downward_missing"] = "pip install up-fast-downward to compare with it"
     if binary is not None:
         fd = [r for r in rows if r["astar_lmcut"]["fast_downward"].get("expanded")]
         summary["fast_downward_tasks"] = len(fd)

@@ -17,7 +17,11 @@ from planner.validate import validate_plan
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m planner", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m planner",
+        description=__doc__,
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     parser.add_argument("domain", help="PDDL domain file")
     parser.add_argument("problem", help="PDDL problem file")
     parser.add_argument("--search", choices=SEARCHES, default="astar")
@@ -110,8 +114,9 @@ def _print_report(report: dict) -> None:
         f"task: {report['facts']} facts, {report['operators']} ground operators "
         f"(grounded in {report['grounding_seconds']:.3f} s)"
     )
+    guided = f" with {report['heuristic']}" if report["heuristic"] else ""
     print(
-        f"search: {report['algorithm']}, status: {report['status']}"
+        f"search: {report['algorithm']}{guided}, status: {report['status']}"
         + (f" ({report['reason']})" if report["reason"] else "")
     )
     if report["status"] == "solved":

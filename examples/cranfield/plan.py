@@ -250,6 +250,7 @@ def summary(plan, steps, kb_seconds: float) -> dict:
         "reason": result.reason,
         "problem": plan.frame_task.problem,
         "algorithm": result.algorithm,
+        "heuristic": result.heuristic,
         "estimate_at_start": plan.estimate_at_start,
         "operator_counts": dict(
             sorted(Counter(step.operator for step in steps).items())

@@ -48,7 +48,7 @@ class LMCutHeuristic:
         self, task: GroundTask, relaxed: RelaxedTask | None = None, compiled: bool | None = None
     ) -> None:
         """`compiled`: use the compiled computation (True: it must be used; None: where it is
-        built and the costs allow)."""
+        built and integer costs are at most 2**53, which its doubles hold exactly)."""
         self.relaxed = relaxed or RelaxedTask(task)
         self.relevant = r = self.relaxed.goal_relevant()
         self._op_cost = [r.cost[c] for c in r.owner]
@@ -74,6 +74,10 @@ class LMCutHeuristic:
         # by relevant part where there are irrelevant facts (the search caches by state already).
         everything = (1 << len(task.facts)) - 1
         self._memo = {} if everything & ~self.relevant.relevant_mask else None
+
+    @property
+    def label(self) -> str:
+        return f"lmcut ({'compiled' if self.compiled else 'Python'})"
 
     def __call__(self, state: int) -> float:
         memo = self._memo

@@ -44,9 +44,15 @@ def solve(
         )
         result.algorithm = "ucs"
         return result
+    if search not in SEARCHES:
+        raise ValueError(f"unknown search {search!r}; choose from {', '.join(SEARCHES)}")
     h = make_heuristic(heuristic, task)
-    if search in ("astar", "gbfs"):
-        return best_first_search(
+    if search == "dfs":
+        result = depth_first_search(
+            task, h, cost_to_go=cost_to_go, equivalence=equivalence, **limits
+        )
+    else:
+        result = best_first_search(
             task,
             h,
             greedy=search == "gbfs",
@@ -55,9 +61,8 @@ def solve(
             admissible=h.admissible,
             **limits,
         )
-    if search == "dfs":
-        return depth_first_search(task, h, cost_to_go=cost_to_go, equivalence=equivalence, **limits)
-    raise ValueError(f"unknown search {search!r}; choose from {', '.join(SEARCHES)}")
+    result.heuristic = getattr(h, "label", heuristic)
+    return result
 
 
 __all__ = [

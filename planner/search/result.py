@@ -32,6 +32,7 @@ class SearchResult:
     reason: str = ""
     optimal: bool = False
     algorithm: str = ""
+    heuristic: str = ""  # the heuristic that guided it, e.g. "lmcut (compiled)"; "" for none
 
     @property
     def solved(self) -> bool:
@@ -55,6 +56,7 @@ class SearchResult:
             "seconds": round(self.seconds, 6),
             "reason": self.reason,
             "algorithm": self.algorithm,
+            "heuristic": self.heuristic,
             "plan": self.plan_strings(),
         }
 

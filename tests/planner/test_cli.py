@@ -35,6 +35,13 @@ def test_every_search_and_heuristic_runs(capsys, search, heuristic):
         capsys, *paths("briefcase", "p01.pddl"), "--search", search, "--heuristic", heuristic
     )
     assert status == 0 and report["valid"]
+    # the report names what guided the search; breadth-first and uniform-cost search use none
+    if search in ("bfs", "ucs"):
+        assert report["heuristic"] == ""
+    elif heuristic == "lmcut":
+        assert report["heuristic"] in ("lmcut (compiled)", "lmcut (Python)")
+    else:
+        assert report["heuristic"] == heuristic
 
 
 def test_human_report(capsys):

@@ -15,10 +15,14 @@ from .induction import SKIL
 from .spec import ProblemSpec, SpecError, builtin_spec
 
 
+def _is_spec_file(text: str) -> bool:
+    return Path(text).suffix == ".json" or Path(text).exists()
+
+
 def _spec(text: str | None) -> ProblemSpec | None:
     if text is None:
         return None
-    return ProblemSpec.load(text) if Path(text).suffix == ".json" or Path(text).exists() else builtin_spec(text)
+    return ProblemSpec.load(text) if _is_spec_file(text) else builtin_spec(text)
 
 
 def _add_features(parser: argparse.ArgumentParser, strategy: str, traces: int, spec: bool = True) -> None:
@@ -87,6 +91,12 @@ def _check_evaluate(parser: argparse.ArgumentParser, args) -> None:
         parser.error(f"--standardize applies only to qstar, 1nn and knn, not {args.algorithm}")
     if args.jobs < 1:
         parser.error(f"--jobs must be at least 1, not {args.jobs}")
+    try:
+        FeatureSpace.parse(args.strategy, args.traces)
+        if args.spec is not None and not _is_spec_file(args.spec):
+            builtin_spec(args.spec)
+    except (ValueError, SpecError) as error:
+        parser.error(str(error))
 
 
 def main(argv=None) -> int:

@@ -23,7 +23,7 @@ from .induction import SKIL
 from .interpolation import concat_labels, interpolate as interpolate_examples
 from .knn import KNearestNeighbours, exact_squared_distances
 from .qstar import QStar
-from .spec import ProblemSpec
+from .spec import ProblemSpec, SpecError
 
 ALGORITHMS = ("skil", "qstar", "1nn")   # the seed's
 EXTRA_ALGORITHMS = ("knn", "forest")     # k-NN with k > 1, a forest of SKIL trees
@@ -61,7 +61,12 @@ class Evaluation:
 def problem_labels(problem: Problem, spec: ProblemSpec | None) -> dict[str, np.ndarray]:
     """Attribute labels of the examples: the problem's own, or its class decomposed by `spec`."""
     if spec is not None and spec.label_map:
-        return spec.decompose(problem.single_labels())
+        try:
+            return spec.decompose(problem.single_labels())
+        except SpecError as error:
+            where = ", ".join(problem.sources) or "the data"
+            raise SpecError(f"{where}: {error} of specification {spec.name or '(unnamed)'}; "
+                            f"is it this problem's?") from None
     return dict(problem.labels)
 
 
@@ -106,6 +111,8 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
         raise ValueError(f"leave-one-out needs at least 2 examples, the problem has {n}")
     if options.get("k", 1) < 1:
         raise ValueError(f"k must be at least 1, not {options['k']}")
+    if options.get("k", 1) > n - 1:
+        raise ValueError(f"k = {options['k']} is more than the {n - 1} training examples of a fold")
     if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
         predicted, sizes = _one_nn_folds(problem.traces, X, target, space, interpolate, protocol)
     else:

@@ -93,7 +93,7 @@ class ProblemSpec:
         labels = np.asarray(labels, dtype=object)
         unknown = sorted(set(labels.tolist()) - set(self.label_map))
         if unknown:
-            raise SpecError(f"class labels {unknown} are not in the specification's label map")
+            raise SpecError(f"class labels {unknown} are not in the label map")
         return {a: np.array([self.label_map[label].get(a) for label in labels], dtype=object)
                 for a in self.attributes}
 

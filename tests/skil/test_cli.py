@@ -63,6 +63,8 @@ def test_usage_error_exit_2(capsys):
         (["--flat"], "--flat applies only to --algorithm skil or forest"),
         (["--algorithm", "skil", "--standardize"], "--standardize applies only to qstar"),
         (["--jobs", "0"], "--jobs must be at least 1"),
+        (["--strategy", "F5"], "strategy 'F5': expected codes F1..F4"),
+        (["--spec", "nosuch"], "no shipped specification 'nosuch'"),
     ],
 )
 def test_options_that_would_be_ignored_are_usage_errors(capsys, options, message):
@@ -71,6 +73,17 @@ def test_options_that_would_be_ignored_are_usage_errors(capsys, options, message
         main(["evaluate", "missing.data", *options])
     assert caught.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_more_neighbours_than_training_examples_is_refused(capsys, data_dir):
+    code, _, err = _run(capsys, "evaluate", data_dir / "lp1.data.txt", "--algorithm", "knn", "--k", "100")
+    assert code == 1 and "k = 100 is more than the 87 training examples" in err
+
+
+def test_a_specification_of_another_problem_is_named(capsys, data_dir):
+    code, _, err = _run(capsys, "evaluate", data_dir / "lp1.data.txt", "--algorithm", "skil",
+                        "--spec", "approach_ungrasp")
+    assert code == 1 and "lp1.data.txt: class labels" in err and "specification approach-ungrasp" in err
 
 
 def test_rules(capsys, data_dir):

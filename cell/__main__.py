@@ -5,6 +5,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 from .dataset import ATTRIBUTES, PROBLEMS, generate, write
 
@@ -93,6 +94,16 @@ def _trace(args) -> int:
     return 0
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text} is not greater than 0")
+    return value
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cell", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -121,10 +132,13 @@ def main(argv=None) -> int:
     t.add_argument("--index", type=int, default=0, help="which example to plot (from 0)")
     t.add_argument("--label", help="plot the INDEX-th example with this label instead")
     t.add_argument("--nominal", help="UCI file whose 'normal' examples give the envelope (default: FILE)")
-    t.add_argument("--k", type=float, default=1.0, help="envelope half-width in standard deviations")
-    t.add_argument("--out", default="trace.svg")
+    t.add_argument("--k", type=_positive_float, default=1.0,
+                   help="envelope half-width in standard deviations (> 0)")
+    t.add_argument("--out", default="trace.svg", help="an .svg or .png file name")
     t.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    if args.command == "trace" and Path(args.out).suffix.lower() not in (".svg", ".png"):
+        t.error(f"--out {args.out}: use a .svg or .png file name")
     return {"dataset": _dataset, "render": _render, "trace": _trace}[args.command](args)
 
 

@@ -247,8 +247,12 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
     labels, traces = _read(file)
     if label is not None:
         chosen = [i for i, lab in enumerate(labels) if lab == label]
+        if not chosen:
+            raise RenderError(f"{file}: no example labelled '{label}'; "
+                              f"its labels: {', '.join(sorted(set(labels)))}")
         if index >= len(chosen):
-            raise RenderError(f"{file}: fewer than {index + 1} examples labelled '{label}'")
+            raise RenderError(f"{file}: only {len(chosen)} examples labelled '{label}', "
+                              f"so no --index {index}")
         index = chosen[index]
     if not 0 <= index < len(labels):
         raise RenderError(f"{file}: no example {index} (it holds {len(labels)})")
@@ -268,7 +272,7 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
         _write(out, _svg_trace(trace, env, title, legend))
     elif out.suffix.lower() == ".png":
         plt = _matplotlib()
-        fig, axes = plt.subplots(2, 3, figsize=(7.5, 3.8), dpi=80, sharex=True)
+        fig, axes = plt.subplots(2, 3, figsize=(9, 4.8), dpi=110, sharex=True)
         lo, hi = env.bounds()
         for c, ax in enumerate(axes.ravel()):
             ax.fill_between(range(15), lo[:, c], hi[:, c], color="#c6dbef", label=band)
@@ -280,7 +284,7 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
         for ax in axes[1]:
             ax.set_xlabel(f"sample (one per {UCI_SAMPLE_MS} ms)", fontsize=7)
         for ax in axes[:, 0]:
-            ax.set_ylabel("sensor counts", fontsize=7)
+            ax.set_ylabel(f"{'force' if ax is axes[0, 0] else 'torque'} (sensor counts)", fontsize=7)
         handles, names = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, names, loc="lower center", ncol=3, fontsize=7, frameon=False)
         fig.suptitle(title, fontsize=9)

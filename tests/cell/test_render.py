@@ -54,6 +54,23 @@ def test_trace_errors_name_the_file(tmp_path, capsys):
     assert "use a .svg or .png" in capsys.readouterr().err
 
 
+def test_trace_usage_and_label_errors(tmp_path, capsys, real_lp1):
+    data = tmp_path / "lp1.data.txt"
+    data.write_text(real_lp1)
+    for options, message in (
+        (["--out", str(tmp_path / "t.jpg")], "use a .svg or .png file name"),
+        (["--k", "-1"], "-1 is not greater than 0"),
+    ):
+        with pytest.raises(SystemExit) as caught:
+            main(["trace", str(data), *options])
+        assert caught.value.code == 2 and message in capsys.readouterr().err
+    out = str(tmp_path / "t.svg")
+    assert main(["trace", str(data), "--label", "nosuch", "--out", out]) == 1
+    assert "no example labelled 'nosuch'; its labels: collision, fr_collision" in capsys.readouterr().err
+    assert main(["trace", str(data), "--label", "collision", "--index", "40", "--out", out]) == 1
+    assert "only 17 examples labelled 'collision', so no --index 40" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_animation_gif(tmp_path):
     pytest.importorskip("matplotlib")

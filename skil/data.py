@@ -21,8 +21,10 @@ SAMPLES_PER_TRACE = 15
 class DataFormatError(ValueError):
     """A data file that does not follow the format; the message names file, line and column."""
 
-    def __init__(self, path: str | os.PathLike, line: int, message: str, column: int | None = None):
-        where = f"{path}:{line}" + (f":{column}" if column is not None else "")
+    def __init__(self, path: str | os.PathLike, line: int | None, message: str,
+                 column: int | None = None):
+        """`line` None: the file as a whole (it cannot be read)."""
+        where = str(path) if line is None else f"{path}:{line}" + (f":{column}" if column is not None else "")
         super().__init__(f"{where}: {message}")
         self.path, self.line, self.column = str(path), line, column
 
@@ -78,8 +80,10 @@ def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[
     """Traces, labels and the line number of each label."""
     try:
         text = path.read_text()
-    except (OSError, UnicodeDecodeError) as error:
-        raise DataFormatError(path, 0, f"cannot read: {error}") from None
+    except OSError as error:
+        raise DataFormatError(path, None, f"cannot read ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        raise DataFormatError(path, None, f"cannot read: not UTF-8 text (byte {error.start})") from None
     examples: list[list[list[float]]] = []
     labels: list[str] = []
     label_lines: list[int] = []

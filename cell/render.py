@@ -336,6 +336,15 @@ def _svg_trace(trace, env: Envelope, title: str, legend: str) -> str:
         out.append(f'<text x="{ox + m + 4}" y="{oy + 24}">{CHANNELS[c]}</text>')
         out.append(f'<text x="{ox + m - 3}" y="{oy + 16}" text-anchor="end">{vmax:.0f}</text>')
         out.append(f'<text x="{ox + m - 3}" y="{oy + ph - 20}" text-anchor="end">{vmin:.0f}</text>')
+        if vmin < 0 < vmax:  # the zero line, as a reference
+            x0, y0 = P(0, 0)
+            x1, _ = P(14, 0)
+            out.append(f'<line x1="{x0:.1f}" y1="{y0:.1f}" x2="{x1:.1f}" y2="{y0:.1f}" stroke="#bbb" '
+                       'stroke-dasharray="3,3"/>')
+            out.append(f'<text x="{ox + m - 3}" y="{y0 + 3:.1f}" text-anchor="end">0</text>')
+        for i in (0, 7, 14):  # sample numbers under the panel
+            x, _ = P(i, vmin)
+            out.append(f'<text x="{x:.1f}" y="{oy + ph - 8}" text-anchor="middle">{i}</text>')
     out.append(f'<text x="10" y="{2 * ph + 52}">{escape(legend)}</text>')
     out.append("</svg>\n")
     return "\n".join(out)

@@ -296,8 +296,11 @@ class Browser:
         for path in paths:
             try:
                 self.kb.load(path)
-            except (LoadError, GologSyntaxError) as error:
+            except GologSyntaxError as error:  # file:line:column: syntax error, as for queries
                 self._error(str(error))
+                return
+            except LoadError as error:
+                self._error(f"error: {error}")
                 return
             self._say(f"loaded {path}")
 

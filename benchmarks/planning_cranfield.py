@@ -73,6 +73,7 @@ def ours(
             "optimal": result.optimal,
             "expanded": result.expanded,
             "generated": result.generated,
+            "lower_bound": result.lower_bound,
             "seconds": round(result.seconds, 4),
             "seconds_with_grounding": round(
                 plan.reading_seconds

@@ -115,9 +115,15 @@ def _print_report(report: dict) -> None:
         f"(grounded in {report['grounding_seconds']:.3f} s)"
     )
     guided = f" with {report['heuristic']}" if report["heuristic"] else ""
+    bound = report["lower_bound"]
+    proven = (
+        f"; the optimal cost is at least {bound:g}"
+        if bound is not None and report["status"] != "solved"
+        else ""
+    )
     print(
         f"search: {report['algorithm']}{guided}, status: {report['status']}"
-        + (f" ({report['reason']})" if report["reason"] else "")
+        + (f" ({report['reason']}{proven})" if report["reason"] else "")
     )
     if report["status"] == "solved":
         for i, step in enumerate(report["plan"], 1):

@@ -251,6 +251,7 @@ def summary(plan, steps, kb_seconds: float) -> dict:
         "problem": plan.frame_task.problem,
         "algorithm": result.algorithm,
         "heuristic": result.heuristic,
+        "lower_bound": result.lower_bound,
         "estimate_at_start": plan.estimate_at_start,
         "operator_counts": dict(
             sorted(Counter(step.operator for step in steps).items())
@@ -278,9 +279,16 @@ def print_report(report: dict, steps) -> None:
             f"{report['elementary_operations']} elementary operations: {counts}"
         )
     else:
-        print(f"no plan: {report['status']}: {report['reason']}")
+        bound = report["lower_bound"]
+        proven = f"; the optimal cost is at least {bound:g}" if bound is not None else ""
+        print(f"no plan: {report['status']}: {report['reason']}{proven}")
+    knowledge = {"all": "the sequencing estimate and object symmetry", "estimate":
+                 "the sequencing estimate", "symmetry": "object symmetry", "none": ""}[report["knowledge"]]
+    heuristic = "" if report["heuristic"] in ("", "blind") else report["heuristic"]
+    guides = " and ".join(filter(None, [heuristic, knowledge]))
     print(
-        f"search: {report['algorithm']}, {report['expanded']} states expanded, "
+        f"search: {report['algorithm']} {'guided by ' + guides if guides else 'unguided'}, "
+        f"{report['expanded']} states expanded, "
         f"{report['generated']} generated, {report['seconds']:.3f} s "
         f"(knowledge base {report['seconds_loading_kb']:.2f} s, operators "
         f"{report['seconds_reading_operators']:.2f} s, grounding {report['seconds_grounding']:.2f} s, "
@@ -329,6 +337,7 @@ def main(argv: list[str] | None = None) -> int:
         except (OSError, ValueError) as error:
             return _fail(args, f"--export-pddl {args.export_pddl}: {error}")
     report = summary(plan, steps, kb_seconds)
+    report["knowledge"] = args.knowledge
     if args.show is not None:
         if not 1 <= args.show <= len(steps):
             return _fail(

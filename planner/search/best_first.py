@@ -84,11 +84,17 @@ def best_first_search(
     open_list = [(h_init, h_init, next(tie), 0, init_key)]
     expanded = generated = 0
     g_of, closed = space.g, set()
+    # A* with admissible estimates always pops f <= the optimal cost (an optimal path keeps a node
+    # on the open list), so the largest f popped is a lower bound on it
+    proves_bound = admissible and not greedy
+    bound = None
     try:
         while open_list:
-            _, h, _, g, key = heappop(open_list)
+            f, h, _, g, key = heappop(open_list)
             if g > g_of[key] or (greedy and key in closed):
                 continue  # stale entry
+            if proves_bound and (bound is None or f > bound):
+                bound = f
             closed.add(key)
             budget.check()
             expanded += 1
@@ -115,7 +121,9 @@ def best_first_search(
                     (succ_h if greedy else new_g + succ_h, succ_h, next(tie), new_g, succ_key),
                 )
     except BudgetExceeded as stop:
-        return unsolved(stop.status, stop.reason, budget, algorithm, expanded, generated, evaluated)
+        return unsolved(stop.status, stop.reason, budget, algorithm, expanded, generated, evaluated,
+                        bound)
     except MemoryError:
-        return unsolved(OUT_OF_MEMORY, "out of memory", budget, algorithm, expanded, generated, evaluated)
+        return unsolved(OUT_OF_MEMORY, "out of memory", budget, algorithm, expanded, generated,
+                        evaluated, bound)
     return unsolved(UNSOLVABLE, exhausted(len(g_of)), budget, algorithm, expanded, generated, evaluated)

@@ -19,7 +19,9 @@ class SearchResult:
     """The outcome of one search. `plan` is empty unless `status == "solved"`.
 
     `optimal` is True when the search guarantees the plan's cost is minimal (A* or uniform-cost
-    search with admissible estimates); `reason` says why there is no plan.
+    search with admissible estimates); `reason` says why there is no plan. `lower_bound` is what
+    such a search has proven of the optimal cost: the largest f it expanded (the cost itself
+    once it found an optimal plan); None for other searches and for unsolvable tasks.
     """
 
     status: str
@@ -33,6 +35,7 @@ class SearchResult:
     optimal: bool = False
     algorithm: str = ""
     heuristic: str = ""  # the heuristic that guided it, e.g. "lmcut (compiled)"; "" for none
+    lower_bound: float | None = None  # a proven lower bound on the optimal cost, where known
 
     @property
     def solved(self) -> bool:
@@ -57,6 +60,7 @@ class SearchResult:
             "reason": self.reason,
             "algorithm": self.algorithm,
             "heuristic": self.heuristic,
+            "lower_bound": self.lower_bound,
             "plan": self.plan_strings(),
         }
 
@@ -109,10 +113,11 @@ class Budget:
 
 
 def unsolved(status: str, reason: str, budget: "Budget", algorithm: str, expanded: int,
-             generated: int, evaluated: int = 0) -> SearchResult:
+             generated: int, evaluated: int = 0, lower_bound: float | None = None) -> SearchResult:
     """The result of a search that stopped without a plan."""
     return SearchResult(status, expanded=expanded, generated=generated, evaluated=evaluated,
-                        seconds=budget.elapsed(), reason=reason, algorithm=algorithm)
+                        seconds=budget.elapsed(), reason=reason, algorithm=algorithm,
+                        lower_bound=lower_bound)
 
 
 def exhausted(states: int) -> str:
@@ -123,6 +128,7 @@ def exhausted(states: int) -> str:
 def solved(plan: list, budget: "Budget", algorithm: str, expanded: int, generated: int,
            evaluated: int = 0, optimal: bool = False) -> SearchResult:
     """The result of a search that found ``plan``."""
-    return SearchResult(SOLVED, plan, sum(op.cost for op in plan), expanded, generated, evaluated,
-                        budget.elapsed(), optimal=optimal, algorithm=algorithm)
+    cost = sum(op.cost for op in plan)
+    return SearchResult(SOLVED, plan, cost, expanded, generated, evaluated, budget.elapsed(),
+                        optimal=optimal, algorithm=algorithm, lower_bound=cost if optimal else None)
 

@@ -4,6 +4,7 @@ validate, determinism, budgets, and the domain-knowledge hooks."""
 import pytest
 
 from planner.ground import bits
+from planner.heuristics import LMCutHeuristic
 from planner.search import OUT_OF_MEMORY, OUT_OF_TIME, SOLVED, UNSOLVABLE, solve
 from planner.validate import validate_plan
 from tests.planner.helpers import ADL_TASKS, STRIPS_TASKS, load, paths
@@ -104,6 +105,19 @@ def test_unreachable_goal_is_reported_with_the_fact():
     result = solve(ground_task(parse_task_text(domain, problem)), "astar", "lmcut")
     assert result.status == UNSOLVABLE
     assert result.reason == "no operator adds (r)"
+
+
+def test_astar_reports_a_proven_lower_bound():
+    _, ground = load("logistics", "p02.pddl")
+    optimum = solve(ground, "astar", "lmcut")
+    assert optimum.optimal and optimum.lower_bound == optimum.cost == 20
+    initial = solve(ground, "astar", "lmcut", time_limit=0.0)  # stops at the first expansion
+    assert initial.status == OUT_OF_TIME
+    assert initial.lower_bound == LMCutHeuristic(ground)(ground.init) == 19  # the root's f
+    stopped = solve(ground, "astar", "blind", time_limit=0.3)  # blind A* is far from done then
+    assert stopped.status == OUT_OF_TIME
+    assert 1 <= stopped.lower_bound < optimum.cost
+    assert solve(ground, "gbfs", "hff").lower_bound is None  # greedy search proves nothing
 
 
 def test_exhausted_state_space_is_unsolvable():

@@ -220,7 +220,7 @@ def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = 
             layout[:] = [monitor.world.layout]
 
     example = run_example(problem, label, magnitude, seed, on_sample=grab)
-    fig, ax = plt.subplots(figsize=(4.8, 4.0), dpi=60)
+    fig, ax = plt.subplots(figsize=(4.8, 4.0), dpi=100)
 
     def draw(i):
         ax.clear()

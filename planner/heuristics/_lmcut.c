@@ -157,7 +157,8 @@ csr_from_lists(PyObject *lists, Py_ssize_t expected, int limit, const char *name
         return -1;
     }
     for (Py_ssize_t i = 0; i < n; i++) {
-        /* each inner sequence is read once, through one fast view: no length can change under us */
+        /* each inner sequence is read once; its items must be ints, so that reading them runs no
+         * Python code that could change the sequence under us */
         PyObject *inner = PySequence_Fast(PySequence_Fast_GET_ITEM(seq, i), name);
         if (!inner) {
             Py_DECREF(seq);
@@ -184,6 +185,12 @@ csr_from_lists(PyObject *lists, Py_ssize_t expected, int limit, const char *name
         }
         PyObject **values = PySequence_Fast_ITEMS(inner);
         for (Py_ssize_t j = 0; j < size; j++) {
+            if (!PyLong_Check(values[j])) {
+                PyErr_Format(PyExc_TypeError, "%s[%zd]: %R is not an int", name, i, values[j]);
+                Py_DECREF(inner);
+                Py_DECREF(seq);
+                return -1;
+            }
             long value = PyLong_AsLong(values[j]);
             if (value == -1 && PyErr_Occurred()) {
                 Py_DECREF(inner);
@@ -333,7 +340,17 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
         return -1;
     }
     for (Py_ssize_t c = 0; c < num_owners; c++) {
-        double value = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(costs, c));
+        /* floats and ints only: converting them runs no Python code that could change the list */
+        PyObject *item = PySequence_Fast_GET_ITEM(costs, c);
+        double value;
+        if (PyFloat_Check(item))
+            value = PyFloat_AS_DOUBLE(item);
+        else if (PyLong_Check(item))
+            value = PyLong_AsDouble(item);
+        else {
+            PyErr_Format(PyExc_TypeError, "owner_cost[%zd]: %R is not a number", c, item);
+            break;
+        }
         if (value == -1.0 && PyErr_Occurred())
             break;
         if (!(value >= 0)) { /* negative or NaN */
@@ -349,7 +366,12 @@ Kernel_init(Kernel *self, PyObject *args, PyObject *kwargs)
         PyErr_Format(PyExc_ValueError, "owner: %zd entries, expected one per operator (%d)",
                      PySequence_Fast_GET_SIZE(owners), no);
     for (int o = 0; owners && o < no && !PyErr_Occurred(); o++) {
-        long c = PyLong_AsLong(PySequence_Fast_GET_ITEM(owners, o));
+        PyObject *item = PySequence_Fast_GET_ITEM(owners, o);
+        if (!PyLong_Check(item)) {
+            PyErr_Format(PyExc_TypeError, "owner[%d]: %R is not an int", o, item);
+            break;
+        }
+        long c = PyLong_AsLong(item);
         if (c == -1 && PyErr_Occurred())
             break;
         if (c < 0 || c >= num_owners) {

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from heapq import heappop, heappush
 
-from planner.ground import GroundTask
+from planner.ground import GroundTask, mask_of
 from planner.heuristics.relaxation import INF, RelaxedTask
 
 try:
@@ -48,20 +48,20 @@ class LMCutHeuristic:
         self, task: GroundTask, relaxed: RelaxedTask | None = None, compiled: bool | None = None
     ) -> None:
         """`compiled`: use the compiled computation (True: it must be used; None: where it is
-        built and integer costs are at most 2**53, which its doubles hold exactly)."""
+        built and integer costs sum to at most 2**53, which its doubles hold exactly)."""
         self.relaxed = relaxed or RelaxedTask(task)
         self.relevant = r = self.relaxed.goal_relevant()
         self._op_cost = [r.cost[c] for c in r.owner]
-        costs = set(self._op_cost)  # what values are sums of
+        owner_costs = [r.cost[c] for c in set(r.owner)]  # what values are sums of
         # values are ints for integer costs and floats otherwise, from either computation
-        self._integral = all(float(c).is_integer() for c in costs)
-        # the compiled one computes in doubles, exact for integers up to 2**53
-        exact = all(not isinstance(c, int) or abs(c) <= 2**53 for c in costs)
+        self._integral = all(float(c).is_integer() for c in owner_costs)
+        # the compiled one adds in doubles, exact for integer sums up to 2**53
+        exact = not all(isinstance(c, int) for c in owner_costs) or sum(owner_costs) <= 2**53
         if compiled and (Kernel is None or not exact):
             raise RuntimeError(
                 "the compiled LM-cut (planner.heuristics._lmcut) is not built"
                 if Kernel is None
-                else "the compiled LM-cut needs integer costs of at most 2**53"
+                else "the compiled LM-cut needs integer costs summing to at most 2**53"
             )
         self.compiled = Kernel is not None and compiled is not False and exact
         if self.compiled:
@@ -69,6 +69,7 @@ class LMCutHeuristic:
                 r.num_facts, r.true_fact, r.goal_fact, r.pre, r.eff, r.owner, r.cost
             )
             self._state_bytes = (len(task.facts) + 7) // 8
+        self._pre_mask = [mask_of(p) for p in r.pre]  # for the Python computation's zone test
         self._compute = self._evaluate_compiled if self.compiled else self._evaluate
         # States that differ only in goal-irrelevant facts have the same value: remember values
         # by relevant part where there are irrelevant facts (the search caches by state already).
@@ -108,7 +109,7 @@ class LMCutHeuristic:
         if fact_cost[goal] == INF:
             return INF
         owner, achievers, copies, eff = r.owner, r.achievers, r.copies, r.eff
-        pre_mask, precondition_of = r.pre_mask, r.precondition_of
+        pre_mask, precondition_of = self._pre_mask, r.precondition_of
         start = r.start_facts(state)
         h_max = fact_cost[goal]
         h = 0

@@ -17,7 +17,7 @@ from __future__ import annotations
 from copy import copy
 from heapq import heappop, heappush
 
-from planner.ground import GroundTask, bits, mask_of
+from planner.ground import GroundTask, bits
 
 INF = float("inf")
 
@@ -57,7 +57,6 @@ class RelaxedTask:
                 self.precondition_of[f].append(o)
             for f in self.eff[o]:
                 self.achievers[f].append(o)
-        self.pre_mask = [mask_of(p) for p in self.pre]
         self.copies: list[list[int]] = [[] for _ in self.cost]
         for o, owner in enumerate(self.owner):
             self.copies[owner].append(o)

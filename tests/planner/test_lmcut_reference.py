@@ -204,6 +204,17 @@ def test_compiled_kernel_rejects_malformed_tasks():
 
     with pytest.raises(ValueError, match="index"):
         Kernel(3, 1, 2, [Liar([7] * 1000)], [[2]], [0], [1.0])
+
+    class Shrinking:  # converting it to an int would empty the list being read
+        def __index__(self):
+            facts.clear()
+            return 1
+
+    facts = [Shrinking(), 1]
+    with pytest.raises(TypeError, match="pre\\[0\\]: .* is not an int"):
+        Kernel(3, 1, 2, [facts], [[2]], [0], [1.0])
+    with pytest.raises(TypeError, match="owner_cost\\[0\\]: 'x' is not a number"):
+        Kernel(3, 1, 2, [[1]], [[2]], [0], ["x"])
     kernel = Kernel(3, 1, 2, [Liar([1] * 1000)], [[2]], [0], [1.0])  # the items are what count
     assert kernel.evaluate(b"") == 1.0
     with pytest.raises(ValueError, match="fact 3"):
@@ -231,6 +242,11 @@ def test_costs_beyond_doubles_use_the_exact_python_computation():
     if Kernel is not None:
         with pytest.raises(RuntimeError, match="2\\*\\*53"):
             LMCutHeuristic(ground, compiled=True)
+    # each cost fits a double, their sum does not: doubles would round 2**53 + 3 up
+    steps = [("a", ["p"], [], ["q"], [], [], 2**53), ("b", ["q"], [], ["r"], [], [], 3)]
+    ground = ground_task(to_task((["p", "q", "r"], steps, ["p"], ["r"])))
+    heuristic = LMCutHeuristic(ground)
+    assert not heuristic.compiled and heuristic(ground.init) == 2**53 + 3
 
 
 @IMPLEMENTATIONS

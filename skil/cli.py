@@ -91,6 +91,8 @@ def _check_evaluate(parser: argparse.ArgumentParser, args) -> None:
         parser.error(f"--standardize applies only to qstar, 1nn and knn, not {args.algorithm}")
     if args.jobs < 1:
         parser.error(f"--jobs must be at least 1, not {args.jobs}")
+    if args.jobs > 1 and args.algorithm == "1nn" and not args.standardize:
+        parser.error("--jobs: 1-NN without --standardize runs as one vectorised pass, not in folds")
     try:
         FeatureSpace.parse(args.strategy, args.traces)
         if args.spec is not None and not _is_spec_file(args.spec):

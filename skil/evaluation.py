@@ -111,7 +111,7 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
         raise ValueError(f"leave-one-out needs at least 2 examples, the problem has {n}")
     if options.get("k", 1) < 1:
         raise ValueError(f"k must be at least 1, not {options['k']}")
-    if options.get("k", 1) > n - 1:
+    if options.get("k", 1) > n - 1 and not interpolate:  # interpolation adds training examples
         raise ValueError(f"k = {options['k']} is more than the {n - 1} training examples of a fold")
     if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
         predicted, sizes = _one_nn_folds(problem.traces, X, target, space, interpolate, protocol)

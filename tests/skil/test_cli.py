@@ -65,6 +65,7 @@ def test_usage_error_exit_2(capsys):
         (["--jobs", "0"], "--jobs must be at least 1"),
         (["--strategy", "F5"], "strategy 'F5': expected codes F1..F4"),
         (["--spec", "nosuch"], "no shipped specification 'nosuch'"),
+        (["--jobs", "2"], "--jobs: 1-NN without --standardize runs as one vectorised pass"),
     ],
 )
 def test_options_that_would_be_ignored_are_usage_errors(capsys, options, message):
@@ -78,6 +79,17 @@ def test_options_that_would_be_ignored_are_usage_errors(capsys, options, message
 def test_more_neighbours_than_training_examples_is_refused(capsys, data_dir):
     code, _, err = _run(capsys, "evaluate", data_dir / "lp1.data.txt", "--algorithm", "knn", "--k", "100")
     assert code == 1 and "k = 100 is more than the 87 training examples" in err
+
+
+def test_interpolation_gives_room_for_more_neighbours(capsys, data_dir):
+    code, out, _ = _run(capsys, "evaluate", data_dir / "lp1.data.txt", "--algorithm", "knn", "--k", "100",
+                        "--interpolate", "--json")
+    assert code == 0 and json.loads(out)["training_examples"] > 100
+
+
+def test_an_unreadable_file_is_named_without_a_line(capsys, tmp_path):
+    code, _, err = _run(capsys, "evaluate", tmp_path / "missing.data")
+    assert code == 1 and err.strip() == f"error: {tmp_path / 'missing.data'}: cannot read (No such file or directory)"
 
 
 def test_a_specification_of_another_problem_is_named(capsys, data_dir):

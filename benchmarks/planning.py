@@ -65,27 +65,27 @@ def rate(expanded: int, seconds: float) -> float:
     return round(expanded / seconds, 1) if seconds > 0 else None
 
 
-def ours(
-    domain_file: Path,
-    problem_file: Path,
-    search: str,
-    heuristic: str,
-    repeat: int,
-    compiled: bool | None = None,
-) -> dict:
-    """`compiled=False`: A* with the Python LM-cut (`search` and `heuristic` must be astar, lmcut)."""
+def ours(domain_file: Path, problem_file: Path, search: str, heuristic: str, repeat: int) -> dict:
+    """Our `search` with `heuristic` (by name, as `python -m planner` runs them)."""
+    return _measure(domain_file, problem_file, repeat, lambda ground: solve(ground, search, heuristic))
+
+
+def ours_python_lmcut(domain_file: Path, problem_file: Path, repeat: int) -> dict:
+    """Our A* with the Python LM-cut, what an install without a C compiler runs."""
+
+    def search(ground):
+        return best_first_search(ground, LMCutHeuristic(ground, compiled=False), admissible=True)
+
+    return _measure(domain_file, problem_file, repeat, search)
+
+
+def _measure(domain_file: Path, problem_file: Path, repeat: int, search) -> dict:
+    """Parse and ground once, run `search(ground)` `repeat` times, report the fastest run."""
     start = time.perf_counter()
     task = parse_task(domain_file, problem_file)
     ground = ground_task(task)
     prepared = time.perf_counter() - start
-
-    def run():
-        if compiled is False:
-            lmcut = LMCutHeuristic(ground, compiled=False)
-            return best_first_search(ground, lmcut, admissible=True)
-        return solve(ground, search, heuristic)
-
-    result = min((run() for _ in range(repeat)), key=lambda r: r.seconds)
+    result = min((search(ground) for _ in range(repeat)), key=lambda r: r.seconds)
     return {
         "status": result.status,
         "length": result.length,
@@ -213,6 +213,16 @@ def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
     }
 
 
+def spread(key: str, rows: list[dict], median: bool = True) -> dict:
+    """`key`_min, (`key`_median,) `key`_max over the rows."""
+    values = [r[key] for r in rows]
+    out = {f"{key}_min": min(values)}
+    if median:
+        out[f"{key}_median"] = round(statistics.median(values), 2)
+    out[f"{key}_max"] = max(values)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="three STRIPS tasks only")
@@ -236,8 +246,8 @@ def main(argv: list[str] | None = None) -> int:
             "gbfs_hff": {"ours": ours(domain_file, problem_file, "gbfs", "hff", args.repeat)},
         }
         if Kernel is not None:
-            row["astar_lmcut"]["ours_python_lmcut"] = ours(
-                domain_file, problem_file, "astar", "lmcut", args.repeat, compiled=False
+            row["astar_lmcut"]["ours_python_lmcut"] = ours_python_lmcut(
+                domain_file, problem_file, args.repeat
             )
         if strips:
             row["astar_lmcut"]["pyperplan"] = pyperplan(
@@ -262,28 +272,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{row['task']}: done", file=sys.stderr)
     compared = [r for r in rows if "speed_ratio" in r]
     summary = {
-        "ratios": "ours / pyperplan (expansions, expansions per second)",
+        "ratios": "ours / pyperplan (expansions, expansions per second); "
+        "fast_downward_speed_over_ours: Fast Downward / ours",
         "lmcut_compiled": Kernel is not None,
         "strips_tasks": len(compared),
         "same_optimal_length_as_pyperplan": all(
             r["astar_lmcut"]["ours"]["length"] == r["astar_lmcut"]["pyperplan"]["length"]
             for r in compared
         ),
-        "expansions_ratio_min": min(r["expansions_ratio"] for r in compared),
-        "expansions_ratio_max": max(r["expansions_ratio"] for r in compared),
-        "speed_ratio_min": min(r["speed_ratio"] for r in compared),
-        "speed_ratio_median": statistics.median(r["speed_ratio"] for r in compared),
-        "speed_ratio_max": max(r["speed_ratio"] for r in compared),
-        **(
-            {
-                f"speed_ratio_python_lmcut_{name}": round(
-                    fn(r["speed_ratio_python_lmcut"] for r in compared), 2
-                )
-                for name, fn in (("min", min), ("median", statistics.median), ("max", max))
-            }
-            if Kernel is not None
-            else {}
-        ),
+        **spread("expansions_ratio", compared, median=False),
+        **spread("speed_ratio", compared),
+        **(spread("speed_ratio_python_lmcut", compared) if Kernel is not None else {}),
         "gbfs_hff_solves_all_pyperplan_solves": all(
             r["gbfs_hff"]["ours"]["status"] == "solved"
             for r in compared

@@ -4,10 +4,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import math
 import time
 from pathlib import Path
 
 from .dataset import ATTRIBUTES, PROBLEMS, generate, write
+from .render import PICTURE_SUFFIXES
 
 
 def _magnitude(text: str) -> tuple[float, float]:
@@ -21,14 +23,19 @@ def _magnitude(text: str) -> tuple[float, float]:
     return pair
 
 
-def _positive(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"'{text}' must be at least 1")
-    return n
+def _number(kind, low, strict: bool = False):
+    """An argparse type: a finite number of `kind` (int or float) >= `low` (> `low` if strict)."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not {'an integer' if kind is int else 'a number'}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
+        if value < low or (strict and value == low):
+            raise argparse.ArgumentTypeError(f"'{text}' must be {'above' if strict else 'at least'} {low}")
+        return value
+    return parse
 
 
 def _dataset(args) -> int:
@@ -94,22 +101,12 @@ def _trace(args) -> int:
     return 0
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text} is not greater than 0")
-    return value
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cell", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     d = sub.add_parser("dataset", help="simulated failure traces in the UCI format")
     d.add_argument("--problem", required=True, choices=sorted(PROBLEMS))
-    d.add_argument("--examples", type=_positive, required=True)
+    d.add_argument("--examples", type=_number(int, 1), required=True)
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--out", required=True)
     d.add_argument("--attributes", action="store_true",
@@ -129,15 +126,15 @@ def main(argv=None) -> int:
     r.add_argument("--json", action="store_true")
     t = sub.add_parser("trace", help="plot a recorded trace against the nominal envelope")
     t.add_argument("file", help="a UCI-format file")
-    t.add_argument("--index", type=int, default=0, help="which example to plot (from 0)")
+    t.add_argument("--index", type=_number(int, 0), default=0, help="which example to plot (from 0)")
     t.add_argument("--label", help="plot the INDEX-th example with this label instead")
     t.add_argument("--nominal", help="UCI file whose 'normal' examples give the envelope (default: FILE)")
-    t.add_argument("--k", type=_positive_float, default=1.0,
+    t.add_argument("--k", type=_number(float, 0, strict=True), default=1.0,
                    help="envelope half-width in standard deviations (> 0)")
     t.add_argument("--out", default="trace.svg", help="an .svg or .png file name")
     t.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    if args.command == "trace" and Path(args.out).suffix.lower() not in (".svg", ".png"):
+    if args.command == "trace" and Path(args.out).suffix.lower() not in PICTURE_SUFFIXES:
         t.error(f"--out {args.out}: use a .svg or .png file name")
     return {"dataset": _dataset, "render": _render, "trace": _trace}[args.command](args)
 

@@ -15,6 +15,7 @@ from .sensors import CHANNELS
 from .uci import FormatError, read_uci
 
 UCI_SAMPLE_MS = 21  # the UCI sets' 15 samples cover 315 ms, as do the cell's datasets
+PICTURE_SUFFIXES = (".svg", ".png")
 
 COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pallet_system": "#e0c9a6",
            "pallet": "#f3e2c3", "tool_place": "#cfcfcf", "stored_tool": "#fdae6b", "tool": "#e6550d",
@@ -244,6 +245,10 @@ def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = 
 def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label: str | None = None) -> dict:
     """Plot example `index` of a UCI file (or the index-th one labelled `label`) against the envelope
     of the 'normal' examples of `nominal` (default: the same file)."""
+    if index < 0:
+        raise RenderError(f"example index {index}: counts from 0")
+    if not (0 < k < math.inf):
+        raise RenderError(f"k = {k}: the envelope's half-width must be a positive number")
     labels, traces = _read(file)
     if label is not None:
         chosen = [i for i, lab in enumerate(labels) if lab == label]

@@ -30,6 +30,16 @@ class FramePlan:
     estimate_at_start: float | None = None
 
 
+def uses_estimate(knowledge: str) -> bool:
+    """Whether the `knowledge` setting (one of KNOWLEDGE) uses the sequencing estimate."""
+    return knowledge in ("all", "estimate")
+
+
+def uses_symmetry(knowledge: str) -> bool:
+    """Whether the `knowledge` setting (one of KNOWLEDGE) merges symmetric states."""
+    return knowledge in ("all", "symmetry")
+
+
 def plan_problem(
     kb: KnowledgeBase,
     problem: str = "cranfield_problem",
@@ -51,9 +61,9 @@ def plan_problem(
     ground = ground_task(frame_task.task)
     grounded = time.perf_counter()
     estimate = equivalence = None
-    if knowledge in ("all", "estimate"):
+    if uses_estimate(knowledge):
         estimate = SequencingEstimate.from_knowledge(kb, ground)
-    if knowledge in ("all", "symmetry"):
+    if uses_symmetry(knowledge):
         equivalence = object_symmetry(kb, ground)
     prepared = time.perf_counter()
     at_start = None

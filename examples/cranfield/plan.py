@@ -28,7 +28,7 @@ if str(ROOT) not in sys.path:
 from golog.kb import KnowledgeBase, LoadError
 from golog.terms import list_items
 from golog.writer import term_to_text
-from planner.frame_plan import KNOWLEDGE, plan_problem
+from planner.frame_plan import KNOWLEDGE, plan_problem, uses_estimate, uses_symmetry
 from planner.frames import FrameError
 from planner.heuristics import HEURISTICS
 from planner.normal_form import GroundingError
@@ -235,7 +235,7 @@ def _missing_tool_note(kb: KnowledgeBase, tools: list[str]) -> str:
 # ---------------------------------------------------------------- report
 
 
-def summary(plan, steps, kb_seconds: float) -> dict:
+def summary(plan, steps, kb_seconds: float, knowledge: str) -> dict:
     result = plan.result
     return {
         "status": result.status,
@@ -251,6 +251,7 @@ def summary(plan, steps, kb_seconds: float) -> dict:
         "problem": plan.frame_task.problem,
         "algorithm": result.algorithm,
         "heuristic": result.heuristic,
+        "knowledge": knowledge,
         "lower_bound": result.lower_bound,
         "estimate_at_start": plan.estimate_at_start,
         "operator_counts": dict(
@@ -263,6 +264,15 @@ def summary(plan, steps, kb_seconds: float) -> dict:
         "seconds_grounding": round(plan.grounding_seconds, 4),
         "seconds_domain_knowledge": round(plan.knowledge_seconds, 4),
     }
+
+
+def guidance(report: dict) -> str:
+    """What guided the search and what it merged, in words."""
+    guides = [] if report["heuristic"] in ("", "blind") else [report["heuristic"]]
+    if uses_estimate(report["knowledge"]) and report["algorithm"] != "bfs":  # bfs takes no estimate
+        guides.append("the sequencing estimate")
+    text = "guided by " + " and ".join(guides) if guides else "unguided"
+    return text + (", symmetric states merged" if uses_symmetry(report["knowledge"]) else "")
 
 
 def print_report(report: dict, steps) -> None:
@@ -282,12 +292,8 @@ def print_report(report: dict, steps) -> None:
         bound = report["lower_bound"]
         proven = f"; the optimal cost is at least {bound:g}" if bound is not None else ""
         print(f"no plan: {report['status']}: {report['reason']}{proven}")
-    knowledge = {"all": "the sequencing estimate and object symmetry", "estimate":
-                 "the sequencing estimate", "symmetry": "object symmetry", "none": ""}[report["knowledge"]]
-    heuristic = "" if report["heuristic"] in ("", "blind") else report["heuristic"]
-    guides = " and ".join(filter(None, [heuristic, knowledge]))
     print(
-        f"search: {report['algorithm']} {'guided by ' + guides if guides else 'unguided'}, "
+        f"search: {report['algorithm']} {guidance(report)}, "
         f"{report['expanded']} states expanded, "
         f"{report['generated']} generated, {report['seconds']:.3f} s "
         f"(knowledge base {report['seconds_loading_kb']:.2f} s, operators "
@@ -336,8 +342,7 @@ def main(argv: list[str] | None = None) -> int:
             export_pddl(ground, args.export_pddl)
         except (OSError, ValueError) as error:
             return _fail(args, f"--export-pddl {args.export_pddl}: {error}")
-    report = summary(plan, steps, kb_seconds)
-    report["knowledge"] = args.knowledge
+    report = summary(plan, steps, kb_seconds, args.knowledge)
     if args.show is not None:
         if not 1 <= args.show <= len(steps):
             return _fail(

@@ -19,7 +19,7 @@ per relaxed operator (the copies of one cost owner always carry the same cost), 
 loops index flat lists and never go through the owner.
 
 The per-state computation also exists compiled (`_lmcut.c`, built at install where a C compiler
-is found): the same algorithm step for step, so the same value on every state, 9 to 20 times
+is found): the same algorithm step for step, so the same value on every state, 9 to 21 times
 faster. `LMCutHeuristic` uses it when it was built; `_evaluate` here is the fallback. The tests
 compare both with a plain implementation.
 """

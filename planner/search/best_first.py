@@ -84,8 +84,9 @@ def best_first_search(
     open_list = [(h_init, h_init, next(tie), 0, init_key)]
     expanded = generated = 0
     g_of, closed = space.g, set()
-    # A* with admissible estimates always pops f <= the optimal cost (an optimal path keeps a node
-    # on the open list), so the largest f popped is a lower bound on it
+    # A* always pops f <= the optimal cost (an optimal path keeps a node with its optimal g on the
+    # open list), so the largest f popped is a lower bound on it, as long as the estimates are
+    # admissible and `equivalence` only merges states that are symmetric (docs/planner.md)
     proves_bound = admissible and not greedy
     bound = None
     try:

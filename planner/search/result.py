@@ -20,8 +20,9 @@ class SearchResult:
 
     `optimal` is True when the search guarantees the plan's cost is minimal (A* or uniform-cost
     search with admissible estimates); `reason` says why there is no plan. `lower_bound` is what
-    such a search has proven of the optimal cost: the largest f it expanded (the cost itself
-    once it found an optimal plan); None for other searches and for unsolvable tasks.
+    the search has proven of the optimal cost: for A* and uniform-cost search, the largest f it
+    popped, also when it ran out of budget; the cost itself whenever the plan is optimal; None
+    where nothing is proven (greedy and depth-first search, unsolvable tasks).
     """
 
     status: str

@@ -59,7 +59,9 @@ def test_trace_usage_and_label_errors(tmp_path, capsys, real_lp1):
     data.write_text(real_lp1)
     for options, message in (
         (["--out", str(tmp_path / "t.jpg")], "use a .svg or .png file name"),
-        (["--k", "-1"], "-1 is not greater than 0"),
+        (["--k", "-1"], "'-1' must be above 0"),
+        (["--k", "inf"], "'inf' is not a finite number"),
+        (["--label", "collision", "--index", "-1"], "'-1' must be at least 0"),
     ):
         with pytest.raises(SystemExit) as caught:
             main(["trace", str(data), *options])

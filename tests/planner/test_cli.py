@@ -44,6 +44,14 @@ def test_every_search_and_heuristic_runs(capsys, search, heuristic):
         assert report["heuristic"] == heuristic
 
 
+def test_human_report_of_a_search_out_of_time_gives_its_bound(capsys):
+    assert main([*map(str, paths("logistics", "p02.pddl")), "--heuristic", "blind",
+                 "--time-limit", "0.2"]) == 1
+    line = capsys.readouterr().out.splitlines()[1]
+    assert line.startswith("search: astar with blind, status: out_of_time (time limit of 0.2 s")
+    assert 1 <= int(line.rsplit("at least ", 1)[1].rstrip(")")) < 20  # the optimum is 20
+
+
 def test_human_report(capsys):
     assert main([*map(str, paths("transport", "p01.pddl"))]) == 0
     out = capsys.readouterr().out

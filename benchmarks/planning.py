@@ -19,9 +19,7 @@ import json
 import logging
 import re
 import statistics
-import subprocess
 import sys
-import tempfile
 import time
 from contextlib import redirect_stdout
 from pathlib import Path
@@ -29,6 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks import downward  # noqa: E402
 from planner.grounding import ground_task  # noqa: E402
 from planner.heuristics import LMCutHeuristic  # noqa: E402
 from planner.heuristics.lmcut import Kernel  # noqa: E402
@@ -146,70 +145,22 @@ def pyperplan(domain_file: Path, problem_file: Path, greedy: bool, repeat: int) 
     }
 
 
-def fast_downward_binary() -> Path | None:
-    try:
-        import up_fast_downward
-    except ImportError:
-        return None
-    binary = (
-        Path(up_fast_downward.__file__).parent
-        / "downward"
-        / "builds"
-        / "release"
-        / "bin"
-        / "downward"
-    )
-    return binary if binary.exists() else None
-
-
-def fast_downward(binary: Path, domain_file: Path, problem_file: Path) -> dict:
+def fast_downward(domain_file: Path, problem_file: Path) -> dict:
     """A* with LM-cut; where Fast Downward's LM-cut lacks a feature the task needs (its
     translator turns ADL conditions into axioms), A* with h_max, which has them."""
-    with tempfile.TemporaryDirectory() as work:
-        sas = Path(work) / "output.sas"
-        translate = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "fast_downward.translate",
-                str(domain_file),
-                str(problem_file),
-                "--sas-file",
-                str(sas),
-            ],
-            cwd=work,
-            capture_output=True,
-            text=True,
-        )
-        if translate.returncode != 0:
-            return {"status": "error", "reason": translate.stderr.strip()[-300:]}
-        for config in ("astar(lmcut())", "astar(hmax())"):
-            with open(sas) as stdin:
-                run = subprocess.run(
-                    [str(binary), "--search", config],
-                    stdin=stdin,
-                    cwd=work,
-                    capture_output=True,
-                    text=True,
-                )
-            out = run.stdout + run.stderr
-            if "unsupported feature" not in out:
-                break
-
-    def number(pattern: str, kind=float):
-        match = re.search(pattern, out)
-        return kind(match.group(1)) if match else None
-
-    expanded = number(r"Expanded (\d+) state", int)
-    seconds = number(r"Search time: ([\d.]+)s")
+    try:
+        done = downward.run(domain_file, problem_file, ("astar(lmcut())", "astar(hmax())"))
+    except RuntimeError as error:
+        return {"status": "error", "reason": str(error)}
+    seconds = done.number(r"Search time: ([\d.]+)s")
     return {
-        "config": config,
-        "status": "solved" if "Solution found" in out else "no solution",
-        "length": number(r"Plan length: (\d+) step", int),
-        "cost": number(r"Plan cost: ([\d.]+)"),
-        "expanded": expanded,
+        "config": done.config,
+        "status": "solved" if "Solution found" in done.output else "no solution",
+        "length": done.number(r"Plan length: (\d+) step", int),
+        "cost": done.cost,
+        "expanded": done.expanded,
         "search_seconds": seconds,
-        "expanded_per_second": rate(expanded or 0, seconds or 0),
+        "expanded_per_second": rate(done.expanded or 0, seconds or 0),
     }
 
 
@@ -235,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         help="time each search N times and keep the fastest (default 3)",
     )
     args = parser.parse_args(argv)
-    binary = None if args.no_fast_downward else fast_downward_binary()
+    binary = None if args.no_fast_downward else downward.binary()
     rows = []
     for domain, problem in QUICK if args.quick else STRIPS + ADL:
         domain_file, problem_file = files(domain, problem)
@@ -267,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
                     python["expanded_per_second"] / theirs["expanded_per_second"], 2
                 )
         if binary is not None:
-            row["astar_lmcut"]["fast_downward"] = fast_downward(binary, domain_file, problem_file)
+            row["astar_lmcut"]["fast_downward"] = fast_downward(domain_file, problem_file)
         rows.append(row)
         print(f"{row['task']}: done", file=sys.stderr)
     compared = [r for r in rows if "speed_ratio" in r]

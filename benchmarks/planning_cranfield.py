@@ -26,6 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks import downward
 from golog.kb import KnowledgeBase
 from planner.frame_plan import plan_problem
 from planner.pddl_writer import export_pddl
@@ -142,64 +143,19 @@ def pyperplan(
 
 
 def fast_downward(files: tuple[Path, Path], time_limit: float) -> dict:
-    try:
-        import up_fast_downward
-    except ImportError:
+    if downward.binary() is None:
         return {"status": "not_installed"}
-    binary = (
-        Path(up_fast_downward.__file__).parent
-        / "downward"
-        / "builds"
-        / "release"
-        / "bin"
-        / "downward"
-    )
-    with tempfile.TemporaryDirectory() as work:
-        sas = Path(work) / "output.sas"
-        translate = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "fast_downward.translate",
-                str(files[0]),
-                str(files[1]),
-                "--sas-file",
-                str(sas),
-            ],
-            cwd=work,
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        if translate.returncode != 0:
-            return {"status": "error", "reason": translate.stderr.strip()[-300:]}
-        with open(sas) as stdin:
-            try:
-                run = subprocess.run(
-                    [str(binary), "--search", "astar(lmcut())"],
-                    stdin=stdin,
-                    cwd=work,
-                    capture_output=True,
-                    text=True,
-                    timeout=time_limit,
-                    check=False,
-                )
-                out, status = run.stdout + run.stderr, None
-            except subprocess.TimeoutExpired as stop:
-                out, status = (
-                    (stop.stdout or b"").decode(errors="replace"),
-                    "out_of_time",
-                )
-    bounds = [int(b) for b in re.findall(r"f = (\d+)", out)]
-    expanded = re.findall(r"Expanded (\d+) state", out)
-    cost = re.search(r"Plan cost: (\d+)", out)
-    search_time = re.search(r"Search time: ([\d.]+)s", out)
+    try:
+        done = downward.run(*files, timeout=time_limit)
+    except RuntimeError as error:
+        return {"status": "error", "reason": str(error)}
+    search_time = done.number(r"Search time: ([\d.]+)s")
     return {
-        "status": status or ("solved" if cost else "error"),
-        "cost": int(cost.group(1)) if cost else None,
-        "expanded": int(expanded[-1]) if expanded else None,
-        "seconds": float(search_time.group(1)) if search_time else time_limit,
-        "f_bound_reached": max(bounds) if bounds else None,
+        "status": "out_of_time" if done.timed_out else ("solved" if done.cost else "error"),
+        "cost": int(done.cost) if done.cost else None,
+        "expanded": done.expanded,
+        "seconds": search_time if search_time is not None else time_limit,
+        "f_bound_reached": done.f_bound,
     }
 
 

@@ -779,7 +779,7 @@ def _format(fmt: str, args: list) -> str:
         elif directive == "~":
             out.append("~")
         elif directive == "t" or directive == "|" or directive == "+":
-            pass
+            pass  # column stops: accepted, output left unaligned (no column layout here)
         else:
             raise domain_error("format_directive", "~" + directive)
     return "".join(out)

@@ -59,19 +59,29 @@ typedef struct {
 
 /* ---- small containers ---- */
 
+/* room for one more item in a growing array (*items of *capacity, size used): 0, or -1 with
+ * MemoryError set */
+static int
+reserve(void **items, Py_ssize_t *capacity, Py_ssize_t size, size_t item_size, Py_ssize_t first)
+{
+    if (size < *capacity)
+        return 0;
+    Py_ssize_t grown = *capacity ? 2 * *capacity : first;
+    void *more = PyMem_Realloc(*items, grown * item_size);
+    if (!more) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    *items = more;
+    *capacity = grown;
+    return 0;
+}
+
 static int
 list_append(IntList *list, int value)
 {
-    if (list->size == list->capacity) {
-        Py_ssize_t capacity = list->capacity ? 2 * list->capacity : 8;
-        int *items = PyMem_Realloc(list->items, capacity * sizeof(int));
-        if (!items) {
-            PyErr_NoMemory();
-            return -1;
-        }
-        list->items = items;
-        list->capacity = capacity;
-    }
+    if (reserve((void **)&list->items, &list->capacity, list->size, sizeof(int), 8) < 0)
+        return -1;
     list->items[list->size++] = value;
     return 0;
 }
@@ -86,16 +96,8 @@ entry_less(Entry a, Entry b)
 static int
 heap_push(Heap *heap, double value, int fact)
 {
-    if (heap->size == heap->capacity) {
-        Py_ssize_t capacity = heap->capacity ? 2 * heap->capacity : 64;
-        Entry *items = PyMem_Realloc(heap->items, capacity * sizeof(Entry));
-        if (!items) {
-            PyErr_NoMemory();
-            return -1;
-        }
-        heap->items = items;
-        heap->capacity = capacity;
-    }
+    if (reserve((void **)&heap->items, &heap->capacity, heap->size, sizeof(Entry), 64) < 0)
+        return -1;
     Entry entry = {value, fact};
     Py_ssize_t i = heap->size++;
     while (i > 0) {

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks import downward
 from planner.frame_plan import plan_problem
 from planner.operation import check_plan
 from planner.pddl_writer import export_pddl
@@ -322,47 +323,14 @@ def test_report_says_what_guided_the_search_and_what_it_proved(capsys):
 
 @pytest.mark.parametrize("variant", ["pegs_and_a_pin", "both_plates"])
 def test_fast_downward_finds_the_same_optimum_on_reduced_variants(tmp_path, variant):
-    fd = pytest.importorskip("up_fast_downward")
+    if downward.binary() is None:
+        pytest.skip("up-fast-downward (a dev dependency) is not installed")
     from tests.planner.test_cranfield_knowledge import VARIANTS
 
-    binary = (
-        Path(fd.__file__).parent
-        / "downward"
-        / "builds"
-        / "release"
-        / "bin"
-        / "downward"
-    )
-    if not binary.exists():
-        pytest.skip("up-fast-downward has no search binary")
     ours = plan_problem(reduced(*VARIANTS[variant]))
     domain, problem = export_pddl(ours.ground, tmp_path)
-    sas = tmp_path / "output.sas"
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fast_downward.translate",
-            str(domain),
-            str(problem),
-            "--sas-file",
-            str(sas),
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        check=True,
-    )
-    with open(sas) as stdin:
-        run = subprocess.run(
-            [str(binary), "--search", "astar(lmcut())"],
-            stdin=stdin,
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=120,
-        )
-    assert f"Plan cost: {ours.result.cost:g}\n" in run.stdout
+    theirs = downward.run(domain, problem, timeout=120)
+    assert not theirs.timed_out and theirs.cost == ours.result.cost
 
 
 def test_export_pddl_strips_has_no_negative_preconditions(tmp_path, capsys):

@@ -1,8 +1,10 @@
 """The simulated assembly cell: a pymunk SCARA robot, sensors, elementary operations, faults."""
-from .kinematics import Pose, WorkspaceError
-from .layout import Layout, LayoutError, load_layout
-from .monitor import ConditionError, Monitor, compile_condition
-from .server import OperationalServer, OperationError, OperationResult
+from .errors import CellError, ConditionError, FaultError, LayoutError, OperationError, RenderError, WorkspaceError
+from .kinematics import Pose
+from .layout import Layout, load_layout
+from .monitor import Monitor, compile_condition
+from .server import OperationalServer, OperationResult
 
-__all__ = ["Pose", "WorkspaceError", "Layout", "LayoutError", "load_layout", "ConditionError", "Monitor",
-           "compile_condition", "OperationalServer", "OperationError", "OperationResult"]
+__all__ = ["CellError", "ConditionError", "FaultError", "LayoutError", "OperationError", "RenderError",
+           "WorkspaceError", "Pose", "Layout", "load_layout", "Monitor", "compile_condition",
+           "OperationalServer", "OperationResult"]

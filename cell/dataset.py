@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from skil.data import write_examples
+
 from .faults import Fault, inject
-from .files import write_atomic
 from .kinematics import Pose, WorkspaceError
 from .server import SPEED, OperationalServer
-from .uci import uci_text
 
 ATTRIBUTES = ("failure_type", "collision_type", "part_status")
 
@@ -226,11 +226,11 @@ def write(examples: list[Example], out: str | Path, attributes: bool = False) ->
     """Write the behaviour labels to `out` and, with attributes, one more file per attribute."""
     out = Path(out)
     traces = [e.trace for e in examples]
-    write_atomic(out, uci_text(traces, [e.labels["behaviour"] for e in examples]))
+    write_examples(out, traces, [e.labels["behaviour"] for e in examples])
     files = [str(out)]
     if attributes:
         for a in ATTRIBUTES:
             p = attribute_path(out, a)
-            write_atomic(p, uci_text(traces, [e.labels[a] for e in examples]))
+            write_examples(p, traces, [e.labels[a] for e in examples])
             files.append(str(p))
     return files

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .errors import FaultError
 from .kinematics import Pose
 from .layout import PartType
 from .world import Push
@@ -19,10 +20,6 @@ KINDS = ("collision", "obstruction", "misplaced_part", "missing_part", "defectiv
          "wrong_tool", "slip", "bump", "feeder_jam")
 SIDES = ("front", "back", "left", "right")
 WHERE = ("tool", "part", "bottom")
-
-
-class FaultError(ValueError):
-    """A fault that cannot be injected as asked; the message names it."""
 
 
 @dataclass(frozen=True)

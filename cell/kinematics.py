@@ -4,11 +4,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .errors import WorkspaceError
 from .layout import RobotSpec
-
-
-class WorkspaceError(ValueError):
-    """A target the arm cannot reach; the message names the target."""
 
 
 @dataclass(frozen=True)

@@ -11,11 +11,9 @@ from functools import lru_cache
 from importlib import resources as _resources
 from pathlib import Path
 
+from .errors import LayoutError
+
 MM = 1e-3
-
-
-class LayoutError(ValueError):
-    """A layout that cannot be built; the message names the file and the offending entry."""
 
 
 @dataclass(frozen=True)

@@ -8,18 +8,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sensors import CHANNELS
+from skil.data import MEASURED_TRACES as CHANNELS
+from skil.data import SAMPLES_PER_TRACE as TRACE_LENGTH
 
-TRACE_LENGTH = 15          # samples after detection, as in the UCI data
+from .errors import ConditionError
+
 DISCRETE_EVERY = 10        # the discrete sensors are polled every tenth force/torque sample
 
 _OPS = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le,
         "==": operator.eq, "!=": operator.ne}
 _DERIVED = {"Fxy": (0, 1), "Fxyz": (0, 1, 2), "Txy": (3, 4), "Txyz": (3, 4, 5)}
-
-
-class ConditionError(ValueError):
-    """A condition that cannot be evaluated; the message names the offending part."""
 
 
 @dataclass(frozen=True)

@@ -9,10 +9,12 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from .envelope import Envelope
-from .files import write_atomic
-from .sensors import CHANNELS
-from .uci import FormatError, read_uci
+from golog.files import write_atomically
+from skil.data import MEASURED_TRACES as CHANNELS
+from skil.data import DataFormatError, read_examples
+from skil.envelope import Envelope
+
+from .errors import RenderError
 
 UCI_SAMPLE_MS = 21  # the UCI sets' 15 samples cover 315 ms, as do the cell's datasets
 PICTURE_SUFFIXES = (".svg", ".png")
@@ -22,10 +24,6 @@ COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pa
            "finger": "#a63603", "side_plate": "#6baed6", "cross_bar": "#74c476", "shaft": "#9e9ac8",
            "lever": "#fd8d3c", "spacer_peg": "#969696", "lock_pin": "#525252", "obstacle": "#de2d26",
            "arm": "#3f3f3f"}
-
-
-class RenderError(RuntimeError):
-    """A picture that cannot be made (missing optional dependency, bad input file)."""
 
 
 @dataclass
@@ -185,7 +183,7 @@ def render_cell(out: str | Path, world=None) -> dict:
 
 def _write(out: Path, text: str):
     try:
-        write_atomic(out, text)
+        write_atomically(out, text)
     except OSError as exc:
         raise RenderError(f"cannot write {out}: {exc.strerror}") from None
 
@@ -195,9 +193,21 @@ def _save_figure(fig, out: Path, **kw):
     buf = io.BytesIO()
     fig.savefig(buf, format=out.suffix.lstrip(".").lower(), bbox_inches="tight", **kw)
     try:
-        write_atomic(out, buf.getvalue())
+        write_atomically(out, buf.getvalue())
     except OSError as exc:
         raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+
+
+def _save_animation(anim, out: Path, writer) -> None:
+    """Save an animation atomically: matplotlib writes it into a scratch directory first."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as scratch:
+        scratch_file = Path(scratch) / f"animation{out.suffix}"
+        try:
+            anim.save(scratch_file, writer=writer)
+            write_atomically(out, scratch_file.read_bytes())
+        except OSError as exc:
+            raise RenderError(f"cannot write {out}: {exc.strerror}") from None
 
 
 def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = "normal",
@@ -229,16 +239,10 @@ def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = 
         ax.set_title(f"{problem}: {label}  t = {frames[i][0]:.2f} s", fontsize=8)
 
     anim = FuncAnimation(fig, draw, frames=len(frames))
-    tmp = out.with_name(f".{out.name}.tmp.gif")
     try:
-        anim.save(tmp, writer=PillowWriter(fps=int(round(1.0 / (every * 0.021)))))
-        tmp.replace(out)
-    except OSError as exc:
-        raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+        _save_animation(anim, out, PillowWriter(fps=int(round(1.0 / (every * 0.021)))))
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
     return {"file": str(out), "frames": len(frames), "detected": example.detected}
 
 
@@ -304,15 +308,10 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
 
 def _read(file):
     try:
-        text = Path(file).read_text()
-    except OSError as exc:
-        raise RenderError(f"{file}: cannot read ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise RenderError(f"{file}: not UTF-8 text (byte {exc.start})") from None
-    try:
-        return read_uci(text, str(file))
-    except FormatError as exc:
+        traces, labels = read_examples(file)
+    except DataFormatError as exc:
         raise RenderError(str(exc)) from None
+    return labels, traces
 
 
 def _svg_trace(trace, env: Envelope, title: str, legend: str) -> str:

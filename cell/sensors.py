@@ -7,7 +7,6 @@ import numpy as np
 
 from .layout import SensorSpec
 
-CHANNELS = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 NOISE_BLOCK = 512
 
 

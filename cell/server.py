@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import OperationError
 from .kinematics import Pose
 from .layout import Layout, load_layout
 from .monitor import TRACE_LENGTH, Monitor, compile_condition
@@ -24,10 +25,6 @@ DEFAULT_GUARD = {"any": [{"sensor": "dFxy", "op": ">", "value": 50},
 INSERT_GUARD = {"any": [{"sensor": "dFz", "op": "<", "value": -150}, {"sensor": "dFxy", "op": ">", "value": 80}]}
 APPROACH_CLEARANCE = 0.003      # m above the surface where an approach with a part ends
 AT_TOLERANCE = 0.004
-
-
-class OperationError(ValueError):
-    """An operation that cannot be asked (wrong resource, impossible here); nothing was changed."""
 
 
 @dataclass

@@ -5,7 +5,11 @@ from __future__ import annotations
 from golog.terms import Struct, Var, resolve
 
 
-class PrologError(Exception):
+class GologError(Exception):
+    """The root of golog's errors: syntax, loading, frames and Prolog exceptions."""
+
+
+class PrologError(GologError):
     """A Prolog exception; ``term`` is the thrown ball."""
 
     def __init__(self, term):

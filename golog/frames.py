@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Iterator
 
+from golog.errors import GologError
 from golog.terms import NIL, Struct, Var, deref, resolve, same_term, unify
 
 ACCESS = ("if_read", "if_write", "if_delete", "if_execute")
@@ -27,7 +28,7 @@ EFFECT = ("side_effect", "alter_value")
 RESERVED_SLOTS = ("demons",)
 
 
-class FrameError(Exception):
+class FrameError(GologError):
     """A frame operation that cannot be done; the store is left as it was."""
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Callable, Iterator
 
 from golog.engine import Engine
-from golog.errors import PrologError, describe
+from golog.errors import GologError, PrologError, describe
+from golog.files import write_atomically
 from golog.frames import Demon, FrameError, FrameStore
 from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, default_reader
 from golog.show import frame_text
@@ -17,7 +17,7 @@ from golog.terms import Struct, Var, deref, list_items, make_list, resolve, term
 from golog.writer import Writer, atom_text, term_to_text
 
 
-class LoadError(Exception):
+class LoadError(GologError):
     """A file that could not be loaded; the knowledge base is as it was before."""
 
     def __init__(self, filename: str, line: int, message: str):
@@ -300,21 +300,5 @@ def _prolog(error: FrameError) -> PrologError:
     return golog_error(str(error))
 
 
-def write_atomically(path: Path, text: str) -> None:
-    """Replace ``path`` with ``text`` so that a crash leaves either the old or the new file."""
-    path = Path(path)
-    handle, temporary = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
-
-
-__all__ = ["KnowledgeBase", "LoadError", "GologSyntaxError", "FrameError", "PrologError", "Demon",
+__all__ = ["KnowledgeBase", "GologError", "LoadError", "GologSyntaxError", "FrameError", "PrologError", "Demon",
            "describe", "make_list", "list_items"]

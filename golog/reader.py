@@ -8,11 +8,12 @@ from pathlib import Path
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
+from golog.errors import GologError
 from golog.operators import TOKEN_TYPES
 from golog.terms import NIL, String, Struct, Var, make_list
 
 
-class GologSyntaxError(Exception):
+class GologSyntaxError(GologError):
     """A syntax error with the file, line and column where it was found."""
 
     def __init__(self, message: str, filename: str, line: int, column: int, source_line: str):

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from golog.kb import KnowledgeBase
+from planner.errors import PlannerError
 from golog.terms import Struct, deref, list_items, make_list, rename, resolve, term_variables
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
@@ -37,7 +38,7 @@ from planner.task import (
 OBJECT = "object"
 
 
-class FrameError(ValueError):
+class FrameError(PlannerError, ValueError):
     """An operator frame or a problem that cannot be read as a planning task."""
 
 

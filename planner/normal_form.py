@@ -10,13 +10,14 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from itertools import product
 
+from planner.errors import PlannerError
 from planner.task import And, Atom, Equals, Exists, Forall, Formula, Imply, Not, Or, Task, Var
 
 GroundFormula = object  # True | False | tuple
 Literal = tuple  # (fact, positive)
 
 
-class GroundingError(ValueError):
+class GroundingError(PlannerError, ValueError):
     """A task that cannot be grounded: unbound variable, unknown object, normal form too large."""
 
 

@@ -20,6 +20,7 @@ from lark.exceptions import (
     VisitError,
 )
 
+from planner.errors import PlannerError
 from planner.task import (
     ROOT_TYPE,
     TRUE,
@@ -56,7 +57,7 @@ SUPPORTED_REQUIREMENTS = {
 TOTAL_COST = "total-cost"
 
 
-class PDDLError(ValueError):
+class PDDLError(PlannerError, ValueError):
     """A PDDL file that parses but does not make a valid task."""
 
 

@@ -9,11 +9,10 @@ frame system's `o#21`) are rewritten to legal, unique names.
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from pathlib import Path
 
+from golog.files import write_atomically
 from planner.ground import Clause, GroundTask, bits
 from planner.task import TRUE, And, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task
 
@@ -43,26 +42,14 @@ class Names:
         return self._out[name]
 
 
-def _write(path: Path, text: str) -> None:
-    """Atomically: a temporary file in the same directory, then os.replace."""
-    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as out:
-            out.write(text)
-        os.replace(temp, path)
-    except BaseException:
-        os.unlink(temp)
-        raise
-
-
 def export_pddl(task: Task | GroundTask, directory: str | Path) -> tuple[Path, Path]:
     """Write domain.pddl and problem.pddl into `directory` (created if missing)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     domain, problem = ground_pddl(task) if isinstance(task, GroundTask) else lifted_pddl(task)
     paths = directory / "domain.pddl", directory / "problem.pddl"
-    _write(paths[0], domain)
-    _write(paths[1], problem)
+    write_atomically(paths[0], domain)
+    write_atomically(paths[1], problem)
     return paths
 
 

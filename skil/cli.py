@@ -8,7 +8,9 @@ import sys
 import time
 from pathlib import Path
 
-from .data import DataFormatError, read_problem, write_text_atomically
+from golog.files import write_atomically
+
+from .data import DataFormatError, read_problem
 from .evaluation import ALGORITHMS, EXTRA_ALGORITHMS, PROTOCOLS, leave_one_out, problem_labels
 from .features import FeatureSpace
 from .induction import SKIL
@@ -206,6 +208,6 @@ def _plot(args) -> int:
         figure = sammon_figure(problem, FeatureSpace.parse(args.strategy, args.traces), plt, title=Path(args.file).name)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=90)
-    write_text_atomically(args.out, buffer.getvalue())
+    write_atomically(args.out, buffer.getvalue())
     print(f"wrote {args.out}")
     return 0

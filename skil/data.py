@@ -8,17 +8,20 @@ classification attribute per file.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from golog.files import write_atomically
+
+from .errors import SkilError
+
 MEASURED_TRACES = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 SAMPLES_PER_TRACE = 15
 
 
-class DataFormatError(ValueError):
+class DataFormatError(SkilError, ValueError):
     """A data file that does not follow the format; the message names file, line and column."""
 
     def __init__(self, path: str | os.PathLike, line: int | None, message: str,
@@ -179,17 +182,20 @@ def _attribute_name(path: Path) -> str:
 
 
 def format_examples(traces: np.ndarray, labels) -> str:
-    """The text of a data file in the UCI layout."""
+    """The text of a data file laid out exactly as the UCI files are: a label line, one line per
+    sample (each value after a tab), two blank lines between examples, none after the last (the
+    real `lp1.data.txt` is reproduced byte for byte)."""
     traces = np.asarray(traces, dtype=float)
-    lines = []
+    if len(traces) != len(labels):
+        raise ValueError(f"{len(traces)} traces but {len(labels)} labels")
+    blocks = []
     for example, label in zip(traces, labels):
         label = str(label)
         if not label or any(c.isspace() for c in label) or _looks_numeric(label):
             raise ValueError(f"label {label!r} cannot be written: it must be one non-numeric word")
-        lines.append(label)
-        lines.extend("\t" + "\t".join(_format_number(v) for v in row) for row in example)
-        lines.extend(["", ""])
-    return "\n".join(lines) + "\n"
+        rows = "".join("\t" + "\t".join(_format_number(v) for v in row) + "\n" for row in example)
+        blocks.append(f"{label}\n{rows}")
+    return "\n\n".join(blocks)
 
 
 def _format_number(value: float) -> str:
@@ -197,21 +203,5 @@ def _format_number(value: float) -> str:
 
 
 def write_examples(path: str | os.PathLike, traces: np.ndarray, labels) -> None:
-    """Write a data file atomically (temporary file in the same directory, then rename)."""
-    write_text_atomically(path, format_examples(traces, labels))
-
-
-def write_text_atomically(path: str | os.PathLike, text: str | bytes) -> None:
-    path = Path(path)
-    handle, temporary = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb" if isinstance(text, bytes) else "w") as stream:
-            stream.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp creates 0600; give the file ordinary permissions
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    """Write a data file atomically (see golog.files)."""
+    write_atomically(path, format_examples(traces, labels))

@@ -12,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import SkilError
 
-class SpecError(ValueError):
+
+class SpecError(SkilError, ValueError):
     """An inconsistent or unreadable problem specification."""
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from cell.__main__ import main
 from cell.dataset import ATTRIBUTES, PROBLEMS, attribute_path, generate
-from cell.uci import FormatError, read_uci, uci_text
+from skil.data import format_examples as uci_text
 
 from .conftest import parse_uci
 
@@ -41,12 +41,6 @@ def loo_1nn(examples, attribute="behaviour"):
     acc = cross_val_score(KNeighborsClassifier(n_neighbors=1), X, y, cv=LeaveOneOut()).mean()
     majority = Counter(y).most_common(1)[0][1] / len(y)
     return acc, majority
-
-
-def test_writer_reproduces_the_real_uci_file_byte_for_byte(real_lp1):
-    labels, traces = parse_uci(real_lp1)
-    assert len(labels) == 88
-    assert uci_text(traces, labels) == real_lp1
 
 
 def test_generated_files_have_the_uci_layout_and_the_problem_labels(examples):
@@ -148,18 +142,3 @@ def test_cli_errors(tmp_path, capsys):
     assert main(["dataset", "--problem", "transfer", "--examples", "1",
                  "--out", str(tmp_path / "missing" / "x.txt")]) == 1
     assert "cannot write" in capsys.readouterr().err
-
-
-def test_the_reader_agrees_with_an_independent_parser(real_lp1):
-    labels, traces = read_uci(real_lp1, "lp1.data.txt")
-    other_labels, other = parse_uci(real_lp1)
-    assert labels == other_labels and np.array_equal(traces, np.array(other))
-
-
-@pytest.mark.parametrize("text,needle", [("normal\n\t1\t2\t3\t4\t5\t6\n", "f.txt:1: example 'normal' ends after 1 of 15"),
-                                         ("normal\n" + "\t1\t2\t3\n" * 15, "f.txt:2: expected 6 integers, got 3"),
-                                         ("normal\n" + "\t1\tx\t3\t4\t5\t6\n" * 15, "f.txt:2: expected 6 integers"),
-                                         ("\n\n", "f.txt: no examples")])
-def test_the_reader_names_file_and_line(text, needle):
-    with pytest.raises(FormatError, match=needle):
-        read_uci(text, "f.txt")

@@ -116,3 +116,19 @@ def test_round_trip_floats(tmp_path_factory, traces):
     path = tmp_path_factory.mktemp("rtf") / "x.data"
     write_examples(path, traces, ["a", "b"])
     assert np.array_equal(read_examples(path)[0], traces)
+
+
+def test_writer_reproduces_the_real_uci_files_byte_for_byte(data_dir):
+    for name in ("lp1.data.txt", "lp4.data.txt"):
+        text = (data_dir / name).read_text()
+        traces, labels = read_examples(data_dir / name)
+        assert format_examples(traces, labels) == text, name
+
+
+def test_the_reader_agrees_with_an_independent_parser(data_dir):
+    text = (data_dir / "lp1.data.txt").read_text()
+    traces, labels = read_examples(data_dir / "lp1.data.txt")
+    blocks = [b.split("\n") for b in text.split("\n\n\n")]
+    assert labels == [b[0] for b in blocks]
+    other = [[[int(v) for v in row.split("\t")[1:]] for row in b[1:16]] for b in blocks]
+    assert np.array_equal(traces, np.array(other))

@@ -1,0 +1,32 @@
+"""Writing files atomically: the one place every part of the project saves through.
+
+A file is written to a temporary file in the same directory, flushed to disk and renamed over
+the old one, so that a crash or a full disk leaves either the old file or the new one, never a
+half-written one. Golog owns it because golog is the part every other part builds on (the
+knowledge base's `save` was its first user).
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def write_atomically(path: str | os.PathLike, data: str | bytes) -> None:
+    """Replace `path` with `data` (text is written as UTF-8) with the usual file mode."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
+                                         prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data.encode("utf-8") if isinstance(data, str) else data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp creates the file private
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise

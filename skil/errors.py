@@ -1,0 +1,6 @@
+"""skil's errors: one root class, `SkilError`."""
+from __future__ import annotations
+
+
+class SkilError(Exception):
+    """Data, a specification or options that skil cannot learn from; the message names what."""

@@ -44,6 +44,9 @@ PROBLEMS = {
 
 EXTRA_CLASSES = ("slip", "bump")     # faults any problem can be asked for besides its own classes
 
+# every example starts with pal_2 in the pallet system and a part presented by each feeder
+SCENE_PALLET = "pal_2"
+SCENE_FEED = (("feeder_sp", "sp_o1"), ("feeder_cb", "cb_o1"))
 GRASP_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"), ("gp_3", "p_o4"))
 CARRY_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"))
 PLACES = ("fix_1", {"x": 110, "y": 290}, {"x": -20, "y": 225}, {"x": 200, "y": 160})   # clear spots on the table
@@ -102,6 +105,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
     `on_sample(monitor)` is called after every sensor sample (for animations)."""
     rng = np.random.default_rng(seed)
     server = OperationalServer(seed=int(rng.integers(2 ** 31)))
+    server.stage(pallet=SCENE_PALLET, feed=SCENE_FEED, settle=0)
     if on_sample is not None:
         server.monitor.listeners.append(on_sample)
     fault = None

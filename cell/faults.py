@@ -51,15 +51,39 @@ def _box_type(size: float, height: float, mass: float) -> PartType:
     return PartType("unexpected_object", "box", (size, size), height, mass, "", size)
 
 
-def _horizontal_segment(start: Pose, goals: list[Pose]):
-    """The first leg of the path that moves sideways: (from, to, unit direction)."""
-    prev = start
+def _sideways_path(start: Pose, goals: list[Pose]) -> list[Pose]:
+    """The first stretch of the path that moves sideways (the whole way for a transfer, which is
+    given as points along its joint-space path; the across leg of an approach)."""
+    points, prev = [], start
     for g in goals:
-        d = math.hypot(g.x - prev.x, g.y - prev.y)
-        if d > 0.02:
-            return prev, g, ((g.x - prev.x) / d, (g.y - prev.y) / d)
+        sideways = math.hypot(g.x - prev.x, g.y - prev.y) > max(1e-3, 0.5 * abs(g.z - prev.z))
+        if sideways:
+            points = points or [prev]
+            points.append(g)
+        elif points:
+            break
         prev = g
-    return start, goals[-1], (math.cos(start.theta), math.sin(start.theta))
+    if len(points) < 2 or _length(points) < 0.02:
+        return [start, Pose(start.x + 0.1 * math.cos(start.theta), start.y + 0.1 * math.sin(start.theta), start.z,
+                            start.theta)]
+    return points
+
+
+def _length(points) -> float:
+    return sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(points, points[1:]))
+
+
+def _along(points: list[Pose], f: float) -> tuple[Pose, tuple[float, float]]:
+    """The point at fraction f of a sideways path's length, and the unit direction of travel there."""
+    goal = f * _length(points)
+    for a, b in zip(points, points[1:]):
+        d = math.hypot(b.x - a.x, b.y - a.y)
+        if goal <= d or b is points[-1]:
+            u = min(goal / d, 1.0) if d > 0 else 0.0
+            return (Pose(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.z + u * (b.z - a.z), a.theta),
+                    ((b.x - a.x) / d, (b.y - a.y) / d) if d > 0 else (1.0, 0.0))
+        goal -= d
+    raise ValueError("empty path")
 
 
 def _side_vector(direction, side):
@@ -76,11 +100,20 @@ def _extent(shape, center, u) -> float:
 
 
 def _path_time(start: Pose, goals: list[Pose], vmax: float, amax: float) -> float:
-    t, prev = 0.0, start
+    """About how long the path takes: its length at full speed, plus the time to speed up and slow
+    down in each leg (a new leg where the path turns by more than 20 degrees; a transfer's points
+    along its joint-space path make one leg)."""
+    t, prev, heading = 0.0, start, None
     for g in goals:
-        d = math.dist((prev.x, prev.y, prev.z), (g.x, g.y, g.z))
-        t += d / vmax + vmax / amax
-        prev = g
+        step = (g.x - prev.x, g.y - prev.y, g.z - prev.z)
+        d = math.sqrt(sum(c * c for c in step))
+        if d == 0:
+            continue
+        unit = tuple(c / d for c in step)
+        if heading is None or sum(a * b for a, b in zip(unit, heading)) < math.cos(math.radians(20)):
+            t += vmax / amax
+        t += d / vmax
+        heading, prev = unit, g
     return t
 
 
@@ -103,7 +136,7 @@ def _band(world, fault: Fault, z_path: float, rng) -> tuple[float | None, float]
 
 def _stand(world, obj, lo, hi):
     """Give an object its height interval: from `lo` (or what lies under it) up to `hi`."""
-    support = world._support(obj.shape, hi - 0.004, exclude=obj.entity)
+    support = world._support(obj.shape, hi - 0.004, exclude=(obj.entity,))
     obj.entity.zlo = support if lo is None else lo
     obj.entity.zhi = hi
     world.low_zone = max(world.low_zone, hi + 0.05)
@@ -119,10 +152,11 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
     t0 = w.t
     info = {"fault": fault.as_dict()}
     if fault.kind == "collision":
-        a, b, direction = _horizontal_segment(start, goals)
+        path = _sideways_path(start, goals)
         mass = 0.2 + 2.5 * m
         if not fault.moving:
-            obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (a.x, a.y), 0.0,
+            where, direction = _along(path, fault.at)
+            obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (where.x, where.y), 0.0,
                              kind="obstacle", angle=rng.uniform(0, math.pi))
             # the fainter the fault, the further the object stands off the path (down to a graze)
             perp = (-direction[1], direction[0])
@@ -132,11 +166,13 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             off = float(rng.choice([-1.0, 1.0])) * (1.0 - m) * 0.9 * reach
             # stand it on the path where it touches nothing else (moving back towards the start)
             for f in np.arange(fault.at, 0.2, -0.05):
-                cx = a.x + f * (b.x - a.x) + off * perp[0]
-                cy = a.y + f * (b.y - a.y) + off * perp[1]
+                point, direction = _along(path, f)
+                perp = (-direction[1], direction[0])
+                cx = point.x + off * perp[0]
+                cy = point.y + off * perp[1]
                 obj.body.position = (cx, cy)
                 w.space.reindex_shapes_for_body(obj.body)
-                lo, hi = _band(w, fault, a.z + f * (b.z - a.z), rng)
+                lo, hi = _band(w, fault, point.z, rng)
                 _stand(w, obj, lo, hi)
                 if not _touches(w, obj):
                     break
@@ -145,6 +181,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         else:
             speed_rel = 0.2 + 1.0 * m
             t_hit = t0 + fault.at * _path_time(start, goals, *speed)
+            direction = _along(path, fault.at)[1]
 
             def launch(world, fault=fault, direction=direction, speed_rel=speed_rel, mass=mass, rng=rng):
                 u = _side_vector(direction, fault.side)
@@ -192,7 +229,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             height = (0.004 + 0.024 * m) * rng.uniform(0.6, 1.0)
         obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(size, 1.0, 2.0), (x, y), 0.0,
                          kind="obstacle")
-        support = w._support(obj.shape, bottom + 1e-4, exclude=obj.entity)
+        support = w._support(obj.shape, bottom + 1e-4, exclude=(obj.entity,))
         obj.entity.zlo, obj.entity.zhi = support, max(support, bottom) + height
         obj.entity.stiffness = stiffness
         w._drop_friction(obj)

@@ -16,6 +16,17 @@ class Pose:
     z: float
     theta: float = 0.0
 
+    @classmethod
+    def from_position(cls, position) -> "Pose":
+        """A pose from a knowledge-base position [X, Y, Z, Roll] (mm, degrees)."""
+        x, y, z, roll = (float(v) for v in position)
+        return cls(x / 1000, y / 1000, z / 1000, math.radians(roll))
+
+    def position(self) -> tuple[float, float, float, float]:
+        """The pose as a position (X, Y, Z, Roll) in mm and degrees, rounded to 0.01."""
+        return (round(self.x * 1000, 2), round(self.y * 1000, 2), round(self.z * 1000, 2),
+                round(math.degrees(self.theta), 2))
+
     def as_dict(self) -> dict:
         return {"x": round(self.x, 5), "y": round(self.y, 5), "z": round(self.z, 5),
                 "theta": round(self.theta, 5)}

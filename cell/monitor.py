@@ -110,6 +110,12 @@ class Monitor:
         d = {f"presence:{r}": w.presence(r) for r in w.layout.presence_sensors}
         d["tool_id"] = w.tool.name if w.tool else None
         d["jaw"] = round(w.jaw * 1000, 1) if w.tool else None
+        d["held"] = w.held.name if w.held else None
+        for r in w.layout.resources.values():
+            if r.kind == "pallet_system":
+                d[f"pallet:{r.name}"] = w.pallet
+            elif r.kind == "fixture":
+                d[f"fixture:{r.name}"] = w.fixture_product.get(r.name)
         self._discrete = d
 
     def discrete(self, name: str):

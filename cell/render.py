@@ -23,7 +23,7 @@ COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pa
            "pallet": "#f3e2c3", "tool_place": "#cfcfcf", "stored_tool": "#fdae6b", "tool": "#e6550d",
            "finger": "#a63603", "side_plate": "#6baed6", "cross_bar": "#74c476", "shaft": "#9e9ac8",
            "lever": "#fd8d3c", "spacer_peg": "#969696", "lock_pin": "#525252", "obstacle": "#de2d26",
-           "arm": "#3f3f3f"}
+           "arm": "#3f3f3f", "buffer": "#f0f0e0"}
 
 
 @dataclass
@@ -45,15 +45,18 @@ def scene(world) -> list[Item]:
     def above(c, size):
         return (c[0], c[1] + size[1] / 2 + 0.006)
 
+    for magazine, places in _magazines(lay).items():
+        x0 = min(r.center[0] - r.size[0] / 2 for r in places) - 0.01
+        x1 = max(r.center[0] + r.size[0] / 2 for r in places) + 0.01
+        y0 = min(r.center[1] - r.size[1] / 2 for r in places) - 0.01
+        y1 = max(r.center[1] + r.size[1] / 2 for r in places) + 0.01
+        centre, size = ((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0, y1 - y0)
+        items.append(Item("rect", centre, size, 0.0, "#efefef", magazine, label_xy=above(centre, size)))
     for r in lay.resources.values():
-        if r.kind == "magazine":
-            items.append(Item("rect", r.center, r.size, 0.0, "#efefef", r.name, label_xy=above(r.center, r.size)))
-    for r in lay.resources.values():
-        if r.kind != "magazine":
-            items.append(Item("rect", r.center, r.size, 0.0, COLOURS.get(r.kind, COLOURS["resource"]),
-                              r.name if r.kind != "tool_place" else "", label_xy=above(r.center, r.size)))
+        items.append(Item("rect", r.center, r.size, 0.0, COLOURS.get(r.kind, COLOURS["resource"]),
+                          r.name if r.kind != "tool_place" else "", label_xy=above(r.center, r.size)))
     if world.pallet:
-        sys = next(r for r in lay.resources.values() if r.kind == "pallet_system")
+        sys = lay.pallet_system(world.pallet)
         size = lay.pallets[world.pallet].size
         items.append(Item("rect", sys.center, size, 0.0, COLOURS["pallet"], world.pallet,
                           label_xy=(sys.center[0], sys.center[1] - size[1] / 2 + 0.008)))
@@ -86,6 +89,15 @@ def scene(world) -> list[Item]:
             else:
                 items.append(Item("circle", p.position, (p.type.size[0] / 2,), 0.0, COLOURS.get(p.type.name)))
     return items
+
+
+def _magazines(layout) -> dict:
+    """The tool places of each magazine (a magazine is drawn round its places)."""
+    out: dict = {}
+    for r in layout.resources.values():
+        if r.kind == "tool_place" and r.inside:
+            out.setdefault(r.inside, []).append(r)
+    return out
 
 
 def _svg_scene(items, layout, scale=600.0) -> str:
@@ -162,11 +174,15 @@ def _draw(ax, items, layout):
 
 
 def render_cell(out: str | Path, world=None) -> dict:
-    """Draw the cell as it is (a fresh cell by default) to an .svg or .png file."""
+    """Draw the cell as it is (by default as the dataset scenes start: pal_2 in, a part at each
+    feeder) to an .svg or .png file."""
+    from .dataset import SCENE_FEED, SCENE_PALLET
     from .server import OperationalServer
     out = Path(out)
     if world is None:
-        world = OperationalServer().world
+        server = OperationalServer()
+        server.stage(pallet=SCENE_PALLET, feed=SCENE_FEED, settle=0)
+        world = server.world
     items = scene(world)
     if out.suffix.lower() == ".svg":
         _write(out, _svg_scene(items, world.layout))

@@ -1,4 +1,11 @@
-"""The operational server: elementary operations as guarded moves that report what happened."""
+"""The operational server: elementary operations as guarded moves that report what happened.
+
+`run(ElementaryOperation)` executes one operation of the vocabulary in `cell.operation`; `check`
+says, before anything moves, whether the cell can execute it at all (the resource, the operation,
+its arguments, the reach). Each operation ends with an `OperationResult` whose `outcome` is an
+`Outcome`. The motions also take named targets (a station, a part, a pallet slot, a hole) or poses,
+which the dataset generator uses to stage its scenes.
+"""
 from __future__ import annotations
 
 import math
@@ -6,25 +13,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import OperationError
+from .errors import OperationError, WorkspaceError
 from .kinematics import Pose
 from .layout import Layout, load_layout
 from .monitor import TRACE_LENGTH, Monitor, compile_condition
+from .operation import NAME, OPERATIONS, POSITION, ElementaryOperation, Outcome
 from .sensors import ForceTorqueSensor
-from .world import FINGER_LEN, RESTING, World, _filter
+from .world import MATE_SEARCH, RESTING, Mating, World, _filter
 
-ROBOT_OPERATIONS = ("approach", "depart", "transfer", "insert", "attach_tool", "detach_tool", "dwell")
-GRIPPER_OPERATIONS = ("grasp", "ungrasp")
-FEEDER_OPERATIONS = ("feed",)
-
-SPEED = {"approach": (0.15, 0.8), "depart": (0.15, 0.8), "transfer": (0.30, 1.2), "insert": (0.015, 0.2)}
+SPEED = {"approach": (0.15, 0.8), "depart": (0.15, 0.8), "transfer": (0.30, 1.2), "insert": (0.02, 0.2)}
 DEFAULT_GUARD = {"any": [{"sensor": "dFxy", "op": ">", "value": 50},
                          {"sensor": "dFz", "op": "<", "value": -50},
                          {"sensor": "dFz", "op": ">", "value": 50},
                          {"sensor": "dTxy", "op": ">", "value": 60}]}
 INSERT_GUARD = {"any": [{"sensor": "dFz", "op": "<", "value": -150}, {"sensor": "dFxy", "op": ">", "value": 80}]}
 APPROACH_CLEARANCE = 0.003      # m above the surface where an approach with a part ends
+ENTRY_CLEARANCE = 0.005         # m above the highest feature where an insertion slows down
+ENGAGE = 0.001                  # m two features must overlap in height to meet in an insertion
 AT_TOLERANCE = 0.004
+IDLE_SAMPLES = TRACE_LENGTH     # a resource operation that moves nothing lasts one trace
+PALLET_SAMPLES = 95             # the pallet system takes 2 s to exchange a pallet
 
 
 @dataclass
@@ -33,8 +41,8 @@ class OperationResult:
     operation: str
     resource: str
     args: dict
-    status: str                  # done | stopped
-    reason: str                  # completed, condition text, timeout, holding, jaws_closed, no_tool, ...
+    outcome: Outcome
+    reason: str                  # the outcome in words, with the condition that stopped a move
     pose: Pose
     start_sample: int
     end_sample: int
@@ -44,7 +52,11 @@ class OperationResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == "done"
+        return self.outcome.ok
+
+    @property
+    def status(self) -> str:
+        return "done" if self.ok else "stopped"
 
     def event_trace(self) -> np.ndarray:
         """The TRACE_LENGTH samples after the detection; without one, the last TRACE_LENGTH samples."""
@@ -55,9 +67,18 @@ class OperationResult:
 
     def to_dict(self) -> dict:
         return {"operation": self.operation, "resource": self.resource, "args": self.args,
-                "status": self.status, "reason": self.reason, "pose": self.pose.as_dict(),
+                "outcome": self.outcome.value, "reason": self.reason, "pose": self.pose.as_dict(),
                 "samples": [self.start_sample, self.end_sample], "event_sample": self.event_sample,
                 "sensors": self.sensors}
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One straight (or joint-space) stretch of a guarded move."""
+    goal: Pose
+    speed: tuple[float, float]
+    guard: object
+    joint: bool = False
 
 
 class OperationalServer:
@@ -70,13 +91,21 @@ class OperationalServer:
         self.sensor = ForceTorqueSensor(self.layout.sensor, self.rng)
         self.monitor = Monitor(self.world, self.sensor)
         self.robot = self.layout.robot.name
+        self._guards = {"default": compile_condition(DEFAULT_GUARD), "insert": compile_condition(INSERT_GUARD)}
         for _ in range(3):
             self.monitor.sample()
 
     def stage(self, tool: str | None = None, hold: str | None = None, pose: Pose | None = None,
-              settle: int = 5):
-        """Set up a scenario directly: attach `tool`, grasp the part `hold` where it lies, move to `pose`."""
+              settle: int = 5, pallet: str | None = None, feed: tuple[tuple[str, str], ...] = ()):
+        """Set up a scenario directly: bring `pallet` in, let feeders present the named parts
+        (`feed`: (feeder, name) pairs), attach `tool`, grasp the part `hold` where it lies, move to `pose`."""
         w = self.world
+        if pallet is not None and w.pallet != pallet:
+            if w.pallet is not None:
+                w.unload_pallet()
+            w.load_pallet(pallet)
+        for feeder, name in feed:
+            self._present(feeder, name)
         if tool is not None and (w.tool is None or w.tool.name != tool):
             if w.tool is not None:
                 raise OperationError(f"stage: {self.robot} already carries '{w.tool.name}'")
@@ -92,36 +121,78 @@ class OperationalServer:
         for _ in range(settle):
             self.monitor.sample()
 
-    # ------------------------------------------------------------ dispatch
-    def operators(self, resource: str) -> tuple[str, ...]:
-        """The elementary operations a resource offers."""
+    # ------------------------------------------------------------ the vocabulary
+    def resource_kind(self, resource: str) -> str:
+        """The kind of a resource (a key of OPERATIONS); OperationError for an unknown one."""
         if resource == self.robot:
-            return ROBOT_OPERATIONS
+            return "robot"
         if resource in self.layout.tools:
-            return GRIPPER_OPERATIONS
+            return "gripper"
         r = self.layout.resources.get(resource)
         if r is None:
             raise OperationError(f"unknown resource '{resource}'")
-        return FEEDER_OPERATIONS if r.kind in ("feeder", "pallet_system") else ()
+        return r.kind
 
-    def execute(self, resource: str, operation: str, **args) -> OperationResult:
-        """Ask `resource` to perform `operation`; raises OperationError if it cannot be asked."""
-        ops = self.operators(resource)
-        if operation not in ops:
-            offers = ", ".join(ops) if ops else "no operations"
-            raise OperationError(f"resource '{resource}' has no operation '{operation}' (it offers {offers})")
-        if resource in self.layout.tools and (self.world.tool is None or self.world.tool.name != resource):
-            raise OperationError(f"gripper '{resource}' is not attached to {self.robot}")
-        if operation == "feed":
-            return self.feed(resource, **args)
-        return getattr(self, operation)(**args)
+    def operators(self, resource: str) -> tuple[str, ...]:
+        """The elementary operations a resource offers."""
+        return tuple(OPERATIONS.get(self.resource_kind(resource), {}))
+
+    def check(self, op: ElementaryOperation) -> None:
+        """Refuse, before anything moves, an operation this cell cannot execute: an unknown resource,
+        an operation the resource lacks, arguments of the wrong kind or number, unknown names, a
+        target out of reach, a gripper that is not attached."""
+        offered = OPERATIONS.get(self.resource_kind(op.resource), {})
+        if op.operation not in offered:
+            raise OperationError(f"{op}: resource '{op.resource}' has no operation '{op.operation}' "
+                                 f"(it offers {', '.join(offered) or 'none'})")
+        kinds = offered[op.operation]
+        if len(op.arguments) != len(kinds):
+            raise OperationError(f"{op}: {op.operation} takes {len(kinds)} argument(s), not {len(op.arguments)}")
+        for kind, value in zip(kinds, op.arguments):
+            if kind == POSITION:
+                if not (isinstance(value, tuple) and len(value) == 4 and all(_number(v) for v in value)):
+                    raise OperationError(f"{op}: {value!r} is not a position [X, Y, Z, Roll]")
+                try:
+                    self.world.kin.check(Pose.from_position(value), what=f"{op}: target")
+                except WorkspaceError as exc:
+                    raise WorkspaceError(str(exc)) from None
+            elif kind == NAME and not isinstance(value, str):
+                raise OperationError(f"{op}: {value!r} is not a name")
+        name = op.arguments[0] if op.arguments else None
+        if op.operation in ("attach_tool", "detach_tool") and name not in self.layout.tools:
+            raise OperationError(f"{op}: '{name}' is not a tool of this cell")
+        if op.operation in ("load_pallet", "unload_pallet") and name not in self.layout.resources[op.resource].pallets:
+            raise OperationError(f"{op}: '{name}' is not a pallet of {op.resource}")
+        if self.resource_kind(op.resource) == "gripper" and \
+                (self.world.tool is None or self.world.tool.name != op.resource):
+            raise OperationError(f"{op}: gripper '{op.resource}' is not attached to {self.robot}")
+
+    def run(self, op: ElementaryOperation, guard=None, timeout=None) -> OperationResult:
+        """Execute one elementary operation (checked first; OperationError if it cannot be asked)."""
+        self.check(op)
+        arg = op.arguments[0] if op.arguments else None
+        if op.operation in ("transfer", "approach", "depart", "insert"):
+            return getattr(self, op.operation)(Pose.from_position(arg), guard=guard, timeout=timeout)
+        if op.operation in ("grasp", "ungrasp", "attach_tool", "detach_tool"):
+            return getattr(self, op.operation)(arg)
+        if op.operation == "dwell":
+            return self.dwell()
+        return getattr(self, op.operation)(op.resource, arg)
+
+    def execute(self, resource: str, operation: str, *arguments) -> OperationResult:
+        """`run` of ElementaryOperation(operation, resource, arguments), positions given as lists."""
+        args = tuple(tuple(a) if isinstance(a, list) else a for a in arguments)
+        return self.run(ElementaryOperation(operation, resource, args))
 
     # ------------------------------------------------------------ locations
     def location(self, target) -> Pose:
-        """The pose where the current tool (and held part) would work at `target`."""
+        """The pose where the current tool (and held part) would work at `target`: a Pose, a
+        position [X, Y, Z, Roll] (mm, degrees), {"x", "y"[, "z", "theta"]} in mm, or a name."""
         w = self.world
         if isinstance(target, Pose):
             return target
+        if isinstance(target, (tuple, list)):
+            return Pose.from_position(target)
         if isinstance(target, dict):
             try:
                 xy = (target["x"] / 1000, target["y"] / 1000)
@@ -135,13 +206,12 @@ class OperationalServer:
         if "/" in name:
             owner, sub = name.split("/", 1)
             host = w.parts.get(owner)
-            axial = sub == "" and host is not None and (host.type.axial_hole or (held and held.type.axial_hole))
-            if host is not None and (sub in host.type.holes or axial):
-                p = host.body.local_to_world(host.type.holes[sub]) if sub else host.body.position
+            if host is not None and (sub in host.type.holes or sub == "" and host.type.axial_hole_depth):
+                p = host.body.local_to_world(_feature(host.type, sub)) if sub else host.body.position
                 z = host.entity.zhi + (w.hang + APPROACH_CLEARANCE if held else 0.05)
                 return Pose(p.x, p.y, z, host.body.angle if not held else w.wrist.angle)
             if owner in self.layout.pallets and sub in self.layout.pallets[owner].slots:
-                return self._surface_pose(self._slot_xy(owner, sub), owner)
+                return self._surface_pose(self.layout.slot_xy(owner, sub), owner)
             raise OperationError(f"unknown location '{name}'")
         if name in self.layout.resources and self.layout.resources[name].kind == "tool_place":
             r = self.layout.resources[name]
@@ -156,21 +226,16 @@ class OperationalServer:
             part = present[0] if present else None
         if part is not None and not held:
             x, y = part.position
-            return Pose(x, y, part.entity.zlo + grasp_height(part), part.body.angle)
+            return Pose(x, y, part.entity.zlo + part.type.grasp_height, part.body.angle)
         if name in self.layout.resources:
             return self._surface_pose(self.layout.resources[name].center, name)
         raise OperationError(f"unknown location '{name}'")
-
-    def _slot_xy(self, pallet, slot):
-        sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
-        off = self.layout.pallets[pallet].slots[slot]
-        return sys.center[0] + off[0], sys.center[1] + off[1]
 
     def _surface_pose(self, xy, name) -> Pose:
         w = self.world
         r = self.layout.resources.get(name)
         if r is not None and r.kind == "pallet_system" or name in self.layout.pallets:
-            top = w.entities[w.pallet].zhi if w.pallet else self.layout.resources["pal_sys"].height
+            top = w.entities[w.pallet].zhi if w.pallet else (r.height if r is not None else 0.0)
         else:
             top = r.height if r is not None else 0.0
         if w.held:
@@ -178,51 +243,63 @@ class OperationalServer:
         return Pose(xy[0], xy[1], top + 0.02, w.wrist.angle)
 
     def path(self, operation: str, target=None, height: float | None = None) -> list[Pose]:
-        """The reference poses a motion operation will go through (checked against the workspace)."""
+        """The poses a motion operation will go through (checked against the workspace); a transfer,
+        which moves in joint space, is given as points along its way."""
         w = self.world
         now = w.pose()
+        what = f"{operation} target '{target}'" if target is not None else operation
         if operation == "depart":
-            z = self.layout.robot.safe_z if height is None else now.z + height
-            goals = [Pose(now.x, now.y, z, now.theta)]
+            if target is None:
+                goals = [Pose(now.x, now.y, self.layout.robot.safe_z if height is None else now.z + height, now.theta)]
+            else:
+                goals = [self.location(target)]
         else:
             goal = self.location(target)
             if operation == "transfer":
-                goals = [Pose(goal.x, goal.y, now.z if height is None else height, goal.theta)]
-            elif operation == "approach":
+                goal = Pose(goal.x, goal.y, goal.z if height is None and _positional(target) else
+                            (now.z if height is None else height), goal.theta)
+                w.kin.check(goal, what=what)
+                from .world import JointReference
+                q = w.kin.inverse(now.x, now.y, near=w.joints())
+                return JointReference(w.kin, now, goal, q, 0.0, 1.0, 1.0).path()
+            if operation == "approach":
                 goals = [Pose(goal.x, goal.y, now.z, goal.theta), goal]
                 if math.hypot(goal.x - now.x, goal.y - now.y) < 1e-3:
                     goals = [goal]
             else:
                 goals = [goal]
-        for i, g in enumerate(goals):
-            w.kin.check(g, what=f"{operation} target '{target}'" if target is not None else operation)
+        for g in goals:
+            w.kin.check(g, what=what)
         return goals
 
     # ------------------------------------------------------------ guarded moves
-    def _guarded(self, operation, args, goals, guard, timeout, speed) -> OperationResult:
+    def _guard(self, guard, default: str):
+        if guard is None:
+            return self._guards[default]
+        return compile_condition(guard) if isinstance(guard, dict) else guard
+
+    def _guarded(self, operation, args, legs: list[Leg], timeout) -> OperationResult:
         w, m = self.world, self.monitor
-        cond = compile_condition(guard) if isinstance(guard, dict) else guard
+        w.seated = False
         m.set_baseline()
         start = m.count
-        vmax, amax = speed
-        reason, event = "completed", None
-        plan = 0.0
+        outcome, reason, event = Outcome.COMPLETED, "completed", None
         t_end = w.t + (timeout if timeout is not None else 1e9)
-        for goal in goals:
-            w.command(goal, vmax, amax, what=operation)
-            plan = w.ref.duration
+        for leg in legs:
+            w.command(leg.goal, *leg.speed, what=operation, joint=leg.joint)
             if timeout is None:
-                t_end = w.t + 2 * plan + 1.0
+                t_end = w.t + 2 * w.ref.duration + 1.0
+            goal, cond = leg.goal, leg.guard
             settled = 0
             while True:
                 m.sample()
                 if cond(m):
                     event = m.count - 1
-                    reason = f"condition: {cond.text}"
+                    outcome, reason = Outcome.GUARD, f"condition: {cond.text}"
                     break
                 if w.t >= t_end:
-                    reason = "timeout"
                     event = m.count - 1
+                    outcome, reason = Outcome.TIMEOUT, "timeout"
                     break
                 if w.ref.done(w.t):
                     tp = w.pose()
@@ -236,90 +313,143 @@ class OperationalServer:
             w.stop()
             for _ in range(TRACE_LENGTH):
                 m.sample()
-        status = "done" if event is None else "stopped"
-        return self._result(operation, self.robot, args, status, reason, start, event)
+        return self._result(operation, self.robot, args, outcome, reason, start, event)
 
-    def _result(self, operation, resource, args, status, reason, start, event) -> OperationResult:
+    def _result(self, operation, resource, args, outcome: Outcome, reason, start, event=None) -> OperationResult:
         m = self.monitor
-        return OperationResult(operation, resource, args, status, reason, self.world.pose(), start, m.count,
+        return OperationResult(operation, resource, args, outcome, reason, self.world.pose(), start, m.count,
                                event, m.window(start, m.count), m.snapshot())
 
+    def _idle(self, operation, resource, args, outcome: Outcome, reason: str, samples: int = IDLE_SAMPLES):
+        """A resource operation during which the arm holds still and the sensors keep sampling."""
+        start = self.monitor.count
+        self.monitor.set_baseline()
+        for _ in range(samples):
+            self.monitor.sample()
+        return self._result(operation, resource, args, outcome, reason, start)
+
     def approach(self, target, guard=None, timeout=None) -> OperationResult:
-        goals = self.path("approach", target)
-        return self._guarded("approach", {"target": str(target)}, goals, guard or DEFAULT_GUARD, timeout,
-                             SPEED["approach"])
+        """Fine motion to a grasp or release position: across at the current height, then down
+        (with the jaws opened wide if they hold nothing, ready to grasp)."""
+        w = self.world
+        w.clear_matings()
+        if w.tool is not None and w.held is None and w.jaw < w.tool.jaw[1]:
+            w.set_jaw(w.tool.jaw[1])
+        legs = [Leg(g, SPEED["approach"], self._guard(guard, "default")) for g in self.path("approach", target)]
+        return self._guarded("approach", {"target": _target_text(target)}, legs, timeout)
 
     def transfer(self, target, height=None, guard=None, timeout=None) -> OperationResult:
-        goals = self.path("transfer", target, height)
-        return self._guarded("transfer", {"target": str(target)}, goals, guard or DEFAULT_GUARD, timeout,
-                             SPEED["transfer"])
+        """Gross motion to a station, interpolated in joint space (a position keeps its own height;
+        a named target is reached at the current height, or at `height`)."""
+        self.world.clear_matings()
+        goal = self.path("transfer", target, height)[-1]
+        leg = Leg(goal, SPEED["transfer"], self._guard(guard, "default"), joint=True)
+        return self._guarded("transfer", {"target": _target_text(target)}, [leg], timeout)
 
-    def depart(self, height=None, guard=None, timeout=None) -> OperationResult:
-        goals = self.path("depart", None, height)
-        return self._guarded("depart", {}, goals, guard or DEFAULT_GUARD, timeout, SPEED["depart"])
+    def depart(self, target=None, height=None, guard=None, timeout=None) -> OperationResult:
+        """Motion back up: straight to `target`, or up to the travel height (or by `height`)."""
+        legs = [Leg(g, SPEED["depart"], self._guard(guard, "default")) for g in self.path("depart", target, height)]
+        return self._guarded("depart", {"target": _target_text(target)} if target is not None else {}, legs, timeout)
 
     def move(self, goal: Pose, guard=None, timeout=None, operation="transfer") -> OperationResult:
         """A guarded straight-line move to an explicit pose (used by the motion-with-part problem)."""
         self.world.kin.check(goal, what=f"{operation} target")
-        return self._guarded(operation, {"target": goal.as_dict()}, [goal], guard or DEFAULT_GUARD,
-                             timeout, SPEED["transfer"])
+        return self._guarded(operation, {"target": goal.as_dict()},
+                             [Leg(goal, SPEED["transfer"], self._guard(guard, "default"))], timeout)
 
     def dwell(self, samples: int = TRACE_LENGTH) -> OperationResult:
         """Hold still for a number of sensor samples."""
-        start = self.monitor.count
-        for _ in range(samples):
-            self.monitor.sample()
-        return self._result("dwell", self.robot, {"samples": samples}, "done", "completed", start, None)
+        return self._idle("dwell", self.robot, {"samples": samples}, Outcome.COMPLETED, "completed", samples)
 
-    def insert(self, target, depth=None, guard=None, timeout=None) -> OperationResult:
-        """Push the held part down into the hole `target` ('object/hole') until seated or jammed."""
+    def insert(self, target, guard=None, timeout=None) -> OperationResult:
+        """Compliant motion that mates the held part at `target` (the tool centre point when the
+        part is in place): down at approach speed to just above the features it meets there (the
+        holes it goes into, the parts that go into its holes), then slowly to the target, the holes
+        centring it; it stops if it lands on something instead."""
         w = self.world
         if w.held is None:
-            raise OperationError(f"insert '{target}': {self.robot} holds no part")
-        owner, _, hole = str(target).partition("/")
-        host = w.parts.get(owner)
-        axial = hole == "" and (host is not None and host.type.axial_hole or w.held.type.axial_hole)
-        if host is None or hole not in host.type.holes and not axial:
-            raise OperationError(f"insert: unknown hole '{target}'")
-        fit = self.layout.fits.get((w.held.type.name, host.type.name))
-        if fit is None:
-            raise OperationError(f"insert: a {w.held.type.name} does not fit into a {host.type.name} "
-                                 f"('{target}')")
-        xy = host.body.local_to_world(host.type.holes[hole]) if hole else host.body.position
-        d = fit.depth if depth is None else depth
+            raise OperationError(f"insert {_target_text(target)}: {self.robot} holds no part")
+        goal = self.location(target)
+        w.kin.check(goal, what=f"insert target {_target_text(target)}")
         now = w.pose()
-        goal = Pose(now.x, now.y, host.entity.zhi - d + w.hang, now.theta)
-        w.kin.check(goal, what=f"insert target '{target}'")
-        w.set_insertion(host, (xy.x, xy.y), fit.clearance, d)
-        res = self._guarded("insert", {"target": str(target)}, [goal], guard or INSERT_GUARD, timeout,
-                            SPEED["insert"])
+        matings = self.matings_at(goal)
+        bottom = goal.z - w.hang + w.slip
+        entry_bottom = max((m.host.entity.zhi for m in matings), default=bottom) + ENTRY_CLEARANCE
+        entry_z = max(goal.z, entry_bottom + w.hang - w.slip)
+        legs = []
+        if entry_z < now.z - 1e-3:
+            legs.append(Leg(Pose(goal.x, goal.y, entry_z, goal.theta), SPEED["approach"], self._guards["default"]))
+        legs.append(Leg(goal, SPEED["insert"], self._guard(guard, "insert")))
+        w.set_matings(matings)
+        res = self._guarded("insert", {"target": _target_text(target)}, legs, timeout)
         if res.ok:
-            res.reason = "seated"
+            w.seated = True
+            res.outcome, res.reason = Outcome.SEATED, "seated"
         return res
 
+    def matings_at(self, goal: Pose) -> list[Mating]:
+        """The features the held part meets when the tool centre point is at `goal`: its axis in
+        holes of other parts, or other parts' axes in its holes, where a fit says they go."""
+        w, held = self.world, self.world.held
+        c, s = math.cos(goal.theta), math.sin(goal.theta)
+        gx, gy = w.grasp_offset
+        cx, cy = goal.x + c * gx - s * gy, goal.y + s * gx + c * gy
+        angle = goal.theta + w.grasp_angle
+        bottom = goal.z - w.hang + w.slip      # where the held part's bottom ends
+        others = [p for p in w.parts.values() if p is not held and p.state != "held"]
+        out = []
+        if held.type.shape == "cylinder":
+            for p in others:
+                fit = self.layout.fits.get((held.type.name, p.type.name))
+                if fit is None:
+                    continue
+                for local, depth in _holes(p.type):
+                    hx, hy = p.body.local_to_world(local)
+                    if math.hypot(hx - cx, hy - cy) <= MATE_SEARCH and p.entity.zhi > bottom + ENGAGE:
+                        floor = p.entity.zhi - depth if depth < p.type.height - 1e-9 else None
+                        out.append(Mating(p, (0.0, 0.0), local, fit.clearance, floor))
+        ca, sa = math.cos(angle), math.sin(angle)
+        for local, depth in _holes(held.type):
+            hx, hy = cx + ca * local[0] - sa * local[1], cy + sa * local[0] + ca * local[1]
+            for p in others:
+                fit = self.layout.fits.get((p.type.name, held.type.name))
+                if fit is None or p.type.shape != "cylinder":
+                    continue
+                if math.hypot(p.position[0] - hx, p.position[1] - hy) <= MATE_SEARCH and p.entity.zhi > bottom + ENGAGE:
+                    floor = p.entity.zhi - depth if depth < held.type.height - 1e-9 else None
+                    out.append(Mating(p, local, (0.0, 0.0), fit.clearance, floor))
+        return out
+
     # ------------------------------------------------------------ gripper
-    def grasp(self) -> OperationResult:
-        """Close the jaws; holds the part between the fingers if there is one that fits."""
+    def _attached(self, operation: str):
+        if self.world.tool is None:
+            raise OperationError(f"{operation}: no gripper attached to {self.robot}")
+        return self.world.tool
+
+    def grasp(self, obj: str | None = None) -> OperationResult:
+        """Close the jaws; holds the part between the fingers if there is one that fits, and
+        checks that it is `obj` when one is named."""
         w, m = self.world, self.monitor
-        if w.tool is None:
-            raise OperationError(f"grasp: no gripper attached to {self.robot}")
+        tool = self._attached("grasp")
         if w.held is not None:
-            raise OperationError(f"grasp: {w.tool.name} already holds '{w.held.name}'")
+            raise OperationError(f"grasp: {tool.name} already holds '{w.held.name}'")
         start = m.count
         m.set_baseline()
         part = self._part_between_fingers()
         for _ in range(5):
             m.sample()
-        if part is not None and w.tool.jaw[0] <= part.type.grasp_width <= w.tool.jaw[1]:
+        if part is not None and tool.jaw[0] <= part.type.grasp_width + part.oversize <= tool.jaw[1]:
             w.hold(part)
-            reason = "holding"
+            if obj is None or part.name == obj:
+                outcome, reason = Outcome.HOLDING, f"holding {part.name}"
+            else:
+                outcome, reason = Outcome.WRONG_OBJECT, f"holding {part.name}, not {obj}"
         else:
-            w.set_jaw(w.tool.jaw[0])
-            reason = "jaws_closed"
-        for _ in range(5):
+            w.set_jaw(tool.jaw[0])
+            outcome, reason = Outcome.NOTHING_GRASPED, "the jaws closed on nothing"
+        for _ in range(IDLE_SAMPLES - 5):
             m.sample()
-        return self._result("grasp", w.tool.name, {}, "done" if reason == "holding" else "stopped", reason,
-                            start, None)
+        return self._result("grasp", tool.name, {"object": obj} if obj else {}, outcome, reason, start)
 
     def _part_between_fingers(self):
         w = self.world
@@ -328,138 +458,244 @@ class OperationalServer:
             if part.state == "held":
                 continue
             local = w.wrist.world_to_local(part.body.position)
-            half_along = (part.type.size[0] / 2) if part.type.shape == "box" else part.type.size[0] / 2
+            half_along = part.type.size[0] / 2
             half_across = part.type.grasp_width / 2
             rel = part.body.angle - w.wrist.angle
             if part.type.shape == "box" and abs(math.sin(rel)) > 0.5:
                 continue        # the part lies across the jaws
             if abs(local.y) + half_across <= jaw / 2 + 1e-4 and abs(local.x) <= half_along and \
-                    part.entity.zlo < z + FINGER_LEN and part.entity.zhi > z:
+                    part.entity.zlo < z + w.tool.finger_length and part.entity.zhi > z:
                 return part
         return None
 
-    def ungrasp(self) -> OperationResult:
+    def ungrasp(self, obj: str | None = None) -> OperationResult:
+        """Open the jaws. After a seated insertion the part stays mated where it is; otherwise it
+        rests on what is under it (a pallet or feeder keeps it in place). With `obj` named, a jaw
+        holding another object is not opened."""
         w, m = self.world, self.monitor
-        if w.tool is None:
-            raise OperationError(f"ungrasp: no gripper attached to {self.robot}")
+        tool = self._attached("ungrasp")
         start = m.count
         m.set_baseline()
         part = w.held
-        if part is not None and w.insertion and w._hole_state()[3] and part.entity.zlo < w.insertion[0].entity.zhi:
+        args = {"object": obj} if obj else {}
+        if part is not None and obj is not None and part.name != obj:
+            return self._idle("ungrasp", tool.name, args, Outcome.WRONG_OBJECT,
+                              f"{tool.name} holds {part.name}, not {obj}")
+        if part is None:
+            w.set_jaw(tool.jaw[1])
+            outcome, reason = Outcome.NOT_HOLDING, "the jaws held nothing"
+        elif w.seated:
+            place = w.resting_on(part)
             w.release(on_support=part.entity.zlo)
-            part.state, part.place = "inserted", w.insertion[0].name
+            part.state, part.place = "mated", place
             part.body.body_type = part.body.KINEMATIC
             part.shape.filter = _filter(RESTING)
             w._drop_friction(part)
-            w.clear_insertion()
-        elif part is not None:
+            outcome, reason = Outcome.RELEASED, f"released {part.name}, mated with {place}"
+        else:
             drop = part.entity.zlo
             w.release()
             if drop - part.entity.zlo > 0.005:
                 part.state = "fallen"
+                outcome, reason = Outcome.DROPPED, f"{part.name} fell {1000 * (drop - part.entity.zlo):.0f} mm"
             else:
-                part.place = self._place_of(part)
-        else:
-            w.set_jaw(w.tool.jaw[1])
-        w.clear_insertion()
-        for _ in range(8):
+                self._settle(part)
+                outcome, reason = Outcome.RELEASED, f"released {part.name} at {part.place}"
+        w.clear_matings()
+        w.seated = False
+        for _ in range(IDLE_SAMPLES):
             m.sample()
-        return self._result("ungrasp", w.tool.name, {}, "done", "released" if part else "opened", start, None)
+        return self._result("ungrasp", tool.name, args, outcome, reason, start)
 
-    def _place_of(self, part) -> str:
+    def _settle(self, part) -> None:
+        """A released part: in a pallet or on a feeder it is held in its pocket, elsewhere it is free."""
+        w = self.world
         x, y = part.position
         for r in self.layout.resources.values():
-            if r.kind != "magazine" and abs(x - r.center[0]) <= r.size[0] / 2 and abs(y - r.center[1]) <= r.size[1] / 2:
-                return r.name
-        return "table"
+            if abs(x - r.center[0]) <= r.size[0] / 2 and abs(y - r.center[1]) <= r.size[1] / 2:
+                place = w.pallet if r.kind == "pallet_system" and w.pallet else r.name
+                top = w.entities[place].zhi if place in w.entities else r.height
+                if r.kind in ("pallet_system", "feeder") and abs(part.entity.zlo - top) < 0.003:
+                    part.state, part.place = "pocket", place
+                    part.body.body_type = part.body.KINEMATIC
+                    part.shape.filter = _filter(RESTING)
+                    w._drop_friction(part)
+                else:
+                    part.place = place
+                return
+        part.place = "table"
 
     # ------------------------------------------------------------ tools
-    def _tool_place_here(self):
+    def _tool_place_here(self, operation):
         p = self.world.pose()
         best = min((r for r in self.layout.resources.values() if r.kind == "tool_place"),
                    key=lambda r: math.hypot(p.x - r.center[0], p.y - r.center[1]))
         dist = math.hypot(p.x - best.center[0], p.y - best.center[1])
         if dist > AT_TOLERANCE:
-            raise OperationError(f"the flange is not at a tool place (the nearest, '{best.name}', is "
-                                 f"{dist * 1000:.0f} mm away)")
+            raise OperationError(f"{operation}: the flange is not at a tool place (the nearest, '{best.name}', "
+                                 f"is {dist * 1000:.0f} mm away)")
         return best
 
-    def attach_tool(self) -> OperationResult:
-        """Lock the tool that sits in the tool place under the flange."""
-        w, m = self.world, self.monitor
+    def attach_tool(self, tool: str | None = None) -> OperationResult:
+        """Lock the tool that sits in the tool place under the flange (checked to be `tool`)."""
+        w = self.world
         if w.tool is not None:
             raise OperationError(f"attach_tool: {self.robot} already carries '{w.tool.name}'")
-        place = self._tool_place_here()
-        start = m.count
-        m.set_baseline()
+        place = self._tool_place_here("attach_tool")
         name = w.tool_at.get(place.name)
+        args = {"place": place.name, **({"tool": tool} if tool else {})}
         if name is None:
-            reason, status = "no_tool", "stopped"
-        else:
-            tool = self.layout.tools[name]
-            if abs(w.z - (place.height + tool.tcp)) > AT_TOLERANCE:
-                raise OperationError(f"attach_tool: the flange is {abs(w.z - place.height - tool.tcp) * 1000:.0f} mm "
-                                     f"from the tool in '{place.name}'")
-            w.space.remove(w.stored_tool_shapes.pop(place.name))
-            w.tool_at[place.name] = None
-            w.z -= tool.tcp          # the pose now refers to the new tool centre point
-            w.ref = type(w.ref)(w.pose(), w.pose(), w.t, 0.1, 1.0)
-            w.attach_tool(name)
-            reason, status = "locked", "done"
-        for _ in range(8):
-            m.sample()
-        return self._result("attach_tool", self.robot, {"place": place.name}, status, reason, start, None)
+            return self._idle("attach_tool", self.robot, args, Outcome.NO_TOOL, f"no tool in {place.name}")
+        if tool is not None and name != tool:
+            return self._idle("attach_tool", self.robot, args, Outcome.WRONG_TOOL,
+                              f"{place.name} holds {name}, not {tool}")
+        spec = self.layout.tools[name]
+        if abs(w.z - (place.height + spec.tcp)) > AT_TOLERANCE:
+            raise OperationError(f"attach_tool: the flange is {abs(w.z - place.height - spec.tcp) * 1000:.0f} mm "
+                                 f"from the tool in '{place.name}'")
+        w.space.remove(w.stored_tool_shapes.pop(place.name))
+        w.tool_at[place.name] = None
+        w.z -= spec.tcp          # the pose now refers to the new tool centre point
+        w.hold_still()
+        w.attach_tool(name)
+        return self._idle("attach_tool", self.robot, args, Outcome.LOCKED, f"locked {name}")
 
-    def detach_tool(self) -> OperationResult:
-        w, m = self.world, self.monitor
+    def detach_tool(self, tool: str | None = None) -> OperationResult:
+        """Leave the attached tool (checked to be `tool`) in the tool place under it."""
+        w = self.world
         if w.tool is None:
             raise OperationError(f"detach_tool: {self.robot} carries no tool")
+        if tool is not None and w.tool.name != tool:
+            raise OperationError(f"detach_tool {tool}: {self.robot} carries '{w.tool.name}'")
         if w.held is not None:
             raise OperationError(f"detach_tool: {w.tool.name} still holds '{w.held.name}'")
-        place = self._tool_place_here()
+        place = self._tool_place_here("detach_tool")
         if w.tool_at.get(place.name):
             raise OperationError(f"detach_tool: '{place.name}' already holds '{w.tool_at[place.name]}'")
         if abs(w.z - place.height) > AT_TOLERANCE:
             raise OperationError(f"detach_tool: the tool is {abs(w.z - place.height) * 1000:.0f} mm above "
                                  f"'{place.name}'")
-        start = m.count
-        m.set_baseline()
-        tool = w.tool
+        spec = w.tool
         w.detach_tool()
-        w.tool_at[place.name] = tool.name
-        w._store_tool_shape(tool.name, place.name)
-        w.z += tool.tcp
-        w.ref = type(w.ref)(w.pose(), w.pose(), w.t, 0.1, 1.0)
-        for _ in range(8):
-            m.sample()
-        return self._result("detach_tool", self.robot, {"place": place.name}, "done", "unlocked", start, None)
+        w.tool_at[place.name] = spec.name
+        w._store_tool_shape(spec.name, place.name)
+        w.z += spec.tcp
+        w.hold_still()
+        return self._idle("detach_tool", self.robot, {"place": place.name, "tool": spec.name}, Outcome.UNLOCKED,
+                          f"left {spec.name} in {place.name}")
 
-    # ------------------------------------------------------------ feeders
-    def feed(self, resource: str, pallet: str | None = None) -> OperationResult:
-        """A feeder presents its next part; the pallet system brings `pallet` in."""
-        w, m = self.world, self.monitor
-        r = self.layout.resources[resource]
-        start = m.count
-        if r.kind == "pallet_system":
-            if pallet not in r.pallets:
-                raise OperationError(f"feed: pallet system '{resource}' has no pallet '{pallet}'")
-            w.exchange_pallet(pallet)
-            status, reason = "done", "pallet_in"
-        elif w.presence(resource):
-            status, reason = "stopped", "occupied"
-        elif w.feeder_stock.get(resource, r.stock) <= 0 or resource in w.jammed:
-            status, reason = "stopped", "jammed" if resource in w.jammed else "stock_empty"
-        else:
-            w.feeder_stock[resource] = w.feeder_stock.get(resource, r.stock) - 1
-            ptype = self.layout.part_types[r.part_type]
-            w.add_part(w.new_object_name(r.part_type), ptype, r.center, r.height, state="pocket", place=resource)
-            status, reason = "done", "presented"
-        for _ in range(10):
-            m.sample()
-        return self._result("feed", resource, {"pallet": pallet} if pallet else {}, status, reason, start, None)
+    # ------------------------------------------------------------ feeders, pallets, fixture
+    def _present(self, feeder: str, name: str):
+        """Put a part of the feeder's type, called `name`, at the feeder (no checks, no time)."""
+        w = self.world
+        r = self.layout.resources[feeder]
+        if name in w.entities:
+            raise OperationError(f"feed({feeder}, {name}): there is already something called '{name}' in the cell")
+        w.feeder_stock[feeder] -= 1
+        w.add_part(name, self.layout.part_types[r.part_type], r.center, r.height, state="pocket", place=feeder)
+
+    def feed(self, feeder: str, obj: str) -> OperationResult:
+        """The feeder presents its next part, which is given the name `obj`."""
+        w = self.world
+        if self.resource_kind(feeder) != "feeder":
+            raise OperationError(f"feed: '{feeder}' is not a feeder")
+        if obj in w.entities:
+            raise OperationError(f"feed({feeder}, {obj}): there is already something called '{obj}' in the cell")
+        args = {"object": obj}
+        if w.presence(feeder):
+            return self._idle("feed", feeder, args, Outcome.OCCUPIED, f"a part is already at {feeder}")
+        if feeder in w.jammed:
+            return self._idle("feed", feeder, args, Outcome.JAMMED, f"{feeder} is jammed")
+        if w.feeder_stock[feeder] <= 0:
+            return self._idle("feed", feeder, args, Outcome.STOCK_EMPTY, f"{feeder} has no part left")
+        self._present(feeder, obj)
+        return self._idle("feed", feeder, args, Outcome.PRESENTED, f"{obj} presented")
+
+    def load_pallet(self, system: str, pallet: str) -> OperationResult:
+        """The pallet system brings `pallet` in (it must be empty)."""
+        w = self.world
+        if pallet not in self.layout.resources[system].pallets:
+            raise OperationError(f"load_pallet({system}, {pallet}): '{pallet}' is not a pallet of {system}")
+        if w.pallet is not None:
+            return self._idle("load_pallet", system, {"pallet": pallet}, Outcome.OCCUPIED,
+                              f"{system} already holds {w.pallet}")
+        w.load_pallet(pallet)
+        return self._idle("load_pallet", system, {"pallet": pallet}, Outcome.PALLET_IN, f"{pallet} in",
+                          PALLET_SAMPLES)
+
+    def unload_pallet(self, system: str, pallet: str) -> OperationResult:
+        """The pallet system takes `pallet` out (with the parts left in it)."""
+        w = self.world
+        if w.pallet != pallet:
+            raise OperationError(f"unload_pallet({system}, {pallet}): {system} holds "
+                                 f"{w.pallet or 'no pallet'}")
+        w.unload_pallet()
+        return self._idle("unload_pallet", system, {"pallet": pallet}, Outcome.PALLET_OUT, f"{pallet} out",
+                          PALLET_SAMPLES)
+
+    def configure_fixture(self, fixture: str, product: str) -> OperationResult:
+        """Set the fixture's clamps for `product` (refused while it holds parts of another)."""
+        w = self.world
+        current = w.fixture_product.get(fixture)
+        if current not in (None, product) and w.presence(fixture):
+            return self._idle("configure_fixture", fixture, {"product": product}, Outcome.OCCUPIED,
+                              f"{fixture} holds parts of {current}")
+        w.fixture_product[fixture] = product
+        return self._idle("configure_fixture", fixture, {"product": product}, Outcome.CONFIGURED,
+                          f"{fixture} set for {product}")
+
+    # ------------------------------------------------------------ what the cell knows
+    def observe(self) -> dict:
+        """The sensors now: presence at the stations, the tool identity and jaw width, the held
+        object, the pallet and fixture readers, the arm's pose (mm, degrees) and the wrench (counts)."""
+        reading = self.monitor.snapshot()
+        reading["pose"] = list(self.world.pose().position())
+        reading["wrench"] = [int(v) for v in self.monitor.last]
+        return reading
+
+    def where(self, obj: str) -> tuple[str, str] | None:
+        """(state, place) of an object in the cell: pocket at a feeder or pallet, held by a tool,
+        mated with a part, free or fallen at a place; None if the cell has no such object."""
+        part = self.world.parts.get(obj)
+        if part is None:
+            stored = next((p for p, items in self.world.pallet_store.items() if any(n == obj for n, *_ in items)), None)
+            return ("pocket", stored) if stored else None
+        return part.state, part.place
+
+    def inspect(self) -> dict:
+        """The bodies as the simulation has them (not a sensor): every part's state, place and the
+        pose of its bottom centre [X, Y, Z, Roll] (mm, degrees)."""
+        out = {}
+        for name, part in self.world.parts.items():
+            x, y = part.position
+            out[name] = {"type": part.type.name, "state": part.state, "place": part.place,
+                         "bottom": [round(x * 1000, 2), round(y * 1000, 2), round(part.entity.zlo * 1000, 2),
+                                    round(math.degrees(part.body.angle), 2)]}
+        return out
 
 
-def grasp_height(part) -> float:
-    """Height of the tool centre point above a part's bottom when the jaws hold it."""
-    h = part.type.height
-    return max(min(0.5 * h, 0.015), h - FINGER_LEN + 0.003)    # the part's top stays clear of the palm
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _positional(target) -> bool:
+    return isinstance(target, (Pose, tuple, list)) or isinstance(target, dict) and "z" in target
+
+
+def _target_text(target) -> str:
+    if isinstance(target, Pose):
+        return "[" + ", ".join(f"{v:g}" for v in target.position()) + "]"
+    return str(target)
+
+
+def _feature(ptype, name):
+    h = ptype.holes[name]
+    return (h.x, h.y)
+
+
+def _holes(ptype):
+    """(local position, depth) of a part type's holes, its axial hole included."""
+    out = [((h.x, h.y), h.depth) for h in ptype.holes.values()]
+    if ptype.axial_hole_depth:
+        out.append(((0.0, 0.0), ptype.axial_hole_depth))
+    return out

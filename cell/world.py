@@ -28,12 +28,13 @@ CONTACT_K, CONTACT_C = 1.0e5, 350.0       # vertical penalty contact
 SERVO_KP, SERVO_KD = 2.0e4, 380.0         # z servo
 JOINT_KP = 40.0                           # 1/s, joint position loop feeding the motor rates
 QUILL_MASS = 2.0
-FINGER_LEN, FINGER_R = 0.025, 0.005
 TABLE_FRICTION = 0.45
 LATERAL_OVERLAP = 0.003      # m of height overlap below which two shapes are in z contact, not side contact
+RELEASE_STROKE = 0.006       # m the jaws open by to let a part go (opening wide would hit its neighbours)
 PALM_GAP = 0.003             # m the held part can be pushed up before it meets the palm
 SLIP_DAMPING = 40.0          # N s/m, viscous relation between excess load and slip speed of a held part
 HOLE_CHAMFER = 0.0015
+MATE_SEARCH = 0.005          # m: a feature this close to its partner at the target takes part in a mating
 WALL_K = 4.0e4               # N/m, hole wall against a misaligned part
 INTERFERENCE_K = 3.0e8       # N/m^2, oversize part pressed into a hole
 
@@ -63,7 +64,7 @@ class Part:
     body: pymunk.Body
     shape: pymunk.Shape
     entity: Entity
-    state: str                # pocket, free, held, inserted, fallen
+    state: str                # pocket, free, held, mated, fallen
     place: str                # resource, pallet slot or host part where it rests
     oversize: float = 0.0     # m; a defective part is larger than its type
     friction: list = field(default_factory=list)
@@ -71,6 +72,17 @@ class Part:
     @property
     def position(self) -> tuple[float, float]:
         return float(self.body.position.x), float(self.body.position.y)
+
+
+@dataclass
+class Mating:
+    """One pair of features that meet in an insertion: a feature of the held part (its axis or one
+    of its holes) and one of the host part (one of its holes, or its axis), in each part's frame."""
+    host: Part
+    held_local: tuple[float, float]
+    host_local: tuple[float, float]
+    clearance: float                 # diametral
+    floor: float | None              # lowest height the held part's bottom reaches (blind hole), or None
 
 
 @dataclass
@@ -123,6 +135,58 @@ class Reference:
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
 
+    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]):
+        """Joint angles, joint rates, z, vertical rate and tool angle the controller follows at t."""
+        pose, vel = self.at(t)
+        q1d, q2d = kin.track(pose.x, pose.y, q2_now) or q_now
+        w1, w2 = kin.jacobian_inverse_times(q1d, q2d, vel[0], vel[1])
+        return q1d, q2d, w1, w2, pose.z, vel[2], pose.theta
+
+
+class JointReference:
+    """A move interpolated in joint space (the SCARA's point-to-point motion for gross transfers):
+    both joints, z and the tool angle reach the goal together, along a trapezoidal profile whose
+    path length bounds the distance the tool centre point travels."""
+
+    def __init__(self, kin: Scara, start: Pose, goal: Pose, q_start: tuple[float, float], t0: float,
+                 vmax: float, amax: float):
+        self.kin, self.start, self.goal, self.t0 = kin, start, goal, t0
+        q_goal = kin.inverse(goal.x, goal.y, near=q_start)
+        self.q0 = q_start
+        self.dq = (q_goal[0] - q_start[0], q_goal[1] - q_start[1])
+        l1, l2 = kin.l1, kin.l2
+        self.dz, self.dth = goal.z - start.z, goal.theta - start.theta
+        length = max(abs(self.dq[0]) * (l1 + l2), abs(self.dq[1]) * l2, abs(self.dz), 1e-9)
+        self.profile = Reference(Pose(0.0, 0.0, 0.0), Pose(length, 0.0, 0.0), t0, vmax, amax)
+        self.length = length
+        self.duration = self.profile.duration
+
+    def _fraction(self, t: float) -> tuple[float, float]:
+        pose, vel = self.profile.at(t)
+        return pose.x / self.length, vel[0] / self.length
+
+    def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
+        f, _ = self._fraction(t)
+        x, y = self.kin.forward(self.q0[0] + f * self.dq[0], self.q0[1] + f * self.dq[1])
+        return Pose(x, y, self.start.z + f * self.dz, self.start.theta + f * self.dth), (0.0, 0.0, 0.0)
+
+    def done(self, t: float) -> bool:
+        return self.profile.done(t)
+
+    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]):
+        f, df = self._fraction(t)
+        return (self.q0[0] + f * self.dq[0], self.q0[1] + f * self.dq[1], df * self.dq[0], df * self.dq[1],
+                self.start.z + f * self.dz, df * self.dz, self.start.theta + f * self.dth)
+
+    def path(self, steps: int = 40) -> list[Pose]:
+        """Points along the move (for placing things on its way)."""
+        out = []
+        for i in range(1, steps + 1):
+            f = i / steps
+            x, y = self.kin.forward(self.q0[0] + f * self.dq[0], self.q0[1] + f * self.dq[1])
+            out.append(Pose(x, y, self.start.z + f * self.dz, self.start.theta + f * self.dth))
+        return out
+
 
 class World:
     """The simulated cell; advance it with `sample()` one sensor period at a time."""
@@ -146,14 +210,16 @@ class World:
         self.obstacles: dict[str, Part] = {}
         self.tool_at: dict[str, str | None] = {}     # tool place -> tool name
         self.stored_tool_shapes: dict[str, pymunk.Shape] = {}
-        self.pallet = None
+        self.pallet: str | None = None      # the pallet in the pallet system
         self.pushes: list[Push] = []
         self.events: list[tuple[float, object]] = []
-        self.insertion: tuple[Part, tuple[float, float], float] | None = None
-        self.new_counter: dict[str, int] = {}
-        self.feeder_stock: dict[str, int] = {}
+        self.matings: list[Mating] = []     # the features meeting in the insertion under way
+        self.seated = False                 # the last insertion reached its goal
+        self.feeder_stock = {r.name: r.stock for r in layout.resources.values() if r.kind == "feeder"}
         self.jammed: set[str] = set()
-        self.pallet_store: dict[str, list] = {}
+        self.fixture_product: dict[str, str] = {}
+        # the parts of each pallet while it is outside the cell: name, type, offset, angle
+        self.pallet_store: dict[str, list] = {p: [] for p in layout.pallets}
         self.low_zone = 0.15          # below this height the vertical contacts are looked for
         self.z_contacts: set[str] = set()   # what the fingers or the held part press on
         self._found: set[str] = set()
@@ -188,15 +254,12 @@ class World:
             self.space.add(seg)
         self.resource_shapes = {}
         for r in self.layout.resources.values():
-            if r.kind == "magazine":
-                continue       # the tool places are its footprint
+            if r.kind == "buffer":
+                continue       # an area of the table itself
             self.resource_shapes[r.name] = self._static_box(r.name, "resource", r.center, r.size, 0.0, r.height)
         for tool in self.layout.tools.values():
             self.tool_at[tool.place] = tool.name
             self._store_tool_shape(tool.name, tool.place)
-        sys = next((r for r in self.layout.resources.values() if r.kind == "pallet_system"), None)
-        if sys and sys.current:
-            self._set_pallet(sys.current)
 
     def _store_tool_shape(self, tool_name, place):
         tool = self.layout.tools[tool_name]
@@ -208,36 +271,31 @@ class World:
         self.space.add(shape)
         self.stored_tool_shapes[place] = shape
 
-    def _set_pallet(self, name):
-        sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
-        if self.pallet is not None:
-            self.space.remove(self.pallet_shape)
+    def load_pallet(self, name: str):
+        """The pallet system brings pallet `name` (with the parts it holds) to its working position."""
         spec = self.layout.pallets[name]
+        system = self.layout.resources[spec.system]
         self.pallet = name
-        self.pallet_shape = self._static_box(name, "resource", sys.center, spec.size, sys.height,
-                                             sys.height + spec.height)
+        self.pallet_shape = self._static_box(name, "resource", system.center, spec.size, system.height,
+                                             system.height + spec.height)
+        top = system.height + spec.height
+        for pname, ptype, (dx, dy), angle in self.pallet_store[name]:
+            self.add_part(pname, ptype, (system.center[0] + dx, system.center[1] + dy), top, state="pocket",
+                          place=name, angle=angle)
+        self.pallet_store[name] = []
 
-    def exchange_pallet(self, name: str):
-        """The pallet system takes its pallet (and the parts in it) out and brings `name` in."""
-        sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
-        if self.pallet == name:
-            return
-        if self.pallet is not None:
-            leaving = [p for p in self.parts.values() if p.place == self.pallet and p.state == "pocket"]
-            self.pallet_store[self.pallet] = [(p.name, p.type, p.position, p.body.angle) for p in leaving]
-            for p in leaving:
-                self.remove_part(p.name)
-        self._set_pallet(name)
-        top = sys.height + self.layout.pallets[name].height
-        if name in self.pallet_store:
-            for pname, ptype, pos, angle in self.pallet_store.pop(name):
-                self.add_part(pname, ptype, pos, top, state="pocket", place=name, angle=angle)
-        else:
-            for o in self.layout.objects.values():
-                if o.at == name:
-                    slot = self.layout.pallets[name].slots[o.name]
-                    self.add_part(o.name, self.layout.part_types[o.type],
-                                  (sys.center[0] + slot[0], sys.center[1] + slot[1]), top, state="pocket", place=name)
+    def unload_pallet(self):
+        """The pallet system takes its pallet, and the parts lying in it, out of the cell."""
+        name = self.pallet
+        system = self.layout.resources[self.layout.pallets[name].system]
+        leaving = [p for p in self.parts.values() if p.place == name and p.state in ("pocket", "free")]
+        self.pallet_store[name] = [(p.name, p.type, (p.position[0] - system.center[0], p.position[1] - system.center[1]),
+                                    p.body.angle) for p in leaving]
+        for p in leaving:
+            self.remove_part(p.name)
+        self.space.remove(self.pallet_shape)
+        self.entities.pop(name, None)
+        self.pallet = None
 
     def _build_arm(self):
         rs = self.layout.robot
@@ -259,9 +317,10 @@ class World:
         self.grip_scale = 1.0        # < 1 while a slip fault weakens the grip
         self.slip = 0.0              # m the held part has slid down in the jaws
         self.hang = 0.0              # m from the held part's bottom to the tool centre point
-        q1, q2 = self.kin.inverse(0.25, 0.25)
-        self.z, self.vz, self.az = rs.safe_z, 0.0, 0.0
-        self._set_joints(q1, q2, 0.0)
+        hx, hy, hz, htheta = rs.home
+        q1, q2 = self.kin.inverse(hx, hy)
+        self.z, self.vz, self.az = hz, 0.0, 0.0
+        self._set_joints(q1, q2, htheta)
         self.ref = Reference(self.pose(), self.pose(), 0.0, 0.1, 1.0)
         self.pivots = [pymunk.PivotJoint(self.base, self.link1, rs.base),
                        pymunk.PivotJoint(self.link1, self.link2, self.kin.elbow(q1))]
@@ -286,22 +345,10 @@ class World:
             b.velocity, b.angular_velocity = (0, 0), 0.0
 
     def _place_objects(self):
+        """The pallets' objects wait, in their pallets, outside the cell until a pallet is loaded."""
         for o in self.layout.objects.values():
-            ptype = self.layout.part_types[o.type]
-            if o.at in self.layout.pallets:
-                slot = self.layout.pallets[o.at].slots.get(o.name)
-                if slot is None:
-                    raise LayoutError(f"{self.layout.source}: object '{o.name}' has no slot in pallet '{o.at}'")
-                if o.at != self.pallet:
-                    continue       # stored with its pallet outside the cell
-                sys = next(r for r in self.layout.resources.values() if r.kind == "pallet_system")
-                center = (sys.center[0] + slot[0], sys.center[1] + slot[1])
-                zlo = sys.height + self.layout.pallets[o.at].height
-            else:
-                res = self.layout.resources[o.at]
-                center, zlo = res.center, res.height
-            part = self.add_part(o.name, ptype, center, zlo, state="pocket", place=o.at)
-            self._check_clear(part)
+            self.pallet_store[o.at].append((o.name, self.layout.part_types[o.type],
+                                            self.layout.pallets[o.at].slots[o.name], 0.0))
 
     def _query_all(self, shape):
         """Shapes overlapping `shape`, whatever the collision categories."""
@@ -312,22 +359,11 @@ class World:
         finally:
             shape.filter = keep
 
-    def _check_clear(self, part: Part):
-        for hit in self._query_all(part.shape):
-            other = hit.shape.entity
-            if other.kind == "part" and _penetration(hit, part.shape) > 1e-4 and \
-                    min(other.zhi, part.entity.zhi) - max(other.zlo, part.entity.zlo) > 0:
-                self.remove_part(part.name)
-                raise LayoutError(f"{self.layout.source}: object '{part.name}' overlaps object "
-                                  f"'{other.name}' at {part.place}")
-        if not self.layout.reachable(*part.position):
-            self.remove_part(part.name)
-            raise LayoutError(f"{self.layout.source}: object '{part.name}' at "
-                              f"({part.position[0] * 1000:.0f}, {part.position[1] * 1000:.0f}) mm is out of reach")
-
     def add_part(self, name, ptype: PartType, center, zlo, state="free", place="table", angle=0.0,
                  kind="part", oversize=0.0) -> Part:
         """Put a body on the table (or on a resource at height zlo)."""
+        if name in self.entities:
+            raise LayoutError(f"{self.layout.source}: there is already something called '{name}' in the cell")
         body = pymunk.Body(ptype.mass, 1.0)
         if ptype.shape == "box":
             shape = pymunk.Poly.create_box(body, ptype.size)
@@ -374,15 +410,6 @@ class World:
             self.space.remove(c)
         part.friction = []
 
-    def new_object_name(self, ptype: str) -> str:
-        """A fresh object name for a part a feeder presents (sp_o2, cb_o2, ...)."""
-        prefix = {"side_plate": "sp", "cross_bar": "cb"}.get(ptype, ptype)
-        n = self.new_counter.get(prefix, 1)
-        while f"{prefix}_o{n}" in self.parts or f"{prefix}_o{n}" in self.layout.objects:
-            n += 1
-        self.new_counter[prefix] = n + 1
-        return f"{prefix}_o{n}"
-
     # ----------------------------------------------------------------- the tool
     def attach_tool(self, tool_name: str):
         tool = self.layout.tools[tool_name]
@@ -406,7 +433,7 @@ class World:
         palm.entity = Entity(tool.name, "tool", 0.0, 0.0)
         fingers = []
         for side in (1, -1):
-            f = pymunk.Circle(self.wrist, FINGER_R, (0.0, side * (jaw / 2 + FINGER_R)))
+            f = pymunk.Circle(self.wrist, tool.finger_radius, (0.0, side * (jaw / 2 + tool.finger_radius)))
             f.entity = Entity(f"{tool.name}_finger", "finger", 0.0, 0.0)
             fingers.append(f)
         self.tool_shapes = [palm, *fingers]
@@ -436,9 +463,10 @@ class World:
             return
         z = self.z
         palm, f1, f2 = self.tool_shapes
-        palm.entity.zlo, palm.entity.zhi = z + FINGER_LEN, z + self.tool.tcp
+        length = self.tool.finger_length
+        palm.entity.zlo, palm.entity.zhi = z + length, z + self.tool.tcp
         for f in (f1, f2):
-            f.entity.zlo, f.entity.zhi = z, z + FINGER_LEN
+            f.entity.zlo, f.entity.zhi = z, z + length
         if self.held:
             self.held.entity.zlo = z - self.hang + self.slip
             self.held.entity.zhi = self.held.entity.zlo + self.held.type.height
@@ -490,8 +518,8 @@ class World:
         part.shape.collision_type = 0
         self.held = None
         self.grip_capacity = 0.0
-        self.set_jaw(self.tool.jaw[1])
-        h = self._support(part.shape, part.entity.zlo + 0.004, exclude=part.entity) \
+        self.set_jaw(min(self.tool.jaw[1], self.jaw + RELEASE_STROKE))
+        h = self._support(part.shape, part.entity.zlo + 0.004, exclude=(part.entity,)) \
             if on_support is None else on_support
         part.entity.zlo, part.entity.zhi = h, h + part.type.height
         part.state = "free"
@@ -521,11 +549,16 @@ class World:
         p = self.wrist.position
         return Pose(float(p.x), float(p.y), self.z, float(self.wrist.angle))
 
-    def command(self, goal: Pose, vmax: float, amax: float, what: str = "target"):
-        """Start a straight-line move from the current reference to `goal`."""
+    def command(self, goal: Pose, vmax: float, amax: float, what: str = "target", joint: bool = False):
+        """Start a move from the current reference to `goal`: a straight line, or (joint) a
+        joint-space point-to-point move."""
         self.kin.check(goal, what)
         start = self.ref.at(self.t)[0]
-        self.ref = Reference(start, goal, self.t, vmax, amax)
+        if joint:
+            q_start = self.kin.inverse(start.x, start.y, near=self.joints())
+            self.ref = JointReference(self.kin, start, goal, q_start, self.t, vmax, amax)
+        else:
+            self.ref = Reference(start, goal, self.t, vmax, amax)
 
     def teleport(self, pose: Pose):
         """Put the arm (and what it holds) at `pose` at rest, without simulating the way there."""
@@ -550,6 +583,10 @@ class World:
         self.tool_at[place] = None
         self.attach_tool(tool_name)
 
+    def hold_still(self):
+        """Make the current pose the reference (after the pose's meaning changed: a tool put on or off)."""
+        self.ref = Reference(self.pose(), self.pose(), self.t, 0.1, 1.0)
+
     def stop(self):
         """Freeze the reference where it is now (the controller's stop)."""
         pose, _ = self.ref.at(self.t)
@@ -570,19 +607,21 @@ class World:
         overlap = min(ea.zhi, eb.zhi) - max(ea.zlo, eb.zlo)
         if overlap < LATERAL_OVERLAP or ea.name in self.z_contacts or eb.name in self.z_contacts:
             arbiter.process_collision = False
-        elif self.insertion and self.held and {ea.name, eb.name} == {self.held.name, self.insertion[0].name}:
+        elif self.matings and self.held and (ea is self.held.entity or eb is self.held.entity) and \
+                any(m.host.entity is ea or m.host.entity is eb for m in self.matings):
             arbiter.process_collision = False
 
-    def _support(self, shape, bottom, exclude=None, hole_host=None) -> float:
+    def _support(self, shape, bottom, exclude=()) -> float:
         """Height of the highest surface under `shape` that lies below `bottom` (the table is 0)."""
-        return self._support_k(shape, bottom, exclude, hole_host)[0]
+        return self._support_k(shape, bottom, exclude)[0]
 
-    def _support_k(self, shape, bottom, exclude=None, hole_host=None) -> tuple[float, float]:
-        """(height, stiffness) of the highest surface under `shape` below `bottom`."""
+    def _support_k(self, shape, bottom, exclude=()) -> tuple[float, float]:
+        """(height, stiffness) of the highest surface under `shape` below `bottom`, leaving out the
+        entities in `exclude`."""
         h, k, name = 0.0, CONTACT_K, None
         for hit in self.space.shape_query(shape):
             e = getattr(hit.shape, "entity", None)
-            if e is None or e is exclude or e.kind in ("tool", "finger") or e is hole_host:
+            if e is None or e.kind in ("tool", "finger") or any(e is x for x in exclude):
                 continue
             # a surface already pressed on stays a support however deep a soft one is pushed in
             if (e.zhi <= bottom or e.name in self.z_contacts) and e.zhi > h:
@@ -613,16 +652,14 @@ class World:
             fn(self)
         wrist, link2 = self.wrist, self.link2
         # joint control: the reference's joint angles plus a position loop, as motor rates
-        pose_d, vel_d = self.ref.at(t)
         q1 = self.link1.angle
         a2 = link2.angle
         q2 = a2 - q1
-        q1d, q2d = self.kin.track(pose_d.x, pose_d.y, q2) or (q1, q2)
+        q1d, q2d, w1, w2, z_d, vz_d, theta_d = self.ref.setpoint(t, self.kin, q2, (q1, q2))
         if q1d - q1 > math.pi:
             q1d -= 2 * math.pi
         elif q1 - q1d > math.pi:
             q1d += 2 * math.pi
-        w1, w2 = self.kin.jacobian_inverse_times(q1d, q2d, vel_d[0], vel_d[1])
         self.m1.rate = -(w1 + JOINT_KP * (q1d - q1))
         self.m2.rate = -(w2 + JOINT_KP * (q2d - q2))
         # wrist compliance: spring between the second link's tip and the tool
@@ -635,7 +672,7 @@ class World:
         k, c = self.wrist_k, self.wrist_c
         fx = k * (tip.x - wp.x + dt * rvx) + c * rvx
         fy = k * (tip.y - wp.y + dt * rvy) + c * rvy
-        theta4 = pose_d.theta - (q1d + q2d)
+        theta4 = theta_d - (q1d + q2d)
         rw = link2.angular_velocity - wrist.angular_velocity
         tz = self.wrist_kt * (a2 + theta4 - wrist.angle + dt * rw) + self.wrist_ct * rw
         wrist.apply_force_at_world_point((fx, fy), wp)
@@ -649,8 +686,8 @@ class World:
                 body.apply_force_at_world_point((p.force[0] * s, p.force[1] * s), body.position)
         held = self.held
         if held is not None:
-            if self.insertion:
-                self._hole_lateral()
+            if self.matings:
+                self._mating_lateral()
             if self.n_part > 0:
                 # a part pressed onto a surface drags on it while it moves
                 v = held.body.velocity
@@ -660,7 +697,7 @@ class World:
                     held.body.apply_force_at_world_point((-f * v.x / speed, -f * v.y / speed),
                                                          held.body.position)
         self.space.step(dt)
-        fz, mx, my = self._z_step(pose_d.z, vel_d[2])
+        fz, mx, my = self._z_step(z_d, vz_d)
         self._update_tool_heights()
         # sensor: the force the tool exerts on the flange, in world axes (z up)
         wv = wrist.velocity
@@ -689,8 +726,8 @@ class World:
         m_p = held.type.mass if held else 0.0
         mq = QUILL_MASS + m_tool
         m_all = mq + m_p
-        h_tool, k_tool, h_part, k_part, _ = self._supports
-        hole = self._hole_state() if held and self.insertion else None
+        h_tool, k_tool, h_part, k_part = self._supports
+        engaged = self._mating_states() if held and self.matings else []
         h = self.dt / Z_SUBSTEPS
         cap = self.grip_capacity * self.grip_scale
         contact = self._contact
@@ -706,8 +743,8 @@ class World:
                 bottom = z - hang + slip
                 if h_part >= 0:
                     n_p = contact(h_part - bottom, vz, k_part)
-                if hole:
-                    n_p += self._hole_resistance(hole, bottom)
+                if engaged:
+                    n_p += self._mating_resistance(engaged, bottom)
                 # assume the part sticks in the jaws; f is the friction they give it (up)
                 a = (servo + n_t + n_p - m_all * G) / m_all
                 f = m_p * (G + a) - n_p
@@ -777,18 +814,22 @@ class World:
         k_tool = k_part = CONTACT_K
         self._found = set()
         if self.tool and self.z < self.low_zone:
+            length = self.tool.finger_length
             h_tool, k_tool = max(self._support_k(s, self.z + tol) for s in self.tool_shapes[1:])
-            h_palm, k_palm = self._support_k(self.tool_shapes[0], self.z + FINGER_LEN + tol,
-                                             exclude=held.entity if held else None)
-            if h_palm - FINGER_LEN > h_tool:
-                h_tool, k_tool = h_palm - FINGER_LEN, k_palm
-        host = None
+            h_palm, k_palm = self._support_k(self.tool_shapes[0], self.z + length + tol,
+                                             exclude=(held.entity,) if held else ())
+            if h_palm - length > h_tool:
+                h_tool, k_tool = h_palm - length, k_palm
         if held and held.entity.zlo < self.low_zone:
-            hole = self._hole_state()
-            host = hole[0].entity if hole and hole[3] else None
-            h_part, k_part = self._support_k(held.shape, held.entity.zlo + tol, exclude=held.entity,
-                                             hole_host=host)
-        return h_tool, k_tool, h_part, k_part, host
+            bottom = held.entity.zlo + tol
+            # the parts whose features have captured the held part's let it pass; a blind hole's
+            # floor holds it up
+            captured = [m for m, (_, _, _, ok) in zip(self.matings, self._mating_states()) if ok]
+            h_part, k_part = self._support_k(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
+            for m in captured:
+                if m.floor is not None and h_part < m.floor <= bottom:
+                    h_part, k_part = m.floor, CONTACT_K
+        return h_tool, k_tool, h_part, k_part
 
     def _finger_load_point(self):
         """Offset (world) from the axis to where the fingers bear, weighted to the lower support."""
@@ -838,50 +879,73 @@ class World:
         part.state = "fallen"
 
     # ----------------------------------------------------------------- insertion
-    def set_insertion(self, host: Part, hole_xy: tuple[float, float], clearance: float, depth: float):
-        """Make the hole at `hole_xy` in `host` (diametral `clearance` for the held part) active."""
-        self.insertion = (host, hole_xy, clearance, depth)
+    def set_matings(self, matings: list[Mating]):
+        """The features that meet in the insertion about to start (empty: a plain placement)."""
+        self.matings = list(matings)
+        self.seated = False
 
-    def clear_insertion(self):
-        self.insertion = None
+    def clear_matings(self):
+        self.matings = []
 
-    def _hole_state(self):
-        """(host, offset vector, radial clearance, captured) for the active insertion target."""
-        if not self.insertion:
-            return None
-        host, (hx, hy), clearance, depth = self.insertion
-        p = self.held.body.position
-        ex, ey = hx - p.x, hy - p.y
-        clear = (clearance - self.held.oversize) / 2
-        captured = math.hypot(ex, ey) <= max(clear, 0.0) + HOLE_CHAMFER
-        return host, (ex, ey), clear, captured, depth
+    def _mating_states(self):
+        """Per mating: (offset vector host feature - held feature, radial clearance, engagement
+        depth so far, captured)."""
+        held = self.held
+        out = []
+        for m in self.matings:
+            a = held.body.local_to_world(m.held_local)
+            b = m.host.body.local_to_world(m.host_local)
+            ex, ey = b.x - a.x, b.y - a.y
+            clear = (m.clearance - held.oversize - m.host.oversize) / 2
+            captured = math.hypot(ex, ey) <= max(clear, 0.0) + HOLE_CHAMFER
+            out.append(((ex, ey), clear, m.host.entity.zhi - held.entity.zlo, captured))
+        return out
 
-    def _hole_lateral(self):
-        host, (ex, ey), clear, captured, _ = self._hole_state()
-        bottom = self.held.entity.zlo
-        if not captured or bottom > host.entity.zhi + HOLE_CHAMFER:
-            return
-        e = math.hypot(ex, ey)
-        excess = e - max(clear, 0.0)
-        if excess > 0 and e > 0:
-            # the wall is stiff; an explicit spring that stiff must be capped to stay stable
-            f = min(WALL_K * excess, 0.5 * (self.held.type.mass + self.wrist.mass) * excess / self.dt ** 2)
-            self.held.body.apply_force_at_world_point((f * ex / e, f * ey / e), self.held.body.position)
+    def _mating_lateral(self):
+        """The walls of the holes push a captured, engaged part towards their axes."""
+        held = self.held
+        for m, ((ex, ey), clear, depth_in, captured) in zip(self.matings, self._mating_states()):
+            if not captured or depth_in < -HOLE_CHAMFER:
+                continue
+            e = math.hypot(ex, ey)
+            excess = e - max(clear, 0.0)
+            if excess > 0 and e > 0:
+                # the wall is stiff; an explicit spring that stiff must be capped to stay stable
+                f = min(WALL_K * excess, 0.5 * (held.type.mass + self.wrist.mass) * excess / self.dt ** 2)
+                held.body.apply_force_at_world_point((f * ex / e, f * ey / e), held.body.local_to_world(m.held_local))
 
-    def _hole_resistance(self, hole, bottom) -> float:
-        host, (ex, ey), clear, captured, depth = hole
-        if not captured:
-            return 0.0
-        d_in = host.entity.zhi - bottom
-        if d_in <= 0:
-            return 0.0
+    def _mating_resistance(self, engaged, bottom) -> float:
+        """Vertical resistance of the engaged holes: wall friction of a misaligned part, interference
+        of an oversize one."""
         n = 0.0
-        excess = math.hypot(ex, ey) - max(clear, 0.0)
-        if excess > 0:
-            n += 0.3 * WALL_K * excess
-        if clear < 0:
-            n += INTERFERENCE_K * (-clear) * min(d_in, depth)
+        for m, ((ex, ey), clear, _, captured) in zip(self.matings, engaged):
+            d_in = m.host.entity.zhi - bottom
+            if not captured or d_in <= 0:
+                continue
+            excess = math.hypot(ex, ey) - max(clear, 0.0)
+            if excess > 0:
+                n += 0.3 * WALL_K * excess
+            if clear < 0:
+                n += INTERFERENCE_K * (-clear) * min(d_in, 0.01)
         return n
+
+    def resting_on(self, part: Part) -> str:
+        """What a part's bottom rests on: the floor of a blind hole it is in, or the surface under it."""
+        if part is self.held:
+            for m, state in zip(self.matings, self._mating_states()):
+                if state[3] and m.floor is not None and abs(m.floor - part.entity.zlo) < 0.001:
+                    return m.host.name
+            captured = tuple(m.host.entity for m, st in zip(self.matings, self._mating_states()) if st[3])
+        else:
+            captured = ()
+        best, top = "table", 0.0
+        for hit in self.space.shape_query(part.shape):
+            e = getattr(hit.shape, "entity", None)
+            if e is None or e is part.entity or e.kind in ("tool", "finger") or any(e is c for c in captured):
+                continue
+            if e.zhi <= part.entity.zlo + 0.001 and e.zhi > top:
+                best, top = e.name, e.zhi
+        return best
 
     # ----------------------------------------------------------------- queries
     def presence(self, resource: str) -> bool:
@@ -912,9 +976,12 @@ class World:
                     continue
                 if self.held and {e.name, part.name} & self.z_contacts and self.held.name in (e.name, part.name):
                     continue         # the held part presses down on it: a vertical contact
-                if self.insertion is None and part.state == "inserted" or \
-                        self.parts.get(e.name) and self.parts[e.name].state == "inserted":
-                    continue
+                other = self.parts.get(e.name)
+                if part.state == "mated" and other is not None and other.state == "mated":
+                    continue         # mated parts stand in each other's holes
+                hosts = {m.host.name for m in self.matings}
+                if self.held and self.held.name in (e.name, part.name) and {e.name, part.name} & hosts:
+                    continue         # the held part going into its host
                 depth = _penetration(hit, part.shape)
                 if depth > 0.001:
                     out.append((part.name, e.name, depth))

@@ -1,7 +1,10 @@
 """Task operations (seed 001, Figure 7): each step of a plan with its operator, parameters,
 ground preconditions and goals, monitoring profile and links to the next step; stored in the
 knowledge base as `task_operation` frames of a `task_plan`, and expanded into elementary
-operations through the operator's `get_op_expansion` method.
+operations through the operator's `get_op_expansion` method. An expansion is a list of
+`cell.operation.ElementaryOperation` values, the vocabulary the simulated cell executes: the
+method's terms `Operator(Resource, Args...)` with positions `[X, Y, Z, Roll]` as tuples of numbers
+and names as strings.
 
 The preconditions are those of the step in the state the plan reaches it in: Keep then Del, with
 `all(C, List, Goal)` written out element by element, and an implication `[Conds] -> [Concls]`
@@ -15,7 +18,8 @@ import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from golog.terms import Struct, deref, list_items, make_list, resolve
+from cell.operation import ElementaryOperation
+from golog.terms import Struct, Var, deref, list_items, make_list, resolve
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
 from planner.frames import (
@@ -26,6 +30,7 @@ from planner.frames import (
     fact_of,
     fact_term,
 )
+from planner.errors import PlannerError
 from planner.ground import GroundOperator
 from planner.validate import ValidationResult, validate_plan
 
@@ -39,7 +44,7 @@ class TaskOperation:
     parameters: list
     preconditions: list
     goals: list
-    elementary: list = field(default_factory=list)
+    elementary: list[ElementaryOperation] = field(default_factory=list)
     next_operation: str | None = None
     monitoring_profile: object = None
 
@@ -152,13 +157,38 @@ def _terms(frame_task: FrameTask, op: GroundOperator, part: str) -> list:
             v.ref = None
 
 
-def expand(frame_task: FrameTask, head) -> list:
+def expand(frame_task: FrameTask, head) -> list[ElementaryOperation]:
     """The elementary operations of a task operation (its operator's get_op_expansion)."""
     expansion = LogicVar("E")
     goal = Struct("task_expansion", (head, expansion))
     for _ in frame_task.kb.engine.solve(goal):
-        return list_items(resolve(expansion)) or []
+        return [elementary_operation(t, head) for t in list_items(resolve(expansion)) or []]
     raise ValueError(f"{term_to_text(head)}: get_op_expansion gives no expansion")
+
+
+def elementary_operation(term, head=None) -> ElementaryOperation:
+    """`Operator(Resource, Args...)` as an ElementaryOperation; PlannerError naming the term (and
+    the task operation `head`) when it is not one."""
+    term = deref(term)
+    where = f"{term_to_text(head)}: " if head is not None else ""
+    if not isinstance(term, Struct) or not isinstance(deref(term.args[0]), str):
+        raise PlannerError(f"{where}{term_to_text(term)} is not an elementary operation Operator(Resource, Args...)")
+    arguments = []
+    for argument in term.args[1:]:
+        argument = deref(argument)
+        items = list_items(argument)
+        if isinstance(argument, str) or _number(argument):
+            arguments.append(argument)
+        elif items is not None and items and all(_number(deref(v)) for v in items):
+            arguments.append(tuple(deref(v) for v in items))
+        else:
+            kind = "an unbound variable" if isinstance(argument, Var) else "neither a name, a number nor a position"
+            raise PlannerError(f"{where}{term_to_text(term)}: argument {term_to_text(argument)} is {kind}")
+    return ElementaryOperation(term.name, deref(term.args[0]), tuple(arguments))
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def store_plan(

@@ -279,7 +279,7 @@ def print_report(report: dict, steps) -> None:
     for number, step in enumerate(steps, 1):
         print(f"{number:2d}. {step.text()}")
         for operation in step.elementary:
-            print(f"      {term_to_text(operation)}")
+            print(f"      {operation}")
     print()
     if report["status"] == "solved":
         counts = ", ".join(f"{n} {op}" for op, n in report["operator_counts"].items())

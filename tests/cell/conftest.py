@@ -28,3 +28,12 @@ def real_lp1():
     if not path.exists():
         pytest.skip(f"real data not found at {path}")
     return path.read_text()
+
+
+def staged(seed=0, layout=None):
+    """A cell as the dataset scenes start: pal_2 in the pallet system, a part at each feeder."""
+    from cell import OperationalServer
+    from cell.dataset import SCENE_FEED, SCENE_PALLET
+    server = OperationalServer(layout, seed=seed)
+    server.stage(pallet=SCENE_PALLET, feed=SCENE_FEED, settle=0)
+    return server

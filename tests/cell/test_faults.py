@@ -3,10 +3,13 @@ import pytest
 
 from cell import OperationalServer, Pose
 from cell.faults import Fault, FaultError, inject
+from cell.operation import Outcome
+
+from .conftest import staged
 
 
 def carrying(seed, part="sp_o1", tool="gp_1"):
-    s = OperationalServer(seed=seed)
+    s = staged(seed=seed)
     s.stage(tool=tool, hold=part)
     s.depart(height=0.08)
     return s
@@ -92,7 +95,7 @@ def test_collisions_and_obstructions_differ_in_kind():
 
 @pytest.mark.parametrize("magnitude,obstructed", [(1.0, True), (0.0, False)])
 def test_a_misplaced_part_is_met_by_a_finger_only_when_far_off(magnitude, obstructed):
-    s = OperationalServer(seed=5)
+    s = staged(seed=5)
     s.stage(tool="gp_1", pose=Pose(0.33, 0.26, 0.09, 0.0))
     goals = s.path("approach", "sp_o1")
     fault = Fault("misplaced_part", magnitude, target="sp_o1", direction=np.pi / 2)   # across the jaws
@@ -100,43 +103,45 @@ def test_a_misplaced_part_is_met_by_a_finger_only_when_far_off(magnitude, obstru
     r = s.approach(goals[-1])
     assert (r.status == "stopped") == obstructed
     if not obstructed:
-        assert s.grasp().reason == "holding"
+        assert s.grasp("sp_o1").outcome is Outcome.HOLDING
 
 
 def test_a_missing_part_leaves_the_jaws_closed_on_nothing():
-    s = OperationalServer(seed=6)
+    s = staged(seed=6)
     s.stage(tool="gp_1")
     goal = s.location("feeder_sp")
     inject(s, Fault("missing_part", target="feeder_sp"), [goal], np.random.default_rng(0))
     assert s.monitor.query("presence:feeder_sp") is False
     s.approach(goal)
     g = s.grasp()
-    assert g.status == "stopped" and g.reason == "jaws_closed"
+    assert g.status == "stopped" and g.outcome is Outcome.NOTHING_GRASPED
     assert g.sensors["jaw"] == pytest.approx(s.layout.tools["gp_1"].jaw[0] * 1000)
 
 
 def test_a_wrong_tool_is_seen_by_the_tool_identity_sensor():
-    s = OperationalServer(seed=7)
+    s = staged(seed=7)
     inject(s, Fault("wrong_tool", target="toolp_1"), [], np.random.default_rng(0))
     s.approach("toolp_1")
+    r = s.attach_tool("gp_1")
+    assert r.outcome is Outcome.WRONG_TOOL and s.world.tool is None     # the named tool is checked
     r = s.attach_tool()
     assert r.ok and r.sensors["tool_id"] != "gp_1"
 
 
 def test_a_missing_tool_is_reported_by_attach():
-    s = OperationalServer(seed=8)
+    s = staged(seed=8)
     inject(s, Fault("missing_tool", target="toolp_2"), [], np.random.default_rng(0))
     assert s.monitor.query("presence:toolp_2") is False
     s.approach("toolp_2")
     r = s.attach_tool()
-    assert r.status == "stopped" and r.reason == "no_tool" and s.world.tool is None
+    assert r.status == "stopped" and r.outcome is Outcome.NO_TOOL and s.world.tool is None
 
 
 def test_a_jammed_feeder_presents_nothing():
-    s = OperationalServer(seed=9)
+    s = staged(seed=9)
     s.world.remove_part("cb_o1")
     inject(s, Fault("feeder_jam", target="feeder_cb"), [], np.random.default_rng(0))
-    assert s.feed("feeder_cb").reason == "jammed"
+    assert s.feed("feeder_cb", "cb_o2").outcome is Outcome.JAMMED
 
 
 @pytest.mark.parametrize("kwargs,needle", [({"kind": "meteor"}, "unknown fault kind 'meteor'"),

@@ -249,16 +249,22 @@ def test_resource_operator_methods_update_the_world_model(fresh):
 
 def test_cell_resources(kb):
     assert one(kb, "get_values(magazine_1, places, L)")["L"] == "[toolp_1, toolp_2, toolp_3]"
-    for index, x in enumerate((-210, -220, -230), start=1):
-        answer = one(kb, f"magazine_toolplace(toolp_{index}, A, L, D)")
-        assert answer["L"] == f"[{x}, -20, -5, 0]"
+    for index, y in enumerate((0, 90, 180), start=1):
+        assert one(kb, f"get_value(toolp_{index}, resource_location, L)")["L"] == f"[-300, {y}]"
         assert one(kb, f"get_values(gp_{index}, in_tool_place, P)")["P"] == f"[toolp_{index}]"
+        tcp = 90 - 10 * index
+        # the flange comes down on the tool's top to attach it; the tool's bottom on the place to leave it
+        assert one(kb, f"toolplace_position(toolp_{index}, gp_{index}, attach, P)")["P"] == f"[-300, {y}, {40 + tcp}, 0]"
+        assert one(kb, f"toolplace_position(toolp_{index}, gp_{index}, detach, P)")["P"] == f"[-300, {y}, 40, 0]"
     assert [one(kb, f"get_value(gp_{i}, tcp_location, L)")["L"] for i in (1, 2, 3)] == \
            ["[0, 0, -80, 0]", "[0, 0, -70, 0]", "[0, 0, -60, 0]"]
     assert one(kb, "get_values(pal_sys, pallets, L)")["L"] == "[pal_1, pal_2]"
     sensed = {a["R"] for a in answers(kb, "isa(S, presence_sensor), in_resource(S, R)")}
-    assert sensed == {"feeder_sp", "feeder_cb", "pal_sys", "fix_1"}
+    assert sensed == {"feeder_sp", "feeder_cb", "pal_sys", "fix_1", "toolp_1", "toolp_2", "toolp_3"}
     assert one(kb, "in_resource(S, sony_scara)")["S"] == "ft_wrist"
+    # a pallet object is grasped at its slot in the pallet on the pallet system, at its grasp height
+    assert one(kb, "pallet_object(pal_2, peg_o1, P)")["P"] == "[-325, 375, 63, 0]"
+    assert one(kb, "feeder_part_position(feeder_sp, sp_o1, P)")["P"] == "[330, 250, 30, 0]"
 
 
 # --- the product -------------------------------------------------------------------------------
@@ -329,8 +335,11 @@ def test_objects_and_their_types(kb):
 
 def test_mate_of_figure_6(kb):
     answer = one(kb, "mate(cranfield_benchmark, cranf_cb1, Part, Pos, Prec, Approach)")
-    assert answer == {"Part": "cross_bar", "Pos": "[25, 405, -115, 0]", "Prec": "[cranf_peg1, cranf_peg2]",
-                      "Approach": "[25, 405, 0, 0]"}
+    # the cross bar lies on the first plate (10 mm above the fixture's top at 30 mm), grasped 7 mm above
+    # its bottom, approached from straight above at the travel height
+    assert answer == {"Part": "cross_bar", "Pos": "[25, 405, 47, 0]", "Prec": "[cranf_peg1, cranf_peg2]",
+                      "Approach": "[25, 405, 200, 0]"}
+    assert one(kb, "mate(cranfield_benchmark, cranf_peg1, _, Pos, _, _)")["Pos"] == "[-45, 405, 58, 0]"
     assert len(answers(kb, "mate(cranfield_benchmark, C, lock_pin, _, _, _)")) == 8
 
 
@@ -442,8 +451,8 @@ monitoring_profile: % only after training
     by_frame = one(fresh, "call_method(assemble_cb1, get_op_expansion, [E])")["E"]
     by_head = one(fresh, "task_expansion(assemble_component(sony_scara, gp_2, cb_o1, cranf_cb1, cross_bar, "
                          "cranfield_benchmark, fix_1), E)")["E"]
-    assert by_frame == by_head == ("[transfer(sony_scara, [25, 405, 0, 0]), insert(sony_scara, [25, 405, -115, 0]), "
-                                   "ungrasp(gp_2, cb_o1), depart(sony_scara, [25, 405, 0, 0])]")
+    assert by_frame == by_head == ("[transfer(sony_scara, [25, 405, 200, 0]), insert(sony_scara, [25, 405, 47, 0]), "
+                                   "ungrasp(gp_2, cb_o1), depart(sony_scara, [25, 405, 200, 0])]")
     assert one(fresh, "get_value(assemble_cb1, op_cost, C)")["C"] == "1"      # through operator
     assert one(fresh, "get_values(cranfield_plan, plan_operations, L)")["L"] == "[assemble_cb1]"
 

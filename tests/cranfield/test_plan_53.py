@@ -313,7 +313,7 @@ def test_elementary_expansion_of_the_plan_runs_on_the_world_model():
     assert kb.get_value("sony_scara", "current_tool") == "nil"
     assert kb.get_value("pal_sys", "current_pallet") == "pal_2"
     assert kb.get_value("fix_1", "fixture_product") == PROD
-    assert kb.get_value("sony_scara", "current_arm_pos") == kb.get_value("toolp_3", "tp_depart")
+    assert text(kb.get_value("sony_scara", "current_arm_pos")) == "[-300, 180, 200, 0]"    # above toolp_3
     assert all(kb.get_value(f"gp_{i}", "current_part") == "nil" for i in (1, 2, 3))
     assert elementary == 4 * (53 - 1 - 3 - 3 - 2) + 1 + 3 + 3 + 2   # station visits are 4 operations
 

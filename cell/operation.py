@@ -1,0 +1,80 @@
+"""The elementary-operation vocabulary: what the planner's expansions yield and the cell executes.
+
+An elementary operation is a small typed value, `ElementaryOperation(operation, resource,
+arguments)`: `approach(sony_scara, [25, 405, 35, 0])` is
+`ElementaryOperation("approach", "sony_scara", ((25.0, 405.0, 35.0, 0.0),))`. Arguments are names
+(str) or positions (tuples of four numbers: X, Y, Z in millimetres, roll in degrees). What a
+kind of resource offers, and the kind of each argument, is `OPERATIONS`.
+
+What an operation did is an `Outcome` (an enum, with the reason text kept beside it in the
+result): a success outcome says what was achieved, a failure outcome what stopped it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+POSITION, NAME = "position", "name"
+
+# resource kind -> operation -> the kinds of its arguments
+OPERATIONS: dict[str, dict[str, tuple[str, ...]]] = {
+    "robot": {"transfer": (POSITION,), "approach": (POSITION,), "depart": (POSITION,),
+              "insert": (POSITION,), "attach_tool": (NAME,), "detach_tool": (NAME,), "dwell": ()},
+    "gripper": {"grasp": (NAME,), "ungrasp": (NAME,)},
+    "feeder": {"feed": (NAME,)},
+    "pallet_system": {"load_pallet": (NAME,), "unload_pallet": (NAME,)},
+    "fixture": {"configure_fixture": (NAME,)},
+}
+
+
+@dataclass(frozen=True)
+class ElementaryOperation:
+    """One call to a resource's skill: `operation(resource, arguments...)`."""
+    operation: str
+    resource: str
+    arguments: tuple = ()
+
+    def __str__(self) -> str:
+        return f"{self.operation}({', '.join([self.resource, *map(_text, self.arguments)])})"
+
+
+def _text(argument) -> str:
+    if isinstance(argument, tuple):
+        return "[" + ", ".join(f"{v:g}" for v in argument) + "]"
+    return str(argument)
+
+
+class Outcome(Enum):
+    """What an elementary operation did."""
+    # successes
+    COMPLETED = "completed"              # a motion reached its goal
+    SEATED = "seated"                    # insert: the part reached its mating position
+    HOLDING = "holding"                  # grasp: the named object is between the jaws
+    RELEASED = "released"                # ungrasp: the named object was let go
+    LOCKED = "locked"                    # attach_tool: the named tool is on the flange
+    UNLOCKED = "unlocked"                # detach_tool: the tool is back in its place
+    PRESENTED = "presented"              # feed: the named part is at the feeder
+    PALLET_IN = "pallet_in"              # load_pallet
+    PALLET_OUT = "pallet_out"            # unload_pallet
+    CONFIGURED = "configured"            # configure_fixture
+    # failures
+    GUARD = "guard"                      # a guarded move stopped on its condition
+    TIMEOUT = "timeout"                  # a guarded move did not get there in time
+    NOTHING_GRASPED = "nothing_grasped"  # grasp: the jaws closed on nothing
+    WRONG_OBJECT = "wrong_object"        # grasp/ungrasp: another object than the one named
+    NOT_HOLDING = "not_holding"          # ungrasp: the jaws held nothing
+    DROPPED = "dropped"                  # ungrasp: the part fell rather than resting where it was
+    NO_TOOL = "no_tool"                  # attach_tool: the tool place is empty
+    WRONG_TOOL = "wrong_tool"            # attach_tool: another tool than the one named
+    OCCUPIED = "occupied"                # feed, load_pallet, configure_fixture: the place is taken
+    STOCK_EMPTY = "stock_empty"          # feed: the feeder has no part left
+    JAMMED = "jammed"                    # feed: the feeder is jammed
+
+    @property
+    def ok(self) -> bool:
+        return self in SUCCESSES
+
+
+SUCCESSES = frozenset({Outcome.COMPLETED, Outcome.SEATED, Outcome.HOLDING, Outcome.RELEASED, Outcome.LOCKED,
+                       Outcome.UNLOCKED, Outcome.PRESENTED, Outcome.PALLET_IN, Outcome.PALLET_OUT,
+                       Outcome.CONFIGURED})

@@ -1,0 +1,20 @@
+"""The supervisor's errors: one root class, `SupervisorError`."""
+from __future__ import annotations
+
+
+class SupervisorError(Exception):
+    """Something the supervisor cannot do; the message names what and where."""
+
+
+class WorldModelError(SupervisorError, ValueError):
+    """A knowledge base whose frames do not describe a cell the simulation can build."""
+
+
+class DispatchError(SupervisorError):
+    """A plan step the cell cannot execute; raised before that step, with nothing half done.
+
+    `task_operation` and `elementary` name the step and the elementary operation concerned."""
+
+    def __init__(self, task_operation: str, elementary: str, message: str):
+        self.task_operation, self.elementary = task_operation, elementary
+        super().__init__(f"task operation {task_operation}, elementary operation {elementary}: {message}")

@@ -49,6 +49,7 @@ class OperationResult:
     event_sample: int | None
     trace: np.ndarray
     sensors: dict = field(default_factory=dict)
+    request: ElementaryOperation | None = None    # the operation as asked, when run from the vocabulary
 
     @property
     def ok(self) -> bool:
@@ -137,10 +138,11 @@ class OperationalServer:
         """The elementary operations a resource offers."""
         return tuple(OPERATIONS.get(self.resource_kind(resource), {}))
 
-    def check(self, op: ElementaryOperation) -> None:
+    def check(self, op: ElementaryOperation, static: bool = False) -> None:
         """Refuse, before anything moves, an operation this cell cannot execute: an unknown resource,
         an operation the resource lacks, arguments of the wrong kind or number, unknown names, a
-        target out of reach, a gripper that is not attached."""
+        target out of reach, a gripper that is not attached (`static`: all but the last, which
+        depends on the operations before it)."""
         offered = OPERATIONS.get(self.resource_kind(op.resource), {})
         if op.operation not in offered:
             raise OperationError(f"{op}: resource '{op.resource}' has no operation '{op.operation}' "
@@ -163,7 +165,7 @@ class OperationalServer:
             raise OperationError(f"{op}: '{name}' is not a tool of this cell")
         if op.operation in ("load_pallet", "unload_pallet") and name not in self.layout.resources[op.resource].pallets:
             raise OperationError(f"{op}: '{name}' is not a pallet of {op.resource}")
-        if self.resource_kind(op.resource) == "gripper" and \
+        if not static and self.resource_kind(op.resource) == "gripper" and \
                 (self.world.tool is None or self.world.tool.name != op.resource):
             raise OperationError(f"{op}: gripper '{op.resource}' is not attached to {self.robot}")
 
@@ -172,12 +174,15 @@ class OperationalServer:
         self.check(op)
         arg = op.arguments[0] if op.arguments else None
         if op.operation in ("transfer", "approach", "depart", "insert"):
-            return getattr(self, op.operation)(Pose.from_position(arg), guard=guard, timeout=timeout)
-        if op.operation in ("grasp", "ungrasp", "attach_tool", "detach_tool"):
-            return getattr(self, op.operation)(arg)
-        if op.operation == "dwell":
-            return self.dwell()
-        return getattr(self, op.operation)(op.resource, arg)
+            result = getattr(self, op.operation)(Pose.from_position(arg), guard=guard, timeout=timeout)
+        elif op.operation in ("grasp", "ungrasp", "attach_tool", "detach_tool"):
+            result = getattr(self, op.operation)(arg)
+        elif op.operation == "dwell":
+            result = self.dwell()
+        else:
+            result = getattr(self, op.operation)(op.resource, arg)
+        result.request = op
+        return result
 
     def execute(self, resource: str, operation: str, *arguments) -> OperationResult:
         """`run` of ElementaryOperation(operation, resource, arguments), positions given as lists."""

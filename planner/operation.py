@@ -45,6 +45,7 @@ class TaskOperation:
     preconditions: list
     goals: list
     elementary: list[ElementaryOperation] = field(default_factory=list)
+    deletes: list = field(default_factory=list)      # the facts the operator deletes (Del-PC)
     next_operation: str | None = None
     monitoring_profile: object = None
 
@@ -137,10 +138,10 @@ def task_operations(
                 preconditions,
                 goals,
                 expand(frame_task, head),
+                _terms(frame_task, op, "delete"),
             )
         )
-        deletes = {fact_of(t) for t in _terms(frame_task, op, "delete")}
-        state = (state - deletes) | {fact_of(t) for t in goals}
+        state = (state - {fact_of(t) for t in steps[-1].deletes}) | {fact_of(t) for t in goals}
     for step, following in itertools.pairwise(steps):
         step.next_operation = following.name
     return steps

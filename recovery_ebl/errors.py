@@ -18,3 +18,7 @@ class DispatchError(SupervisorError):
     def __init__(self, task_operation: str, elementary: str, message: str):
         self.task_operation, self.elementary = task_operation, elementary
         super().__init__(f"task operation {task_operation}, elementary operation {elementary}: {message}")
+
+
+class ProfileError(SupervisorError, ValueError):
+    """A monitoring profile frame of the knowledge base that cannot be read as one."""

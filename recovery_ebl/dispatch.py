@@ -1,0 +1,269 @@
+"""Dispatch and execution monitoring (seed 001: dispatching and monitoring).
+
+For each task operation the dispatcher first makes sure the cell can execute it at all (every
+elementary operation's resource, operation, arguments and reach; the gripper that will be on the
+flange; each object where the knowledge base believes it is; the preconditions in the knowledge
+base's state) and raises a DispatchError naming the task operation and the elementary operation
+before anything moves if not. Then it runs the elementary operations in order. After each one:
+its outcome must be a success, its trace must stay inside its monitoring profile's envelope, and
+its effect on the frames (the operator's op_implementation method) is recorded in one transaction,
+so that no elementary operation is half-applied to the knowledge base. After the last one the
+sensors are read into the cell's frame and every goal of the task operation is checked against
+them (the fact_evidence rules of the knowledge base); when they hold, the knowledge base's state
+(the cell's world_state slot) becomes the state after the operation. A failed outcome, an
+excursion from the envelope or a contradicted goal is a deviation: the task operation stops
+there and the report says what was observed, for diagnosis.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+from cell.errors import CellError
+from cell.operation import ElementaryOperation
+from cell.server import OperationalServer, OperationResult
+from golog.kb import KnowledgeBase
+from golog.terms import Struct, Var, make_list
+from golog.writer import term_to_text
+from planner.frames import fact_of, fact_term
+from planner.operation import TaskOperation
+from skil.envelope import Excursion
+
+from .errors import DispatchError
+from .monitoring import Context, Profiles, initial_context, profile_key, profile_name
+
+CELL_FRAME = "b_learn_cell"
+
+
+class Verdict(Enum):
+    VERIFIED = "verified"
+    CONTRADICTED = "contradicted"
+    UNOBSERVABLE = "unobservable"
+
+
+class StepStatus(Enum):
+    DONE = "done"
+    DEVIATION = "deviation"
+
+
+class DeviationKind(Enum):
+    OUTCOME = "outcome"          # an elementary operation did not succeed
+    ENVELOPE = "envelope"        # its trace left the monitoring profile
+    GOALS = "goals"              # the sensors contradict a goal of the task operation
+
+
+@dataclass
+class GoalCheck:
+    goal: str
+    verdict: Verdict
+
+
+@dataclass
+class Deviation:
+    """What the monitor saw go wrong, for the diagnosis."""
+    task_operation: str
+    kind: DeviationKind
+    reason: str
+    elementary: ElementaryOperation | None = None
+    result: OperationResult | None = None
+    profile: str | None = None
+    excursions: list[Excursion] = field(default_factory=list)
+    contradicted: list[str] = field(default_factory=list)
+    observation: dict = field(default_factory=dict)
+
+
+@dataclass
+class StepReport:
+    index: int
+    name: str
+    text: str
+    status: StepStatus
+    results: list[OperationResult]
+    goals: list[GoalCheck]
+    observation: dict
+    deviation: Deviation | None = None
+    unprofiled: int = 0          # elementary operations that had no monitoring profile
+
+
+class Dispatcher:
+    """Executes task operations in the cell and keeps the knowledge base's picture of it in step."""
+
+    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None,
+                 cell_frame: str = CELL_FRAME):
+        self.kb, self.cell, self.profiles, self.cell_frame = kb, cell, profiles or Profiles(), cell_frame
+        self.state: set[tuple] = set(initial_state)
+        self.context = initial_context(self.state)
+        self._types: dict[str, str] = {}
+        self._write_state()
+
+    # ------------------------------------------------------------ the knowledge base
+    def part_of(self, obj: str) -> str:
+        """The part type of an object (object_type/2 of the knowledge base)."""
+        if obj not in self._types:
+            answer = next(self.kb.query(f"object_type({_atom(obj)}, P)"), None)
+            self._types[obj] = term_to_text(answer["P"]) if answer else "unknown"
+        return self._types[obj]
+
+    def _write_state(self) -> None:
+        self.kb.frames.new_values(self.cell_frame, "world_state",
+                                  [make_list([fact_term(f) for f in sorted(self.state)])])
+
+    def _record(self, step: TaskOperation, op: ElementaryOperation) -> None:
+        """The elementary operation's effect on the frames, all or nothing."""
+        call = Struct("call_method", (op.resource, Struct("^", (op.operation, "op_implementation")),
+                                      make_list([_term(a) for a in op.arguments])))
+        try:
+            with self.kb.frames.transaction():
+                if not self.kb.ask(call):
+                    raise _Refused()
+        except _Refused:
+            raise DispatchError(step.name, str(op), "the cell did it, but the knowledge base's op_implementation "
+                                                    "refuses it (the frames and the cell disagree)") from None
+
+    # ------------------------------------------------------------ before a step
+    def check(self, step: TaskOperation) -> None:
+        """Raise DispatchError, with nothing changed, if the cell cannot execute the task operation."""
+        for condition in step.preconditions:
+            negative = isinstance(condition, Struct) and condition.name in ("not", "\\+") and len(condition.args) == 1
+            fact = fact_of(condition.args[0] if negative else condition)
+            if (fact in self.state) == negative:
+                raise DispatchError(step.name, "-", f"precondition {term_to_text(condition)} does not hold in the "
+                                                    "knowledge base's state")
+        tool = self.cell.world.tool.name if self.cell.world.tool else None
+        for op in step.elementary:
+            try:
+                self.cell.check(op, static=True)
+            except CellError as error:
+                raise DispatchError(step.name, str(op), str(error)) from None
+            if self.cell.resource_kind(op.resource) == "gripper" and op.resource != tool:
+                raise DispatchError(step.name, str(op), f"gripper '{op.resource}' will not be on the flange "
+                                                        f"(it will carry {tool or 'no tool'})")
+            if op.operation == "attach_tool":
+                tool = op.arguments[0]
+            elif op.operation == "detach_tool":
+                tool = None
+            if op.operation in ("grasp", "ungrasp", "feed"):
+                self._check_object(step, op, op.arguments[0])
+
+    def _check_object(self, step: TaskOperation, op: ElementaryOperation, obj: str) -> None:
+        believed = self._believed_place(obj)
+        actual = self.cell.where(obj)
+        if believed is None:
+            if actual is not None and op.operation != "ungrasp":
+                raise DispatchError(step.name, str(op), f"'{obj}' is {actual[0]} at {actual[1]} in the cell, "
+                                                        "but the knowledge base does not know it")
+            return
+        if actual is None or not _agrees(believed, actual):
+            said = f"{believed[0]} at {believed[1]}" if believed[1] else believed[0]
+            seen = f"{actual[0]} at {actual[1]}" if actual else "not in the cell"
+            raise DispatchError(step.name, str(op), f"'{obj}' is {seen}, not {said} as the knowledge base says")
+
+    def _believed_place(self, obj: str) -> tuple[str, str | None] | None:
+        for fact in self.state:
+            if fact[0] == "part_in_pallet" and fact[1] == obj:
+                return "pocket", fact[2]
+            if fact[0] == "part_available_in_feeder" and fact[1] == obj:
+                return "pocket", fact[2]
+            if fact[0] == "object_in_robot" and fact[1] == obj:
+                return "held", None
+            if fact[0] == "represented_by" and fact[2] == obj:
+                return "mated", None
+            if fact[0] == "object_on_table" and fact[1] == obj:
+                return "on the table", None
+        return None
+
+    # ------------------------------------------------------------ a step
+    def execute(self, step: TaskOperation, index: int) -> StepReport:
+        """Run one task operation of a plan (`index`: its number in the plan, from 1)."""
+        self.check(step)
+        results = []
+        unprofiled = 0
+        for op in step.elementary:
+            profile = profile_name(profile_key(op, self.context, self.part_of))
+            result = self.cell.run(op)
+            results.append(result)
+            if not result.ok:
+                return self._deviation(step, index, results, Deviation(
+                    step.name, DeviationKind.OUTCOME, f"{op}: {result.outcome.value} ({result.reason})", op, result,
+                    profile))
+            excursions = self.profiles.check(profile, result.event_trace())
+            if excursions is None:
+                unprofiled += 1
+            elif excursions:
+                return self._deviation(step, index, results, Deviation(
+                    step.name, DeviationKind.ENVELOPE, f"{op}: {excursions[0]}", op, result, profile, excursions))
+            self._record(step, op)
+            self.context = self.context.advance(op)
+        observation = self._observe(results)
+        goals = [GoalCheck(term_to_text(g), self._verify(g)) for g in step.goals]
+        contradicted = [g.goal for g in goals if g.verdict is Verdict.CONTRADICTED]
+        if contradicted:
+            deviation = Deviation(step.name, DeviationKind.GOALS, f"the sensors contradict {', '.join(contradicted)}",
+                                  contradicted=contradicted, observation=observation)
+            return StepReport(index, step.name, step.text(), StepStatus.DEVIATION, results, goals, observation,
+                              deviation, unprofiled)
+        self.state = (self.state - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+        self._write_state()
+        return StepReport(index, step.name, step.text(), StepStatus.DONE, results, goals, observation,
+                          unprofiled=unprofiled)
+
+    def _deviation(self, step, index, results, deviation: Deviation) -> StepReport:
+        deviation.observation = self._observe(results)
+        return StepReport(index, step.name, step.text(), StepStatus.DEVIATION, results, [], deviation.observation,
+                          deviation)
+
+    # ------------------------------------------------------------ sensing
+    def _observe(self, results: list[OperationResult]) -> dict:
+        """Read the sensors into the cell's frame, with what each elementary operation reported."""
+        observation = self.cell.observe()
+        readings = [Struct("reading", (_sensor(k), _term(v))) for k, v in observation.items() if k != "wrench"]
+        reported = [Struct("result", (r.operation, r.resource, make_list(_arguments(r)), r.outcome.value,
+                                      make_list(list(r.pose.position()))))
+                    for r in results]
+        self.kb.frames.new_values(self.cell_frame, "sensor_readings", [make_list(readings)])
+        self.kb.frames.new_values(self.cell_frame, "operation_results", [make_list(reported)])
+        return observation
+
+    def _verify(self, goal) -> Verdict:
+        check = Var("Check")
+        rule = Struct("fact_evidence", (goal, check))
+        if not self.kb.ask(rule):
+            return Verdict.UNOBSERVABLE
+        return Verdict.VERIFIED if self.kb.ask(Struct(",", (rule, Struct("call", (check,))))) else Verdict.CONTRADICTED
+
+
+class _Refused(Exception):
+    pass
+
+
+def _agrees(believed: tuple, actual: tuple) -> bool:
+    state, place = believed
+    if state == "on the table":
+        return actual[0] in ("free", "pocket")
+    return actual[0] == state and (place is None or actual[1] == place)
+
+
+def _atom(name: str) -> str:
+    return name if name.replace("_", "").isalnum() and name[:1].islower() else "'" + name.replace("'", "\\'") + "'"
+
+
+def _term(value):
+    """A Python value (a reading, an argument) as a golog term."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return make_list([_term(v) for v in value])
+    return value
+
+
+def _sensor(key: str):
+    """presence:feeder_sp -> presence(feeder_sp); tool_id -> tool_id."""
+    kind, _, resource = key.partition(":")
+    return Struct(kind, (resource,)) if resource else kind
+
+
+def _arguments(result: OperationResult) -> list:
+    """The arguments the elementary operation was asked with (its ElementaryOperation's), as terms."""
+    return [_term(a) for a in result.request.arguments] if result.request is not None else []

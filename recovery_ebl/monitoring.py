@@ -1,0 +1,202 @@
+"""Monitoring profiles (seed 001: "a training phase may be necessary to determine the conditions to
+be monitored during the execution. These conditions constitute the monitoring profile").
+
+A profile is the nominal envelope (skil.envelope: mean ± k·sd, at least `min_width` wide) of seed
+000's F2 features (averages and slopes of three sub-intervals, and the monotonicity, of each of the
+six force/torque traces) over the 15-sample trace of one kind of elementary operation in one
+context: the operation, the tool on the flange and the part in (or going into) the jaws. Training
+runs the nominal plan in the cell N times with different seeds and fits one envelope per kind; the
+profiles are stored as `monitoring_profile` frames in the knowledge base, each task operation's
+`monitoring_profile` slot names those of its elementary operations, and the supervisor checks
+every executed operation against its profile.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cell.operation import ElementaryOperation
+from golog.kb import KnowledgeBase
+from golog.terms import make_list
+from skil.envelope import Envelope, Excursion
+from skil.features import FeatureSpace
+
+from .errors import ProfileError
+from .world_model import plain
+
+FEATURES = FeatureSpace(("F2",), 6)
+FEATURE_NAMES = tuple(FEATURES.feature_names())
+DEFAULT_K = 5.0                  # no false alarm in 1,910 nominal operations (docs/supervisor.md)
+DEFAULT_MIN_WIDTH = 2.0          # counts (or counts per sample, or steps): the sensor's noise floor
+
+
+@dataclass(frozen=True)
+class Context:
+    """What the robot carries when an elementary operation starts."""
+    tool: str | None = None
+    held: str | None = None          # the held object
+
+    def advance(self, op: ElementaryOperation) -> "Context":
+        """The context after `op` (assuming it did what it was asked)."""
+        if op.operation == "attach_tool":
+            return Context(op.arguments[0], self.held)
+        if op.operation == "detach_tool":
+            return Context(None, self.held)
+        if op.operation == "grasp":
+            return Context(self.tool, op.arguments[0])
+        if op.operation == "ungrasp":
+            return Context(self.tool, None)
+        return self
+
+
+def profile_key(op: ElementaryOperation, context: Context, part_of) -> tuple[str, str, str]:
+    """The kind of `op` in `context`: (operation, tool or bare, type of the part held or grasped, or empty)."""
+    held = op.arguments[0] if op.operation == "grasp" else context.held
+    tool = context.tool or (op.arguments[0] if op.operation == "attach_tool" else "bare")
+    return op.operation, tool, part_of(held) if held else "empty"
+
+
+def profile_name(key: tuple[str, str, str]) -> str:
+    return "profile_" + "_".join(key)
+
+
+def features(trace) -> np.ndarray:
+    """The F2 features of one 15-sample trace."""
+    return FEATURES.transform(np.asarray(trace, dtype=float)[None])[0]
+
+
+class Profiles:
+    """Envelopes by profile name; `check` says which features of an operation's trace left it."""
+
+    def __init__(self, envelopes: dict[str, Envelope] | None = None, keys: dict[str, tuple] | None = None):
+        self.envelopes = envelopes or {}
+        self.keys = keys or {}
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.envelopes
+
+    def __len__(self) -> int:
+        return len(self.envelopes)
+
+    @classmethod
+    def fit(cls, samples: dict[tuple, list], k: float = DEFAULT_K, min_width: float = DEFAULT_MIN_WIDTH) -> "Profiles":
+        """One envelope per kind of operation from its nominal feature vectors (kinds seen fewer than
+        twice are left out: no spread to learn)."""
+        envelopes, keys = {}, {}
+        for key in sorted(samples):
+            if len(samples[key]) >= 2:
+                name = profile_name(key)
+                envelopes[name] = Envelope(k, min_width, FEATURE_NAMES).fit(np.array(samples[key]))
+                keys[name] = key
+        return cls(envelopes, keys)
+
+    def check(self, name: str, trace) -> list[Excursion] | None:
+        """The excursions of the trace's features from profile `name` (None: no such profile)."""
+        envelope = self.envelopes.get(name)
+        if envelope is None:
+            return None
+        return envelope.check(features(trace))
+
+    # ------------------------------------------------------------ the knowledge base
+    def frames_text(self, header: str = "") -> str:
+        """The profiles as golog frames (a file the knowledge base consults)."""
+        lines = [header] if header else []
+        for name, env in self.envelopes.items():
+            operation, tool, part = self.keys[name]
+            lines.append(f"Frame: {name} {{\nisa: monitoring_profile\nprofile_operation: {operation}\n"
+                         f"profile_tool: {tool}\nprofile_part: {part}\nprofile_features: f2\n"
+                         f"profile_k: {env.k:g}\nprofile_min_width: {env.min_width:g}\nprofile_samples: {env.n_runs_}\n"
+                         f"envelope_mean: {_numbers(env.mean_)}\nenvelope_low: {_numbers(env.low_)}\n"
+                         f"envelope_high: {_numbers(env.high_)}\n}}\n")
+        return "\n".join(lines)
+
+    @classmethod
+    def from_kb(cls, kb: KnowledgeBase) -> "Profiles":
+        """The profiles stored in the knowledge base (the frames that are a monitoring_profile);
+        ProfileError naming the frame and slot for one that is not a profile."""
+        envelopes, keys = {}, {}
+        for name in kb.frames.get_values("monitoring_profile", "subtypes") or []:
+            def slot(s, kind, name=name):
+                value = plain(kb.get_value(name, s))
+                ok = isinstance(value, str) if kind == "name" else _is_number(value) if kind == "number" else \
+                    isinstance(value, list) and len(value) == len(FEATURE_NAMES) and all(_is_number(v) for v in value)
+                if not ok:
+                    what = {"name": "a name", "number": "a number",
+                            "envelope": f"a list of {len(FEATURE_NAMES)} numbers (the F2 features)"}[kind]
+                    raise ProfileError(f"monitoring profile {name}: slot {s} holds {value!r}, not {what}")
+                return value
+            env = Envelope(float(slot("profile_k", "number")), float(slot("profile_min_width", "number")), FEATURE_NAMES)
+            env.mean_, env.low_, env.high_ = (np.array(slot(s, "envelope"), dtype=float)
+                                              for s in ("envelope_mean", "envelope_low", "envelope_high"))
+            env.n_runs_ = int(slot("profile_samples", "number"))
+            envelopes[name] = env
+            keys[name] = tuple(slot(s, "name") for s in ("profile_operation", "profile_tool", "profile_part"))
+        return cls(envelopes, keys)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _numbers(values) -> str:
+    return "[" + ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in np.ravel(values)) + "]"   # no -0
+
+
+def step_profiles(steps, initial_state, part_of) -> list[list[str]]:
+    """For each task operation, the profile names of its elementary operations, following the
+    robot's context (tool, held object) from the initial state through the plan."""
+    context = initial_context(initial_state)
+    out = []
+    for step in steps:
+        names = []
+        for op in step.elementary:
+            names.append(profile_name(profile_key(op, context, part_of)))
+            context = context.advance(op)
+        out.append(names)
+    return out
+
+
+def initial_context(state) -> Context:
+    """The robot's context in a planning state (current_tool, object_in_robot facts)."""
+    tool = next((f[2] for f in state if f[0] == "current_tool"), None)
+    held = next((f[1] for f in state if f[0] == "object_in_robot"), None)
+    return Context(tool, held)
+
+
+def collect(layout, steps, initial_state, part_of, seeds, on_run=None) -> dict[tuple, list]:
+    """Run the plan's elementary operations nominally in a fresh cell per seed and gather the F2
+    features of each operation's trace by kind (a run where an operation fails is an error: the
+    nominal plan must run)."""
+    from cell.server import OperationalServer
+    samples: dict[tuple, list] = {}
+    for seed in seeds:
+        cell = OperationalServer(layout, seed=int(seed))
+        context = initial_context(initial_state)
+        for step in steps:
+            for op in step.elementary:
+                key = profile_key(op, context, part_of)
+                result = cell.run(op)
+                if not result.ok:
+                    raise RuntimeError(f"training run with seed {seed}: {step.text()}: {op} did not succeed "
+                                       f"({result.reason})")
+                samples.setdefault(key, []).append(features(result.event_trace()))
+                context = context.advance(op)
+        if on_run is not None:
+            on_run(seed, cell)
+    return samples
+
+
+def name_profiles(kb: KnowledgeBase, steps, initial_state, profiles: "Profiles") -> list[list[str]]:
+    """Fill each task operation frame's monitoring_profile slot with the profiles (of those the
+    knowledge base has) of its elementary operations; returns them per step."""
+    def part_of(obj):
+        answer = next(kb.query(f"object_type({obj}, P)"), None)
+        return str(plain(answer["P"])) if answer else "unknown"
+
+    named = [[p for p in dict.fromkeys(names) if p in profiles]
+             for names in step_profiles(steps, initial_state, part_of)]
+    for step, names in zip(steps, named):
+        kb.frames.new_values(step.name, "monitoring_profile", [make_list(names)])
+    return named

@@ -1,0 +1,188 @@
+"""The supervisor's main loop: plan from the knowledge base, build the cell from it, dispatch every
+task operation under monitoring, and check at the end, on the simulation's bodies and in the
+knowledge base, that the product was assembled.
+
+    supervisor = Supervisor.from_file("examples/cranfield/cranfield.golog", seed=1)
+    report = supervisor.run()
+    report.completed, report.final.components_in_place, report.final.goal_satisfied
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from golog.kb import KnowledgeBase
+from golog.terms import list_items
+from golog.writer import term_to_text
+from planner.frame_plan import FramePlan, plan_problem
+from planner.frames import fact_of
+from planner.operation import TaskOperation, store_plan, task_operations
+
+from .dispatch import Dispatcher, StepReport, StepStatus
+from .errors import SupervisorError
+from .monitoring import Profiles, name_profiles
+from .world_model import build_cell, plain
+
+PLACE_TOLERANCE_MM = 1.0
+ANGLE_TOLERANCE_DEG = 1.0
+
+
+@dataclass
+class ComponentCheck:
+    component: str
+    object: str | None
+    expected: list                # the bottom centre [X, Y, Z, Roll] the knowledge base gives
+    found: list | None            # where the simulation has the object's bottom
+    state: str | None
+    ok: bool
+
+
+@dataclass
+class FinalCheck:
+    components: list[ComponentCheck]
+    goal_satisfied: bool          # the goal facts are in the knowledge base's world_state
+    state_as_planned: bool        # the world_state is the state the plan predicts
+    frames_agree: bool            # the frames' tool, held parts, pallet and fixture match the sensors
+    disagreements: list[str] = field(default_factory=list)
+
+    @property
+    def components_in_place(self) -> int:
+        return sum(c.ok for c in self.components)
+
+    @property
+    def ok(self) -> bool:
+        return all(c.ok for c in self.components) and self.goal_satisfied and self.state_as_planned and \
+            self.frames_agree
+
+
+@dataclass
+class RunReport:
+    seed: int
+    plan_length: int
+    elementary_operations: int
+    steps: list[StepReport]
+    final: FinalCheck | None
+    seconds: float
+    planning_seconds: float
+    simulated_seconds: float
+    unprofiled_operations: int
+
+    @property
+    def completed(self) -> bool:
+        return len(self.steps) == self.plan_length and all(s.status is StepStatus.DONE for s in self.steps) and \
+            self.final is not None and self.final.ok
+
+    @property
+    def deviation(self):
+        return next((s.deviation for s in self.steps if s.deviation is not None), None)
+
+
+class Supervisor:
+    """Plans the knowledge base's problem and executes the plan in a cell built from the same frames."""
+
+    def __init__(self, kb: KnowledgeBase, seed: int = 0, problem: str = "cranfield_problem",
+                 plan_name: str = "cranfield_plan", monitoring: bool = True):
+        """`monitoring`: check every operation against the knowledge base's monitoring profiles
+        (training runs without them)."""
+        self.kb, self.seed, self.problem, self.plan_name = kb, seed, problem, plan_name
+        self.cell = build_cell(kb, seed)
+        self.profiles = Profiles.from_kb(kb) if monitoring else Profiles()
+        self.plan: FramePlan | None = None
+        self.steps: list[TaskOperation] = []
+        self.planning_seconds = 0.0
+
+    @classmethod
+    def from_file(cls, path: str | Path, seed: int = 0, **kw) -> "Supervisor":
+        kb = KnowledgeBase()
+        kb.load(path)
+        return cls(kb, seed, **kw)
+
+    def make_plan(self) -> list[TaskOperation]:
+        """Plan the problem (A* with the knowledge base's domain knowledge) and store the plan's task
+        operations as frames, each naming the monitoring profiles of its elementary operations."""
+        start = time.perf_counter()
+        self.plan = plan_problem(self.kb, self.problem)
+        if not self.plan.result.solved:
+            raise SupervisorError(f"no plan for {self.problem}: {self.plan.result.status}: {self.plan.result.reason}")
+        self.steps = task_operations(self.plan.frame_task, self.plan.result.plan, self.plan_name)
+        store_plan(self.plan.frame_task, self.steps, self.plan_name)
+        name_profiles(self.kb, self.steps, self.plan.frame_task.initial, self.profiles)
+        self.planning_seconds = time.perf_counter() - start
+        return self.steps
+
+    def part_of(self, obj: str) -> str:
+        """The part type of an object (object_type/2)."""
+        answer = next(self.kb.query(f"object_type({obj}, P)"), None)
+        return term_to_text(answer["P"]) if answer else "unknown"
+
+    def run(self, on_step=None) -> RunReport:
+        """Execute the whole plan; stops at the first deviation (recovery is the next layer's)."""
+        start = time.perf_counter()
+        if not self.steps:
+            self.make_plan()
+        dispatcher = Dispatcher(self.kb, self.cell, self.plan.frame_task.initial, self.profiles)
+        reports = []
+        for index, step in enumerate(self.steps, 1):
+            if on_step is not None:
+                on_step(index, step)
+            report = dispatcher.execute(step, index)
+            reports.append(report)
+            if report.status is not StepStatus.DONE:
+                break
+        final = self.final_check(dispatcher) if len(reports) == len(self.steps) and \
+            reports[-1].status is StepStatus.DONE else None
+        return RunReport(self.seed, len(self.steps), sum(len(s.elementary) for s in self.steps), reports, final,
+                         time.perf_counter() - start + self.planning_seconds, self.planning_seconds,
+                         self.cell.world.t, sum(r.unprofiled for r in reports))
+
+    # ------------------------------------------------------------ the end
+    def final_check(self, dispatcher: Dispatcher) -> FinalCheck:
+        """The simulation's bodies against the product's mating positions, and the knowledge base's
+        state against the plan's goal and prediction."""
+        kb = self.kb
+        state = {fact_of(t) for t in list_items(kb.get_value(dispatcher.cell_frame, "world_state")) or []}
+        goal = set(self.plan.frame_task.goal)
+        predicted = set(self.plan.frame_task.initial)
+        for step in self.steps:
+            predicted = (predicted - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+        bodies = self.cell.inspect()
+        components = []
+        for fact in sorted(goal):
+            if fact[0] != "assembled":
+                continue
+            component, product = fact[1], fact[2]
+            obj = next((f[2] for f in state if f[0] == "represented_by" and f[1] == component), None)
+            answer = next(kb.query(f"component_base({product}, {component}, B)"))
+            expected = plain(answer["B"])
+            body = bodies.get(obj) if obj else None
+            found = body["bottom"] if body else None
+            ok = body is not None and body["state"] == "mated" and \
+                math.dist(found[:3], expected[:3]) <= PLACE_TOLERANCE_MM and \
+                abs((found[3] - expected[3] + 180) % 360 - 180) <= ANGLE_TOLERANCE_DEG
+            components.append(ComponentCheck(component, obj, expected, found, body["state"] if body else None, ok))
+        disagreements = self._frames_against_sensors()
+        return FinalCheck(components, goal <= state, state == predicted, not disagreements, disagreements)
+
+    def _frames_against_sensors(self) -> list[str]:
+        kb, seen = self.kb, self.cell.observe()
+        robot = self.cell.robot
+        out = []
+
+        def value(frame, slot):
+            v = kb.get_value(frame, slot)
+            return None if v in (None, "nil") else term_to_text(v)
+
+        if value(robot, "current_tool") != seen["tool_id"]:
+            out.append(f"{robot}.current_tool is {value(robot, 'current_tool')}, the tool sensor reads {seen['tool_id']}")
+        for tool in self.cell.layout.tools:
+            held = seen["held"] if seen["tool_id"] == tool else None
+            if value(tool, "current_part") != held:
+                out.append(f"{tool}.current_part is {value(tool, 'current_part')}, the jaws hold {held}")
+        for key, reading in seen.items():
+            kind, _, resource = key.partition(":")
+            slot = {"pallet": "current_pallet", "fixture": "fixture_product"}.get(kind)
+            if slot and value(resource, slot) != reading:
+                out.append(f"{resource}.{slot} is {value(resource, slot)}, its sensor reads {reading}")
+        return out

@@ -15,7 +15,7 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from cell.dataset import PROBLEMS, generate, write  # noqa: E402
+from cell.dataset import PROBLEMS, SCENE_FEED, SCENE_PALLET, generate, write  # noqa: E402
 from cell.server import OperationalServer  # noqa: E402
 
 
@@ -24,7 +24,7 @@ def operations(repeat: int) -> dict:
     best = None
     for _ in range(repeat):
         s = OperationalServer(seed=1)
-        s.stage(tool="gp_1")
+        s.stage(tool="gp_1", pallet=SCENE_PALLET, feed=SCENE_FEED)
         t_sim = s.world.t
         wall, cpu = time.perf_counter(), time.process_time()
         ops = 0

@@ -74,7 +74,8 @@ def scene(world) -> list[Item]:
     base = lay.robot.base
     elbow = world.kin.elbow(q1)
     tip = world.kin.forward(q1, q2)
-    items.append(Item("line", [base, elbow, tip], (), 0.0, COLOURS["arm"], lay.robot.name, 0.03))
+    items.append(Item("line", [base, elbow, tip], (), 0.0, COLOURS["arm"], lay.robot.name, 0.03,
+                      label_xy=(base[0], base[1] - 0.06)))
     items.append(Item("circle", base, (0.04,), 0.0, COLOURS["arm"]))
     if world.tool:
         for s in world.tool_shapes:
@@ -100,8 +101,8 @@ def _magazines(layout) -> dict:
     return out
 
 
-def _svg_scene(items, layout, scale=600.0) -> str:
-    (x0, x1), (y0, y1) = layout.table
+def _svg_scene(items, layout, scale=800.0) -> str:
+    (x0, x1), (y0, y1) = _view(layout)
     w, h = (x1 - x0) * scale, (y1 - y0) * scale
 
     def X(x):
@@ -167,10 +168,19 @@ def _draw(ax, items, layout):
         if it.label:
             xy = it.label_xy or (it.xy[1] if it.shape == "line" else it.xy)
             ax.text(xy[0], xy[1], it.label, ha="center", va="bottom", fontsize=6)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
+    (vx0, vx1), (vy0, vy1) = _view(layout)
+    ax.set_xlim(vx0, vx1)
+    ax.set_ylim(vy0, vy1)
     ax.set_aspect("equal")
     ax.axis("off")
+
+
+def _view(layout, margin: float = 0.06):
+    """The part of the table worth drawing: the stations and the robot's base, with a margin."""
+    xs = [layout.robot.base[0]] + [r.center[0] + s * r.size[0] / 2 for r in layout.resources.values() for s in (-1, 1)]
+    ys = [layout.robot.base[1]] + [r.center[1] + s * r.size[1] / 2 for r in layout.resources.values() for s in (-1, 1)]
+    (x0, x1), (y0, y1) = layout.table
+    return (max(x0, min(xs) - margin), min(x1, max(xs) + margin)), (max(y0, min(ys) - margin), min(y1, max(ys) + margin))
 
 
 def render_cell(out: str | Path, world=None) -> dict:
@@ -214,52 +224,66 @@ def _save_figure(fig, out: Path, **kw):
         raise RenderError(f"cannot write {out}: {exc.strerror}") from None
 
 
-def _save_animation(anim, out: Path, writer) -> None:
-    """Save an animation atomically: matplotlib writes it into a scratch directory first."""
+ANIMATION_SUFFIXES = (".gif", ".mp4")
+
+
+def write_animation(frames: list[tuple[str, list[Item]]], layout, out: str | Path, fps: float) -> dict:
+    """Animate scenes (a title and the items of each frame) into a GIF, or an MP4 where matplotlib
+    finds ffmpeg; written atomically."""
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in ANIMATION_SUFFIXES:
+        raise RenderError(f"{out}: animations are written as .gif or .mp4")
+    if not frames:
+        raise RenderError(f"{out}: nothing to animate")
+    plt = _matplotlib()
+    from matplotlib import animation
+    if suffix == ".mp4":
+        if not animation.writers.is_available("ffmpeg"):
+            raise RenderError(f"{out}: an MP4 needs ffmpeg, which matplotlib does not find; write a .gif instead")
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        writer = animation.PillowWriter(fps=fps)
+    fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=100)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.92)
+
+    def draw(i):
+        ax.clear()
+        _draw(ax, frames[i][1], layout)
+        ax.set_title(frames[i][0], fontsize=8)
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(frames))
     import tempfile
-    with tempfile.TemporaryDirectory() as scratch:
-        scratch_file = Path(scratch) / f"animation{out.suffix}"
-        try:
+    try:
+        with tempfile.TemporaryDirectory() as scratch:
+            scratch_file = Path(scratch) / f"animation{suffix}"
             anim.save(scratch_file, writer=writer)
             write_atomically(out, scratch_file.read_bytes())
-        except OSError as exc:
-            raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+    except OSError as exc:
+        raise RenderError(f"cannot write {out}: {exc.strerror}") from None
+    finally:
+        plt.close(fig)
+    return {"file": str(out), "frames": len(frames)}
 
 
 def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = "normal",
                      magnitude: float = 0.9, every: int = 2) -> dict:
     """Animate one example of a learning problem (with the fault `label`) into a GIF."""
     from .dataset import PROBLEMS, run_example
-    out = Path(out)
-    if out.suffix.lower() != ".gif":
-        raise RenderError(f"{out}: animations are written as .gif")
     if problem not in PROBLEMS:
         raise RenderError(f"unknown problem '{problem}'")
     if label not in PROBLEMS[problem].classes:
         raise RenderError(f"problem '{problem}' has no class '{label}' (classes: {', '.join(PROBLEMS[problem].classes)})")
-    plt = _matplotlib()
-    from matplotlib.animation import FuncAnimation, PillowWriter
     frames, layout = [], []
 
     def grab(monitor):
         if monitor.count % every == 0:
-            frames.append((monitor.world.t, scene(monitor.world)))
+            frames.append((f"{problem}: {label}  t = {monitor.world.t:.2f} s", scene(monitor.world)))
             layout[:] = [monitor.world.layout]
 
     example = run_example(problem, label, magnitude, seed, on_sample=grab)
-    fig, ax = plt.subplots(figsize=(4.8, 4.0), dpi=100)
-
-    def draw(i):
-        ax.clear()
-        _draw(ax, frames[i][1], layout[0])
-        ax.set_title(f"{problem}: {label}  t = {frames[i][0]:.2f} s", fontsize=8)
-
-    anim = FuncAnimation(fig, draw, frames=len(frames))
-    try:
-        _save_animation(anim, out, PillowWriter(fps=int(round(1.0 / (every * 0.021)))))
-    finally:
-        plt.close(fig)
-    return {"file": str(out), "frames": len(frames), "detected": example.detected}
+    info = write_animation(frames, layout[0], out, int(round(1.0 / (every * 0.021))))
+    return {**info, "detected": example.detected}
 
 
 def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label: str | None = None) -> dict:
@@ -287,24 +311,32 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
         raise RenderError(f"{nominal or file}: fewer than two 'normal' examples to make an envelope from")
     env = Envelope(k).fit(normal)
     trace = traces[index]
-    outside = int(env.outside(trace).sum())
-    out = Path(out)
-    title = f"{Path(file).name} #{index}: {labels[index]}"
     band = f"nominal: mean ± {k:g} sd of {len(normal)} runs"
+    info = draw_trace(out, trace, env.mean_, env.low_, env.high_, f"{Path(file).name} #{index}: {labels[index]}",
+                      band, labels[index])
+    return {**info, "index": index, "label": labels[index], "nominal_runs": len(normal), "k": k}
+
+
+def draw_trace(out, trace, mean, low, high, title: str, band: str, label: str) -> dict:
+    """Draw a 15-sample force/torque trace (6 channels) against a band (low, high, mean: 15 x 6
+    arrays) to an .svg or .png file; says how many of its values lie outside the band."""
+    trace, mean, low, high = (np.asarray(a, dtype=float) for a in (trace, mean, low, high))
+    outside = int(((trace < low) | (trace > high)).sum())
+    out = Path(out)
     if out.suffix.lower() == ".svg":
-        legend = (f"blue: {band} (line: mean); red: this run ({labels[index]}); "
+        legend = (f"blue: {band} (line: mean); red: this run ({label}); "
                   f"x: sample, one per {UCI_SAMPLE_MS} ms; y: sensor counts")
-        _write(out, _svg_trace(trace, env, title, legend))
+        _write(out, _svg_trace(trace, mean, low, high, title, legend))
     elif out.suffix.lower() == ".png":
         plt = _matplotlib()
         fig, axes = plt.subplots(2, 3, figsize=(9, 4.8), dpi=110, sharex=True)
-        lo, hi = env.bounds()
+        samples = range(len(trace))
         for c, ax in enumerate(axes.ravel()):
-            ax.fill_between(range(15), lo[:, c], hi[:, c], color="#c6dbef", label=band)
-            ax.plot(env.mean_[:, c], color="#6baed6", lw=0.8, label="nominal mean")
-            ax.plot(trace[:, c], color="#de2d26", lw=1.4, marker=".", label=f"this run: {labels[index]}")
+            ax.fill_between(samples, low[:, c], high[:, c], color="#c6dbef", label=band, step="mid")
+            ax.plot(mean[:, c], color="#6baed6", lw=0.8, label="nominal mean", drawstyle="steps-mid")
+            ax.plot(trace[:, c], color="#de2d26", lw=1.4, marker=".", label=f"this run: {label}")
             ax.set_title(CHANNELS[c], fontsize=8)
-            ax.set_xticks(range(0, 15, 2))
+            ax.set_xticks(range(0, len(trace), 2))
             ax.tick_params(labelsize=6)
         for ax in axes[1]:
             ax.set_xlabel(f"sample (one per {UCI_SAMPLE_MS} ms)", fontsize=7)
@@ -318,8 +350,7 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
         plt.close(fig)
     else:
         raise RenderError(f"{out}: use a .svg or .png file name")
-    return {"file": str(out), "index": index, "label": labels[index], "nominal_runs": len(normal),
-            "outside": outside, "k": k}
+    return {"file": str(out), "outside": outside}
 
 
 def _read(file):
@@ -330,9 +361,8 @@ def _read(file):
     return labels, traces
 
 
-def _svg_trace(trace, env: Envelope, title: str, legend: str) -> str:
+def _svg_trace(trace, mean, lo, hi, title: str, legend: str) -> str:
     pw, ph, m = 230, 130, 34
-    lo, hi = env.bounds()
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{3 * pw + 20}" height="{2 * ph + 64}" '
            'font-family="sans-serif" font-size="10">',
            f'<text x="10" y="16" font-size="12">{escape(title)}</text>']
@@ -349,7 +379,7 @@ def _svg_trace(trace, env: Envelope, title: str, legend: str) -> str:
         band = [P(i, hi[i, c]) for i in range(15)] + [P(i, lo[i, c]) for i in reversed(range(15))]
         out.append(f'<rect x="{ox + m}" y="{oy + 12}" width="{pw - m - 10}" height="{ph - 32}" fill="none" stroke="#999"/>')
         out.append('<polygon points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in band) + '" fill="#c6dbef"/>')
-        out.append('<polyline points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in (P(i, env.mean_[i, c]) for i in range(15)))
+        out.append('<polyline points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in (P(i, mean[i, c]) for i in range(15)))
                    + '" fill="none" stroke="#6baed6" stroke-width="1"/>')
         out.append('<polyline points="' + " ".join(f"{x:.1f},{y:.1f}" for x, y in (P(i, trace[i, c]) for i in range(15)))
                    + '" fill="none" stroke="#de2d26" stroke-width="1.8"/>')

@@ -92,12 +92,16 @@ class Supervisor:
         self.plan: FramePlan | None = None
         self.steps: list[TaskOperation] = []
         self.planning_seconds = 0.0
+        self.loading_seconds = 0.0      # reading the knowledge base and building the cell (from_file)
 
     @classmethod
     def from_file(cls, path: str | Path, seed: int = 0, **kw) -> "Supervisor":
+        start = time.perf_counter()
         kb = KnowledgeBase()
         kb.load(path)
-        return cls(kb, seed, **kw)
+        supervisor = cls(kb, seed, **kw)
+        supervisor.loading_seconds = time.perf_counter() - start
+        return supervisor
 
     def make_plan(self) -> list[TaskOperation]:
         """Plan the problem (A* with the knowledge base's domain knowledge) and store the plan's task
@@ -134,7 +138,8 @@ class Supervisor:
         final = self.final_check(dispatcher) if len(reports) == len(self.steps) and \
             reports[-1].status is StepStatus.DONE else None
         return RunReport(self.seed, len(self.steps), sum(len(s.elementary) for s in self.steps), reports, final,
-                         time.perf_counter() - start + self.planning_seconds, self.planning_seconds,
+                         time.perf_counter() - start + self.planning_seconds + self.loading_seconds,
+                         self.planning_seconds,
                          self.cell.world.t, sum(r.unprofiled for r in reports))
 
     # ------------------------------------------------------------ the end

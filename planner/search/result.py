@@ -6,6 +6,7 @@ import resource
 import time
 from dataclasses import dataclass, field
 
+from planner.errors import PlannerError
 from planner.ground import GroundOperator
 
 SOLVED = "solved"
@@ -66,7 +67,9 @@ class SearchResult:
         }
 
 
-class BudgetExceeded(Exception):
+class BudgetExceeded(PlannerError):
+    """A search passed its time or memory budget (caught by the search, which reports it)."""
+
     def __init__(self, status: str, reason: str) -> None:
         super().__init__(reason)
         self.status = status

@@ -1,0 +1,262 @@
+"""Plan the Cranfield benchmark assembly and execute it in the simulated cell under supervision.
+
+    python examples/cranfield/run.py --faults 0 --seed 1            # the whole assembly, a report
+    python examples/cranfield/run.py --faults 0 --seed 1 --json     # the DESIGN.md contract
+    python examples/cranfield/run.py --seed 1 --runs 5              # five runs, seeds 1 to 5
+    python examples/cranfield/run.py --seed 1 --animate cell.gif    # the assembly, animated
+    python examples/cranfield/run.py --seed 1 --trace insert.png --trace-op 20.2
+    python examples/cranfield/run.py --seed 1 --show 30             # task operation 30 as a frame
+
+The cell is built from the knowledge base's frames; every task operation's elementary operations
+run in it in order, each checked against its monitoring profile, and the task operation's goals
+against the sensors; at the end the simulation's bodies must show the 17 components at their
+places in the fixture and the knowledge base's state must be the plan's goal state. Recovery from
+failures (injected faults, --faults N) is the next layer of the supervisor and not here yet: a
+fault-free run is what this runs, and a deviation stops it safely.
+
+Exit status 0 when every run completed, 1 when one did not (or the knowledge base is refused), 2
+for a usage error.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from cell.errors import CellError
+from cell.render import ANIMATION_SUFFIXES, PICTURE_SUFFIXES, draw_trace, scene, write_animation
+from golog.errors import GologError
+from planner.errors import PlannerError
+from recovery_ebl.errors import SupervisorError
+from recovery_ebl.monitoring import FEATURE_NAMES, step_profiles
+from recovery_ebl.supervisor import RunReport, Supervisor
+
+KB_FILE = Path(__file__).resolve().parent / "cranfield.golog"
+
+
+def _count(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"'{text}' must be at least {low}")
+        return value
+    return parse
+
+
+def _operation(text: str) -> tuple[int, int]:
+    step, _, elementary = text.partition(".")
+    try:
+        pair = int(step), int(elementary or 1)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not N or N.M (task operation N, its M-th elementary "
+                                         "operation)") from None
+    if min(pair) < 1:
+        raise argparse.ArgumentTypeError(f"'{text}': operations count from 1")
+    return pair
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("--faults", type=_count(0), default=0, help="faults to inject per run (only 0 here)")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the (first) run")
+    parser.add_argument("--runs", type=_count(1), default=1, help="runs, with seeds SEED, SEED+1, ...")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--kb", default=str(KB_FILE), help="the knowledge base to load")
+    parser.add_argument("--animate", metavar="FILE", help="draw the (first) run as a .gif (or .mp4 with ffmpeg)")
+    parser.add_argument("--every", type=_count(1), default=30,
+                        help="with --animate: one frame every N sensor samples (default 30: 0.63 s)")
+    parser.add_argument("--trace", metavar="FILE", help="plot one operation's force/torque trace against its "
+                                                        "monitoring profile (.png or .svg)")
+    parser.add_argument("--trace-op", type=_operation, metavar="N.M",
+                        help="with --trace: task operation N, elementary operation M (default: the first insert)")
+    parser.add_argument("--show", type=_count(1), metavar="N", help="print task operation N as a frame")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.faults:
+        parser.error("--faults: injecting faults needs the supervisor's recovery, which this version does not "
+                     "have yet; run with --faults 0")
+    if args.animate and Path(args.animate).suffix.lower() not in ANIMATION_SUFFIXES:
+        parser.error(f"--animate {args.animate}: use a .gif or .mp4 file name")
+    if args.trace and Path(args.trace).suffix.lower() not in PICTURE_SUFFIXES:
+        parser.error(f"--trace {args.trace}: use a .png or .svg file name")
+    if args.trace_op and not args.trace:
+        parser.error("--trace-op needs --trace FILE")
+    reports, extra = [], {}
+    try:
+        for run in range(args.runs):
+            supervisor = Supervisor.from_file(args.kb, args.seed + run)
+            frames = []
+            if run == 0 and args.animate:
+                _record_frames(supervisor, frames, args.every)
+            supervisor.make_plan()
+            if run == 0 and args.show is not None:
+                if args.show > len(supervisor.steps):
+                    return _fail(args, f"--show {args.show}: the plan has {len(supervisor.steps)} task operations")
+            report = supervisor.run(on_step=lambda index, step, frames=frames: frames.append(("step", index, step)))
+            reports.append(report)
+            if run == 0:
+                extra.update(_pictures(args, supervisor, report, frames))
+                if args.show is not None:
+                    extra["frame"] = supervisor.kb.show_frame(supervisor.steps[args.show - 1].name)
+    except (GologError, PlannerError, CellError, SupervisorError) as error:
+        return _fail(args, str(error))
+    summary = campaign(reports) if args.runs > 1 else run_summary(reports[0])
+    summary.update(extra)
+    if args.json:
+        print(json.dumps(summary))
+    elif args.show is not None:
+        print(extra["frame"])
+    else:
+        print_report(reports, summary)
+    return 0 if all(r.completed for r in reports) else 1
+
+
+def _record_frames(supervisor: Supervisor, frames: list, every: int) -> None:
+    """Collect a scene of the cell every `every` samples, titled with the task operation running."""
+    title = ["planning"]
+
+    def grab(monitor):
+        while frames and frames[-1][0] == "step":
+            _, index, step = frames.pop()
+            title[0] = f"{index}. {step.text()}"
+        if monitor.count % every == 0:
+            frames.append((f"{title[0]}\nt = {monitor.world.t:.1f} s", scene(monitor.world)))
+
+    supervisor.cell.monitor.listeners.append(grab)
+
+
+def _pictures(args, supervisor: Supervisor, report: RunReport, frames: list) -> dict:
+    out = {}
+    if args.animate:
+        scenes = [f for f in frames if f[0] != "step"]
+        scenes.append((f"{'assembled' if report.completed else 'stopped'}: {report.plan_length} task operations",
+                       scene(supervisor.cell.world)))
+        out["animation"] = write_animation(scenes, supervisor.cell.layout, args.animate,
+                                           fps=round(1.0 / (args.every * 0.021), 2))
+    if args.trace:
+        out["trace"] = trace_picture(supervisor, report, args.trace, args.trace_op)
+    return out
+
+
+def trace_picture(supervisor: Supervisor, report: RunReport, out: str, which: tuple[int, int] | None) -> dict:
+    """One elementary operation's trace against the F2 averages band of its monitoring profile."""
+    if which is None:
+        which = next(((s.index, m + 1) for s in report.steps for m, r in enumerate(s.results)
+                      if r.operation == "insert"), (1, 1))
+    step_index, op_index = which
+    if step_index > len(report.steps) or op_index > len(report.steps[step_index - 1].results):
+        raise SupervisorError(f"--trace-op {step_index}.{op_index}: the run has no such operation (it executed "
+                              f"{len(report.steps)} task operations)")
+    step = report.steps[step_index - 1]
+    result = step.results[op_index - 1]
+    names = step_profiles(supervisor.steps, supervisor.plan.frame_task.initial, supervisor.part_of)
+    profile = names[step_index - 1][op_index - 1]
+    envelope = supervisor.profiles.envelopes.get(profile)
+    if envelope is None:
+        raise SupervisorError(f"--trace-op {step_index}.{op_index}: no monitoring profile {profile} "
+                              "(train with python -m recovery_ebl train)")
+    mean, low, high = (_average_bands(v) for v in (envelope.mean_, envelope.low_, envelope.high_))
+    title = f"{step_index}.{op_index} {result.request}  ({step.text})"
+    info = draw_trace(out, result.event_trace(), mean, low, high, title,
+                      f"{profile}: sub-interval averages, mean ± {envelope.k:g} sd", result.outcome.value)
+    return {**info, "operation": str(result.request), "profile": profile}
+
+
+def _average_bands(values):
+    """The F2 averages of a feature vector as 15 x 6 steps (each average over its 5 samples)."""
+    index = {name: i for i, name in enumerate(FEATURE_NAMES)}
+    channels = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
+    return np.array([[values[index[f"{c}.avg3_{sample // 5}"]] for c in channels] for sample in range(15)])
+
+
+def run_summary(report: RunReport) -> dict:
+    """One run in the DESIGN.md keys, with what the monitor and the final check saw."""
+    final = report.final
+    deviation = report.deviation
+    out = {"completed": report.completed, "faults_injected": 0, "detected": 0, "diagnosed_correctly": 0,
+           "recovered_by": {"episode": 0, "replan": 0, "tutor": 0}, "episodes_learned": 0,
+           "seconds": round(report.seconds, 3), "seed": report.seed,
+           "task_operations": report.plan_length, "executed": sum(s.status.value == "done" for s in report.steps),
+           "elementary_operations": report.elementary_operations,
+           "unprofiled_operations": report.unprofiled_operations,
+           "goals_verified": sum(g.verdict.value == "verified" for s in report.steps for g in s.goals),
+           "goals_unobservable": sum(g.verdict.value == "unobservable" for s in report.steps for g in s.goals),
+           "simulated_seconds": round(report.simulated_seconds, 2),
+           "planning_seconds": round(report.planning_seconds, 3),
+           "simulated_per_wall_second": round(report.simulated_seconds / max(report.seconds, 1e-9), 1)}
+    if final is not None:
+        out["final_check"] = {"components_in_place": final.components_in_place, "components": len(final.components),
+                              "goal_satisfied": final.goal_satisfied, "state_as_planned": final.state_as_planned,
+                              "frames_agree": final.frames_agree, "disagreements": final.disagreements,
+                              "misplaced": [c.component for c in final.components if not c.ok]}
+    if deviation is not None:
+        out["safe_stop"] = {"task_operation": deviation.task_operation, "kind": deviation.kind.value,
+                            "reason": deviation.reason,
+                            "elementary": str(deviation.elementary) if deviation.elementary else None}
+    return out
+
+
+def campaign(reports: list[RunReport]) -> dict:
+    runs = [run_summary(r) for r in reports]
+    out = {"completed": all(r["completed"] for r in runs), "runs": runs}
+    for key in ("faults_injected", "detected", "diagnosed_correctly", "episodes_learned"):
+        out[key] = sum(r[key] for r in runs)
+    out["recovered_by"] = {k: sum(r["recovered_by"][k] for r in runs) for k in ("episode", "replan", "tutor")}
+    out["seconds"] = round(sum(r["seconds"] for r in runs), 3)
+    out["runs_completed"] = sum(r["completed"] for r in runs)
+    return out
+
+
+def print_report(reports: list[RunReport], summary: dict) -> None:
+    for report, run in zip(reports, summary.get("runs", [summary])):
+        for step in report.steps:
+            marks = "".join("." if r.ok else "x" for r in step.results)
+            print(f"{step.index:2d}. {step.text:80s} {marks:5s} {step.status.value}")
+        print()
+        print(f"seed {report.seed}: {run['executed']} of {run['task_operations']} task operations, "
+              f"{run['elementary_operations']} elementary operations, {run['goals_verified']} goals verified by "
+              f"the sensors ({run['goals_unobservable']} not observable), "
+              f"{run['unprofiled_operations']} operations without a monitoring profile")
+        if "final_check" in run:
+            f = run["final_check"]
+            print(f"final check: {f['components_in_place']} of {f['components']} components at their places in "
+                  f"the fixture (the simulation's bodies); knowledge base's state "
+                  f"{'is' if f['goal_satisfied'] else 'is not'} the goal, "
+                  f"{'as' if f['state_as_planned'] else 'not as'} the plan predicts; frames "
+                  f"{'agree' if f['frames_agree'] else 'disagree'} with the sensors")
+        if "safe_stop" in run:
+            print(f"safe stop at {run['safe_stop']['task_operation']}: {run['safe_stop']['reason']}")
+        print(f"{'completed' if run['completed'] else 'NOT completed'} in {run['seconds']:.2f} s "
+              f"(planning {run['planning_seconds']:.2f} s), {run['simulated_seconds']:.1f} s simulated: "
+              f"{run['simulated_per_wall_second']:.0f} simulated seconds per wall second")
+        print()
+    for name in ("animation", "trace"):
+        if name in summary:
+            print(f"wrote {summary[name]['file']}")
+
+
+def _fail(args, message: str) -> int:
+    if args.json:
+        print(json.dumps({"completed": False, "error": message}))
+    else:
+        print(f"error: {message}", file=sys.stderr)
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
+from .arguments import number
 from .dataset import ATTRIBUTES, PROBLEMS, generate, write
 from .render import PICTURE_SUFFIXES
 
@@ -21,21 +21,6 @@ def _magnitude(text: str) -> tuple[float, float]:
     if not 0 <= pair[0] <= pair[1] <= 1:
         raise argparse.ArgumentTypeError(f"magnitude '{text}' must satisfy 0 <= LOW <= HIGH <= 1")
     return pair
-
-
-def _number(kind, low, strict: bool = False):
-    """An argparse type: a finite number of `kind` (int or float) >= `low` (> `low` if strict)."""
-    def parse(text: str):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"'{text}' is not {'an integer' if kind is int else 'a number'}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
-        if value < low or (strict and value == low):
-            raise argparse.ArgumentTypeError(f"'{text}' must be {'above' if strict else 'at least'} {low}")
-        return value
-    return parse
 
 
 def _dataset(args) -> int:
@@ -106,7 +91,7 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     d = sub.add_parser("dataset", help="simulated failure traces in the UCI format")
     d.add_argument("--problem", required=True, choices=sorted(PROBLEMS))
-    d.add_argument("--examples", type=_number(int, 1), required=True)
+    d.add_argument("--examples", type=number(int, 1), required=True)
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--out", required=True)
     d.add_argument("--attributes", action="store_true",
@@ -126,10 +111,10 @@ def main(argv=None) -> int:
     r.add_argument("--json", action="store_true")
     t = sub.add_parser("trace", help="plot a recorded trace against the nominal envelope")
     t.add_argument("file", help="a UCI-format file")
-    t.add_argument("--index", type=_number(int, 0), default=0, help="which example to plot (from 0)")
+    t.add_argument("--index", type=number(int, 0), default=0, help="which example to plot (from 0)")
     t.add_argument("--label", help="plot the INDEX-th example with this label instead")
     t.add_argument("--nominal", help="UCI file whose 'normal' examples give the envelope (default: FILE)")
-    t.add_argument("--k", type=_number(float, 0, strict=True), default=1.0,
+    t.add_argument("--k", type=number(float, 0, strict=True), default=1.0,
                    help="envelope half-width in standard deviations (> 0)")
     t.add_argument("--out", default="trace.svg", help="an .svg or .png file name")
     t.add_argument("--json", action="store_true")

@@ -264,10 +264,10 @@ def _validate(layout: Layout) -> None:
         for p in e.pallets:
             if p not in layout.pallets:
                 raise LayoutError(f"{where('resource', e.name)}: unknown pallet '{p}'")
-    for i, a in enumerate(stations):
-        for b in stations[i + 1:]:
-            if _overlap(_box(a.center, a.size), _box(b.center, b.size)):
-                raise LayoutError(f"{where('resource', b.name)}: its footprint overlaps that of '{a.name}'")
+    order = {e.name: i for i, e in enumerate(stations)}
+    _refuse_overlaps(sorted((_box(e.center, e.size), e.name) for e in stations),
+                     lambda a, b: f"{where('resource', max(a, b, key=order.get))}: its footprint overlaps that of "
+                                  f"'{min(a, b, key=order.get)}'")
     for pt in layout.part_types.values():
         if pt.tool not in layout.tools:
             raise LayoutError(f"{where('part type', pt.name)}: unknown tool '{pt.tool}'")
@@ -304,17 +304,24 @@ def _validate(layout: Layout) -> None:
         if not layout.reachable(*layout.slot_xy(o.at, o.name)):
             raise LayoutError(f"{where('object', o.name)}: its slot in pallet '{o.at}' is out of the robot's reach")
     for pallet in layout.pallets.values():
-        inside = [o for o in layout.objects.values() if o.at == pallet.name]
-        for i, a in enumerate(inside):
-            for b in inside[i + 1:]:
-                gap = math.dist(pallet.slots[a.name], pallet.slots[b.name])
-                if gap < layout.part_types[a.type].radius + layout.part_types[b.type].radius and \
-                        _overlap(_box(pallet.slots[a.name], layout.part_types[a.type].size),
-                                 _box(pallet.slots[b.name], layout.part_types[b.type].size)):
-                    raise LayoutError(f"{where('object', b.name)}: it overlaps object '{a.name}' in pallet '{pallet.name}'")
+        boxes = sorted((_box(pallet.slots[o.name], layout.part_types[o.type].size), o.name)
+                       for o in layout.objects.values() if o.at == pallet.name)
+        _refuse_overlaps(boxes, lambda a, b: f"{where('object', b)}: it overlaps object '{a}' in pallet '{pallet.name}'")
     for n in layout.presence_sensors:
         if n not in layout.resources:
             raise LayoutError(f"{where('presence sensor', n)}: no such resource")
+
+
+def _refuse_overlaps(boxes, message) -> None:
+    """Raise a LayoutError (message(a, b)) for the first two overlapping boxes; `boxes` are
+    ((x0, x1, y0, y1), name) sorted by x0, swept along x so that this is not quadratic."""
+    active: list = []
+    for box, name in boxes:
+        active = [(b, n) for b, n in active if b[1] > box[0]]
+        for other, other_name in active:
+            if _overlap(box, other):
+                raise LayoutError(message(other_name, name))
+        active.append((box, name))
 
 
 def _mm(pair) -> str:

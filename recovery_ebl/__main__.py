@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
+from cell.arguments import number
 from cell.errors import CellError
 from golog.errors import GologError
 from golog.files import write_atomically
@@ -27,28 +27,6 @@ ROOT = Path(__file__).resolve().parents[1]
 KB = ROOT / "examples" / "cranfield" / "cranfield.golog"
 LAYOUT = ROOT / "cell" / "layouts" / "cranfield.json"
 PROFILES = ROOT / "examples" / "cranfield" / "monitoring.golog"
-
-
-def _count(low: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"'{text}' must be at least {low}")
-        return value
-    return parse
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"'{text}' must be a positive number")
-    return value
 
 
 def _layout(args) -> int:
@@ -101,10 +79,10 @@ def main(argv=None) -> int:
     lay.add_argument("--check", action="store_true", help="only say whether the file is current (exit 1 if not)")
     train = sub.add_parser("train", help="learn the monitoring profiles from nominal runs of the plan")
     train.add_argument("--kb", default=str(KB))
-    train.add_argument("--runs", type=_count(2), default=20, help="nominal runs (at least 2; default 20)")
+    train.add_argument("--runs", type=number(int, 2), default=20, help="nominal runs (at least 2; default 20)")
     train.add_argument("--seed", type=int, default=1000, help="seed of the first run (default 1000)")
-    train.add_argument("--k", type=_positive, default=None, help="envelope half-width in standard deviations")
-    train.add_argument("--min-width", type=_positive, default=None, help="least half-width (counts)")
+    train.add_argument("--k", type=number(float, 0, strict=True), default=None, help="envelope half-width in standard deviations")
+    train.add_argument("--min-width", type=number(float, 0, strict=True), default=None, help="least half-width (counts)")
     train.add_argument("--out", default=str(PROFILES))
     train.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)

@@ -30,7 +30,7 @@ from planner.operation import TaskOperation
 from skil.envelope import Excursion
 
 from .errors import DispatchError
-from .monitoring import Context, Profiles, initial_context, profile_key, profile_name
+from .monitoring import Profiles, initial_context, profile_key, profile_name
 
 CELL_FRAME = "b_learn_cell"
 

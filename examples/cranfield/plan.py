@@ -37,6 +37,8 @@ from planner.pddl_writer import export_pddl
 from planner.positive import without_negative_preconditions
 from planner.search import SEARCHES
 from planner.validate import validate_plan
+from recovery_ebl.errors import ProfileError
+from recovery_ebl.monitoring import Profiles, name_profiles
 
 KB_FILE = Path(__file__).resolve().parent / "cranfield.golog"
 PROBLEM = "cranfield_problem"
@@ -332,6 +334,10 @@ def main(argv: list[str] | None = None) -> int:
             return _fail(args, f"the plan found does not validate: {check.message}")
         steps = task_operations(plan.frame_task, plan.result.plan, PLAN)
         store_plan(plan.frame_task, steps, PLAN)
+        try:
+            name_profiles(kb, steps, plan.frame_task.initial, Profiles.from_kb(kb))
+        except ProfileError as error:
+            return _fail(args, str(error))
     if args.export_pddl:
         try:
             ground = (

@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from cell.arguments import number
 from cell.errors import CellError
 from cell.render import ANIMATION_SUFFIXES, PICTURE_SUFFIXES, draw_trace, scene, write_animation
 from golog.errors import GologError
@@ -39,18 +40,6 @@ from recovery_ebl.monitoring import FEATURE_NAMES, step_profiles
 from recovery_ebl.supervisor import RunReport, Supervisor
 
 KB_FILE = Path(__file__).resolve().parent / "cranfield.golog"
-
-
-def _count(low: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"'{text}' must be at least {low}")
-        return value
-    return parse
 
 
 def _operation(text: str) -> tuple[int, int]:
@@ -68,19 +57,19 @@ def _operation(text: str) -> tuple[int, int]:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    parser.add_argument("--faults", type=_count(0), default=0, help="faults to inject per run (only 0 here)")
+    parser.add_argument("--faults", type=number(int, 0), default=0, help="faults to inject per run (only 0 here)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the (first) run")
-    parser.add_argument("--runs", type=_count(1), default=1, help="runs, with seeds SEED, SEED+1, ...")
+    parser.add_argument("--runs", type=number(int, 1), default=1, help="runs, with seeds SEED, SEED+1, ...")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--kb", default=str(KB_FILE), help="the knowledge base to load")
     parser.add_argument("--animate", metavar="FILE", help="draw the (first) run as a .gif (or .mp4 with ffmpeg)")
-    parser.add_argument("--every", type=_count(1), default=30,
+    parser.add_argument("--every", type=number(int, 1), default=30,
                         help="with --animate: one frame every N sensor samples (default 30: 0.63 s)")
     parser.add_argument("--trace", metavar="FILE", help="plot one operation's force/torque trace against its "
                                                         "monitoring profile (.png or .svg)")
     parser.add_argument("--trace-op", type=_operation, metavar="N.M",
                         help="with --trace: task operation N, elementary operation M (default: the first insert)")
-    parser.add_argument("--show", type=_count(1), metavar="N", help="print task operation N as a frame")
+    parser.add_argument("--show", type=number(int, 1), metavar="N", help="print task operation N as a frame")
     return parser
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cell import OperationalServer, Pose
+from cell import Pose
 from cell.faults import Fault, FaultError, inject
 from cell.operation import Outcome
 

@@ -87,7 +87,7 @@ def test_training_writes_the_profiles_the_knowledge_base_then_uses(tmp_path, cap
 
 
 @pytest.mark.parametrize("args,needle", [(["train", "--runs", "1"], "must be at least 2"),
-                                         (["train", "--k", "-1"], "must be a positive number")])
+                                         (["train", "--k", "-1"], "must be above 0")])
 def test_train_usage_errors(args, needle, capsys):
     with pytest.raises(SystemExit) as raised:
         main(args)

@@ -371,3 +371,24 @@ def test_the_lever_goes_down_the_shaft_by_the_hole_at_its_end():
     assert lever.entity.zlo == pytest.approx(0.0, abs=5e-4)
     end = lever.body.local_to_world((hole.x, hole.y))
     assert math.dist((end.x, end.y), (0.10, 0.32)) < 0.0003
+
+
+def test_detach_checks_the_named_tool_and_the_place():
+    s = staged(seed=15)
+    s.stage(tool="gp_1")
+    s.approach("toolp_1")
+    before = state(s)
+    with pytest.raises(OperationError, match="detach_tool gp_2: sony_scara carries 'gp_1'"):
+        s.detach_tool("gp_2")
+    assert state(s) == before
+    assert s.detach_tool("gp_1").outcome is Outcome.UNLOCKED and s.world.tool_at["toolp_1"] == "gp_1"
+    with pytest.raises(OperationError, match="carries no tool"):
+        s.detach_tool("gp_1")
+
+
+def test_a_fixture_holding_parts_of_another_product_is_not_reconfigured():
+    s = plate_in_fixture(16)
+    s.world.fixture_product["fix_1"] = "cranfield_benchmark"
+    assert s.configure_fixture("fix_1", "cranfield_benchmark").outcome is Outcome.CONFIGURED
+    r = s.configure_fixture("fix_1", "another_product")
+    assert r.outcome is Outcome.OCCUPIED and s.observe()["fixture:fix_1"] == "cranfield_benchmark"

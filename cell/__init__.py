@@ -1,10 +1,21 @@
-"""The simulated assembly cell: a pymunk SCARA robot, sensors, elementary operations, faults."""
-from .errors import CellError, ConditionError, FaultError, LayoutError, OperationError, RenderError, WorkspaceError
-from .kinematics import Pose
-from .layout import Layout, load_layout
-from .monitor import Monitor, compile_condition
-from .server import OperationalServer, OperationResult
+"""The simulated assembly cell: a pymunk SCARA robot, sensors, elementary operations, faults.
 
-__all__ = ["CellError", "ConditionError", "FaultError", "LayoutError", "OperationError", "RenderError",
-           "WorkspaceError", "Pose", "Layout", "load_layout", "Monitor", "compile_condition",
-           "OperationalServer", "OperationResult"]
+The names below are imported when first used, so that `cell.operation` (the elementary-operation
+vocabulary the planner yields) can be imported without loading the simulation."""
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {"CellError": "errors", "ConditionError": "errors", "FaultError": "errors", "LayoutError": "errors",
+            "OperationError": "errors", "RenderError": "errors", "WorkspaceError": "errors", "Pose": "kinematics",
+            "Layout": "layout", "load_layout": "layout", "Monitor": "monitor", "compile_condition": "monitor",
+            "OperationalServer": "server", "OperationResult": "server",
+            "ElementaryOperation": "operation", "Outcome": "operation"}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'cell' has no attribute '{name}'")

@@ -155,10 +155,6 @@ class Layout:
         (x0, x1), (y0, y1) = self.table
         return x0 + margin <= x <= x1 - margin and y0 + margin <= y <= y1 - margin
 
-    def fit(self, part: str, host: str) -> Fit | None:
-        """How a part of type `part` fits into holes of `host` (either way round), or None."""
-        return self.fits.get((part, host)) or self.fits.get((host, part))
-
     def pallet_system(self, pallet: str) -> ResourceSpec:
         return self.resources[self.pallets[pallet].system]
 
@@ -244,6 +240,14 @@ def _validate(layout: Layout) -> None:
             raise LayoutError(f"{where('tool', t.name)}: tool place '{t.place}' is not a tool_place")
         if not 0 < t.jaw[0] <= t.jaw[1]:
             raise LayoutError(f"{where('tool', t.name)}: jaw range {t.jaw} is not 0 < min <= max")
+    robot = layout.robot
+    hx, hy, hz, _ = robot.home
+    if not layout.reachable(hx, hy) or not robot.z_range[0] <= hz <= robot.z_range[1]:
+        raise LayoutError(f"{where('robot', robot.name)}: home position {_mm((hx, hy, hz))} is out of its reach "
+                          "or vertical stroke")
+    if not robot.z_range[0] <= robot.safe_z <= robot.z_range[1]:
+        raise LayoutError(f"{where('robot', robot.name)}: travel height {robot.safe_z * 1000:g} mm is outside its "
+                          "vertical stroke")
     stations = list(layout.resources.values())
     for e in stations:
         if e.kind not in STATION_KINDS:

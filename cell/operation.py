@@ -2,15 +2,17 @@
 
 An elementary operation is a small typed value, `ElementaryOperation(operation, resource,
 arguments)`: `approach(sony_scara, [25, 405, 35, 0])` is
-`ElementaryOperation("approach", "sony_scara", ((25.0, 405.0, 35.0, 0.0),))`. Arguments are names
-(str) or positions (tuples of four numbers: X, Y, Z in millimetres, roll in degrees). What a
-kind of resource offers, and the kind of each argument, is `OPERATIONS`.
+`ElementaryOperation("approach", "sony_scara", ((25, 405, 35, 0),))`. Arguments are names (str)
+or positions (tuples of four numbers: X, Y, Z in millimetres, roll in degrees). What a kind of
+resource offers, and the kind of each argument, is `OPERATIONS`; `is_number` says what counts as
+a number in them.
 
 What an operation did is an `Outcome` (an enum, with the reason text kept beside it in the
 result): a success outcome says what was achieved, a failure outcome what stopped it.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 
@@ -25,6 +27,11 @@ OPERATIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "pallet_system": {"load_pallet": (NAME,), "unload_pallet": (NAME,)},
     "fixture": {"configure_fixture": (NAME,)},
 }
+
+
+def is_number(value) -> bool:
+    """A finite int or float (not a bool): what a position's coordinates and numeric data are."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -48,7 +55,7 @@ class Outcome(Enum):
     """What an elementary operation did."""
     # successes
     COMPLETED = "completed"              # a motion reached its goal
-    SEATED = "seated"                    # insert: the part reached its mating position
+    SEATED = "seated"                    # insert: the part reached its mating position and rests there
     HOLDING = "holding"                  # grasp: the named object is between the jaws
     RELEASED = "released"                # ungrasp: the named object was let go
     LOCKED = "locked"                    # attach_tool: the named tool is on the flange
@@ -60,6 +67,7 @@ class Outcome(Enum):
     # failures
     GUARD = "guard"                      # a guarded move stopped on its condition
     TIMEOUT = "timeout"                  # a guarded move did not get there in time
+    NOT_SEATED = "not_seated"            # insert: the target was reached with nothing holding the part there
     NOTHING_GRASPED = "nothing_grasped"  # grasp: the jaws closed on nothing
     WRONG_OBJECT = "wrong_object"        # grasp/ungrasp: another object than the one named
     NOT_HOLDING = "not_holding"          # ungrasp: the jaws held nothing

@@ -17,9 +17,9 @@ from .errors import OperationError, WorkspaceError
 from .kinematics import Pose
 from .layout import Layout, load_layout
 from .monitor import TRACE_LENGTH, Monitor, compile_condition
-from .operation import NAME, OPERATIONS, POSITION, ElementaryOperation, Outcome
+from .operation import NAME, OPERATIONS, POSITION, ElementaryOperation, Outcome, is_number
 from .sensors import ForceTorqueSensor
-from .world import MATE_SEARCH, RESTING, Mating, World, _filter
+from .world import MATE_SEARCH, RESTING, JointReference, Mating, World, _filter
 
 SPEED = {"approach": (0.15, 0.8), "depart": (0.15, 0.8), "transfer": (0.30, 1.2), "insert": (0.02, 0.2)}
 DEFAULT_GUARD = {"any": [{"sensor": "dFxy", "op": ">", "value": 50},
@@ -30,6 +30,7 @@ INSERT_GUARD = {"any": [{"sensor": "dFz", "op": "<", "value": -150}, {"sensor": 
 APPROACH_CLEARANCE = 0.003      # m above the surface where an approach with a part ends
 ENTRY_CLEARANCE = 0.005         # m above the highest feature where an insertion slows down
 ENGAGE = 0.001                  # m two features must overlap in height to meet in an insertion
+SEAT_TOLERANCE = 0.001          # m between a seated part's bottom and what holds it up
 AT_TOLERANCE = 0.004
 IDLE_SAMPLES = TRACE_LENGTH     # a resource operation that moves nothing lasts one trace
 PALLET_SAMPLES = 95             # the pallet system takes 2 s to exchange a pallet
@@ -152,7 +153,7 @@ class OperationalServer:
             raise OperationError(f"{op}: {op.operation} takes {len(kinds)} argument(s), not {len(op.arguments)}")
         for kind, value in zip(kinds, op.arguments):
             if kind == POSITION:
-                if not (isinstance(value, tuple) and len(value) == 4 and all(_number(v) for v in value)):
+                if not (isinstance(value, tuple) and len(value) == 4 and all(is_number(v) for v in value)):
                     raise OperationError(f"{op}: {value!r} is not a position [X, Y, Z, Roll]")
                 try:
                     self.world.kin.check(Pose.from_position(value), what=f"{op}: target")
@@ -264,7 +265,6 @@ class OperationalServer:
                 goal = Pose(goal.x, goal.y, goal.z if height is None and _positional(target) else
                             (now.z if height is None else height), goal.theta)
                 w.kin.check(goal, what=what)
-                from .world import JointReference
                 q = w.kin.inverse(now.x, now.y, near=w.joints())
                 return JointReference(w.kin, now, goal, q, 0.0, 1.0, 1.0).path()
             if operation == "approach":
@@ -388,8 +388,14 @@ class OperationalServer:
         w.set_matings(matings)
         res = self._guarded("insert", {"target": _target_text(target)}, legs, timeout)
         if res.ok:
-            w.seated = True
-            res.outcome, res.reason = Outcome.SEATED, "seated"
+            support, _ = w.held_support(SEAT_TOLERANCE)
+            gap = w.held.entity.zlo - support
+            if gap > SEAT_TOLERANCE:
+                res.outcome, res.reason = Outcome.NOT_SEATED, (f"the target was reached, but nothing holds the part "
+                                                               f"there: {gap * 1000:.1f} mm above what is under it")
+            else:
+                w.seated = True
+                res.outcome, res.reason = Outcome.SEATED, "seated"
         return res
 
     def matings_at(self, goal: Pose) -> list[Mating]:
@@ -677,10 +683,6 @@ class OperationalServer:
                          "bottom": [round(x * 1000, 2), round(y * 1000, 2), round(part.entity.zlo * 1000, 2),
                                     round(math.degrees(part.body.angle), 2)]}
         return out
-
-
-def _number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _positional(target) -> bool:

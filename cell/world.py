@@ -30,6 +30,7 @@ JOINT_KP = 40.0                           # 1/s, joint position loop feeding the
 QUILL_MASS = 2.0
 TABLE_FRICTION = 0.45
 LATERAL_OVERLAP = 0.003      # m of height overlap below which two shapes are in z contact, not side contact
+ROLL_RADIUS = 0.05           # m: a joint-space move rolls the tool no faster than this rim at vmax
 RELEASE_STROKE = 0.006       # m the jaws open by to let a part go (opening wide would hit its neighbours)
 PALM_GAP = 0.003             # m the held part can be pushed up before it meets the palm
 SLIP_DAMPING = 40.0          # N s/m, viscous relation between excess load and slip speed of a held part
@@ -146,7 +147,8 @@ class Reference:
 class JointReference:
     """A move interpolated in joint space (the SCARA's point-to-point motion for gross transfers):
     both joints, z and the tool angle reach the goal together, along a trapezoidal profile whose
-    path length bounds the distance the tool centre point travels."""
+    path length bounds the distance the tool centre point travels (and a point on the tool's rim,
+    ROLL_RADIUS from its axis, for the roll), so that vmax bounds their speeds."""
 
     def __init__(self, kin: Scara, start: Pose, goal: Pose, q_start: tuple[float, float], t0: float,
                  vmax: float, amax: float):
@@ -156,7 +158,8 @@ class JointReference:
         self.dq = (q_goal[0] - q_start[0], q_goal[1] - q_start[1])
         l1, l2 = kin.l1, kin.l2
         self.dz, self.dth = goal.z - start.z, goal.theta - start.theta
-        length = max(abs(self.dq[0]) * (l1 + l2), abs(self.dq[1]) * l2, abs(self.dz), 1e-9)
+        length = math.hypot(abs(self.dq[0]) * (l1 + l2) + abs(self.dq[1]) * l2, self.dz) + ROLL_RADIUS * abs(self.dth)
+        length = max(length, 1e-9)
         self.profile = Reference(Pose(0.0, 0.0, 0.0), Pose(length, 0.0, 0.0), t0, vmax, amax)
         self.length = length
         self.duration = self.profile.duration
@@ -302,8 +305,9 @@ class World:
         l1, l2 = rs.links
         self.base = pymunk.Body(body_type=pymunk.Body.STATIC)
         self.base.position = rs.base
-        self.link1 = pymunk.Body(8.0, 8.0 * l1 * l1 / 12)
-        self.link2 = pymunk.Body(4.0, 4.0 * l2 * l2 / 12)
+        m1, m2 = rs.link_masses
+        self.link1 = pymunk.Body(m1, m1 * l1 * l1 / 12)
+        self.link2 = pymunk.Body(m2, m2 * l2 * l2 / 12)
         self.wrist = pymunk.Body(1.0, 1e-3)
         self.space.add(self.base, self.link1, self.link2, self.wrist)
         self.m1 = pymunk.SimpleMotor(self.base, self.link1, 0.0)
@@ -821,15 +825,21 @@ class World:
             if h_palm - length > h_tool:
                 h_tool, k_tool = h_palm - length, k_palm
         if held and held.entity.zlo < self.low_zone:
-            bottom = held.entity.zlo + tol
-            # the parts whose features have captured the held part's let it pass; a blind hole's
-            # floor holds it up
-            captured = [m for m, (_, _, _, ok) in zip(self.matings, self._mating_states()) if ok]
-            h_part, k_part = self._support_k(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
-            for m in captured:
-                if m.floor is not None and h_part < m.floor <= bottom:
-                    h_part, k_part = m.floor, CONTACT_K
+            h_part, k_part = self.held_support(tol)
         return h_tool, k_tool, h_part, k_part
+
+    def held_support(self, tol: float) -> tuple[float, float]:
+        """(height, stiffness) of what holds the held part up from below: the highest surface under
+        it (within `tol` above its bottom), the parts whose features have captured it letting it
+        pass, or the floor of a blind hole it is in."""
+        held = self.held
+        bottom = held.entity.zlo + tol
+        captured = [m for m, (_, _, _, ok) in zip(self.matings, self._mating_states()) if ok]
+        h, k = self._support_k(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
+        for m in captured:
+            if m.floor is not None and h < m.floor <= bottom:
+                h, k = m.floor, CONTACT_K
+        return h, k
 
     def _finger_load_point(self):
         """Offset (world) from the axis to where the fingers bear, weighted to the lower support."""

@@ -13,10 +13,14 @@ from pathlib import Path
 
 
 def write_atomically(path: str | os.PathLike, data: str | bytes) -> None:
-    """Replace `path` with `data` (text is written as UTF-8) with the usual file mode."""
+    """Replace `path` with `data` (text is written as UTF-8) with the usual file mode. An OSError
+    names `path`, not the temporary file."""
     path = Path(path)
-    handle, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
-                                         prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        handle, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
+                                             prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as error:
+        raise OSError(error.errno, error.strerror, str(path)) from None
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data.encode("utf-8") if isinstance(data, str) else data)
@@ -26,7 +30,9 @@ def write_atomically(path: str | os.PathLike, data: str | bytes) -> None:
         os.umask(umask)
         os.chmod(temporary, 0o666 & ~umask)  # mkstemp creates the file private
         os.replace(temporary, path)
-    except BaseException:
+    except BaseException as error:
         if os.path.exists(temporary):
             os.unlink(temporary)
+        if isinstance(error, OSError):
+            raise OSError(error.errno, error.strerror, str(path)) from None
         raise

@@ -18,7 +18,7 @@ import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from cell.operation import ElementaryOperation
+from cell.operation import ElementaryOperation, is_number
 from golog.terms import Struct, Var, deref, list_items, make_list, resolve
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
@@ -71,7 +71,7 @@ def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tupl
     operator = frame_task.operators[op.schema].fresh()
     params = operator.parameters()
     if len(params) != len(op.args):
-        raise ValueError(
+        raise PlannerError(
             f"{op.name}: {len(op.args)} arguments for {len(params)} parameters"
         )
     trail_goal = conjunction(
@@ -85,7 +85,7 @@ def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tupl
         preconditions.extend(resolve(t) for t in operator.delete)
         goals = [resolve(t) for t in operator.add]
         return resolve(operator.head), preconditions, goals
-    raise ValueError(
+    raise PlannerError(
         f"{op.name}: its operator's Info conditions fail for these parameters"
     )
 
@@ -164,7 +164,7 @@ def expand(frame_task: FrameTask, head) -> list[ElementaryOperation]:
     goal = Struct("task_expansion", (head, expansion))
     for _ in frame_task.kb.engine.solve(goal):
         return [elementary_operation(t, head) for t in list_items(resolve(expansion)) or []]
-    raise ValueError(f"{term_to_text(head)}: get_op_expansion gives no expansion")
+    raise PlannerError(f"{term_to_text(head)}: get_op_expansion gives no expansion")
 
 
 def elementary_operation(term, head=None) -> ElementaryOperation:
@@ -178,18 +178,14 @@ def elementary_operation(term, head=None) -> ElementaryOperation:
     for argument in term.args[1:]:
         argument = deref(argument)
         items = list_items(argument)
-        if isinstance(argument, str) or _number(argument):
+        if isinstance(argument, str) or is_number(argument):
             arguments.append(argument)
-        elif items is not None and items and all(_number(deref(v)) for v in items):
+        elif items is not None and items and all(is_number(deref(v)) for v in items):
             arguments.append(tuple(deref(v) for v in items))
         else:
             kind = "an unbound variable" if isinstance(argument, Var) else "neither a name, a number nor a position"
             raise PlannerError(f"{where}{term_to_text(term)}: argument {term_to_text(argument)} is {kind}")
     return ElementaryOperation(term.name, deref(term.args[0]), tuple(arguments))
-
-
-def _number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def store_plan(

@@ -22,6 +22,7 @@ from golog.files import write_atomically
 from planner.errors import PlannerError
 
 from .errors import SupervisorError
+from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH
 
 ROOT = Path(__file__).resolve().parents[1]
 KB = ROOT / "examples" / "cranfield" / "cranfield.golog"
@@ -58,7 +59,7 @@ def _train(args) -> int:
             print(f"  run with seed {seed}: {cell.world.t:.1f} s simulated", flush=True)
 
     profiles = train_profiles(args.kb, args.runs, args.seed, args.k, args.min_width, progress)
-    write_profiles(profiles, args.out, args.runs, args.seed)
+    write_profiles(profiles, args.out, args.runs, args.seed, args.k, args.min_width)
     report = {"profiles": len(profiles), "runs": args.runs, "seed": args.seed, "k": args.k,
               "min_width": args.min_width, "file": str(args.out), "seconds": round(time.perf_counter() - start, 2)}
     if args.json:
@@ -70,26 +71,34 @@ def _train(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m recovery_ebl", description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    first, _, rest = __doc__.partition("\n")
+    parser = argparse.ArgumentParser(prog="python -m recovery_ebl", description=first,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=rest)
     sub = parser.add_subparsers(dest="command", required=True)
     lay = sub.add_parser("layout", help="write the cell's layout file from the knowledge base")
     lay.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
-    lay.add_argument("--out", default=str(LAYOUT))
+    lay.add_argument("--out", help="the layout file (default: cell/layouts/cranfield.json for the Cranfield "
+                                   "knowledge base, layout.json beside another)")
     lay.add_argument("--check", action="store_true", help="only say whether the file is current (exit 1 if not)")
     train = sub.add_parser("train", help="learn the monitoring profiles from nominal runs of the plan")
-    train.add_argument("--kb", default=str(KB))
+    train.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
     train.add_argument("--runs", type=number(int, 2), default=20, help="nominal runs (at least 2; default 20)")
-    train.add_argument("--seed", type=int, default=1000, help="seed of the first run (default 1000)")
-    train.add_argument("--k", type=number(float, 0, strict=True), default=None, help="envelope half-width in standard deviations")
-    train.add_argument("--min-width", type=number(float, 0, strict=True), default=None, help="least half-width (counts)")
-    train.add_argument("--out", default=str(PROFILES))
-    train.add_argument("--json", action="store_true")
+    train.add_argument("--seed", type=number(int, 0), default=1000, help="seed of the first run (default 1000)")
+    train.add_argument("--k", type=number(float, 0, strict=True), default=DEFAULT_K,
+                       help=f"envelope half-width in standard deviations (default {DEFAULT_K:g})")
+    train.add_argument("--min-width", type=number(float, 0, strict=True), default=DEFAULT_MIN_WIDTH,
+                       help=f"least half-width of the envelope, in counts (default {DEFAULT_MIN_WIDTH:g})")
+    train.add_argument("--out", help="the profiles file (default: monitoring.golog beside the knowledge base, "
+                                     "which it consults)")
+    train.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    if args.command == "train":
-        from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH
-        args.k = DEFAULT_K if args.k is None else args.k
-        args.min_width = DEFAULT_MIN_WIDTH if args.min_width is None else args.min_width
+    if args.out is None:
+        if args.command == "layout":
+            args.out = str(LAYOUT) if Path(args.kb).resolve() == KB else str(Path(args.kb).with_name("layout.json"))
+        else:
+            args.out = str(Path(args.kb).with_name(PROFILES.name))
+    if not (Path(args.out).parent if str(Path(args.out).parent) else Path(".")).is_dir():
+        parser.error(f"--out {args.out}: there is no directory {Path(args.out).parent}")
     try:
         return {"layout": _layout, "train": _train}[args.command](args)
     except (GologError, PlannerError, CellError, SupervisorError, RuntimeError) as error:

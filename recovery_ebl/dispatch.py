@@ -5,14 +5,16 @@ elementary operation's resource, operation, arguments and reach; the gripper tha
 flange; each object where the knowledge base believes it is; the preconditions in the knowledge
 base's state) and raises a DispatchError naming the task operation and the elementary operation
 before anything moves if not. Then it runs the elementary operations in order. After each one:
-its outcome must be a success, its trace must stay inside its monitoring profile's envelope, and
-its effect on the frames (the operator's op_implementation method) is recorded in one transaction,
-so that no elementary operation is half-applied to the knowledge base. After the last one the
+its outcome must be a success, its effect on the frames (the operator's op_implementation method)
+is recorded in one transaction, so that no elementary operation is half-applied to the knowledge
+base, and its trace must stay inside its monitoring profile's envelope. After the last one the
 sensors are read into the cell's frame and every goal of the task operation is checked against
 them (the fact_evidence rules of the knowledge base); when they hold, the knowledge base's state
 (the cell's world_state slot) becomes the state after the operation. A failed outcome, an
-excursion from the envelope or a contradicted goal is a deviation: the task operation stops
-there and the report says what was observed, for diagnosis.
+operation the cell refuses once it gets there, one the frames refuse to record, an excursion from
+the envelope or a contradicted goal is a deviation: the task operation stops there (the frames
+hold what the cell did up to it, the world_state the state before the task operation) and the
+report says what was observed, for diagnosis.
 """
 from __future__ import annotations
 
@@ -31,8 +33,7 @@ from skil.envelope import Excursion
 
 from .errors import DispatchError
 from .monitoring import Profiles, initial_context, profile_key, profile_name
-
-CELL_FRAME = "b_learn_cell"
+from .world_model import cell_frame, part_types
 
 
 class Verdict(Enum):
@@ -48,7 +49,9 @@ class StepStatus(Enum):
 
 class DeviationKind(Enum):
     OUTCOME = "outcome"          # an elementary operation did not succeed
-    ENVELOPE = "envelope"        # its trace left the monitoring profile
+    REFUSED = "refused"          # the cell refused an operation once its turn came (OperationError)
+    FRAMES = "frames"            # the frames refused to record what the cell did (they disagree)
+    ENVELOPE = "envelope"        # an operation's trace left its monitoring profile
     GOALS = "goals"              # the sensors contradict a goal of the task operation
 
 
@@ -88,28 +91,22 @@ class StepReport:
 class Dispatcher:
     """Executes task operations in the cell and keeps the knowledge base's picture of it in step."""
 
-    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None,
-                 cell_frame: str = CELL_FRAME):
-        self.kb, self.cell, self.profiles, self.cell_frame = kb, cell, profiles or Profiles(), cell_frame
+    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None):
+        self.kb, self.cell, self.profiles = kb, cell, profiles or Profiles()
+        self.cell_frame = cell_frame(kb)
+        self.part_of = part_types(kb)
         self.state: set[tuple] = set(initial_state)
         self.context = initial_context(self.state)
-        self._types: dict[str, str] = {}
         self._write_state()
 
     # ------------------------------------------------------------ the knowledge base
-    def part_of(self, obj: str) -> str:
-        """The part type of an object (object_type/2 of the knowledge base)."""
-        if obj not in self._types:
-            answer = next(self.kb.query(f"object_type({_atom(obj)}, P)"), None)
-            self._types[obj] = term_to_text(answer["P"]) if answer else "unknown"
-        return self._types[obj]
 
     def _write_state(self) -> None:
         self.kb.frames.new_values(self.cell_frame, "world_state",
                                   [make_list([fact_term(f) for f in sorted(self.state)])])
 
-    def _record(self, step: TaskOperation, op: ElementaryOperation) -> None:
-        """The elementary operation's effect on the frames, all or nothing."""
+    def _record(self, op: ElementaryOperation) -> bool:
+        """The elementary operation's effect on the frames, all or nothing; False if the frames refuse it."""
         call = Struct("call_method", (op.resource, Struct("^", (op.operation, "op_implementation")),
                                       make_list([_term(a) for a in op.arguments])))
         try:
@@ -117,8 +114,8 @@ class Dispatcher:
                 if not self.kb.ask(call):
                     raise _Refused()
         except _Refused:
-            raise DispatchError(step.name, str(op), "the cell did it, but the knowledge base's op_implementation "
-                                                    "refuses it (the frames and the cell disagree)") from None
+            return False
+        return True
 
     # ------------------------------------------------------------ before a step
     def check(self, step: TaskOperation) -> None:
@@ -129,12 +126,9 @@ class Dispatcher:
             if (fact in self.state) == negative:
                 raise DispatchError(step.name, "-", f"precondition {term_to_text(condition)} does not hold in the "
                                                     "knowledge base's state")
+        self.check_static(step)
         tool = self.cell.world.tool.name if self.cell.world.tool else None
         for op in step.elementary:
-            try:
-                self.cell.check(op, static=True)
-            except CellError as error:
-                raise DispatchError(step.name, str(op), str(error)) from None
             if self.cell.resource_kind(op.resource) == "gripper" and op.resource != tool:
                 raise DispatchError(step.name, str(op), f"gripper '{op.resource}' will not be on the flange "
                                                         f"(it will carry {tool or 'no tool'})")
@@ -144,6 +138,15 @@ class Dispatcher:
                 tool = None
             if op.operation in ("grasp", "ungrasp", "feed"):
                 self._check_object(step, op, op.arguments[0])
+
+    def check_static(self, step: TaskOperation) -> None:
+        """The checks that do not depend on when the step runs: each elementary operation's resource,
+        operation, arguments and reach (DispatchError naming the first that fails)."""
+        for op in step.elementary:
+            try:
+                self.cell.check(op, static=True)
+            except CellError as error:
+                raise DispatchError(step.name, str(op), _without_prefix(str(error), f"{op}: ")) from None
 
     def _check_object(self, step: TaskOperation, op: ElementaryOperation, obj: str) -> None:
         believed = self._believed_place(obj)
@@ -180,20 +183,29 @@ class Dispatcher:
         unprofiled = 0
         for op in step.elementary:
             profile = profile_name(profile_key(op, self.context, self.part_of))
-            result = self.cell.run(op)
+            try:
+                result = self.cell.run(op)
+            except CellError as error:
+                return self._deviation(step, index, results, unprofiled, Deviation(
+                    step.name, DeviationKind.REFUSED, f"{op}: {_without_prefix(str(error), f'{op}: ')}", op,
+                    profile=profile))
             results.append(result)
             if not result.ok:
-                return self._deviation(step, index, results, Deviation(
+                return self._deviation(step, index, results, unprofiled, Deviation(
                     step.name, DeviationKind.OUTCOME, f"{op}: {result.outcome.value} ({result.reason})", op, result,
                     profile))
+            if not self._record(op):
+                return self._deviation(step, index, results, unprofiled, Deviation(
+                    step.name, DeviationKind.FRAMES, f"{op}: the cell did it, but the knowledge base's "
+                                                     "op_implementation refuses it (the frames and the cell disagree)",
+                    op, result, profile))
+            self.context = self.context.advance(op)
             excursions = self.profiles.check(profile, result.event_trace())
             if excursions is None:
                 unprofiled += 1
             elif excursions:
-                return self._deviation(step, index, results, Deviation(
+                return self._deviation(step, index, results, unprofiled, Deviation(
                     step.name, DeviationKind.ENVELOPE, f"{op}: {excursions[0]}", op, result, profile, excursions))
-            self._record(step, op)
-            self.context = self.context.advance(op)
         observation = self._observe(results)
         goals = [GoalCheck(term_to_text(g), self._verify(g)) for g in step.goals]
         contradicted = [g.goal for g in goals if g.verdict is Verdict.CONTRADICTED]
@@ -207,10 +219,10 @@ class Dispatcher:
         return StepReport(index, step.name, step.text(), StepStatus.DONE, results, goals, observation,
                           unprofiled=unprofiled)
 
-    def _deviation(self, step, index, results, deviation: Deviation) -> StepReport:
+    def _deviation(self, step, index, results, unprofiled: int, deviation: Deviation) -> StepReport:
         deviation.observation = self._observe(results)
         return StepReport(index, step.name, step.text(), StepStatus.DEVIATION, results, [], deviation.observation,
-                          deviation)
+                          deviation, unprofiled)
 
     # ------------------------------------------------------------ sensing
     def _observe(self, results: list[OperationResult]) -> dict:
@@ -243,8 +255,8 @@ def _agrees(believed: tuple, actual: tuple) -> bool:
     return actual[0] == state and (place is None or actual[1] == place)
 
 
-def _atom(name: str) -> str:
-    return name if name.replace("_", "").isalnum() and name[:1].islower() else "'" + name.replace("'", "\\'") + "'"
+def _without_prefix(text: str, prefix: str) -> str:
+    return text[len(prefix):] if text.startswith(prefix) else text
 
 
 def _term(value):

@@ -1,7 +1,7 @@
 """Monitoring profiles (seed 001: "a training phase may be necessary to determine the conditions to
 be monitored during the execution. These conditions constitute the monitoring profile").
 
-A profile is the nominal envelope (skil.envelope: mean ± k·sd, at least `min_width` wide) of seed
+A profile is the nominal envelope (skil.envelope: mean ± k·sd, at least `min_widths` wide) of seed
 000's F2 features (averages and slopes of three sub-intervals, and the monotonicity, of each of the
 six force/torque traces) over the 15-sample trace of one kind of elementary operation in one
 context: the operation, the tool on the flange and the part in (or going into) the jaws. Training
@@ -12,24 +12,25 @@ every executed operation against its profile.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from cell.operation import ElementaryOperation
+from cell.operation import ElementaryOperation, is_number
 from golog.kb import KnowledgeBase
 from golog.terms import make_list
 from skil.envelope import Envelope, Excursion
 from skil.features import FeatureSpace
 
 from .errors import ProfileError
-from .world_model import plain
+from .world_model import part_types, plain
 
+TRAINING_FRAME = "monitoring_training"
 FEATURES = FeatureSpace(("F2",), 6)
 FEATURE_NAMES = tuple(FEATURES.feature_names())
-DEFAULT_K = 5.0                  # no false alarm in 1,910 nominal operations (docs/supervisor.md)
-DEFAULT_MIN_WIDTH = 2.0          # counts (or counts per sample, or steps): the sensor's noise floor
+DEFAULT_K = 5.0                  # no false alarm in 3,820 nominal operations (docs/supervisor.md)
+DEFAULT_MIN_WIDTH = 2.0          # counts, counts per sample: the sensor's noise floor for averages and slopes
+MONOTONICITY_MIN_WIDTH = 6.0     # steps: a flat, noisy trace's monotonicity wanders by several
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,13 @@ def profile_name(key: tuple[str, str, str]) -> str:
     return "profile_" + "_".join(key)
 
 
+def min_widths(min_width: float) -> np.ndarray:
+    """The least half-width of each F2 feature: `min_width` for the averages and slopes, at least
+    MONOTONICITY_MIN_WIDTH for the monotonicity."""
+    return np.array([max(min_width, MONOTONICITY_MIN_WIDTH) if name.endswith(".mono") else min_width
+                     for name in FEATURE_NAMES])
+
+
 def features(trace) -> np.ndarray:
     """The F2 features of one 15-sample trace."""
     return FEATURES.transform(np.asarray(trace, dtype=float)[None])[0]
@@ -70,9 +78,12 @@ def features(trace) -> np.ndarray:
 class Profiles:
     """Envelopes by profile name; `check` says which features of an operation's trace left it."""
 
-    def __init__(self, envelopes: dict[str, Envelope] | None = None, keys: dict[str, tuple] | None = None):
+    def __init__(self, envelopes: dict[str, Envelope] | None = None, keys: dict[str, tuple] | None = None,
+                 layout: str | None = None):
+        """`layout`: the digest of the cell layout the profiles were learned in (cell_digest)."""
         self.envelopes = envelopes or {}
         self.keys = keys or {}
+        self.layout = layout
 
     def __contains__(self, name: str) -> bool:
         return name in self.envelopes
@@ -88,7 +99,7 @@ class Profiles:
         for key in sorted(samples):
             if len(samples[key]) >= 2:
                 name = profile_name(key)
-                envelopes[name] = Envelope(k, min_width, FEATURE_NAMES).fit(np.array(samples[key]))
+                envelopes[name] = Envelope(k, min_widths(min_width), FEATURE_NAMES).fit(np.array(samples[key]))
                 keys[name] = key
         return cls(envelopes, keys)
 
@@ -101,13 +112,18 @@ class Profiles:
 
     # ------------------------------------------------------------ the knowledge base
     def frames_text(self, header: str = "") -> str:
-        """The profiles as golog frames (a file the knowledge base consults)."""
+        """The profiles as golog frames (a file the knowledge base consults), with the frame
+        monitoring_training saying which cell layout they were learned in."""
         lines = [header] if header else []
+        if self.layout:
+            lines.append(f"% The profiles belong to the cell they were learned in: the digest of its layout.\n"
+                         f"Frame: {TRAINING_FRAME} {{\nisa: logical_entity\ntrained_layout: '{self.layout}'\n}}\n")
         for name, env in self.envelopes.items():
             operation, tool, part = self.keys[name]
             lines.append(f"Frame: {name} {{\nisa: monitoring_profile\nprofile_operation: {operation}\n"
                          f"profile_tool: {tool}\nprofile_part: {part}\nprofile_features: f2\n"
-                         f"profile_k: {env.k:g}\nprofile_min_width: {env.min_width:g}\nprofile_samples: {env.n_runs_}\n"
+                         f"profile_k: {env.k:g}\nprofile_min_width: {_numbers(env.min_width)}\n"
+                         f"profile_samples: {env.n_runs_}\n"
                          f"envelope_mean: {_numbers(env.mean_)}\nenvelope_low: {_numbers(env.low_)}\n"
                          f"envelope_high: {_numbers(env.high_)}\n}}\n")
         return "\n".join(lines)
@@ -120,24 +136,22 @@ class Profiles:
         for name in kb.frames.get_values("monitoring_profile", "subtypes") or []:
             def slot(s, kind, name=name):
                 value = plain(kb.get_value(name, s))
-                ok = isinstance(value, str) if kind == "name" else _is_number(value) if kind == "number" else \
-                    isinstance(value, list) and len(value) == len(FEATURE_NAMES) and all(_is_number(v) for v in value)
+                ok = isinstance(value, str) if kind == "name" else is_number(value) if kind == "number" else \
+                    isinstance(value, list) and len(value) == len(FEATURE_NAMES) and all(is_number(v) for v in value)
                 if not ok:
                     what = {"name": "a name", "number": "a number",
                             "envelope": f"a list of {len(FEATURE_NAMES)} numbers (the F2 features)"}[kind]
                     raise ProfileError(f"monitoring profile {name}: slot {s} holds {value!r}, not {what}")
                 return value
-            env = Envelope(float(slot("profile_k", "number")), float(slot("profile_min_width", "number")), FEATURE_NAMES)
+            env = Envelope(float(slot("profile_k", "number")), np.array(slot("profile_min_width", "envelope"), dtype=float),
+                           FEATURE_NAMES)
             env.mean_, env.low_, env.high_ = (np.array(slot(s, "envelope"), dtype=float)
                                               for s in ("envelope_mean", "envelope_low", "envelope_high"))
             env.n_runs_ = int(slot("profile_samples", "number"))
             envelopes[name] = env
             keys[name] = tuple(slot(s, "name") for s in ("profile_operation", "profile_tool", "profile_part"))
-        return cls(envelopes, keys)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        layout = kb.get_value(TRAINING_FRAME, "trained_layout") if kb.frames.exists(TRAINING_FRAME) else None
+        return cls(envelopes, keys, str(layout) if layout not in (None, "nil") else None)
 
 
 def _numbers(values) -> str:
@@ -191,12 +205,8 @@ def collect(layout, steps, initial_state, part_of, seeds, on_run=None) -> dict[t
 def name_profiles(kb: KnowledgeBase, steps, initial_state, profiles: "Profiles") -> list[list[str]]:
     """Fill each task operation frame's monitoring_profile slot with the profiles (of those the
     knowledge base has) of its elementary operations; returns them per step."""
-    def part_of(obj):
-        answer = next(kb.query(f"object_type({obj}, P)"), None)
-        return str(plain(answer["P"])) if answer else "unknown"
-
     named = [[p for p in dict.fromkeys(names) if p in profiles]
-             for names in step_profiles(steps, initial_state, part_of)]
+             for names in step_profiles(steps, initial_state, part_types(kb))]
     for step, names in zip(steps, named):
         kb.frames.new_values(step.name, "monitoring_profile", [make_list(names)])
     return named

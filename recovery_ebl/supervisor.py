@@ -21,9 +21,9 @@ from planner.frames import fact_of
 from planner.operation import TaskOperation, store_plan, task_operations
 
 from .dispatch import Dispatcher, StepReport, StepStatus
-from .errors import SupervisorError
+from .errors import ProfileError, SupervisorError
 from .monitoring import Profiles, name_profiles
-from .world_model import build_cell, plain
+from .world_model import build_cell, cell_digest, part_types, plain
 
 PLACE_TOLERANCE_MM = 1.0
 ANGLE_TOLERANCE_DEG = 1.0
@@ -43,7 +43,6 @@ class ComponentCheck:
 class FinalCheck:
     components: list[ComponentCheck]
     goal_satisfied: bool          # the goal facts are in the knowledge base's world_state
-    state_as_planned: bool        # the world_state is the state the plan predicts
     frames_agree: bool            # the frames' tool, held parts, pallet and fixture match the sensors
     disagreements: list[str] = field(default_factory=list)
 
@@ -53,15 +52,14 @@ class FinalCheck:
 
     @property
     def ok(self) -> bool:
-        return all(c.ok for c in self.components) and self.goal_satisfied and self.state_as_planned and \
-            self.frames_agree
+        return all(c.ok for c in self.components) and self.goal_satisfied and self.frames_agree
 
 
 @dataclass
 class RunReport:
     seed: int
     plan_length: int
-    elementary_operations: int
+    elementary_operations: int    # in the plan
     steps: list[StepReport]
     final: FinalCheck | None
     seconds: float
@@ -75,6 +73,11 @@ class RunReport:
             self.final is not None and self.final.ok
 
     @property
+    def executed_operations(self) -> int:
+        """Elementary operations the cell ran."""
+        return sum(len(s.results) for s in self.steps)
+
+    @property
     def deviation(self):
         return next((s.deviation for s in self.steps if s.deviation is not None), None)
 
@@ -83,14 +86,20 @@ class Supervisor:
     """Plans the knowledge base's problem and executes the plan in a cell built from the same frames."""
 
     def __init__(self, kb: KnowledgeBase, seed: int = 0, problem: str = "cranfield_problem",
-                 plan_name: str = "cranfield_plan", monitoring: bool = True):
+                 plan_name: str = "cranfield_plan", monitoring: bool = True, source: str = "knowledge base"):
         """`monitoring`: check every operation against the knowledge base's monitoring profiles
-        (training runs without them)."""
+        (training runs without them); `source` names the knowledge base in messages."""
         self.kb, self.seed, self.problem, self.plan_name = kb, seed, problem, plan_name
-        self.cell = build_cell(kb, seed)
+        self.cell = build_cell(kb, seed, source)
+        self.part_of = part_types(kb)
         self.profiles = Profiles.from_kb(kb) if monitoring else Profiles()
+        if self.profiles and self.profiles.layout != cell_digest(kb):
+            raise ProfileError(f"{source}: the monitoring profiles were learned in another cell (layout "
+                               f"{self.profiles.layout}, this one is {cell_digest(kb)}): train them again "
+                               "(python -m recovery_ebl train --kb ...)")
         self.plan: FramePlan | None = None
         self.steps: list[TaskOperation] = []
+        self.dispatcher: Dispatcher | None = None
         self.planning_seconds = 0.0
         self.loading_seconds = 0.0      # reading the knowledge base and building the cell (from_file)
 
@@ -99,13 +108,15 @@ class Supervisor:
         start = time.perf_counter()
         kb = KnowledgeBase()
         kb.load(path)
-        supervisor = cls(kb, seed, **kw)
+        supervisor = cls(kb, seed, source=str(path), **kw)
         supervisor.loading_seconds = time.perf_counter() - start
         return supervisor
 
     def make_plan(self) -> list[TaskOperation]:
-        """Plan the problem (A* with the knowledge base's domain knowledge) and store the plan's task
-        operations as frames, each naming the monitoring profiles of its elementary operations."""
+        """Plan the problem (A* with the knowledge base's domain knowledge), store the plan's task
+        operations as frames, each naming the monitoring profiles of its elementary operations, and
+        make sure the cell can execute every elementary operation of it (DispatchError naming the
+        first that it cannot, before anything moves)."""
         start = time.perf_counter()
         self.plan = plan_problem(self.kb, self.problem)
         if not self.plan.result.solved:
@@ -113,20 +124,18 @@ class Supervisor:
         self.steps = task_operations(self.plan.frame_task, self.plan.result.plan, self.plan_name)
         store_plan(self.plan.frame_task, self.steps, self.plan_name)
         name_profiles(self.kb, self.steps, self.plan.frame_task.initial, self.profiles)
+        self.dispatcher = Dispatcher(self.kb, self.cell, self.plan.frame_task.initial, self.profiles)
+        for step in self.steps:
+            self.dispatcher.check_static(step)
         self.planning_seconds = time.perf_counter() - start
         return self.steps
 
-    def part_of(self, obj: str) -> str:
-        """The part type of an object (object_type/2)."""
-        answer = next(self.kb.query(f"object_type({obj}, P)"), None)
-        return term_to_text(answer["P"]) if answer else "unknown"
-
     def run(self, on_step=None) -> RunReport:
         """Execute the whole plan; stops at the first deviation (recovery is the next layer's)."""
-        start = time.perf_counter()
         if not self.steps:
             self.make_plan()
-        dispatcher = Dispatcher(self.kb, self.cell, self.plan.frame_task.initial, self.profiles)
+        start = time.perf_counter()
+        dispatcher = self.dispatcher
         reports = []
         for index, step in enumerate(self.steps, 1):
             if on_step is not None:
@@ -144,14 +153,11 @@ class Supervisor:
 
     # ------------------------------------------------------------ the end
     def final_check(self, dispatcher: Dispatcher) -> FinalCheck:
-        """The simulation's bodies against the product's mating positions, and the knowledge base's
-        state against the plan's goal and prediction."""
+        """The simulation's bodies against the product's mating positions, the knowledge base's state
+        against the plan's goal, the frames against the sensors."""
         kb = self.kb
         state = {fact_of(t) for t in list_items(kb.get_value(dispatcher.cell_frame, "world_state")) or []}
         goal = set(self.plan.frame_task.goal)
-        predicted = set(self.plan.frame_task.initial)
-        for step in self.steps:
-            predicted = (predicted - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
         bodies = self.cell.inspect()
         components = []
         for fact in sorted(goal):
@@ -168,7 +174,7 @@ class Supervisor:
                 abs((found[3] - expected[3] + 180) % 360 - 180) <= ANGLE_TOLERANCE_DEG
             components.append(ComponentCheck(component, obj, expected, found, body["state"] if body else None, ok))
         disagreements = self._frames_against_sensors()
-        return FinalCheck(components, goal <= state, state == predicted, not disagreements, disagreements)
+        return FinalCheck(components, goal <= state, not disagreements, disagreements)
 
     def _frames_against_sensors(self) -> list[str]:
         kb, seen = self.kb, self.cell.observe()

@@ -11,7 +11,7 @@ from golog.files import write_atomically
 
 from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH, Profiles, collect
 from .supervisor import Supervisor
-from .world_model import cell_layout
+from .world_model import cell_digest, cell_layout
 
 
 def train_profiles(kb_path: str | Path, runs: int = 20, seed: int = 1000, k: float = DEFAULT_K,
@@ -22,13 +22,16 @@ def train_profiles(kb_path: str | Path, runs: int = 20, seed: int = 1000, k: flo
     steps = supervisor.make_plan()
     samples = collect(cell_layout(supervisor.kb), steps, supervisor.plan.frame_task.initial,
                       supervisor.part_of, range(seed, seed + runs), on_run)
-    return Profiles.fit(samples, k, min_width)
+    profiles = Profiles.fit(samples, k, min_width)
+    profiles.layout = cell_digest(supervisor.kb)
+    return profiles
 
 
-def write_profiles(profiles: Profiles, out: str | Path, runs: int, seed: int) -> None:
+def write_profiles(profiles: Profiles, out: str | Path, runs: int, seed: int, k: float = DEFAULT_K,
+                   min_width: float = DEFAULT_MIN_WIDTH) -> None:
     """The profiles as a golog file the knowledge base consults (written atomically)."""
     header = (f"% Monitoring profiles of the cell's elementary operations: the envelopes of the F2 features of\n"
               f"% their force/torque traces over {runs} nominal runs of the plan (seeds {seed} to {seed + runs - 1}).\n"
-              f"% Written by `python -m recovery_ebl train --runs {runs} --seed {seed}`; train again rather than\n"
-              f"% edit (recovery_ebl/monitoring.py says what the slots hold).\n")
+              f"% Written by `python -m recovery_ebl train --runs {runs} --seed {seed} --k {k:g} --min-width "
+              f"{min_width:g}`;\n% train again rather than edit (recovery_ebl/monitoring.py says what the slots hold).\n")
     write_atomically(out, profiles.frames_text(header))

@@ -13,18 +13,17 @@ outside its pallet, ...) is refused by the layout with the frame's name.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 
-from cell.layout import Layout, layout_from_dict
+from cell.layout import STATION_KINDS, Layout, layout_from_dict
+from cell.operation import is_number
 from cell.server import OperationalServer
 from golog.kb import KnowledgeBase
 from golog.terms import Struct, deref, list_items
-from golog.writer import term_to_text
+from golog.writer import atom_text, term_to_text
 
 from .errors import WorldModelError
-
-STATION_CLASSES = ("tool_place", "fixture", "feeder", "pallet_system", "buffer")
-
 
 def plain(term):
     """A golog term as Python data: lists as lists, atoms as str, numbers as numbers, compound
@@ -70,9 +69,7 @@ _KIND_TEXT = {"any": "a value", "number": "a number", "pair": "a list of two num
 
 
 def _is_kind(value, kind: str) -> bool:
-    def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool)
-
+    number = is_number
     if kind == "number":
         return number(value)
     if kind == "atom":
@@ -99,13 +96,31 @@ def _answers(kb: KnowledgeBase, query: str) -> list[dict]:
     return out
 
 
+def cell_frame(kb: KnowledgeBase, source: str = "knowledge base") -> str:
+    """The frame of the assembly cell the knowledge base describes (the_cell/1)."""
+    cells = [a["C"] for a in _answers(kb, "the_cell(C)")] if kb.ask("current_predicate(the_cell/1)") else []
+    if len(cells) != 1:
+        raise WorldModelError(f"{source}: expected one assembly cell (the_cell/1), found {len(cells)}")
+    return cells[0]
+
+
+def part_types(kb: KnowledgeBase):
+    """A function from an object's name to its part type (object_type/2), remembering the answers;
+    'unknown' for an object of no type."""
+    known: dict[str, str] = {}
+
+    def part_of(obj: str) -> str:
+        if obj not in known:
+            answer = next(kb.query(f"object_type({atom_text(obj)}, P)"), None)
+            known[obj] = term_to_text(answer["P"]) if answer else "unknown"
+        return known[obj]
+    return part_of
+
+
 def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
     """The cell of the knowledge base as plain data (the layout schema, millimetres)."""
     f = _Frames(kb, source)
-    cells = [a["C"] for a in _answers(kb, "isa(C, assembly_cell)") if a["C"] != "assembly_cell"]
-    if len(cells) != 1:
-        raise WorldModelError(f"{source}: expected one assembly cell, found {len(cells)}")
-    cell = cells[0]
+    cell = cell_frame(kb, source)
     robots = f.members("robot")
     if len(robots) != 1:
         raise WorldModelError(f"{source}: the cell '{cell}' has {len(robots)} robots; the simulation has one")
@@ -147,7 +162,7 @@ def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
             "grip_force": f.value(tool, "grip_force", "number"), "friction": f.value(tool, "jaw_friction", "number"),
             "finger_length": f.value(tool, "finger_length", "number"),
             "finger_radius": f.value(tool, "finger_radius", "number"), "place": places[0]})
-    for cls in STATION_CLASSES:
+    for cls in STATION_KINDS:     # the station kinds are the knowledge base's class names
         for name in f.members(cls):
             entry = {"name": name, "kind": cls, "center": f.value(name, "resource_location", "pair"),
                      "size": f.value(name, "footprint", "pair"), "height": f.value(name, "resource_height", "number")}
@@ -212,6 +227,12 @@ def cell_layout(kb: KnowledgeBase, source: str = "knowledge base") -> Layout:
 def build_cell(kb: KnowledgeBase, seed: int = 0, source: str = "knowledge base") -> OperationalServer:
     """A simulated cell built from the knowledge base's frames."""
     return OperationalServer(cell_layout(kb, source), seed=seed)
+
+
+def cell_digest(kb: KnowledgeBase) -> str:
+    """A short digest of the cell the knowledge base describes (its layout data): what learned
+    knowledge of the cell, such as the monitoring profiles, belongs to."""
+    return hashlib.sha256(layout_text(kb).encode()).hexdigest()[:16]
 
 
 def layout_text(kb: KnowledgeBase) -> str:

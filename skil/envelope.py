@@ -57,9 +57,6 @@ class Envelope:
         self.high_ = self.mean_ + half
         return self
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.low_, self.high_
-
     def outside(self, run) -> np.ndarray:
         """Boolean, shaped like a run: where it is out of the band."""
         run = np.asarray(run, dtype=float)

@@ -81,3 +81,11 @@ def test_each_package_has_one_root_error(package):
     assert root in found
     strays = [c.__qualname__ for c in found if not issubclass(c, root) and not c.__name__.startswith("_")]
     assert strays == [], f"{package}: exceptions outside {root_name}: {strays}"
+
+
+def test_the_planner_takes_the_vocabulary_without_the_simulation():
+    import subprocess
+    import sys
+    code = "import sys, planner.operation; print('pymunk' in sys.modules, 'cell.world' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert done.stdout.split() == ["False", "False"]

@@ -28,10 +28,9 @@ if str(ROOT) not in sys.path:
 from golog.kb import KnowledgeBase, LoadError
 from golog.terms import list_items
 from golog.writer import term_to_text
+from planner.errors import PlannerError
 from planner.frame_plan import KNOWLEDGE, plan_problem, uses_estimate, uses_symmetry
-from planner.frames import FrameError
 from planner.heuristics import HEURISTICS
-from planner.normal_form import GroundingError
 from planner.operation import store_plan, task_operations
 from planner.pddl_writer import export_pddl
 from planner.positive import without_negative_preconditions
@@ -321,7 +320,7 @@ def main(argv: list[str] | None = None) -> int:
             args.time_limit,
             args.memory_limit,
         )
-    except (LoadError, FrameError, GroundingError, VariantError) as error:
+    except (LoadError, PlannerError, VariantError) as error:
         return _fail(args, str(error))
     steps = []
     if not plan.result.solved and args.missing_tool:
@@ -332,11 +331,11 @@ def main(argv: list[str] | None = None) -> int:
         check = validate_plan(plan.frame_task.task, plan.result.plan_strings())
         if not check.valid:
             return _fail(args, f"the plan found does not validate: {check.message}")
-        steps = task_operations(plan.frame_task, plan.result.plan, PLAN)
-        store_plan(plan.frame_task, steps, PLAN)
         try:
+            steps = task_operations(plan.frame_task, plan.result.plan, PLAN)
+            store_plan(plan.frame_task, steps, PLAN)
             name_profiles(kb, steps, plan.frame_task.initial, Profiles.from_kb(kb))
-        except ProfileError as error:
+        except (PlannerError, ProfileError) as error:
             return _fail(args, str(error))
     if args.export_pddl:
         try:

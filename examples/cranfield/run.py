@@ -36,6 +36,7 @@ from cell.render import ANIMATION_SUFFIXES, PICTURE_SUFFIXES, draw_trace, scene,
 from golog.errors import GologError
 from planner.errors import PlannerError
 from recovery_ebl.errors import SupervisorError
+from skil.data import MEASURED_TRACES
 from recovery_ebl.monitoring import FEATURE_NAMES, step_profiles
 from recovery_ebl.supervisor import RunReport, Supervisor
 
@@ -55,10 +56,11 @@ def _operation(text: str) -> tuple[int, int]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    first, _, rest = __doc__.partition("\n")
+    parser = argparse.ArgumentParser(description=first, formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog=rest)
     parser.add_argument("--faults", type=number(int, 0), default=0, help="faults to inject per run (only 0 here)")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the (first) run")
+    parser.add_argument("--seed", type=number(int, 0), default=1, help="seed of the (first) run (default 1)")
     parser.add_argument("--runs", type=number(int, 1), default=1, help="runs, with seeds SEED, SEED+1, ...")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--kb", default=str(KB_FILE), help="the knowledge base to load")
@@ -69,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "monitoring profile (.png or .svg)")
     parser.add_argument("--trace-op", type=_operation, metavar="N.M",
                         help="with --trace: task operation N, elementary operation M (default: the first insert)")
-    parser.add_argument("--show", type=number(int, 1), metavar="N", help="print task operation N as a frame")
+    parser.add_argument("--show", type=number(int, 1), metavar="N",
+                        help="print task operation N of the plan as a frame (planning only)")
     return parser
 
 
@@ -79,10 +82,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.faults:
         parser.error("--faults: injecting faults needs the supervisor's recovery, which this version does not "
                      "have yet; run with --faults 0")
-    if args.animate and Path(args.animate).suffix.lower() not in ANIMATION_SUFFIXES:
-        parser.error(f"--animate {args.animate}: use a .gif or .mp4 file name")
-    if args.trace and Path(args.trace).suffix.lower() not in PICTURE_SUFFIXES:
-        parser.error(f"--trace {args.trace}: use a .png or .svg file name")
+    for option, value, suffixes in (("--animate", args.animate, ANIMATION_SUFFIXES), ("--trace", args.trace,
+                                                                                      PICTURE_SUFFIXES)):
+        if value is None:
+            continue
+        if Path(value).suffix.lower() not in suffixes:
+            parser.error(f"{option} {value}: use a {' or '.join(suffixes)} file name")
+        if not (Path(value).parent if str(Path(value).parent) else Path(".")).is_dir():
+            parser.error(f"{option} {value}: there is no directory {Path(value).parent}")
     if args.trace_op and not args.trace:
         parser.error("--trace-op needs --trace FILE")
     reports, extra = [], {}
@@ -93,26 +100,40 @@ def main(argv: list[str] | None = None) -> int:
             if run == 0 and args.animate:
                 _record_frames(supervisor, frames, args.every)
             supervisor.make_plan()
-            if run == 0 and args.show is not None:
-                if args.show > len(supervisor.steps):
-                    return _fail(args, f"--show {args.show}: the plan has {len(supervisor.steps)} task operations")
+            if run == 0:
+                _check_operation_options(parser, args, supervisor.steps)
+                if args.show is not None:
+                    frame = supervisor.kb.show_frame(supervisor.steps[args.show - 1].name)
+                    print(json.dumps({"frame": frame}) if args.json else frame)
+                    return 0
             report = supervisor.run(on_step=lambda index, step, frames=frames: frames.append(("step", index, step)))
             reports.append(report)
             if run == 0:
                 extra.update(_pictures(args, supervisor, report, frames))
-                if args.show is not None:
-                    extra["frame"] = supervisor.kb.show_frame(supervisor.steps[args.show - 1].name)
     except (GologError, PlannerError, CellError, SupervisorError) as error:
         return _fail(args, str(error))
+    except OSError as error:
+        return _fail(args, f"{error.filename}: {error.strerror}")
     summary = campaign(reports) if args.runs > 1 else run_summary(reports[0])
     summary.update(extra)
     if args.json:
         print(json.dumps(summary))
-    elif args.show is not None:
-        print(extra["frame"])
     else:
         print_report(reports, summary)
     return 0 if all(r.completed for r in reports) else 1
+
+
+def _check_operation_options(parser, args, steps) -> None:
+    """--show N and --trace-op N.M name operations of the plan (usage errors, exit 2, if not)."""
+    if args.show is not None and args.show > len(steps):
+        parser.error(f"--show {args.show}: the plan has {len(steps)} task operations")
+    if args.trace_op is not None:
+        step, op = args.trace_op
+        if step > len(steps):
+            parser.error(f"--trace-op {step}.{op}: the plan has {len(steps)} task operations")
+        if op > len(steps[step - 1].elementary):
+            parser.error(f"--trace-op {step}.{op}: task operation {step} ({steps[step - 1].text()}) has "
+                         f"{len(steps[step - 1].elementary)} elementary operations")
 
 
 def _record_frames(supervisor: Supervisor, frames: list, every: int) -> None:
@@ -149,8 +170,7 @@ def trace_picture(supervisor: Supervisor, report: RunReport, out: str, which: tu
                       if r.operation == "insert"), (1, 1))
     step_index, op_index = which
     if step_index > len(report.steps) or op_index > len(report.steps[step_index - 1].results):
-        raise SupervisorError(f"--trace-op {step_index}.{op_index}: the run has no such operation (it executed "
-                              f"{len(report.steps)} task operations)")
+        raise SupervisorError(f"--trace-op {step_index}.{op_index}: the run stopped before that operation")
     step = report.steps[step_index - 1]
     result = step.results[op_index - 1]
     names = step_profiles(supervisor.steps, supervisor.plan.frame_task.initial, supervisor.part_of)
@@ -161,16 +181,18 @@ def trace_picture(supervisor: Supervisor, report: RunReport, out: str, which: tu
                               "(train with python -m recovery_ebl train)")
     mean, low, high = (_average_bands(v) for v in (envelope.mean_, envelope.low_, envelope.high_))
     title = f"{step_index}.{op_index} {result.request}  ({step.text})"
-    info = draw_trace(out, result.event_trace(), mean, low, high, title,
-                      f"{profile}: sub-interval averages, mean ± {envelope.k:g} sd", result.outcome.value)
-    return {**info, "operation": str(result.request), "profile": profile}
+    floor = float(np.min(envelope.min_width))          # the averages' least half-width
+    band = f"{profile}: sub-interval averages, mean ± max({envelope.k:g} sd, {floor:g})"
+    info = draw_trace(out, result.event_trace(), mean, low, high, title, band, result.outcome.value)
+    excursions = supervisor.profiles.check(profile, result.event_trace())
+    return {"file": info["file"], "operation": str(result.request), "profile": profile,
+            "excursions": [str(e) for e in excursions]}
 
 
 def _average_bands(values):
     """The F2 averages of a feature vector as 15 x 6 steps (each average over its 5 samples)."""
     index = {name: i for i, name in enumerate(FEATURE_NAMES)}
-    channels = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
-    return np.array([[values[index[f"{c}.avg3_{sample // 5}"]] for c in channels] for sample in range(15)])
+    return np.array([[values[index[f"{c}.avg3_{sample // 5}"]] for c in MEASURED_TRACES] for sample in range(15)])
 
 
 def run_summary(report: RunReport) -> dict:
@@ -182,6 +204,7 @@ def run_summary(report: RunReport) -> dict:
            "seconds": round(report.seconds, 3), "seed": report.seed,
            "task_operations": report.plan_length, "executed": sum(s.status.value == "done" for s in report.steps),
            "elementary_operations": report.elementary_operations,
+           "elementary_operations_executed": report.executed_operations,
            "unprofiled_operations": report.unprofiled_operations,
            "goals_verified": sum(g.verdict.value == "verified" for s in report.steps for g in s.goals),
            "goals_unobservable": sum(g.verdict.value == "unobservable" for s in report.steps for g in s.goals),
@@ -190,7 +213,7 @@ def run_summary(report: RunReport) -> dict:
            "simulated_per_wall_second": round(report.simulated_seconds / max(report.seconds, 1e-9), 1)}
     if final is not None:
         out["final_check"] = {"components_in_place": final.components_in_place, "components": len(final.components),
-                              "goal_satisfied": final.goal_satisfied, "state_as_planned": final.state_as_planned,
+                              "goal_satisfied": final.goal_satisfied,
                               "frames_agree": final.frames_agree, "disagreements": final.disagreements,
                               "misplaced": [c.component for c in final.components if not c.ok]}
     if deviation is not None:
@@ -213,20 +236,20 @@ def campaign(reports: list[RunReport]) -> dict:
 
 def print_report(reports: list[RunReport], summary: dict) -> None:
     for report, run in zip(reports, summary.get("runs", [summary])):
+        width = max(len(step.text) for step in report.steps)
         for step in report.steps:
             marks = "".join("." if r.ok else "x" for r in step.results)
-            print(f"{step.index:2d}. {step.text:80s} {marks:5s} {step.status.value}")
+            print(f"{step.index:2d}. {step.text:{width}s} {marks:5s} {step.status.value}")
         print()
         print(f"seed {report.seed}: {run['executed']} of {run['task_operations']} task operations, "
-              f"{run['elementary_operations']} elementary operations, {run['goals_verified']} goals verified by "
+              f"{run['elementary_operations_executed']} elementary operations, {run['goals_verified']} goals verified by "
               f"the sensors ({run['goals_unobservable']} not observable), "
               f"{run['unprofiled_operations']} operations without a monitoring profile")
         if "final_check" in run:
             f = run["final_check"]
             print(f"final check: {f['components_in_place']} of {f['components']} components at their places in "
-                  f"the fixture (the simulation's bodies); knowledge base's state "
-                  f"{'is' if f['goal_satisfied'] else 'is not'} the goal, "
-                  f"{'as' if f['state_as_planned'] else 'not as'} the plan predicts; frames "
+                  f"the fixture (the simulation's bodies); the knowledge base's state "
+                  f"{'holds' if f['goal_satisfied'] else 'does not hold'} the goal; the frames "
                   f"{'agree' if f['frames_agree'] else 'disagree'} with the sensors")
         if "safe_stop" in run:
             print(f"safe stop at {run['safe_stop']['task_operation']}: {run['safe_stop']['reason']}")

@@ -392,3 +392,15 @@ def test_a_fixture_holding_parts_of_another_product_is_not_reconfigured():
     assert s.configure_fixture("fix_1", "cranfield_benchmark").outcome is Outcome.CONFIGURED
     r = s.configure_fixture("fix_1", "another_product")
     assert r.outcome is Outcome.OCCUPIED and s.observe()["fixture:fix_1"] == "cranfield_benchmark"
+
+
+def test_an_insertion_that_ends_in_the_air_is_not_seated_and_the_part_is_not_mated():
+    s = plate_in_fixture(17)
+    fix = s.layout.resources["fix_1"]
+    target = list(hole_position(s, "sp_o1", "peg_2", "spacer_peg", fix.height))
+    target[2] += 30.0      # 30 mm above where the peg would rest
+    s.transfer(tuple(target[:2]) + (200, 0))
+    r = s.insert(tuple(target))
+    assert r.outcome is Outcome.NOT_SEATED and not r.ok and "nothing holds the part" in r.reason
+    s.ungrasp("peg_o2")
+    assert s.world.parts["peg_o2"].state != "mated"

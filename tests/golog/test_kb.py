@@ -160,3 +160,13 @@ def test_a_file_that_is_not_utf8_is_a_load_error_naming_the_line(tmp_path):
     path.write_bytes(b"p(1).\n% caf\xe9\n")
     with pytest.raises(LoadError, match=r"latin1.golog:2: not UTF-8 text"):
         KnowledgeBase().load(path)
+
+
+def test_a_save_that_cannot_be_written_names_the_file_not_a_temporary(tmp_path):
+    import pytest as _pytest
+
+    from golog.files import write_atomically
+    with _pytest.raises(OSError) as raised:
+        write_atomically(tmp_path / "missing" / "kb.golog", "x")
+    assert raised.value.filename == str(tmp_path / "missing" / "kb.golog")
+    assert list(tmp_path.iterdir()) == []

@@ -50,21 +50,32 @@ def world_state(kb):
     ("operators.golog", "[feed(Fd, Obj)]) :-", "[feed(feeder_9, Obj)]) :-", "feed_part",
      r"feed\(feeder_9, sp_o1\): unknown resource 'feeder_9'"),
     ("operators.golog", "[feed(Fd, Obj)]) :-", "[load_pallet(Fd, Obj)]) :-", "feed_part",
-     r"load_pallet\(feeder_sp, sp_o1\).*'feeder_sp' has no operation 'load_pallet'"),
+     r"load_pallet\(feeder_sp, sp_o1\): resource 'feeder_sp' has no operation 'load_pallet'"),
     ("product.golog", "mate_offset: [0, 0, 0, 0]", "mate_offset: [500, 0, 0, 0]", "assemble_component",
-     r"transfer\(sony_scara, \[525, 405, 200, 0\]\).*out of the arm's reach"),
+     r"transfer\(sony_scara, \[525, 405, 200, 0\]\): target \(525.0, 405.0\) mm is out of the arm's reach"),
 ])
-def test_a_plan_step_the_cell_cannot_execute_stops_before_it_with_nothing_half_done(tmp_path, file, old, new,
-                                                                                   operator, needle):
+def test_a_plan_step_the_cell_cannot_execute_is_refused_before_anything_moves(tmp_path, file, old, new, operator,
+                                                                             needle):
     entry = copy_example(tmp_path)
     edit(entry.parent / file, old, new)
-    supervisor, dispatcher = fresh(path=entry)
-    index = run_until(supervisor, dispatcher, operator)
-    step = supervisor.steps[index - 1]
-    before = (supervisor.kb.snapshot(), cell_state(supervisor.cell))
+    supervisor = Supervisor.from_file(entry, 3, monitoring=False)
+    before = cell_state(supervisor.cell)
     with pytest.raises(DispatchError, match=needle) as raised:
+        supervisor.make_plan()
+    assert operator in raised.value.task_operation and raised.value.task_operation in str(raised.value)
+    assert cell_state(supervisor.cell) == before
+
+
+def test_a_step_refused_when_its_turn_comes_leaves_nothing_half_done():
+    supervisor, dispatcher = fresh()
+    index = run_until(supervisor, dispatcher, "get_tool")
+    step = supervisor.steps[index - 1]
+    step.elementary = [step.elementary[0], ElementaryOperation("approach", "sony_scara", ((-300, 0, 600, 0),)),
+                       *step.elementary[2:]]
+    before = (supervisor.kb.snapshot(), cell_state(supervisor.cell))
+    with pytest.raises(DispatchError, match="approach.*z = 600.0 mm is outside the vertical stroke") as raised:
         dispatcher.execute(step, index)
-    assert raised.value.task_operation == step.name and step.name in str(raised.value)
+    assert raised.value.task_operation == step.name
     assert (supervisor.kb.snapshot(), cell_state(supervisor.cell)) == before
 
 
@@ -119,7 +130,7 @@ def test_sensors_that_contradict_a_goal_are_a_deviation(monkeypatch):
     assert world_state(supervisor.kb) == state
 
 
-def test_a_trace_outside_its_envelope_is_a_deviation_and_its_operation_is_not_recorded():
+def test_a_trace_outside_its_envelope_is_a_deviation_the_frames_still_holding_what_the_cell_did():
     supervisor, dispatcher = fresh()
     index = run_until(supervisor, dispatcher, "get_tool")
     narrow = Envelope(5, 0, FEATURE_NAMES)
@@ -127,20 +138,26 @@ def test_a_trace_outside_its_envelope_is_a_deviation_and_its_operation_is_not_re
     narrow.n_runs_ = 2
     dispatcher.profiles = Profiles({"profile_transfer_bare_empty": narrow}, {"profile_transfer_bare_empty":
                                                                              ("transfer", "bare", "empty")})
-    arm = term_to_text(supervisor.kb.get_value("sony_scara", "current_arm_pos"))
+    state = world_state(supervisor.kb)
     report = dispatcher.execute(supervisor.steps[index - 1], index)
     assert report.deviation.kind is DeviationKind.ENVELOPE and report.deviation.profile == "profile_transfer_bare_empty"
     assert report.deviation.excursions and "left the nominal band" in report.deviation.reason
-    assert term_to_text(supervisor.kb.get_value("sony_scara", "current_arm_pos")) == arm
+    assert len(report.results) == 1 and report.results[0].ok
+    # the transfer happened: the frames say where the arm is; the task operation is not applied
+    assert term_to_text(supervisor.kb.get_value("sony_scara", "current_arm_pos")) == "[-300, 0, 200, 0]"
+    assert world_state(supervisor.kb) == state
 
 
-def test_an_operation_the_frames_refuse_leaves_them_as_they_were():
+def test_an_operation_the_frames_refuse_is_a_deviation_that_leaves_them_as_they_were():
     supervisor, dispatcher = fresh()
     index = run_until(supervisor, dispatcher, "get_tool")
     supervisor.kb.frames.new_value("sony_scara", "current_tool", "gp_2")    # the frames believe another tool
-    with pytest.raises(DispatchError, match="attach_tool\\(sony_scara, gp_1\\).*op_implementation refuses it"):
-        dispatcher.execute(supervisor.steps[index - 1], index)
+    report = dispatcher.execute(supervisor.steps[index - 1], index)
+    assert report.deviation.kind is DeviationKind.FRAMES
+    assert "attach_tool(sony_scara, gp_1): the cell did it, but the knowledge base's op_implementation refuses it" \
+        in report.deviation.reason
     assert supervisor.kb.get_value("sony_scara", "current_tool") == "gp_2"
+    assert supervisor.cell.world.tool.name == "gp_1"
 
 
 def test_a_gripper_that_will_not_be_on_the_flange_is_refused():
@@ -151,3 +168,37 @@ def test_a_gripper_that_will_not_be_on_the_flange_is_refused():
                        for op in step.elementary]
     with pytest.raises(DispatchError, match="gripper 'gp_2' will not be on the flange \\(it will carry gp_1\\)"):
         dispatcher.execute(step, index)
+
+
+def test_an_operation_the_cell_refuses_when_its_turn_comes_is_a_deviation():
+    supervisor, dispatcher = fresh()
+    index = run_until(supervisor, dispatcher, "store_tool")
+    step = supervisor.steps[index - 1]
+    high = tuple(v + 10 if i == 2 else v for i, v in enumerate(step.elementary[1].arguments[0]))
+    step.elementary = [step.elementary[0], ElementaryOperation("approach", "sony_scara", (high,)), *step.elementary[2:]]
+    state = world_state(supervisor.kb)
+    report = dispatcher.execute(step, index)
+    assert report.deviation.kind is DeviationKind.REFUSED
+    assert report.deviation.reason == "detach_tool(sony_scara, gp_1): detach_tool: the tool is 10 mm above 'toolp_1'"
+    assert [r.operation for r in report.results] == ["transfer", "approach"]
+    assert world_state(supervisor.kb) == state and supervisor.kb.get_value("sony_scara", "current_tool") == "gp_1"
+
+
+def test_an_object_the_knowledge_base_does_not_know_is_refused_before_the_step():
+    supervisor, dispatcher = fresh()
+    index = run_until(supervisor, dispatcher, "feed_part")
+    supervisor.cell.stage(feed=(("feeder_cb", "sp_o1"),), settle=0)      # something called sp_o1 is in the cell
+    with pytest.raises(DispatchError, match="'sp_o1' is pocket at feeder_cb in the cell, but the knowledge base "
+                                            "does not know it"):
+        dispatcher.execute(supervisor.steps[index - 1], index)
+
+
+@pytest.mark.slow
+def test_a_component_mated_in_the_air_stops_the_run(tmp_path):
+    entry = copy_example(tmp_path)
+    edit(entry.parent / "product.golog", "mate_offset: [0, 0, 10, 0]", "mate_offset: [0, 0, 25, 0]")   # cranf_cb1
+    report = Supervisor.from_file(entry, 3).run()
+    assert not report.completed and report.final is None
+    deviation = report.deviation
+    assert "cranf_cb1" in report.steps[-1].text and deviation.kind is DeviationKind.OUTCOME
+    assert deviation.result.outcome.value == "not_seated"

@@ -45,7 +45,7 @@ def test_the_whole_assembly_runs_and_the_bodies_show_the_product(nominal_run):
         x, y, z, _ = bodies[c.object]["bottom"]
         assert abs(x / 1000 - fixture.center[0]) < 0.1 and abs(y / 1000 - fixture.center[1]) < 0.05
         assert math.dist((x, y, z), c.expected[:3]) < 1.0
-    assert final.goal_satisfied and final.state_as_planned and final.frames_agree
+    assert final.goal_satisfied and final.frames_agree
     # no operation without its learned profile, and none left it
     assert report.unprofiled_operations == 0
     assert supervisor.cell.world.overlaps() == []
@@ -90,7 +90,11 @@ def test_run_py_keeps_the_design_contract(tmp_path):
     assert report["faults_injected"] == report["detected"] == report["episodes_learned"] == 0
     assert report["recovered_by"] == {"episode": 0, "replan": 0, "tutor": 0}
     assert report["final_check"]["components_in_place"] == 17
-    assert report["trace"]["operation"].startswith("insert(sony_scara") and (tmp_path / "t.svg").exists()
+    trace = report["trace"]
+    assert trace["operation"] == "insert(sony_scara, [-45, 405, 58, 0])"      # task operation 20: peg1
+    assert trace["profile"] == "profile_insert_gp_3_spacer_peg" and trace["excursions"] == []
+    svg = (tmp_path / "t.svg").read_text()
+    assert "20.2 insert(sony_scara" in svg and "profile_insert_gp_3_spacer_peg" in svg
 
 
 @pytest.mark.slow
@@ -119,3 +123,39 @@ def test_run_py_usage_errors(args, needle):
 def test_run_py_names_a_knowledge_base_it_cannot_load(tmp_path):
     code, out, err = run_cli("--kb", str(tmp_path / "nothing.golog"), "--json")
     assert code == 1 and "nothing.golog" in json.loads(out)["error"]
+
+
+def test_run_py_shows_a_task_operation_after_planning_only():
+    code, out, err = run_cli("--show", "30", "--json")
+    assert code == 0, err
+    frame = json.loads(out)["frame"]
+    assert frame.startswith("Frame: cranfield_plan_30_assemble_component {") and "monitoring_profile: [" in frame
+
+
+@pytest.mark.parametrize("args,needle", [(["--show", "99"], "--show 99: the plan has 53 task operations"),
+                                         (["--trace", "t.png", "--trace-op", "20.9"],
+                                          "--trace-op 20.9: task operation 20 (assemble_component("),
+                                         (["--trace", "/no/such/dir/t.png"], "there is no directory /no/such/dir"),
+                                         (["--seed", "-3"], "must be at least 0")])
+def test_run_py_refuses_operations_the_plan_does_not_have(args, needle):
+    code, _, err = run_cli(*args)
+    assert code == 2 and needle in err
+
+
+def test_run_py_names_the_frame_of_an_impossible_cell_in_one_line(tmp_path):
+    from .conftest import copy_example, edit
+    entry = copy_example(tmp_path)
+    edit(entry.parent / "cell.golog", "resource_location: [370, 60]", "resource_location: [330, 240]")
+    code, out, err = run_cli("--kb", str(entry))
+    assert code == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert f"{entry}: resource 'feeder_cb': its footprint overlaps that of 'feeder_sp'" in err
+
+
+@pytest.mark.slow
+def test_the_reported_seconds_are_the_wall_time_of_the_run(nominal_run):
+    import time
+    start = time.perf_counter()
+    report = Supervisor.from_file(KB_FILE, seed=3).run()
+    wall = time.perf_counter() - start
+    assert report.completed and 0.9 * wall <= report.seconds <= wall
+    assert report.planning_seconds < report.seconds

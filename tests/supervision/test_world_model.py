@@ -6,7 +6,7 @@ import pytest
 
 from cell.errors import LayoutError
 from recovery_ebl.__main__ import main
-from recovery_ebl.errors import WorldModelError
+from recovery_ebl.errors import ProfileError, WorldModelError
 from recovery_ebl.supervisor import Supervisor
 from recovery_ebl.world_model import build_cell, cell_description, cell_layout, layout_text
 
@@ -49,7 +49,9 @@ def _expansion(supervisor, operator):
 def test_a_feeder_moved_in_the_knowledge_base_moves_in_the_simulation_and_the_plan(tmp_path):
     entry = copy_example(tmp_path)
     edit(entry.parent / "cell.golog", "resource_location: [330, 250]", "resource_location: [300, 220]")
-    moved = Supervisor.from_file(entry, seed=1)
+    with pytest.raises(ProfileError, match="the monitoring profiles were learned in another cell.*train them again"):
+        Supervisor.from_file(entry, seed=1)
+    moved = Supervisor.from_file(entry, seed=1, monitoring=False)      # profiles belong to the old layout
     assert moved.cell.layout.resources["feeder_sp"].center == pytest.approx((0.300, 0.220))
     moved.make_plan()
     picks = [s for s in moved.steps if s.operator == "pick_part_from_feeder" and "feeder_sp" in s.text()]

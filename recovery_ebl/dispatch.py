@@ -245,7 +245,7 @@ class Dispatcher:
 
 
 class _Refused(Exception):
-    pass
+    """The frames' op_implementation failed: undo the transaction."""
 
 
 def _agrees(believed: tuple, actual: tuple) -> bool:

@@ -100,31 +100,75 @@ def _collision(rng, magnitude: float, moving: bool, side: str, where: str, at) -
     return Fault("collision", magnitude, side=side, where=where, moving=moving, at=float(rng.uniform(*at)))
 
 
+SIDES3 = ("back", "left", "right")
+TRANSFER_SIDES = {"front_col": "front", "back_col": "back", "right_col": "right", "left_col": "left"}
+
+
+def fault_for(problem: str, label: str, magnitude: float, rng: np.random.Generator) -> Fault | None:
+    """The fault that the UCI class `label` of `problem` names (None for normal), with the random
+    choices the real cell varies (side, what is hit, when); ValueError for a class the problem lacks."""
+    if problem not in PROBLEMS:
+        raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
+    if label in EXTRA_CLASSES:
+        return Fault(label, magnitude, at=float(rng.uniform(0.3, 0.6)))
+    if label != "normal" and label not in PROBLEMS[problem].classes:
+        raise ValueError(f"problem '{problem}' has no class '{label}'")
+    if label == "normal":
+        return None
+    if problem == "approach-grasp":
+        if label == "collision":
+            return _collision(rng, magnitude, True, str(rng.choice(SIDES3)), "tool", (0.3, 0.8))
+        if label == "fr_collision":
+            return _collision(rng, magnitude, False, "front", "tool", (0.55, 0.85))
+        return Fault("obstruction", magnitude)
+    if problem == "transfer":
+        side = TRANSFER_SIDES[label]
+        return _collision(rng, magnitude, side != "front", side, str(rng.choice(["tool", "part"])), (0.35, 0.75))
+    if problem == "approach-ungrasp":
+        if label == "collision":
+            moving = bool(rng.random() < 0.6)
+            side = str(rng.choice(SIDES3)) if moving else "front"
+            return _collision(rng, magnitude, moving, side, str(rng.choice(["tool", "part"])), (0.4, 0.9))
+        return Fault("obstruction", magnitude)
+    if label == "bottom_collision":
+        return _collision(rng, magnitude, False, "front", "bottom", (0.4, 0.7))
+    if label == "bottom_obstruction":
+        return Fault("obstruction", magnitude)
+    moving = bool(rng.random() < 0.5)
+    side = str(rng.choice(SIDES3)) if moving else "front"
+    return _collision(rng, magnitude, moving, side, label.rsplit("_", 1)[1], (0.35, 0.75))
+
+
+def labels_of(problem: str, fault: Fault | None, part_status: str) -> dict[str, str]:
+    """The classification attributes of a fault met in `problem` (seed 000, section 3), besides behaviour."""
+    return {
+        "failure_type": "normal" if fault is None else fault.kind,  # collision, obstruction, slip, bump
+        "collision_type": "none" if fault is None or fault.kind != "collision" else
+        (fault.where if problem == "motion-with-part" else fault.side),
+        "part_status": part_status,
+    }
+
+
 def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None) -> Example:
     """Run one example of `problem` with the fault that `label` names (none for normal);
     `on_sample(monitor)` is called after every sensor sample (for animations)."""
+    if problem not in PROBLEMS:
+        raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
     rng = np.random.default_rng(seed)
     server = OperationalServer(seed=int(rng.integers(2 ** 31)))
     server.stage(pallet=SCENE_PALLET, feed=SCENE_FEED, settle=0)
     if on_sample is not None:
         server.monitor.listeners.append(on_sample)
-    fault = None
-    sides3 = ("back", "left", "right")
     if problem == "approach-grasp":
         tool, part = GRASP_SCENES[rng.integers(len(GRASP_SCENES))]
         server.stage(tool=tool, settle=0)
         goal = server.location(part)
         server.stage(pose=_random_start(server, goal, rng))
-        if label == "collision":
-            fault = _collision(rng, magnitude, True, str(rng.choice(sides3)), "tool", (0.3, 0.8))
-        elif label == "fr_collision":
-            fault = _collision(rng, magnitude, False, "front", "tool", (0.55, 0.85))
-        elif label == "obstruction":
-            fault = Fault("obstruction", magnitude)
+        fault = fault_for(problem, label, magnitude, rng)
         goals = server.path("approach", part)
         op = lambda: server.approach(part)
         speed = SPEED["approach"]
-    elif problem in ("transfer", "approach-ungrasp", "motion-with-part"):
+    else:
         tool, part = CARRY_SCENES[rng.integers(len(CARRY_SCENES))]
         server.stage(tool=tool, hold=part, settle=0)
         if problem == "transfer":
@@ -133,10 +177,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             z = rng.uniform(0.10, 0.18)
             dest = Pose(dest.x, dest.y, z, dest.theta)
             server.stage(pose=_random_start(server, dest, rng, dist=(0.15, 0.3), dz=(0.0, 0.0)))
-            side = {"front_col": "front", "back_col": "back", "right_col": "right", "left_col": "left"}.get(label)
-            if side:
-                fault = _collision(rng, magnitude, side != "front", side, str(rng.choice(["tool", "part"])),
-                                   (0.35, 0.75))
+            fault = fault_for(problem, label, magnitude, rng)
             goals = server.path("transfer", place)
             op = lambda: server.transfer(place)
             speed = SPEED["transfer"]
@@ -144,13 +185,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             place = PLACES[rng.integers(len(PLACES))]
             goal = server.location(place)
             server.stage(pose=_random_start(server, goal, rng, dist=(0.05, 0.12), dz=(0.03, 0.07)))
-            if label == "collision":
-                moving = bool(rng.random() < 0.6)
-                side = str(rng.choice(sides3)) if moving else "front"
-                fault = _collision(rng, magnitude, moving, side, str(rng.choice(["tool", "part"])),
-                                   (0.4, 0.9))
-            elif label == "obstruction":
-                fault = Fault("obstruction", magnitude)
+            fault = fault_for(problem, label, magnitude, rng)
             goals = server.path("approach", place)
             op = lambda: server.approach(place)
             speed = SPEED["approach"]
@@ -166,37 +201,18 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             except WorkspaceError:
                 goal = Pose(mid.x - d * math.cos(a), mid.y - d * math.sin(a), goal.z, goal.theta)
             server.stage(pose=mid)
-            if label == "bottom_collision":
-                fault = _collision(rng, magnitude, False, "front", "bottom", (0.4, 0.7))
-            elif label == "bottom_obstruction":
-                fault = Fault("obstruction", magnitude)
-            elif label in ("collision_in_part", "collision_in_tool"):
-                moving = bool(rng.random() < 0.5)
-                side = str(rng.choice(sides3)) if moving else "front"
-                fault = _collision(rng, magnitude, moving, side, label.rsplit("_", 1)[1], (0.35, 0.75))
+            fault = fault_for(problem, label, magnitude, rng)
             goals = [goal]
             op = lambda: server.move(goal)
             speed = SPEED["transfer"]
-    else:
-        raise ValueError(f"unknown problem '{problem}' (problems: {', '.join(PROBLEMS)})")
-    if label in EXTRA_CLASSES:
-        if label == "slip" and server.world.held is None:
-            raise ValueError(f"problem '{problem}' carries no part to slip")
-        fault = Fault(label, magnitude, at=float(rng.uniform(0.3, 0.6)))
-    elif label != "normal" and label not in PROBLEMS[problem].classes:
-        raise ValueError(f"problem '{problem}' has no class '{label}'")
+    if label == "slip" and server.world.held is None:
+        raise ValueError(f"problem '{problem}' carries no part to slip")
     info = inject(server, fault, goals, rng, speed) if fault else {}
     t0 = server.world.t
     result = op()
     trace = result.event_trace()
-    carrying = problem != "approach-grasp"
-    labels = {
-        "behaviour": label,
-        "failure_type": "normal" if fault is None else fault.kind,  # collision, obstruction, slip, bump
-        "collision_type": "none" if fault is None or fault.kind != "collision" else
-        (fault.where if problem == "motion-with-part" else fault.side),
-        "part_status": _part_status(server) if carrying else "none",
-    }
+    part_status = _part_status(server) if problem != "approach-grasp" else "none"
+    labels = {"behaviour": label, **labels_of(problem, fault, part_status)}
     checks = {"overlaps": server.world.overlaps(), "off_table": server.world.off_table()}
     return Example(trace, labels, result.event_sample is not None, server.world.t - t0,
                    {"result": result.reason, "checks": checks, **info})

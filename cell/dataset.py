@@ -88,7 +88,8 @@ def _random_start(server, goal: Pose, rng, dist=(0.08, 0.16), dz=(0.04, 0.08)) -
     raise RuntimeError("no start pose found in the workspace")
 
 
-def _part_status(server) -> str:
+def part_status(server) -> str:
+    """How the held part sits in the jaws now: ok, slightly_moved, moved, or lost (seed 000, section 3)."""
     w = server.world
     if w.held is None:
         return "lost"
@@ -211,8 +212,8 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
     t0 = server.world.t
     result = op()
     trace = result.event_trace()
-    part_status = _part_status(server) if problem != "approach-grasp" else "none"
-    labels = {"behaviour": label, **labels_of(problem, fault, part_status)}
+    status = part_status(server) if problem != "approach-grasp" else "none"
+    labels = {"behaviour": label, **labels_of(problem, fault, status)}
     checks = {"overlaps": server.world.overlaps(), "off_table": server.world.off_table()}
     return Example(trace, labels, result.event_sample is not None, server.world.t - t0,
                    {"result": result.reason, "checks": checks, **info})

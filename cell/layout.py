@@ -23,7 +23,7 @@ from pathlib import Path
 from .errors import LayoutError
 
 MM = 1e-3
-STATION_KINDS = ("tool_place", "fixture", "feeder", "pallet_system", "buffer")
+STATION_KINDS = ("tool_place", "fixture", "feeder", "pallet_system", "buffer", "discard_bin")
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pa
            "pallet": "#f3e2c3", "tool_place": "#cfcfcf", "stored_tool": "#fdae6b", "tool": "#e6550d",
            "finger": "#a63603", "side_plate": "#6baed6", "cross_bar": "#74c476", "shaft": "#9e9ac8",
            "lever": "#fd8d3c", "spacer_peg": "#969696", "lock_pin": "#525252", "obstacle": "#de2d26",
-           "arm": "#3f3f3f", "buffer": "#f0f0e0"}
+           "arm": "#3f3f3f", "buffer": "#f0f0e0", "discard_bin": "#e8d0d0"}
 
 
 @dataclass

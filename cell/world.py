@@ -257,7 +257,7 @@ class World:
             self.space.add(seg)
         self.resource_shapes = {}
         for r in self.layout.resources.values():
-            if r.kind == "buffer":
+            if r.kind in ("buffer", "discard_bin"):
                 continue       # an area of the table itself
             self.resource_shapes[r.name] = self._static_box(r.name, "resource", r.center, r.size, 0.0, r.height)
         for tool in self.layout.tools.values():

@@ -251,10 +251,14 @@ class FrameOperator:
         return list(found.values())
 
 
-def task_operators(kb: KnowledgeBase) -> list[str]:
-    """The task-level operators of the knowledge base (subtypes of tasklevel_operator)."""
-    names = kb.get_values("tasklevel_operator", "subtypes") or []
-    return [str(n) for n in names]
+def task_operators(kb: KnowledgeBase, problem: str | None = None) -> list[str]:
+    """The operators a problem is planned with: the task-level operators (subtypes of
+    tasklevel_operator) and the subtypes of each class the problem's `extra_operators` slot names
+    (a recovery problem's recovery operators)."""
+    classes = ["tasklevel_operator"]
+    if problem is not None and kb.frames.exists(problem):
+        classes += [str(c) for c in kb.get_values(problem, "extra_operators") or [] if c != "nil"]
+    return [str(n) for c in classes for n in kb.get_values(c, "subtypes") or []]
 
 
 # ---------------------------------------------------------------- the task
@@ -328,7 +332,7 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
     base's task-level operators."""
     initial = problem_facts(kb, problem, "initial_state")
     goal = problem_facts(kb, problem, "goal")
-    operators = {name: FrameOperator.read(kb, name) for name in task_operators(kb)}
+    operators = {name: FrameOperator.read(kb, name) for name in task_operators(kb, problem)}
     if not operators:
         raise FrameError(
             "the knowledge base has no task-level operators (tasklevel_operator)"

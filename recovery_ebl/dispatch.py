@@ -91,8 +91,14 @@ class StepReport:
 class Dispatcher:
     """Executes task operations in the cell and keeps the knowledge base's picture of it in step."""
 
-    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None):
+    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None,
+                 before_operation=None):
+        """`before_operation(op, context, following, executed)`, if given, is called before the cell runs
+        each elementary operation (with the operation after it in the step, or None, and how many the
+        cell has executed so far): where faults are provoked."""
         self.kb, self.cell, self.profiles = kb, cell, profiles or Profiles()
+        self.before_operation = before_operation
+        self.executed = 0
         self.cell_frame = cell_frame(kb)
         self.part_of = part_types(kb)
         self.state: set[tuple] = set(initial_state)
@@ -105,7 +111,7 @@ class Dispatcher:
         self.kb.frames.new_values(self.cell_frame, "world_state",
                                   [make_list([fact_term(f) for f in sorted(self.state)])])
 
-    def _record(self, op: ElementaryOperation) -> bool:
+    def record(self, op: ElementaryOperation) -> bool:
         """The elementary operation's effect on the frames, all or nothing; False if the frames refuse it."""
         call = Struct("call_method", (op.resource, Struct("^", (op.operation, "op_implementation")),
                                       make_list([_term(a) for a in op.arguments])))
@@ -176,13 +182,20 @@ class Dispatcher:
         return None
 
     # ------------------------------------------------------------ a step
-    def execute(self, step: TaskOperation, index: int) -> StepReport:
-        """Run one task operation of a plan (`index`: its number in the plan, from 1)."""
+    def execute(self, step: TaskOperation, index: int, envelopes: bool = True) -> StepReport:
+        """Run one task operation of a plan (`index`: its number in the plan, from 1). Without
+        `envelopes` the traces are not checked against the monitoring profiles (a recovery's motions
+        go where the nominal plan, which the profiles were learned on, never went); the outcomes
+        and the goals still are."""
         self.check(step)
         results = []
         unprofiled = 0
-        for op in step.elementary:
+        for position, op in enumerate(step.elementary):
             profile = profile_name(profile_key(op, self.context, self.part_of))
+            if self.before_operation is not None:
+                following = step.elementary[position + 1] if position + 1 < len(step.elementary) else None
+                self.before_operation(op, self.context, following, self.executed)
+            self.executed += 1
             try:
                 result = self.cell.run(op)
             except CellError as error:
@@ -194,13 +207,13 @@ class Dispatcher:
                 return self._deviation(step, index, results, unprofiled, Deviation(
                     step.name, DeviationKind.OUTCOME, f"{op}: {result.outcome.value} ({result.reason})", op, result,
                     profile))
-            if not self._record(op):
+            if not self.record(op):
                 return self._deviation(step, index, results, unprofiled, Deviation(
                     step.name, DeviationKind.FRAMES, f"{op}: the cell did it, but the knowledge base's "
                                                      "op_implementation refuses it (the frames and the cell disagree)",
                     op, result, profile))
             self.context = self.context.advance(op)
-            excursions = self.profiles.check(profile, result.event_trace())
+            excursions = self.profiles.check(profile, result.event_trace()) if envelopes else None
             if excursions is None:
                 unprofiled += 1
             elif excursions:

@@ -19,6 +19,7 @@ import numpy as np
 from cell.operation import ElementaryOperation, is_number
 from golog.kb import KnowledgeBase
 from golog.terms import make_list
+from skil.data import SAMPLES_PER_TRACE
 from skil.envelope import Envelope, Excursion
 from skil.features import FeatureSpace
 
@@ -104,9 +105,10 @@ class Profiles:
         return cls(envelopes, keys)
 
     def check(self, name: str, trace) -> list[Excursion] | None:
-        """The excursions of the trace's features from profile `name` (None: no such profile)."""
+        """The excursions of the trace's features from profile `name` (None: no such profile, or a
+        trace too short to judge: an operation shorter than the 15 samples the profiles are of)."""
         envelope = self.envelopes.get(name)
-        if envelope is None:
+        if envelope is None or len(trace) < SAMPLES_PER_TRACE:
             return None
         return envelope.check(features(trace))
 

@@ -66,11 +66,12 @@ class RunReport:
     planning_seconds: float
     simulated_seconds: float
     unprofiled_operations: int
+    safe_stop: bool | None = None     # None: no safe stop was needed; else whether it got the robot safe
 
     @property
     def completed(self) -> bool:
-        return len(self.steps) == self.plan_length and all(s.status is StepStatus.DONE for s in self.steps) and \
-            self.final is not None and self.final.ok
+        """The product was assembled: the last step done and the final check passed."""
+        return self.final is not None and self.final.ok
 
     @property
     def executed_operations(self) -> int:
@@ -130,26 +131,50 @@ class Supervisor:
         self.planning_seconds = time.perf_counter() - start
         return self.steps
 
-    def run(self, on_step=None) -> RunReport:
-        """Execute the whole plan; stops at the first deviation (recovery is the next layer's)."""
+    def run(self, on_step=None, faults=None, recoverer=None, on_report=None) -> RunReport:
+        """Execute the plan. Without a `recoverer` (recovery.Recoverer) it stops at the first
+        deviation; with one, it recovers and goes on with the steps the recovery leaves, or ends in
+        a safe stop. `faults` (faults.FaultSchedule) provokes faults before the operations it chooses;
+        `on_step(index, step)` is called before each step, `on_report(report)` after each."""
         if not self.steps:
             self.make_plan()
         start = time.perf_counter()
         dispatcher = self.dispatcher
-        reports = []
-        for index, step in enumerate(self.steps, 1):
+        if faults is not None:
+            dispatcher.before_operation = lambda op, context, following, executed: \
+                faults.before(self.cell, op, context, following, executed)
+        reports, agenda, index, safe_stop = [], list(self.steps), 0, None
+        while agenda:
+            step = agenda.pop(0)
+            index += 1
             if on_step is not None:
                 on_step(index, step)
-            report = dispatcher.execute(step, index)
-            reports.append(report)
-            if report.status is not StepStatus.DONE:
+            before = set(dispatcher.state)
+            try:
+                report = dispatcher.execute(step, index)
+            except SupervisorError:
+                if recoverer is None:
+                    raise
+                safe_stop = recoverer.safe_stop(on_report)
                 break
-        final = self.final_check(dispatcher) if len(reports) == len(self.steps) and \
-            reports[-1].status is StepStatus.DONE else None
+            reports.append(report)
+            if on_report is not None:
+                on_report(report)
+            if report.status is StepStatus.DONE:
+                continue
+            if recoverer is None:
+                break
+            rest = recoverer.recover(step, report, before, on_report=on_report)
+            if rest is None:
+                safe_stop = recoverer.safe_stop(on_report)
+                break
+            agenda = rest
+        finished = safe_stop is None and not agenda and reports and reports[-1].status is StepStatus.DONE
+        final = self.final_check(dispatcher) if finished else None
         return RunReport(self.seed, len(self.steps), sum(len(s.elementary) for s in self.steps), reports, final,
                          time.perf_counter() - start + self.planning_seconds + self.loading_seconds,
                          self.planning_seconds,
-                         self.cell.world.t, sum(r.unprofiled for r in reports))
+                         self.cell.world.t, sum(r.unprofiled for r in reports), safe_stop=safe_stop)
 
     # ------------------------------------------------------------ the end
     def final_check(self, dispatcher: Dispatcher) -> FinalCheck:

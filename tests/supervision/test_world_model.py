@@ -27,7 +27,8 @@ def test_the_cell_is_built_from_every_kind_of_frame():
                                                                       "gp_3": "toolp_3"}
     kinds = {r["name"]: r["kind"] for r in description["resources"]}
     assert kinds == {"toolp_1": "tool_place", "toolp_2": "tool_place", "toolp_3": "tool_place", "fix_1": "fixture",
-                     "feeder_sp": "feeder", "feeder_cb": "feeder", "pal_sys": "pallet_system", "table_1": "buffer"}
+                     "feeder_sp": "feeder", "feeder_cb": "feeder", "pal_sys": "pallet_system", "table_1": "buffer",
+                     "bin_1": "discard_bin"}
     assert set(description["part_types"]) == {"side_plate", "cross_bar", "shaft", "lever", "spacer_peg", "lock_pin"}
     assert {o["name"] for o in description["objects"]} == {"sft_o1", "lv_o1"} | {f"peg_o{i}" for i in range(1, 5)} | \
         {f"p_o{i}" for i in range(1, 9)}

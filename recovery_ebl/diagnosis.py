@@ -1,0 +1,221 @@
+"""Failure diagnosis (seed 001, section 3): confirmation, classification, explanation and status
+identification of a deviation the dispatcher reported.
+
+- *Classification*: the execution failure the deviation shows (the knowledge base's
+  observed_failure rules, from the elementary operation, its outcome and whether a part was carried).
+- *Explanation*: the root causes consistent with it, through the error taxonomy's causal links
+  (`ErrorModel`, a networkx graph built from the error frames' may_cause slots and isa links), each
+  with the state fact it would make true for the objects in the failure's roles (cause_fact rules).
+- *Identification*: the state the cell is in now, as planner facts: the state before the task
+  operation, or after it when every action of it (grasp, ungrasp, attach, ...) succeeded and only a
+  motion failed; then what the sensors contradict (the object in the jaws); then the facts every
+  remaining cause agrees on. When the causes disagree (seed 001's spacer peg: the peg defective, the
+  side plate defective, or an object in the way) the state is not identified uniquely and recovery
+  must verify.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+
+from golog.kb import KnowledgeBase
+from golog.terms import Struct, Var, list_items, resolve
+from planner.frames import fact_of
+from planner.operation import TaskOperation
+
+from .dispatch import Deviation, DeviationKind, StepReport
+from .errors import SupervisorError
+
+ROOT_CLASSES = ("external_exception", "system_fault")
+MOTIONS = ("approach", "transfer", "depart", "insert")
+
+
+@dataclass(frozen=True)
+class Cause:
+    """A root cause that explains the failure, and the state facts it would make true."""
+    name: str
+    facts: frozenset
+    transient: bool = False
+
+
+@dataclass
+class Diagnosis:
+    step: TaskOperation
+    deviation: Deviation
+    failure: str                  # the execution failure class
+    operation: str                # the elementary operation that failed (its operator)
+    held: str | None              # the object in (or going into) the jaws
+    host: str | None              # the object it was to mate with
+    causes: list[Cause]
+    state: set[tuple]             # the identified state
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def unique(self) -> bool:
+        """Whether every remaining cause leaves the planner the same state."""
+        return len({c.facts for c in self.causes}) <= 1
+
+    @property
+    def key(self) -> str:
+        """What episodes are indexed by: the failed operator and the failure class."""
+        return f"{self.step.operator}:{self.failure}"
+
+    def text(self) -> str:
+        causes = ", ".join(c.name + (f" ({', '.join(_fact_text(f) for f in sorted(c.facts))})" if c.facts else "")
+                           for c in self.causes) or "none known"
+        return f"{self.failure} in {self.operation} of {self.step.text()}; possible causes: {causes}"
+
+
+class ErrorModel:
+    """The error taxonomy as a graph: may_cause edges between error classes, isa edges from a class
+    to its parent."""
+
+    def __init__(self, kb: KnowledgeBase):
+        self.kb = kb
+        self.graph = nx.DiGraph()
+        for name in _descendants(kb, "error"):
+            self.graph.add_node(name)
+            for parent in kb.get_values(name, "isa") or []:
+                if str(parent) != "error" and self._is_error(str(parent)):
+                    self.graph.add_edge(name, str(parent), link="isa")
+            for effect in kb.get_values(name, "may_cause") or []:
+                self.graph.add_edge(name, str(effect), link="may_cause")
+        self.roots = {n for n in self.graph if any(kb.frames.specialises(n, r) for r in ROOT_CLASSES)}
+        self.isa = nx.DiGraph()
+        self.isa.add_nodes_from(self.graph)
+        self.isa.add_edges_from((a, b) for a, b, d in self.graph.edges(data=True) if d["link"] == "isa")
+        self.causal = nx.DiGraph()
+        self.causal.add_nodes_from(self.graph)
+        self.causal.add_edges_from((a, b) for a, b, d in self.graph.edges(data=True) if d["link"] == "may_cause")
+
+    def _is_error(self, name: str) -> bool:
+        return self.kb.frames.exists(name) and self.kb.frames.specialises(name, "error")
+
+    def subclasses(self, name: str) -> set[str]:
+        return nx.ancestors(self.isa, name) | {name}
+
+    def superclasses(self, name: str) -> set[str]:
+        return nx.descendants(self.isa, name) | {name}
+
+    def causes(self, failure: str) -> list[str]:
+        """The root causes that may cause `failure`: with a causal path to the failure, to a class
+        it belongs to, or to one of its kinds (a collision may be one in the part), directly or
+        through other errors (a jammed feeder causes a missing part, which causes a grasp failure);
+        a class without causes of its own inherits its parent's (the frames' may_cause)."""
+        if failure not in self.graph:
+            raise SupervisorError(f"'{failure}' is not an error class of the knowledge base")
+        targets = self.subclasses(failure) | self.superclasses(failure)
+        found = set()
+        for target in targets:
+            found |= nx.ancestors(self.causal, target) | ({target} if target in self.roots else set())
+        return sorted(found & self.roots)
+
+
+def classify(kb: KnowledgeBase, deviation: Deviation, carrying: bool) -> str | None:
+    """The execution failure a deviation shows, or None when the knowledge base has no rule for it."""
+    op = deviation.elementary
+    if deviation.kind is DeviationKind.GOALS or op is None:
+        return None
+    outcome = "envelope" if deviation.kind is DeviationKind.ENVELOPE else \
+        deviation.result.outcome.value if deviation.result is not None else None
+    if outcome is None:
+        return None
+    failure = Var("F")
+    goal = Struct("observed_failure", (op.operation, outcome, "part" if carrying else "none", failure))
+    for _ in kb.engine.solve(goal):
+        return str(resolve(failure))
+    return None
+
+
+def explain(kb: KnowledgeBase, model: ErrorModel, failure: str, held: str | None, host: str | None) -> list[Cause]:
+    """The failure's possible root causes with the state facts each would make true."""
+    roles = Struct("roles", (held or "none", host or "none"))
+    causes = []
+    for name in model.causes(failure):
+        fact = Var("Fact")
+        facts = frozenset(fact_of(resolve(fact)) for _ in kb.engine.solve(Struct("cause_fact", (name, roles, fact))))
+        transient = kb.ask(Struct("transient", (name,)))
+        causes.append(Cause(name, facts, transient))
+    return causes
+
+
+def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot: str) -> tuple[set[tuple], list[str]]:
+    """The state the cell is in after the failed task operation, from the state before it, the
+    operations it completed and the sensors (not yet any cause's facts); with notes on what was
+    corrected."""
+    notes = []
+    actions = [op for op in step.elementary if op.operation not in MOTIONS]
+    done = {id(r.request) for r in report.results if r.ok}
+    if actions and all(id(op) in done for op in actions):
+        state = (before - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+        notes.append(f"every action of {step.text()} was done: only a motion failed")
+    else:
+        state = set(before)
+    held = report.observation.get("held")
+    believed = next((f[1] for f in state if f[0] == "object_in_robot"), None)
+    if held != believed:
+        if believed is not None:
+            state -= {f for f in state if f[0] == "object_in_robot" and f[1] == believed}
+            state |= {("robot_free", robot), ("object_lost", believed)}
+            notes.append(f"the jaws do not hold {believed}: lost")
+        if held is not None:
+            state = {f for f in state if not (f[0] in ("part_in_pallet", "part_available_in_feeder", "object_on_table")
+                                              and f[1] == held)}
+            if any(f[0] == "part_available_in_feeder" and f[1] == held for f in before):
+                feeder = next(f[2] for f in before if f[0] == "part_available_in_feeder" and f[1] == held)
+                state.add(("no_part_available_in_feeder", feeder))
+            state.discard(("robot_free", robot))
+            state.add(("object_in_robot", held, robot))
+            notes.append(f"the jaws hold {held}")
+    return state, notes
+
+
+def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: StepReport,
+             before: set[tuple], robot: str) -> Diagnosis | None:
+    """Classify, explain and identify a deviation (None when it shows no known failure)."""
+    deviation = report.deviation
+    believed_held = next((f[1] for f in before if f[0] == "object_in_robot"), None)
+    op = deviation.elementary
+    carrying = believed_held is not None or _grasped_in(step, report)
+    failure = classify(kb, deviation, carrying)
+    if failure is None:
+        return None
+    held = report.observation.get("held") or believed_held or \
+        (op.arguments[0] if op is not None and op.operation == "grasp" else None)
+    host = _host(kb, step, before)
+    causes = explain(kb, model, failure, held, host)
+    state, notes = identify(step, report, before, robot)
+    common = frozenset.intersection(*(c.facts for c in causes)) if causes else frozenset()
+    return Diagnosis(step, deviation, failure, op.operation, held, host, causes, state | set(common), notes)
+
+
+def _grasped_in(step: TaskOperation, report: StepReport) -> bool:
+    return any(r.ok and r.operation == "grasp" for r in report.results)
+
+
+def _host(kb: KnowledgeBase, step: TaskOperation, state: set[tuple]) -> str | None:
+    """The object already assembled that the step's component mates with (its first contact)."""
+    if step.operator != "assemble_component":
+        return None
+    contacts = Var("L")
+    for _ in kb.engine.solve(Struct("component_contacts", (step.parameters[3], contacts))):
+        for contact in list_items(resolve(contacts)) or []:
+            obj = next((f[2] for f in state if f[0] == "represented_by" and f[1] == str(contact)), None)
+            if obj is not None:
+                return obj
+    return None
+
+
+def _descendants(kb: KnowledgeBase, name: str) -> list[str]:
+    out, todo = [], [name]
+    while todo:
+        current = todo.pop()
+        for sub in kb.get_values(current, "subtypes") or []:
+            out.append(str(sub))
+            todo.append(str(sub))
+    return out
+
+
+def _fact_text(fact: tuple) -> str:
+    return f"{fact[0]}({', '.join(map(str, fact[1:]))})" if len(fact) > 1 else str(fact[0])

@@ -1,0 +1,142 @@
+"""Faults provoked at the plan's own places: seed 000's four learning problems (approach-grasp,
+transfer, approach-ungrasp, motion-with-part) met where the plan really approaches, transfers and
+carries, and the part faults (a defective part at an insertion, a missing part at a grasp).
+
+A `Provocation` says which fault to provoke and from which elementary operation on (counted over
+everything the cell executes, recoveries included); the `FaultSchedule` fires it before the first
+operation from there on whose situation suits it, so faults can meet a recovery as well as the
+nominal plan, and several can meet the same step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from cell.dataset import PROBLEMS, fault_for
+from cell.faults import Fault, inject
+from cell.operation import ElementaryOperation
+from cell.server import SPEED, OperationalServer
+
+from .monitoring import Context
+
+# situations beyond seed 000's four problems, with their classes
+PART_PROBLEMS = {"insertion": ("normal", "defective"), "grasp": ("normal", "missing")}
+MOTIONS = ("approach", "transfer", "depart", "insert")
+
+# (problem, label): the faults a campaign provokes by default, those the cell can come back from
+# without a person (a thrown object that is gone after the hit, a part that slips out of the jaws,
+# a defective part); obstacles left standing, missing parts and the like need the tutor
+RECOVERABLE = (("approach-grasp", "collision"), ("transfer", "back_col"), ("transfer", "left_col"),
+               ("transfer", "right_col"), ("motion-with-part", "slip"), ("insertion", "defective"))
+EVERY_FAULT = RECOVERABLE + (("approach-grasp", "fr_collision"), ("approach-grasp", "obstruction"),
+                             ("transfer", "front_col"), ("approach-ungrasp", "collision"),
+                             ("approach-ungrasp", "obstruction"), ("motion-with-part", "collision_in_tool"),
+                             ("motion-with-part", "collision_in_part"), ("grasp", "missing"))
+
+
+def situation(op: ElementaryOperation, context: Context, following: ElementaryOperation | None) -> set[str]:
+    """The problems an elementary operation belongs to, in the context it starts in."""
+    after = following.operation if following is not None else None
+    if op.operation == "approach":
+        if context.held is None and after == "grasp":
+            return {"approach-grasp"}
+        if context.held is not None and after == "ungrasp":
+            return {"approach-ungrasp"}
+    elif op.operation == "transfer":
+        return {"transfer", "motion-with-part"} if context.held is not None else {"transfer"}
+    elif op.operation == "insert" and context.held is not None:
+        return {"insertion"}
+    elif op.operation == "grasp" and context.tool is not None:
+        return {"grasp"}
+    return set()
+
+
+@dataclass(frozen=True)
+class Provocation:
+    """A fault of class `label` of `problem`, of graded `magnitude`, provoked at the first suitable
+    elementary operation once `after` operations have been executed."""
+    after: int
+    problem: str
+    label: str
+    magnitude: float = 1.0
+
+    def __post_init__(self):
+        classes = PART_PROBLEMS.get(self.problem) or (tuple(PROBLEMS[self.problem].classes) + ("slip", "bump")
+                                                      if self.problem in PROBLEMS else None)
+        if classes is None:
+            raise ValueError(f"unknown problem '{self.problem}' "
+                             f"(problems: {', '.join(list(PROBLEMS) + list(PART_PROBLEMS))})")
+        if self.label not in classes or self.label == "normal":
+            raise ValueError(f"problem '{self.problem}' has no fault '{self.label}' (faults: "
+                             f"{', '.join(c for c in classes if c != 'normal')})")
+
+
+@dataclass
+class Injected:
+    """A fault provoked in the cell: where, what, and what the cell made of it (for the record and
+    for the scripted tutor, who saw it happen)."""
+    provocation: Provocation
+    executed: int                 # how many elementary operations the cell had executed before it
+    operation: ElementaryOperation
+    fault: Fault
+    info: dict
+    step: str | None = None       # the task operation it met (set by the supervisor)
+    detected: bool = False
+    diagnosis: str | None = None
+
+    @property
+    def truth(self) -> str:
+        """The failure class the fault should be diagnosed as (the label of its problem)."""
+        return self.provocation.label
+
+
+@dataclass
+class FaultSchedule:
+    """Provocations waiting for their place, and the faults provoked so far."""
+    pending: list[Provocation]
+    rng: np.random.Generator
+    injected: list[Injected] = field(default_factory=list)
+
+    @classmethod
+    def random(cls, n: int, operations: int, seed, faults=RECOVERABLE, magnitude=(0.6, 1.0)) -> "FaultSchedule":
+        """n faults drawn from `faults` ((problem, label) pairs), each waiting from a random point
+        among the first `operations` elementary operations."""
+        rng = np.random.default_rng(seed)
+        picks = rng.integers(len(faults), size=n)
+        afters = np.sort(rng.integers(operations, size=n))
+        mags = rng.uniform(*magnitude, size=n)
+        return cls([Provocation(int(a), *faults[i], magnitude=float(m)) for a, i, m in zip(afters, picks, mags)], rng)
+
+    def before(self, cell: OperationalServer, op: ElementaryOperation, context: Context,
+               following: ElementaryOperation | None, executed: int) -> Injected | None:
+        """Provoke the first pending fault that is due and suits `op` (at most one per operation)."""
+        here = situation(op, context, following)
+        for provocation in self.pending:
+            if provocation.after > executed or provocation.problem not in here:
+                continue
+            fault = self._fault(provocation, cell, op, context)
+            if fault is None:
+                continue
+            goals = cell.path(op.operation, op.arguments[0]) if op.operation in MOTIONS else []
+            speed = SPEED.get(op.operation, SPEED["transfer"])
+            info = inject(cell, fault, goals, self.rng, speed)
+            self.pending.remove(provocation)
+            injected = Injected(provocation, executed, op, fault, info)
+            self.injected.append(injected)
+            return injected
+        return None
+
+    def _fault(self, provocation: Provocation, cell, op, context) -> Fault | None:
+        m = provocation.magnitude
+        if provocation.problem == "insertion":
+            return Fault("defective_part", m, target=context.held)
+        if provocation.problem == "grasp":
+            target = op.arguments[0] if op.arguments else None
+            return Fault("missing_part", m, target=target) if target in cell.world.parts else None
+        fault = fault_for(provocation.problem, provocation.label, m, self.rng)
+        if fault.kind == "slip" and cell.world.held is None:
+            return None
+        if fault.kind == "collision" and fault.where != "tool" and cell.world.held is None:
+            fault = replace(fault, where="tool")
+        return fault

@@ -20,7 +20,7 @@ KINDS = ("collision", "obstruction", "misplaced_part", "missing_part", "defectiv
          "wrong_tool", "slip", "bump", "feeder_jam")
 SIDES = ("front", "back", "left", "right")
 WHERE = ("tool", "part", "bottom")
-THROWN_OBJECT_GONE = 2.0      # s after a moving object hits, when it has left the work area
+THROWN_OBJECT_GONE = 1.0      # s after a moving object hits, when it has left the work area
 
 
 @dataclass(frozen=True)
@@ -185,6 +185,8 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             direction = _along(path, fault.at)[1]
 
             def launch(world, fault=fault, direction=direction, speed_rel=speed_rel, mass=mass, rng=rng):
+                if not world.tool_shapes:
+                    return          # the tool is gone by now (the operation ended before the throw)
                 u = _side_vector(direction, fault.side)
                 target = world.held.shape if (fault.where != "tool" and world.held) else world.tool_shapes[0]
                 center = world.wrist.position
@@ -199,9 +201,10 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
                 v = world.wrist.velocity
                 obj.body.velocity = (v.x - u[0] * speed_rel, v.y - u[1] * speed_rel)
                 world.events.append((world.t + 0.12, lambda wd, o=obj: wd._add_table_friction(o)))
-                # a thrown object flies past and leaves the work area: two seconds after the hit it is
+                # a thrown object flies past and leaves the work area: a second after the hit it is
                 # gone (long after the 15 samples a trace keeps), where one standing in the way stays
-                world.events.append((world.t + THROWN_OBJECT_GONE, lambda wd, o=obj: wd.remove_part(o.name)))
+                world.events.append((world.t + THROWN_OBJECT_GONE,
+                                     lambda wd, o=obj: o.name in wd.obstacles and wd.remove_part(o.name)))
                 world.events.sort(key=lambda e: e[0])
 
             w.events.append((t_hit, launch))

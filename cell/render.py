@@ -398,3 +398,65 @@ def _svg_trace(trace, mean, lo, hi, title: str, legend: str) -> str:
     out.append(f'<text x="10" y="{2 * ph + 52}">{escape(legend)}</text>')
     out.append("</svg>\n")
     return "\n".join(out)
+
+
+SERIES_COLOURS = ("#de2d26", "#3182bd", "#31a354", "#756bb1", "#e6550d", "#636363")
+
+
+def draw_series(out, panels: list[tuple[str, dict[str, list[float]]]], xlabel: str, title: str) -> dict:
+    """Line charts of series against their index (1, 2, ...), one panel per (y label, {name:
+    values}), to an .svg or .png file (a campaign's tutor calls and recoveries against the run)."""
+    out = Path(out)
+    if out.suffix.lower() == ".svg":
+        _write(out, _svg_series(panels, xlabel, title))
+    elif out.suffix.lower() == ".png":
+        plt = _matplotlib()
+        fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.4 * len(panels)), dpi=110, sharex=True, squeeze=False)
+        for ax, (ylabel, series) in zip(axes[:, 0], panels):
+            for colour, (name, values) in zip(SERIES_COLOURS, series.items()):
+                ax.plot(range(1, len(values) + 1), values, marker="o", ms=3, lw=1.4, color=colour, label=name)
+            ax.set_ylabel(ylabel, fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.legend(fontsize=7, frameon=False)
+            ax.grid(alpha=0.3)
+        axes[-1, 0].set_xlabel(xlabel, fontsize=8)
+        fig.suptitle(title, fontsize=9)
+        fig.tight_layout()
+        _save_figure(fig, out)
+        plt.close(fig)
+    else:
+        raise RenderError(f"{out}: use a .svg or .png file name")
+    return {"file": str(out)}
+
+
+def _svg_series(panels, xlabel: str, title: str) -> str:
+    pw, ph, left = 560, 150, 50
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{pw + left + 200}" height="{len(panels) * (ph + 30) + 50}" '
+           'font-family="sans-serif" font-size="10">', f'<text x="10" y="16" font-size="12">{escape(title)}</text>']
+    for p, (ylabel, series) in enumerate(panels):
+        oy = 30 + p * (ph + 30)
+        values = [v for vs in series.values() for v in vs] or [0.0]
+        n = max((len(vs) for vs in series.values()), default=1)
+        vmax = max(max(values), 1e-9) * 1.05
+
+        def P(i, v, oy=oy, vmax=vmax, n=n):
+            return left + (i / max(n - 1, 1)) * pw, oy + ph - v / vmax * ph
+
+        out.append(f'<rect x="{left}" y="{oy}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>')
+        out.append(f'<text x="{left - 4}" y="{oy + 8}" text-anchor="end">{vmax / 1.05:.3g}</text>')
+        out.append(f'<text x="{left - 4}" y="{oy + ph}" text-anchor="end">0</text>')
+        out.append(f'<text x="12" y="{oy + ph / 2}" transform="rotate(-90 12 {oy + ph / 2})" '
+                   f'text-anchor="middle">{escape(ylabel)}</text>')
+        for k, (colour, (name, vs)) in enumerate(zip(SERIES_COLOURS, series.items())):
+            points = " ".join(f"{x:.1f},{y:.1f}" for x, y in (P(i, v) for i, v in enumerate(vs)))
+            out.append(f'<polyline points="{points}" fill="none" stroke="{colour}" stroke-width="1.6"/>')
+            out.extend(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="2.2" fill="{colour}"/>' for x, y in
+                       (P(i, v) for i, v in enumerate(vs)))
+            out.append(f'<text x="{left + pw + 10}" y="{oy + 14 + 14 * k}" fill="{colour}">{escape(name)}</text>')
+        for i in range(n):
+            if n <= 25 or i % 5 == 4 or i == 0:
+                x, _ = P(i, 0)
+                out.append(f'<text x="{x:.1f}" y="{oy + ph + 12}" text-anchor="middle">{i + 1}</text>')
+    out.append(f'<text x="{left + pw / 2}" y="{len(panels) * (ph + 30) + 40}" text-anchor="middle">{escape(xlabel)}</text>')
+    out.append("</svg>\n")
+    return "\n".join(out)

@@ -387,7 +387,9 @@ class OperationalServer:
         legs.append(Leg(goal, SPEED["insert"], self._guard(guard, "insert")))
         w.set_matings(matings)
         res = self._guarded("insert", {"target": _target_text(target)}, legs, timeout)
-        if res.ok:
+        if res.ok and w.held is None:
+            res.outcome, res.reason = Outcome.DROPPED, "the part left the jaws on the way down"
+        elif res.ok:
             support, _ = w.held_support(SEAT_TOLERANCE)
             gap = w.held.entity.zlo - support
             if gap > SEAT_TOLERANCE:
@@ -524,6 +526,10 @@ class OperationalServer:
         x, y = part.position
         for r in self.layout.resources.values():
             if abs(x - r.center[0]) <= r.size[0] / 2 and abs(y - r.center[1]) <= r.size[1] / 2:
+                if r.kind == "discard_bin":
+                    w.remove_part(part.name)      # it falls into the bin, out of the robot's way
+                    w.discarded[part.name] = r.name
+                    return
                 place = w.pallet if r.kind == "pallet_system" and w.pallet else r.name
                 top = w.entities[place].zhi if place in w.entities else r.height
                 if r.kind in ("pallet_system", "feeder") and abs(part.entity.zlo - top) < 0.003:
@@ -655,6 +661,14 @@ class OperationalServer:
         return self._idle("configure_fixture", fixture, {"product": product}, Outcome.CONFIGURED,
                           f"{fixture} set for {product}")
 
+    def remove_unexpected_objects(self) -> list[str]:
+        """A person takes every unexpected object out of the cell (the tutor's hand, not an
+        operation of the robot); their names."""
+        names = sorted(self.world.obstacles)
+        for name in names:
+            self.world.remove_part(name)
+        return names
+
     # ------------------------------------------------------------ what the cell knows
     def observe(self) -> dict:
         """The sensors now: presence at the stations, the tool identity and jaw width, the held
@@ -666,9 +680,12 @@ class OperationalServer:
 
     def where(self, obj: str) -> tuple[str, str] | None:
         """(state, place) of an object in the cell: pocket at a feeder or pallet, held by a tool,
-        mated with a part, free or fallen at a place; None if the cell has no such object."""
+        mated with a part, free or fallen at a place, discarded in a bin; None if the cell has no
+        such object."""
         part = self.world.parts.get(obj)
         if part is None:
+            if obj in self.world.discarded:
+                return "discarded", self.world.discarded[obj]
             stored = next((p for p, items in self.world.pallet_store.items() if any(n == obj for n, *_ in items)), None)
             return ("pocket", stored) if stored else None
         return part.state, part.place

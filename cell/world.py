@@ -211,6 +211,7 @@ class World:
         self.entities: dict[str, Entity] = {}
         self.parts: dict[str, Part] = {}
         self.obstacles: dict[str, Part] = {}
+        self.discarded: dict[str, str] = {}       # parts dropped into a discard bin, and the bin
         self.tool_at: dict[str, str | None] = {}     # tool place -> tool name
         self.stored_tool_shapes: dict[str, pymunk.Shape] = {}
         self.pallet: str | None = None      # the pallet in the pallet system

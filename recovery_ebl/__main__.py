@@ -1,7 +1,9 @@
-"""Command line of the supervisor: python -m recovery_ebl layout | train.
+"""Command line of the supervisor: python -m recovery_ebl layout | train | train-diagnosis | episodes.
 
     python -m recovery_ebl layout [--check]          # cell/layouts/cranfield.json from the knowledge base
     python -m recovery_ebl train --runs 20 --seed 1000 [--json]   # monitoring profiles
+    python -m recovery_ebl train-diagnosis --runs 40 --seed 2000 --faults 8 [--json]   # failure classifiers
+    python -m recovery_ebl episodes list|show ID|forget ID --store FILE [--json]       # the episode store
 
 Exit status 0 on success, 1 when the job failed (a knowledge base that does not load or describes
 an impossible cell, a stale layout with --check, a training run that did not succeed), 2 for a
@@ -70,6 +72,73 @@ def _train(args) -> int:
     return 0
 
 
+def _train_diagnosis(args) -> int:
+    from golog.kb import KnowledgeBase
+
+    from .classification import accuracy_table
+    from .training import collect_failures, write_diagnosis
+    from .world_model import cell_digest
+    start = time.perf_counter()
+
+    def progress(seed, provoked, total):
+        if not args.json:
+            print(f"  run with seed {seed}: {provoked} faults provoked, {total} examples so far", flush=True)
+
+    examples, counts = collect_failures(args.kb, args.runs, args.seed, args.faults, on_run=progress)
+    kb = KnowledgeBase()
+    kb.load(args.kb)
+    out = write_diagnosis(examples, args.kb, args.runs, args.seed, args.faults, cell_digest(kb))
+    table = accuracy_table(examples)
+    report = {"examples": {p: len(e.traces) for p, e in examples.items()}, **counts,
+              "leave_one_out": table, "file": str(out), "seconds": round(time.perf_counter() - start, 2)}
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"{counts['detected']} of {counts['provoked']} provoked faults detected at their operation; wrote {out}")
+    print("leave-one-out accuracy on the training traces (%: behaviour; _all: every attribute right)")
+    columns = sorted({c for row in table.values() for c in row})
+    print(f"  {'problem':18} {'examples':>8} " + " ".join(f"{c:>9}" for c in columns))
+    for problem, row in table.items():
+        print(f"  {problem:18} {len(examples[problem].traces):>8} " + " ".join(f"{row.get(c, ''):>9}" for c in columns))
+    return 0
+
+
+def _episodes(args) -> int:
+    from .store import EpisodeStore
+    if not Path(args.store).exists():
+        print(f"error: {args.store}: no such episode store", file=sys.stderr)
+        return 1
+    store = EpisodeStore(args.store)
+    try:
+        if args.action == "list":
+            episodes = [e.as_dict() for e in store.all()]
+            if args.json:
+                print(json.dumps({"episodes": episodes}))
+            else:
+                print(f"{len(episodes)} episode(s) in {args.store}")
+                for e in episodes:
+                    print(f"  {e['id']:>4}  {e['failed_operator']:24} {e['failure']:22} uses {e['uses']:>3}  "
+                          f"successes {e['successes']:>3}  savings {e['savings']:>8.3f} s  {e['skeleton']}")
+            return 0
+        if args.id is None:
+            print(f"error: episodes {args.action} needs an episode id", file=sys.stderr)
+            return 2
+        if args.action == "show":
+            episode = store.get(args.id)
+            if episode is None:
+                print(f"error: {args.store}: no episode {args.id}", file=sys.stderr)
+                return 1
+            print(json.dumps({"episodes": [episode.as_dict()]}) if args.json else episode.frame_text())
+            return 0
+        if not store.forget(args.id):
+            print(f"error: {args.store}: no episode {args.id}", file=sys.stderr)
+            return 1
+        print(json.dumps({"forgotten": args.id}) if args.json else f"forgot episode {args.id}")
+        return 0
+    finally:
+        store.close()
+
+
 def main(argv=None) -> int:
     first, _, rest = __doc__.partition("\n")
     parser = argparse.ArgumentParser(prog="python -m recovery_ebl", description=first,
@@ -91,7 +160,24 @@ def main(argv=None) -> int:
     train.add_argument("--out", help="the profiles file (default: monitoring.golog beside the knowledge base, "
                                      "which it consults)")
     train.add_argument("--json", action="store_true", help="print one JSON object")
+    diag = sub.add_parser("train-diagnosis", help="learn the failure classifiers from faults provoked in the plan")
+    diag.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
+    diag.add_argument("--runs", type=number(int, 1), default=40, help="supervised runs (default 40)")
+    diag.add_argument("--seed", type=number(int, 0), default=2000, help="seed of the first run (default 2000)")
+    diag.add_argument("--faults", type=number(int, 1), default=8, help="faults provoked a run (default 8)")
+    diag.add_argument("--json", action="store_true", help="print one JSON object")
+    episodes = sub.add_parser("episodes", help="inspect the episode store")
+    episodes.add_argument("action", choices=("list", "show", "forget"))
+    episodes.add_argument("id", nargs="?", type=number(int, 1), help="the episode (show, forget)")
+    episodes.add_argument("--store", required=True, help="the episode store (an SQLite file)")
+    episodes.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
+    if args.command in ("train-diagnosis", "episodes"):
+        try:
+            return {"train-diagnosis": _train_diagnosis, "episodes": _episodes}[args.command](args)
+        except (GologError, PlannerError, CellError, SupervisorError, RuntimeError) as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 1
     if args.out is None:
         if args.command == "layout":
             args.out = str(LAYOUT) if Path(args.kb).resolve() == KB else str(Path(args.kb).with_name("layout.json"))

@@ -20,6 +20,7 @@ import numpy as np
 
 from cell.dataset import ATTRIBUTES, attribute_path
 from golog.kb import KnowledgeBase
+from golog.terms import list_items
 from skil.data import Problem, read_examples
 from skil.diagnoser import TraceClassifier
 from skil.evaluation import leave_one_out
@@ -93,6 +94,7 @@ def read_examples_files(directory: Path, problem: str) -> ProblemExamples:
 class LearnedDiagnosis:
     """A classifier per problem (`algorithm`: one of LEARNERS), trained by `fit`."""
     algorithm: str = "skil"
+    layout: str | None = None      # the digest of the cell layout the examples were recorded in
     classifiers_: dict[str, TraceClassifier] = field(default_factory=dict)
     examples_: dict[str, ProblemExamples] = field(default_factory=dict)
 
@@ -120,7 +122,8 @@ class LearnedDiagnosis:
         predicted = classifier.predict_one(np.asarray(trace, dtype=float))
         if isinstance(predicted, dict):
             return {a: v for a, v in predicted.items() if v is not None}
-        return dict(zip(_JOINT_ORDER(self.examples_[problem]), str(predicted).split("|")))
+        names = list(self.examples_[problem].spec().attributes)
+        return {a: v for a, v in zip(names, str(predicted).split("|")) if v != "None"}
 
     @classmethod
     def from_kb(cls, kb: KnowledgeBase, kb_path: str | Path, algorithm: str = "skil") -> "LearnedDiagnosis":
@@ -128,9 +131,11 @@ class LearnedDiagnosis:
         if not kb.frames.exists(TRAINING_FRAME):
             return cls(algorithm)
         directory = Path(kb_path).parent / str(kb.get_value(TRAINING_FRAME, "training_directory"))
-        problems = [str(p) for p in kb.get_values(TRAINING_FRAME, "problems") or []]
+        problems = [str(p) for p in list_items(kb.get_value(TRAINING_FRAME, "problems")) or []]
+        layout = kb.get_value(TRAINING_FRAME, "trained_layout")
         try:
-            return cls(algorithm).fit({p: read_examples_files(directory, p) for p in problems})
+            return cls(algorithm, None if layout in (None, "nil") else str(layout)).fit(
+                {p: read_examples_files(directory, p) for p in problems})
         except (OSError, ValueError) as error:
             raise SupervisorError(f"{kb_path}: the diagnosis training data cannot be read: {error}") from None
 
@@ -138,10 +143,6 @@ class LearnedDiagnosis:
 def _joint(target: dict[str, np.ndarray]) -> np.ndarray:
     names = list(target)
     return np.array(["|".join(str(target[a][i]) for a in names) for i in range(len(target[names[0]]))], dtype=object)
-
-
-def _JOINT_ORDER(data: ProblemExamples) -> list[str]:
-    return list(data.spec().attributes)
 
 
 def accuracy_table(examples: dict[str, ProblemExamples], learners=LEARNERS) -> dict[str, dict[str, float]]:

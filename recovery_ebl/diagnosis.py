@@ -26,6 +26,8 @@ from planner.operation import TaskOperation
 
 from .dispatch import Deviation, DeviationKind, StepReport
 from .errors import SupervisorError
+from .faults import situation
+from .monitoring import Context
 
 ROOT_CLASSES = ("external_exception", "system_fault")
 MOTIONS = ("approach", "transfer", "depart", "insert")
@@ -50,6 +52,9 @@ class Diagnosis:
     causes: list[Cause]
     state: set[tuple]             # the identified state
     notes: list[str] = field(default_factory=list)
+    problem: str | None = None    # the learning problem of the failed operation (seed 000), if one
+    learned: dict[str, str] = field(default_factory=dict)   # what its classifier said
+    observed: str | None = None   # the failure the outcome alone shows (observed_failure)
 
     @property
     def unique(self) -> bool:
@@ -171,23 +176,58 @@ def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot:
     return state, notes
 
 
+def learned_failure(kb: KnowledgeBase, learned, step: TaskOperation, deviation: Deviation,
+                    context) -> tuple[str | None, dict[str, str], str | None]:
+    """(problem, the classifier's attribute values, the failure class its behaviour label names) for
+    a deviation of an operation that belongs to one of the learned problems; Nones where none does
+    or the classifier calls the trace normal."""
+    op = deviation.elementary
+    if learned is None or op is None or deviation.result is None:
+        return None, {}, None
+    position = next((i for i, o in enumerate(step.elementary) if o is op), None)
+    following = step.elementary[position + 1] if position is not None and position + 1 < len(step.elementary) else None
+    problems = sorted(p for p in situation(op, context, following) if p in learned)
+    if not problems:
+        return None, {}, None
+    problem = problems[0]
+    labels = learned.classify(problem, deviation.result.event_trace())
+    label = labels.get("behaviour")
+    failure = Var("F")
+    for _ in kb.engine.solve(Struct("learned_failure", (problem, label, failure))):
+        return problem, labels, str(resolve(failure))
+    return problem, labels, None
+
+
 def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: StepReport,
-             before: set[tuple], robot: str) -> Diagnosis | None:
-    """Classify, explain and identify a deviation (None when it shows no known failure)."""
+             before: set[tuple], robot: str, learned=None, context=None, refuted=frozenset()) -> Diagnosis | None:
+    """Confirm, classify, explain and identify a deviation (None when it shows no known failure).
+    With `learned` (classification.LearnedDiagnosis) and the `context` the failed operation started
+    in, a failure of one of the learned problems is classified by its classifier (the finer class:
+    a collision from behind rather than a collision), else by the outcome. Causes in `refuted`
+    (what an earlier recovery of the same operation assumed, and the operation failed again) are
+    left out; when that leaves the finer class with none, the outcome's class explains it."""
     deviation = report.deviation
     believed_held = next((f[1] for f in before if f[0] == "object_in_robot"), None)
     op = deviation.elementary
     carrying = believed_held is not None or _grasped_in(step, report)
-    failure = classify(kb, deviation, carrying)
+    observed = classify(kb, deviation, carrying)
+    problem, labels, finer = learned_failure(kb, learned, step, deviation, context or Context())
+    failure = finer or observed
     if failure is None:
         return None
     held = report.observation.get("held") or believed_held or \
         (op.arguments[0] if op is not None and op.operation == "grasp" else None)
     host = _host(kb, step, before)
-    causes = explain(kb, model, failure, held, host)
-    state, notes = identify(step, report, before, robot)
+    causes = [c for c in explain(kb, model, failure, held, host) if c.name not in refuted]
+    notes = [f"ruled out by the failed recovery: {', '.join(sorted(refuted))}"] if refuted else []
+    if not causes and finer and observed and observed != finer:
+        failure = observed
+        causes = [c for c in explain(kb, model, failure, held, host) if c.name not in refuted]
+    state, found = identify(step, report, before, robot)
+    notes += found
     common = frozenset.intersection(*(c.facts for c in causes)) if causes else frozenset()
-    return Diagnosis(step, deviation, failure, op.operation, held, host, causes, state | set(common), notes)
+    return Diagnosis(step, deviation, failure, op.operation, held, host, causes, state | set(common), notes,
+                     problem, labels, observed)
 
 
 def _grasped_in(step: TaskOperation, report: StepReport) -> bool:

@@ -15,6 +15,7 @@ import numpy as np
 
 from cell.dataset import PROBLEMS, fault_for
 from cell.faults import Fault, inject
+from cell.kinematics import Pose
 from cell.operation import ElementaryOperation
 from cell.server import SPEED, OperationalServer
 
@@ -25,11 +26,17 @@ PART_PROBLEMS = {"insertion": ("normal", "defective"), "grasp": ("normal", "miss
 MOTIONS = ("approach", "transfer", "depart", "insert")
 
 # (problem, label): the faults a campaign provokes by default, those the cell can come back from
-# without a person (a thrown object that is gone after the hit, a part that slips out of the jaws,
-# a defective part); obstacles left standing, missing parts and the like need the tutor
+# without a person's hands: a thrown object that is gone after the hit, a defective part that has
+# a spare. A schedule made with `recoverable` (the default for these) provokes collisions only while
+# the robot carries no part (a hit while carrying moves the part in the jaws by millimetres, which
+# needs a regrasp the cell cannot do yet), and defective parts only where a feeder has a spare and
+# the part fits into (or over) another there, so that the defect shows at once (a defective part
+# that shows only when the next one will not go in needs a disassembly). Obstacles left standing, missing parts,
+# slips and the like need the tutor or end in a safe stop.
 RECOVERABLE = (("approach-grasp", "collision"), ("transfer", "back_col"), ("transfer", "left_col"),
-               ("transfer", "right_col"), ("motion-with-part", "slip"), ("insertion", "defective"))
-EVERY_FAULT = RECOVERABLE + (("approach-grasp", "fr_collision"), ("approach-grasp", "obstruction"),
+               ("transfer", "right_col"), ("insertion", "defective"))
+EVERY_FAULT = RECOVERABLE + (("motion-with-part", "slip"), ("approach-grasp", "fr_collision"),
+                             ("approach-grasp", "obstruction"),
                              ("transfer", "front_col"), ("approach-ungrasp", "collision"),
                              ("approach-ungrasp", "obstruction"), ("motion-with-part", "collision_in_tool"),
                              ("motion-with-part", "collision_in_part"), ("grasp", "missing"))
@@ -96,17 +103,21 @@ class FaultSchedule:
     """Provocations waiting for their place, and the faults provoked so far."""
     pending: list[Provocation]
     rng: np.random.Generator
+    recoverable: bool = False     # collisions only with no part held; defective parts only with a spare
     injected: list[Injected] = field(default_factory=list)
 
     @classmethod
-    def random(cls, n: int, operations: int, seed, faults=RECOVERABLE, magnitude=(0.6, 1.0)) -> "FaultSchedule":
+    def random(cls, n: int, operations: int, seed, faults=RECOVERABLE, magnitude=(0.6, 1.0),
+               recoverable: bool | None = None) -> "FaultSchedule":
         """n faults drawn from `faults` ((problem, label) pairs), each waiting from a random point
-        among the first `operations` elementary operations."""
+        among the first `operations` elementary operations (`recoverable`: by default when `faults`
+        is RECOVERABLE)."""
         rng = np.random.default_rng(seed)
         picks = rng.integers(len(faults), size=n)
         afters = np.sort(rng.integers(operations, size=n))
         mags = rng.uniform(*magnitude, size=n)
-        return cls([Provocation(int(a), *faults[i], magnitude=float(m)) for a, i, m in zip(afters, picks, mags)], rng)
+        return cls([Provocation(int(a), *faults[i], magnitude=float(m)) for a, i, m in zip(afters, picks, mags)], rng,
+                   faults is RECOVERABLE if recoverable is None else recoverable)
 
     def before(self, cell: OperationalServer, op: ElementaryOperation, context: Context,
                following: ElementaryOperation | None, executed: int) -> Injected | None:
@@ -130,13 +141,28 @@ class FaultSchedule:
     def _fault(self, provocation: Provocation, cell, op, context) -> Fault | None:
         m = provocation.magnitude
         if provocation.problem == "insertion":
+            if self.recoverable and not (_has_spare(cell, context.held) and
+                                         cell.matings_at(Pose.from_position(op.arguments[0]))):
+                return None        # no spare, or nothing it fits into here to show the defect
             return Fault("defective_part", m, target=context.held)
         if provocation.problem == "grasp":
             target = op.arguments[0] if op.arguments else None
             return Fault("missing_part", m, target=target) if target in cell.world.parts else None
+        if cell.world.tool is None:
+            return None            # seed 000's problems are all met with a gripper on the flange
         fault = fault_for(provocation.problem, provocation.label, m, self.rng)
         if fault.kind == "slip" and cell.world.held is None:
             return None
+        if fault.kind == "collision" and self.recoverable and cell.world.held is not None:
+            return None            # a hit while carrying knocks the part in the jaws: it would need a regrasp
         if fault.kind == "collision" and fault.where != "tool" and cell.world.held is None:
             fault = replace(fault, where="tool")
         return fault
+
+
+def _has_spare(cell: OperationalServer, obj: str | None) -> bool:
+    """Whether a feeder of the object's part type has parts left."""
+    part = cell.world.parts.get(obj) if obj else None
+    return part is not None and any(r.kind == "feeder" and r.part_type == part.type.name and
+                                    cell.world.feeder_stock.get(r.name, 0) > 0
+                                    for r in cell.layout.resources.values())

@@ -33,8 +33,10 @@ from .store import EpisodeStore
 
 RECOVERY_PROBLEM = "recovery_problem"
 RECOVERY_OPERATORS = "recovery_operator"     # the class of the operators recovery problems add
+PLANNING_LIMIT = 10.0         # s for one recovery plan
+SETTLE_SAMPLES = 72           # 1.5 s at the sensor's 47.6 Hz: what was thrown has gone, what swings has stopped
 MAX_DEPTH = 2                 # recoveries inside recoveries
-MAX_ATTEMPTS = 3              # failures of one task operation before a safe stop
+MAX_ATTEMPTS = 3              # failures of one task operation (the same head) before a safe stop
 # the retract's guard: near the arm's vertical force limit (180 N; 5 counts a newton)
 RETRACT_GUARD = {"any": [{"sensor": "dFz", "op": ">", "value": 850}, {"sensor": "dFz", "op": "<", "value": -850},
                          {"sensor": "dFxy", "op": ">", "value": 600}]}
@@ -43,7 +45,8 @@ RETRACT_GUARD = {"any": [{"sensor": "dFz", "op": ">", "value": 850}, {"sensor": 
 @dataclass
 class Recovery:
     """One recovery: what failed, how it was diagnosed, how it was recovered."""
-    step: str
+    step: str                     # the task operation's frame name
+    operation: str                # its head
     failure: str | None
     causes: list[str]
     by: str                       # episode, replan, tutor, or none (a safe stop followed)
@@ -55,11 +58,20 @@ class Recovery:
     note: str = ""
 
 
-class Tutor:
-    """Who is asked when neither an episode nor replanning recovers: returns the recovery plan as
-    ground operator heads (golog terms) and the facts it knows to be true, or None to stop."""
+@dataclass
+class TutorAnswer:
+    """What the tutor gives: the recovery plan as ground operator heads (golog terms), the facts it
+    knows to be true, and what it did with its own hands (nothing to learn from: the next time the
+    cell cannot do it)."""
+    steps: list
+    facts: list[tuple] = field(default_factory=list)
+    intervened: str = ""
 
-    def recovery(self, recoverer: "Recoverer", diagnosis: Diagnosis) -> tuple[list, list[tuple]] | None:
+
+class Tutor:
+    """Who is asked when neither an episode nor replanning recovers (None: stop)."""
+
+    def recovery(self, recoverer: "Recoverer", diagnosis: Diagnosis) -> TutorAnswer | None:
         raise NotImplementedError
 
 
@@ -73,21 +85,33 @@ class ScriptedTutor(Tutor):
 
     def recovery(self, recoverer, diagnosis):
         self.calls += 1
-        fault = self.schedule.injected[-1] if self.schedule and self.schedule.injected else None
-        truth = set()
+        truth, intervened = set(), ""
+        fault = self.cause(diagnosis)
         if fault is not None:
             kind = fault.fault.kind
-            target = fault.fault.target or diagnosis.held
             if kind == "defective_part":
-                truth.add(("defective", target))
+                truth.add(("defective", fault.fault.target))
             elif kind == "missing_part":
-                truth.add(("missing", target))
+                truth.add(("missing", fault.fault.target))
             elif kind in ("collision", "obstruction") and not fault.fault.moving:
-                return None          # an object stands in the way: a person must take it out
+                removed = recoverer.supervisor.cell.remove_unexpected_objects()
+                intervened = f"took {', '.join(removed)} out of the cell" if removed else ""
         plan = recoverer.plan_from(diagnosis.state | truth)
         if plan is None:
             return None
-        return [s.head for s in recovery_part(plan, diagnosis.step)], sorted(truth)
+        return TutorAnswer([s.head for s in recovery_part(plan, diagnosis.step)], sorted(truth), intervened)
+
+
+    def cause(self, diagnosis: Diagnosis):
+        """The provoked fault behind a failure, as the person who saw them all would tell: a
+        defective or missing part among the objects of the failure (the held one or the one it
+        mates with), else the latest fault."""
+        injected = list(self.schedule.injected) if self.schedule else []
+        objects = {diagnosis.held, diagnosis.host} - {None}
+        for fault in reversed(injected):
+            if fault.fault.kind in ("defective_part", "missing_part") and fault.fault.target in objects:
+                return fault
+        return next((f for f in reversed(injected) if f.fault.kind not in ("defective_part", "missing_part")), None)
 
 
 def recovery_part(plan: list[TaskOperation], failed: TaskOperation) -> list[TaskOperation]:
@@ -105,7 +129,13 @@ def _same_target(step: TaskOperation, failed: TaskOperation) -> bool:
 
 
 class Recoverer:
-    def __init__(self, supervisor, store: EpisodeStore | None = None, tutor: Tutor | None = None):
+    def __init__(self, supervisor, store: EpisodeStore | None = None, tutor: Tutor | None = None,
+                 planning_limit: float = PLANNING_LIMIT, on_diagnosis=None):
+        """`planning_limit`: seconds a recovery plan may take (a state the planner cannot recover
+        from may not be proved hopeless quickly); `on_diagnosis(diagnosis)` sees every diagnosis
+        (None when a deviation showed no known failure)."""
+        self.planning_limit = planning_limit
+        self.on_diagnosis = on_diagnosis
         self.supervisor = supervisor
         self.kb = supervisor.kb
         self.store = store if store is not None else EpisodeStore()
@@ -117,6 +147,9 @@ class Recoverer:
                                                 task_operators(self.kb, nominal.problem) +
                                                 [str(n) for n in self.kb.get_values(RECOVERY_OPERATORS, "subtypes") or []]})
         self.attempts: dict[str, int] = {}
+        self.diagnoses: list[Diagnosis | None] = []
+        self.last_diagnosis: dict[str, Diagnosis | None] = {}     # by failed operation (its head)
+        self.refuted: dict[str, set[str]] = {}
         self.plans = 0
 
     # ------------------------------------------------------------ planning
@@ -132,7 +165,7 @@ class Recoverer:
         if goal is not None:
             frames.new_values(RECOVERY_PROBLEM, "goal", [make_list([fact_term(f) for f in goal])])
         self.plans += 1
-        result = plan_problem(self.kb, RECOVERY_PROBLEM)
+        result = plan_problem(self.kb, RECOVERY_PROBLEM, time_limit=self.planning_limit)
         if not result.result.solved:
             return None
         return task_operations(result.frame_task, result.result.plan, f"recovery_{self.plans}")
@@ -168,28 +201,41 @@ class Recoverer:
     def recover(self, step: TaskOperation, report: StepReport, before: set[tuple], depth: int = 0,
                 on_report=None) -> list[TaskOperation] | None:
         """Recover from a deviation of `step` (started in state `before`): the steps to go on with,
-        or None for a safe stop. `on_report(report)` sees every step the recovery executes."""
+        or None for a safe stop. `on_report(report)` sees every step the recovery executes. A
+        recovery counts (and is learned) only when the failed operation, done again after it, is
+        done: that is what verifies it."""
         start = time.perf_counter()
-        self.attempts[step.name] = self.attempts.get(step.name, 0) + 1
-        dispatcher = self.supervisor.dispatcher
+        key = step.text()
+        self.attempts[key] = self.attempts.get(key, 0) + 1
         if not self.retract():
             self._record(step, None, [], "none", start, depth, note="the robot could not be retracted")
             return None
-        robot = self.supervisor.cell.robot
-        diagnosis = diagnose(self.kb, self.model, step, report, before, robot)
+        context = self.supervisor.dispatcher.context
+        # the operation failed again after a recovery: the transient causes it assumed are refuted
+        previous = self.last_diagnosis.get(key)
+        refuted = self.refuted.setdefault(key, set())
+        if previous is not None:
+            refuted |= {c.name for c in previous.causes if c.transient or len(previous.causes) == 1}
+        diagnosis = diagnose(self.kb, self.model, step, report, before, self.supervisor.cell.robot,
+                             self.supervisor.diagnoser, context, frozenset(refuted))
+        self.last_diagnosis[key] = diagnosis
+        self.diagnoses.append(diagnosis)
+        if self.on_diagnosis is not None:
+            self.on_diagnosis(diagnosis)
         if diagnosis is None:
             self._record(step, None, [], "none", start, depth, note=f"no known failure: {report.deviation.reason}")
             return None
         self._set_state(diagnosis.state)
         causes = [c.name for c in diagnosis.causes]
-        if self.attempts[step.name] > MAX_ATTEMPTS or depth > MAX_DEPTH:
+        if self.attempts[key] > MAX_ATTEMPTS or depth > MAX_DEPTH:
             self._record(step, diagnosis.failure, causes, "none", start, depth,
                          note="failed too often" if depth <= MAX_DEPTH else "recovery nested too deep")
             return None
+        attempt = dict(step=step, diagnosis=diagnosis, causes=causes, start=start, depth=depth, on_report=on_report)
         # (a) an episode
         for episode in self.store.candidates(step.operator, diagnosis.failure):
             match_start = time.perf_counter()
-            found = instantiate(self.kb, episode.schema, step, diagnosis.failure, dispatcher.state)
+            found = instantiate(self.kb, episode.schema, step, diagnosis.failure, self.supervisor.dispatcher.state)
             match = time.perf_counter() - match_start
             if found is None:
                 continue
@@ -198,100 +244,133 @@ class Recoverer:
                 steps = self._with_facts(facts, lambda: self.operations(heads, f"episode_{episode.id}"))
             except SupervisorError:
                 continue
-            ok, rest = self._execute_steps(steps, facts, depth, on_report)
-            self.store.record_use(episode.id, ok, match)
-            if ok:
-                self._record(step, diagnosis.failure, causes, "episode", start, depth,
+            outcome = self._attempt(steps, facts, None, **attempt)
+            self.store.record_use(episode.id, outcome is not None and outcome[0], match)
+            if outcome is not None:
+                done, rest = outcome
+                self._record(step, diagnosis.failure, causes, "episode" if done else "none", start, depth,
                              [s.text() for s in steps], episode=episode.id)
-                return rest if rest is not None else self._resume()
+                return rest
         # (b) replanning, when the state is identified
         if diagnosis.unique:
             plan_start = time.perf_counter()
-            plan = self.plan_from(dispatcher.state)
+            plan = self.plan_from(self.supervisor.dispatcher.state)
             planning = time.perf_counter() - plan_start
             if plan is not None:
                 prefix = recovery_part(plan, step)
-                ok, rest = self._execute_steps(prefix, [], depth, on_report)
-                if ok:
-                    learned = self._learn(step, diagnosis, [], prefix, planning)
-                    self._record(step, diagnosis.failure, causes, "replan", start, depth,
+                outcome = self._attempt(prefix, [], plan[len(prefix):], **attempt)
+                if outcome is not None:
+                    done, rest = outcome
+                    learned = self._learn(step, diagnosis, [], prefix, planning) if done else None
+                    self._record(step, diagnosis.failure, causes, "replan" if done else "none", start, depth,
                                  [s.text() for s in prefix], learned=learned)
-                    return rest if rest is not None else plan[len(prefix):]
+                    return rest
         # (c) the tutor
         if self.tutor is not None:
             plan_start = time.perf_counter()
             answer = self.tutor.recovery(self, diagnosis)
             planning = time.perf_counter() - plan_start
             if answer is not None:
-                heads, facts = answer
                 try:
-                    steps = self._with_facts(facts, lambda: self.operations(heads, f"tutor_{len(self.records) + 1}"))
+                    steps = self._with_facts(answer.facts, lambda: self.operations(
+                        answer.steps, f"tutor_{len(self.records) + 1}"))
                 except SupervisorError as error:
                     self._record(step, diagnosis.failure, causes, "none", start, depth, note=f"tutor: {error}")
                     return None
-                ok, rest = self._execute_steps(steps, facts, depth, on_report)
-                if ok:
-                    learned = self._learn(step, diagnosis, facts, steps, planning)
-                    self._record(step, diagnosis.failure, causes, "tutor", start, depth,
-                                 [s.text() for s in steps], learned=learned)
-                    return rest if rest is not None else self._resume()
+                outcome = self._attempt(steps, answer.facts, None, **attempt)
+                if outcome is not None:
+                    done, rest = outcome
+                    learned = self._learn(step, diagnosis, answer.facts, steps, planning) \
+                        if done and not answer.intervened else None
+                    self._record(step, diagnosis.failure, causes, "tutor" if done else "none", start, depth,
+                                 [s.text() for s in steps], learned=learned, note=answer.intervened)
+                    return rest
         self._record(step, diagnosis.failure, causes, "none", start, depth, note="no recovery")
         return None
+
+    def _attempt(self, steps, facts, rest, step, diagnosis, causes, start, depth, on_report):
+        """Execute a recovery plan, then the failed operation again (the first of `rest`, else of a
+        plan from the state reached). None when the cell refused the plan's first step (nothing
+        moved: another way may be tried); else (whether the redone operation was done, the steps
+        to go on with: those after it, what a recovery met on the way left, or None to stop)."""
+        status, nested = self._execute_steps(steps, facts, depth, on_report)
+        if status == "refused":
+            return None
+        if status != "done":
+            return False, nested
+        rest = rest if rest is not None else self._resume()
+        if not rest:
+            return rest is not None, rest
+        status, nested = self._execute_steps(rest[:1], [], depth, on_report)
+        if status == "done":
+            return True, rest[1:]
+        return False, nested
 
     def _with_facts(self, facts, build):
         self._set_state(set(self.supervisor.dispatcher.state) | set(facts))
         return build()
 
-    def _execute_steps(self, steps: list[TaskOperation], facts, depth: int, on_report) -> tuple[bool, list | None]:
-        """Execute recovery steps, recovering from their own deviations: whether the recovery got
-        through, and the rest of the assembly when a nested recovery planned it."""
+    def _execute_steps(self, steps: list[TaskOperation], facts, depth: int, on_report) -> tuple[str, list | None]:
+        """Execute steps, recovering from their own deviations: "done"; "refused" if the cell refused
+        the first before anything moved; "recovered" with the rest of the assembly a recovery of a
+        deviation planned; "failed" when one could not be recovered or was refused later."""
         dispatcher = self.supervisor.dispatcher
         self._set_state(set(dispatcher.state) | set(facts))
-        agenda = list(steps)
-        while agenda:
-            current = agenda.pop(0)
+        for i, current in enumerate(steps):
             before = set(dispatcher.state)
             try:
                 report = dispatcher.execute(current, 0, envelopes=False)
             except DispatchError:
-                return False, None
+                return ("refused" if i == 0 else "failed"), None
             if on_report is not None:
                 on_report(report)
             if report.status is not StepStatus.DONE:
                 rest = self.recover(current, report, before, depth + 1, on_report)
-                return rest is not None, rest
-        return True, None
+                return ("recovered", rest) if rest is not None else ("failed", None)
+        return "done", None
 
     def _resume(self) -> list[TaskOperation] | None:
         """The rest of the assembly from the state reached."""
         return self.plan_from(set(self.supervisor.dispatcher.state))
 
     def _learn(self, step, diagnosis: Diagnosis, facts, recovery: list[TaskOperation], planning: float) -> int | None:
+        """Generalise a recovery and store it (the store's id); its frame goes into the knowledge base."""
         if not recovery:
             schema = Schema(*_redo_schema(self.task, step, diagnosis.failure))
         else:
-            schema = generalise(self.task, step, diagnosis.failure,
-                                sorted(set(facts)), recovery)
-        return self.store.add(schema, schema.skeleton(self.kb), planning)
+            schema = generalise(self.task, step, diagnosis.failure, sorted(set(facts)), recovery)
+        episode = self.store.get(self.store.add(schema, schema.skeleton(self.kb), planning))
+        if self.kb.frames.exists(episode.frame):
+            self.kb.frames.delete_frame(episode.frame)
+        self.kb.load_text(episode.frame_text(), "the episode store")
+        return episode.id
 
     def _set_state(self, state: set[tuple]) -> None:
+        """The identified state becomes the knowledge base's; the gripper's frame is told what its
+        jaws hold (a part lost on the way is no longer in it)."""
         dispatcher = self.supervisor.dispatcher
         dispatcher.state = set(state)
         dispatcher._write_state()
         seen = self.supervisor.cell.observe()
         dispatcher.context = Context(seen["tool_id"], seen["held"])
+        tool, frames = seen["tool_id"], self.kb.frames
+        if tool is not None and frames.get_value(tool, "current_part") not in (seen["held"] or "nil",):
+            frames.delete_values(tool, "current_part")
+            if seen["held"] is not None:
+                frames.new_value(tool, "current_part", seen["held"])
 
     def retract(self) -> bool:
-        """Bring the robot up to the travel height where it stands (twice at most), pulling harder
-        than a motion's guard allows: a part may be stuck where it jammed."""
+        """Let the cell settle, then bring the robot up to the travel height where it stands (twice
+        at most), pulling harder than a motion's guard allows: a part may be stuck where it jammed."""
         cell = self.supervisor.cell
+        cell.dwell(SETTLE_SAMPLES)
         for _ in range(2):
             pose = cell.observe()["pose"]
             travel = cell.layout.robot.safe_z * 1000
             if pose[2] >= travel - 1.0:
                 return True
-            op = ElementaryOperation("depart", cell.robot, ((round(pose[0], 3), round(pose[1], 3), travel,
-                                                             round(pose[3], 3)),))
+            op = ElementaryOperation("depart", cell.robot, ((round(float(pose[0]), 3), round(float(pose[1]), 3),
+                                                             float(travel), round(float(pose[3]), 3)),))
             result = cell.run(op, guard=RETRACT_GUARD)
             if result.ok:
                 self.supervisor.dispatcher.record(op)
@@ -319,7 +398,7 @@ class Recoverer:
         return True
 
     def _record(self, step, failure, causes, by, start, depth, plan=None, episode=None, learned=None, note=""):
-        self.records.append(Recovery(step.name, failure, causes, by, plan or [], episode, learned,
+        self.records.append(Recovery(step.name, step.text(), failure, causes, by, plan or [], episode, learned,
                                      time.perf_counter() - start, depth, note))
 
 

@@ -44,6 +44,17 @@ class Episode:
         """Seconds it has saved, net of what matching it cost."""
         return self.saved_seconds - self.match_seconds
 
+    @property
+    def frame(self) -> str:
+        return f"episode_{self.id}"
+
+    def frame_text(self) -> str:
+        """The episode as a recovery_episode frame (golog text, as show_frame prints it)."""
+        return (f"Frame: {self.frame} {{\nisa: recovery_episode\nfailed_operator: {self.operator}\n"
+                f"failure: {self.failure}\nepisode_schema: {self.schema.text()}\n"
+                f"skeleton: [{', '.join(self.skeleton.split())}]\nuses: {self.uses}\nsuccesses: {self.successes}\n"
+                f"savings: {round(self.payoff, 4)}\n}}\n")
+
     def as_dict(self) -> dict:
         return {"id": self.id, "failed_operator": self.operator, "failure": self.failure,
                 "skeleton": self.skeleton, "uses": self.uses, "successes": self.successes,

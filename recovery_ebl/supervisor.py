@@ -22,6 +22,7 @@ from planner.operation import TaskOperation, store_plan, task_operations
 
 from .dispatch import Dispatcher, StepReport, StepStatus
 from .errors import ProfileError, SupervisorError
+from .classification import LearnedDiagnosis
 from .monitoring import Profiles, name_profiles
 from .world_model import build_cell, cell_digest, part_types, plain
 
@@ -87,9 +88,12 @@ class Supervisor:
     """Plans the knowledge base's problem and executes the plan in a cell built from the same frames."""
 
     def __init__(self, kb: KnowledgeBase, seed: int = 0, problem: str = "cranfield_problem",
-                 plan_name: str = "cranfield_plan", monitoring: bool = True, source: str = "knowledge base"):
+                 plan_name: str = "cranfield_plan", monitoring: bool = True, source: str = "knowledge base",
+                 kb_path: str | Path | None = None, diagnosis: bool = True):
         """`monitoring`: check every operation against the knowledge base's monitoring profiles
-        (training runs without them); `source` names the knowledge base in messages."""
+        (training runs without them); `source` names the knowledge base in messages; `kb_path`, the
+        file it was loaded from, finds the learned diagnosis's training files (none, or `diagnosis`
+        false: the failures are classified by their outcome alone)."""
         self.kb, self.seed, self.problem, self.plan_name = kb, seed, problem, plan_name
         self.cell = build_cell(kb, seed, source)
         self.part_of = part_types(kb)
@@ -98,6 +102,11 @@ class Supervisor:
             raise ProfileError(f"{source}: the monitoring profiles were learned in another cell (layout "
                                f"{self.profiles.layout}, this one is {cell_digest(kb)}): train them again "
                                "(python -m recovery_ebl train --kb ...)")
+        self.diagnoser = LearnedDiagnosis.from_kb(kb, kb_path) if kb_path is not None and diagnosis else None
+        if self.diagnoser is not None and self.diagnoser.layout not in (None, cell_digest(kb)):
+            raise ProfileError(f"{source}: the diagnosis was learned in another cell (layout {self.diagnoser.layout}, "
+                               f"this one is {cell_digest(kb)}): train it again (python -m recovery_ebl "
+                               "train-diagnosis --kb ...)")
         self.plan: FramePlan | None = None
         self.steps: list[TaskOperation] = []
         self.dispatcher: Dispatcher | None = None
@@ -109,7 +118,7 @@ class Supervisor:
         start = time.perf_counter()
         kb = KnowledgeBase()
         kb.load(path)
-        supervisor = cls(kb, seed, source=str(path), **kw)
+        supervisor = cls(kb, seed, source=str(path), kb_path=path, **kw)
         supervisor.loading_seconds = time.perf_counter() - start
         return supervisor
 
@@ -143,7 +152,7 @@ class Supervisor:
         if faults is not None:
             dispatcher.before_operation = lambda op, context, following, executed: \
                 faults.before(self.cell, op, context, following, executed)
-        reports, agenda, index, safe_stop = [], list(self.steps), 0, None
+        reports, agenda, index, safe_stop, stopped = [], list(self.steps), 0, None, False
         while agenda:
             step = agenda.pop(0)
             index += 1
@@ -155,7 +164,7 @@ class Supervisor:
             except SupervisorError:
                 if recoverer is None:
                     raise
-                safe_stop = recoverer.safe_stop(on_report)
+                safe_stop, stopped = recoverer.safe_stop(on_report), True
                 break
             reports.append(report)
             if on_report is not None:
@@ -163,13 +172,14 @@ class Supervisor:
             if report.status is StepStatus.DONE:
                 continue
             if recoverer is None:
+                stopped = True
                 break
             rest = recoverer.recover(step, report, before, on_report=on_report)
             if rest is None:
-                safe_stop = recoverer.safe_stop(on_report)
+                safe_stop, stopped = recoverer.safe_stop(on_report), True
                 break
             agenda = rest
-        finished = safe_stop is None and not agenda and reports and reports[-1].status is StepStatus.DONE
+        finished = not stopped
         final = self.final_check(dispatcher) if finished else None
         return RunReport(self.seed, len(self.steps), sum(len(s.elementary) for s in self.steps), reports, final,
                          time.perf_counter() - start + self.planning_seconds + self.loading_seconds,
@@ -201,6 +211,42 @@ class Supervisor:
         disagreements = self._frames_against_sensors()
         return FinalCheck(components, goal <= state, not disagreements, disagreements)
 
+    def account_parts(self) -> list[str]:
+        """Every part must be in a feeder, a pallet, the gripper, the fixture, the buffer or the
+        discard bin, in the cell and in the knowledge base's state, the two agreeing; what is not."""
+        cell, state = self.cell, self.dispatcher.state if self.dispatcher else set()
+        believed = {}
+        for fact in state:
+            kind, args = fact[0], fact[1:]
+            if kind == "part_in_pallet":
+                believed[args[0]] = ("pallet", args[1])
+            elif kind == "part_available_in_feeder":
+                believed[args[0]] = ("feeder", args[1])
+            elif kind == "object_in_robot":
+                believed[args[0]] = ("gripper", None)
+            elif kind == "represented_by":
+                believed[args[1]] = ("fixture", None)
+            elif kind == "object_discarded":
+                believed[args[0]] = ("bin", None)
+            elif kind == "object_on_table":
+                believed[args[0]] = ("buffer", None)
+        names = set(cell.world.parts) | set(cell.world.discarded) | \
+            {n for items in cell.world.pallet_store.values() for n, *_ in items}
+        out = []
+        for name in sorted(names | set(believed)):
+            where = cell.where(name)
+            seen = _place_kind(cell, where)
+            if seen is None:
+                out.append(f"{name}: {where[0]} at {where[1]} in the cell, which is not a place for parts" if where
+                           else f"{name}: the knowledge base has it ({believed[name][0]}), the cell does not")
+            elif believed.get(name) is None:
+                out.append(f"{name}: in the {seen[0]} in the cell, the knowledge base does not know where")
+            elif believed[name][0] != seen[0] or None not in (believed[name][1], seen[1]) and \
+                    believed[name][1] != seen[1]:
+                out.append(f"{name}: in the {_text(seen)} in the cell, in the {_text(believed[name])} for the "
+                           "knowledge base")
+        return out
+
     def _frames_against_sensors(self) -> list[str]:
         kb, seen = self.kb, self.cell.observe()
         robot = self.cell.robot
@@ -222,3 +268,30 @@ class Supervisor:
             if slot and value(resource, slot) != reading:
                 out.append(f"{resource}.{slot} is {value(resource, slot)}, its sensor reads {reading}")
         return out
+
+
+def _place_kind(cell, where) -> tuple[str, str | None] | None:
+    """What kind of place (pallet, feeder, gripper, fixture, buffer, bin) a part's (state, place) is."""
+    if where is None:
+        return None
+    state, place = where
+    if state == "held":
+        return "gripper", None
+    if state == "mated":
+        return "fixture", None
+    resource = cell.layout.resources.get(place)
+    if state == "pocket":
+        if place in cell.layout.pallets:
+            return "pallet", place
+        if resource is not None and resource.kind == "feeder":
+            return "feeder", place
+    if state == "discarded" or resource is not None and resource.kind == "discard_bin":
+        return "bin", None
+    if resource is not None and resource.kind == "buffer":
+        return "buffer", None
+    return None
+
+
+def _text(place: tuple[str, str | None]) -> str:
+    return place[0] + (f" {place[1]}" if place[1] else "")
+

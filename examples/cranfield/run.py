@@ -2,7 +2,8 @@
 
     python examples/cranfield/run.py --faults 0 --seed 1            # the whole assembly, a report
     python examples/cranfield/run.py --faults 0 --seed 1 --json     # the DESIGN.md contract
-    python examples/cranfield/run.py --seed 1 --runs 5              # five runs, seeds 1 to 5
+    python examples/cranfield/run.py --faults 5 --seed 1            # five faults, recovered
+    python examples/cranfield/run.py --faults 5 --seed 1 --runs 20 --plot autonomy.png   # a campaign
     python examples/cranfield/run.py --seed 1 --animate cell.gif    # the assembly, animated
     python examples/cranfield/run.py --seed 1 --trace insert.png --trace-op 20.2
     python examples/cranfield/run.py --seed 1 --show 30             # task operation 30 as a frame
@@ -10,9 +11,12 @@
 The cell is built from the knowledge base's frames; every task operation's elementary operations
 run in it in order, each checked against its monitoring profile, and the task operation's goals
 against the sensors; at the end the simulation's bodies must show the 17 components at their
-places in the fixture and the knowledge base's state must be the plan's goal state. Recovery from
-failures (injected faults, --faults N) is the next layer of the supervisor and not here yet: a
-fault-free run is what this runs, and a deviation stops it safely.
+places in the fixture and the knowledge base's state must be the plan's goal state. With --faults N,
+N faults are provoked at random places of the plan (a thrown object, a defective part: those the
+cell can come back from; --fault-menu every for all of seed 000's classes) and the supervisor
+diagnoses and recovers from each: by a stored episode, by replanning, or by asking the scripted
+tutor, whose answer it generalises and stores. With --runs R the episode store (--store FILE, else
+one in memory) is kept from run to run, so that the tutor is needed less each time.
 
 Exit status 0 when every run completed, 1 when one did not (or the knowledge base is refused), 2
 for a usage error.
@@ -32,10 +36,13 @@ if str(ROOT) not in sys.path:
 
 from cell.arguments import number
 from cell.errors import CellError
-from cell.render import ANIMATION_SUFFIXES, PICTURE_SUFFIXES, draw_trace, scene, write_animation
+from cell.render import ANIMATION_SUFFIXES, PICTURE_SUFFIXES, draw_series, draw_trace, scene, write_animation
 from golog.errors import GologError
 from planner.errors import PlannerError
+from recovery_ebl.campaign import campaign_summary, supervised_run
 from recovery_ebl.errors import SupervisorError
+from recovery_ebl.faults import EVERY_FAULT, RECOVERABLE
+from recovery_ebl.store import EpisodeStore
 from skil.data import MEASURED_TRACES
 from recovery_ebl.monitoring import FEATURE_NAMES, step_profiles
 from recovery_ebl.supervisor import RunReport, Supervisor
@@ -59,7 +66,13 @@ def build_parser() -> argparse.ArgumentParser:
     first, _, rest = __doc__.partition("\n")
     parser = argparse.ArgumentParser(description=first, formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog=rest)
-    parser.add_argument("--faults", type=number(int, 0), default=0, help="faults to inject per run (only 0 here)")
+    parser.add_argument("--faults", type=number(int, 0), default=0, help="faults to provoke in each run (default 0)")
+    parser.add_argument("--fault-menu", choices=("recoverable", "every"), default="recoverable",
+                        help="which faults: those the cell recovers from alone (default), or every class of seed "
+                             "000's problems and the part faults")
+    parser.add_argument("--store", metavar="FILE", help="the episode store (SQLite; default: one in memory)")
+    parser.add_argument("--plot", metavar="FILE", help="with --runs: tutor calls per fault and recoveries by kind "
+                                                       "against the run (.svg, or .png with matplotlib)")
     parser.add_argument("--seed", type=number(int, 0), default=1, help="seed of the (first) run (default 1)")
     parser.add_argument("--runs", type=number(int, 1), default=1, help="runs, with seeds SEED, SEED+1, ...")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -79,11 +92,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.faults:
-        parser.error("--faults: injecting faults needs the supervisor's recovery, which this version does not "
-                     "have yet; run with --faults 0")
+    if args.faults and (args.animate or args.trace or args.show is not None):
+        parser.error("--animate, --trace and --show draw a fault-free run: use them with --faults 0")
+    if args.plot and args.runs < 2:
+        parser.error("--plot draws a campaign: use it with --runs 2 or more")
     for option, value, suffixes in (("--animate", args.animate, ANIMATION_SUFFIXES), ("--trace", args.trace,
-                                                                                      PICTURE_SUFFIXES)):
+                                                                                      PICTURE_SUFFIXES),
+                                    ("--plot", args.plot, PICTURE_SUFFIXES)):
         if value is None:
             continue
         if Path(value).suffix.lower() not in suffixes:
@@ -92,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"{option} {value}: there is no directory {Path(value).parent}")
     if args.trace_op and not args.trace:
         parser.error("--trace-op needs --trace FILE")
+    if args.faults:
+        return supervised_campaign(args)
     reports, extra = [], {}
     try:
         for run in range(args.runs):
@@ -121,6 +138,77 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print_report(reports, summary)
     return 0 if all(r.completed for r in reports) else 1
+
+
+def supervised_campaign(args) -> int:
+    """Runs with provoked faults, recovered; one store of episodes for them all."""
+    menu = RECOVERABLE if args.fault_menu == "recoverable" else EVERY_FAULT
+    runs = []
+    try:
+        store = EpisodeStore(args.store or ":memory:")
+        for run in range(args.runs):
+            result = supervised_run(args.kb, args.seed + run, args.faults, store, menu)
+            runs.append(result)
+            if sys.stderr.isatty() and not args.json or args.runs > 1 and not args.json:
+                _progress(run + 1, args.runs, result)
+        store.close()
+    except (GologError, PlannerError, CellError, SupervisorError) as error:
+        return _fail(args, str(error))
+    except OSError as error:
+        return _fail(args, f"{error.filename}: {error.strerror}")
+    summary = campaign_summary(runs) if args.runs > 1 else runs[0].summary()
+    if args.plot:
+        try:
+            summary["plot"] = draw_autonomy(runs, args.plot)
+        except CellError as error:
+            return _fail(args, str(error))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print_campaign(runs, summary)
+    return 0 if all(r.report.completed for r in runs) else 1
+
+
+def _progress(number: int, total: int, run) -> None:
+    s = run.summary()
+    by = s["recovered_by"]
+    print(f"run {number}/{total} (seed {s['seed']}): {'completed' if s['completed'] else 'safe stop'}; "
+          f"{s['faults_injected']} faults, {s['detected']} detected, {by['episode']} by episode, {by['replan']} by "
+          f"replanning, {by['tutor']} by the tutor ({s['tutor_calls']} calls), {s['episodes_learned']} learned; "
+          f"{s['seconds']:.1f} s", file=sys.stderr, flush=True)
+
+
+def print_campaign(runs, summary: dict) -> None:
+    rows = summary.get("runs", [summary])
+    for run, row in zip(runs, rows):
+        print(f"seed {row['seed']}: {'completed' if row['completed'] else 'NOT completed (safe stop)'} in "
+              f"{row['seconds']:.2f} s; {row['faults_injected']} faults provoked, {row['detected']} detected, "
+              f"{row['diagnosed_correctly']} diagnosed correctly")
+        for fault in row["faults"]:
+            print(f"  fault: {fault['fault']} ({fault['problem']}) at {fault['operation']}: "
+                  f"{'detected, ' + str(fault['diagnosis']) if fault['detected'] else 'not detected'}")
+        for rec in row["recoveries"]:
+            plan = "; ".join(rec["plan"]) or "do it again"
+            print(f"  {'  ' * rec['depth']}{rec['failure']} in {rec['task_operation']}: {rec['by']}"
+                  f"{': ' + plan if rec['by'] != 'none' else ''}{' (' + rec['note'] + ')' if rec.get('note') else ''}")
+        if row["parts_unaccounted"]:
+            print("  parts unaccounted for: " + "; ".join(row["parts_unaccounted"]))
+    if len(rows) > 1:
+        by = summary["recovered_by"]
+        print(f"{summary['runs_completed']} of {len(rows)} runs completed; {summary['faults_injected']} faults, "
+              f"{summary['detected']} detected; recovered by episode {by['episode']}, replanning {by['replan']}, "
+              f"the tutor {by['tutor']}; {summary['episodes_learned']} episodes learned; {summary['seconds']:.1f} s")
+    if "plot" in summary:
+        print(f"wrote {summary['plot']['file']}")
+
+
+def draw_autonomy(runs, out: str) -> dict:
+    """Tutor calls per fault and recoveries by kind against the run number."""
+    rows = [r.summary() for r in runs]
+    calls = {"tutor calls per detected fault": [r["tutor_calls"] / max(r["detected"], 1) for r in rows]}
+    kinds = {f"by {k}": [r["recovered_by"][k] for r in rows] for k in ("episode", "replan", "tutor")}
+    return draw_series(out, [("tutor calls per fault", calls), ("recoveries", kinds)], "run",
+                       f"Autonomy over a campaign of {len(rows)} runs, {rows[0]['faults_injected']} faults in the first")
 
 
 def _check_operation_options(parser, args, steps) -> None:

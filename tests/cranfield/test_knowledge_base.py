@@ -376,7 +376,9 @@ def test_info_conditions_bind_the_expected_parameters(kb):
     objects = len(OBJECT_TYPE)
     expected = {"feed_pallet": 1, "putaway_pallet": 1, "putdown_object": 1,          # Info: []
                 "get_tool": 3, "store_tool": 3,                                       # one per tool place
-                "pick_part_from_pallet": objects, "place_part_in_pallet": objects,
+                "pick_part_from_pallet": objects,
+                # back into its own pocket: the objects that have one, those of the pallets
+                "place_part_in_pallet": objects - sum(len(names) for names in FEEDER_NAMES.values()),
                 "pick_part_from_feeder": objects, "pickup_part": objects, "pickup_object": objects,
                 "feed_part": sum(len(names) for names in FEEDER_NAMES.values()),
                 "set_fixture_for_product": 1,

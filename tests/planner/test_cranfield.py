@@ -156,7 +156,7 @@ def test_export_pddl_writes_the_same_problem(tmp_path, capsys):
     status, _ = run(capsys, "--json", "--export-pddl", str(tmp_path))
     assert status == 0
     domain = (tmp_path / "domain.pddl").read_text()
-    assert domain.count("(:action ") == 399
+    assert domain.count("(:action ") == 347
     assert "(:goal" in (tmp_path / "problem.pddl").read_text()
 
 

@@ -132,7 +132,9 @@ def test_free_variables_are_bound_from_reachable_facts(frame_task):
 def test_grounding_prunes_to_the_reachable_operations(ground):
     names = {op.name for op in ground.operators}
     assert "(feed_part feeder_sp sp_o1 side_plate sp_o2)" in names
-    assert len(ground.operators) == 399 and len(ground.facts) == 233
+    # place_part_in_pallet only into the pallet with the object's pocket: 52 operators and the 26
+    # part_in_pallet facts of an object in another pallet fewer than before (399, 233)
+    assert len(ground.operators) == 347 and len(ground.facts) == 207
     assert all(len(op.clauses) == 1 and not op.conditional for op in ground.operators)
 
 

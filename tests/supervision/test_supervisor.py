@@ -109,7 +109,8 @@ def test_run_py_campaign_and_animation(tmp_path):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--faults", "2"], "--faults: injecting faults needs the supervisor's recovery"),
+    (["--faults", "2", "--animate", "x.gif"], "--animate, --trace and --show draw a fault-free run"),
+    (["--plot", "x.svg"], "--plot draws a campaign"),
     (["--animate", "x.txt"], "use a .gif or .mp4"),
     (["--trace-op", "3.1"], "--trace-op needs --trace"),
     (["--trace", "t.png", "--trace-op", "0.1"], "count from 1"),

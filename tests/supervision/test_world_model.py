@@ -52,7 +52,10 @@ def test_a_feeder_moved_in_the_knowledge_base_moves_in_the_simulation_and_the_pl
     edit(entry.parent / "cell.golog", "resource_location: [330, 250]", "resource_location: [300, 220]")
     with pytest.raises(ProfileError, match="the monitoring profiles were learned in another cell.*train them again"):
         Supervisor.from_file(entry, seed=1)
-    moved = Supervisor.from_file(entry, seed=1, monitoring=False)      # profiles belong to the old layout
+    with pytest.raises(ProfileError, match="the diagnosis was learned in another cell.*train it again"):
+        Supervisor.from_file(entry, seed=1, monitoring=False)
+    # profiles and diagnosis belong to the old layout
+    moved = Supervisor.from_file(entry, seed=1, monitoring=False, diagnosis=False)
     assert moved.cell.layout.resources["feeder_sp"].center == pytest.approx((0.300, 0.220))
     moved.make_plan()
     picks = [s for s in moved.steps if s.operator == "pick_part_from_feeder" and "feeder_sp" in s.text()]

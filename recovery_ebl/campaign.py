@@ -1,0 +1,129 @@
+"""Campaigns: supervised assemblies with faults provoked at random places, recovered by episode,
+replanning or the tutor, the episode store kept from one run to the next so that the cell needs the
+tutor less each time (seed 001: "progressive independence of the human operator").
+
+    store = EpisodeStore("episodes.sqlite")
+    for seed in range(1, 21):
+        run = supervised_run("examples/cranfield/cranfield.golog", seed, faults=5, store=store)
+        run.summary()["recovered_by"], run.tutor_calls
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from golog.terms import Struct, Var, resolve
+
+from .diagnosis import Diagnosis
+from .faults import RECOVERABLE, FaultSchedule, Injected
+from .recovery import Recoverer, Recovery, ScriptedTutor, Tutor
+from .store import EpisodeStore
+from .supervisor import RunReport, Supervisor
+
+RECOVERY_KINDS = ("episode", "replan", "tutor")
+
+
+@dataclass
+class CampaignRun:
+    """One supervised assembly with provoked faults."""
+    report: RunReport
+    injected: list[Injected]
+    recoveries: list[Recovery]
+    episodes_learned: int
+    tutor_calls: int
+    parts: list[str]                       # parts the cell and the knowledge base disagree about
+    seconds: float
+    diagnoses: list[Diagnosis] = field(default_factory=list)
+
+    @property
+    def detected(self) -> int:
+        return sum(f.detected for f in self.injected)
+
+    @property
+    def diagnosed_correctly(self) -> int:
+        return sum(f.diagnosis == "correct" for f in self.injected)
+
+    def recovered_by(self) -> dict[str, int]:
+        return {kind: sum(r.by == kind for r in self.recoveries) for kind in RECOVERY_KINDS}
+
+    def summary(self) -> dict:
+        """The DESIGN.md keys of one run, and what was met."""
+        report = self.report
+        out = {"completed": report.completed, "faults_injected": len(self.injected), "detected": self.detected,
+               "diagnosed_correctly": self.diagnosed_correctly, "recovered_by": self.recovered_by(),
+               "episodes_learned": self.episodes_learned, "tutor_calls": self.tutor_calls,
+               "seconds": round(self.seconds, 3), "seed": report.seed,
+               "parts_unaccounted": self.parts,
+               "faults": [{"problem": f.provocation.problem, "fault": f.truth, "operation": str(f.operation),
+                           "magnitude": round(f.provocation.magnitude, 3), "detected": f.detected,
+                           "diagnosis": f.diagnosis} for f in self.injected],
+               "recoveries": [{"task_operation": r.operation, "failure": r.failure, "by": r.by, "plan": r.plan,
+                               "depth": r.depth, **({"note": r.note} if r.note else {})} for r in self.recoveries]}
+        if report.safe_stop is not None:
+            out["safe_stop"] = True
+            out["robot_safe"] = report.safe_stop
+        return out
+
+
+def truth_failure(kb, injected: Injected) -> str | None:
+    """The failure class a provoked fault should be diagnosed as."""
+    problem, label = injected.provocation.problem, injected.provocation.label
+    if problem == "insertion":
+        return "mating_failure"
+    if problem == "grasp":
+        return "grasp_failure"
+    failure = Var("F")
+    for _ in kb.engine.solve(Struct("learned_failure", (problem, label, failure))):
+        return str(resolve(failure))
+    return None
+
+
+def supervised_run(kb_path: str | Path, seed: int, faults: int, store: EpisodeStore | None = None,
+                   menu=RECOVERABLE, tutor: Tutor | None = None, on_report=None) -> CampaignRun:
+    """Plan and execute one assembly with `faults` faults drawn from `menu` ((problem, label)
+    pairs), recovering from them with `store`'s episodes, replanning and `tutor` (by default the
+    scripted tutor, who saw the faults happen)."""
+    start = time.perf_counter()
+    store = store if store is not None else EpisodeStore()
+    supervisor = Supervisor.from_file(kb_path, seed)
+    steps = supervisor.make_plan()
+    schedule = FaultSchedule.random(faults, sum(len(s.elementary) for s in steps), seed, menu)
+    tutor = tutor if tutor is not None else ScriptedTutor(schedule)
+    known = len(store)
+
+    def attribute(diagnosis: Diagnosis | None) -> None:
+        """The latest provoked fault not yet detected is what this deviation shows."""
+        fault = next((f for f in reversed(schedule.injected) if not f.detected), None)
+        if fault is None:
+            return
+        fault.detected = True
+        truth = truth_failure(supervisor.kb, fault)
+        if diagnosis is None:
+            fault.diagnosis = "none"
+        elif diagnosis.failure == truth and (fault.provocation.problem != "insertion" or
+                                             "defective_part" in {c.name for c in diagnosis.causes}):
+            fault.diagnosis = "correct"
+        else:
+            fault.diagnosis = diagnosis.failure
+    recoverer = Recoverer(supervisor, store, tutor, on_diagnosis=attribute)
+    report = supervisor.run(faults=schedule, recoverer=recoverer, on_report=on_report)
+    learned = len(store) - known
+    store.forget_unprofitable()
+    return CampaignRun(report, list(schedule.injected), recoverer.records, learned,
+                       getattr(tutor, "calls", 0), supervisor.account_parts(), time.perf_counter() - start,
+                       [d for d in recoverer.diagnoses if d is not None])
+
+
+def campaign_summary(runs: list[CampaignRun]) -> dict:
+    """The DESIGN.md keys summed over a campaign, with `runs`, one object per run."""
+    rows = [r.summary() for r in runs]
+    out = {"completed": all(r["completed"] for r in rows), "runs_completed": sum(r["completed"] for r in rows)}
+    for key in ("faults_injected", "detected", "diagnosed_correctly", "episodes_learned", "tutor_calls"):
+        out[key] = sum(r[key] for r in rows)
+    out["recovered_by"] = {k: sum(r["recovered_by"][k] for r in rows) for k in RECOVERY_KINDS}
+    out["safe_stops"] = sum(bool(r.get("safe_stop")) for r in rows)
+    out["parts_unaccounted"] = sum(len(r["parts_unaccounted"]) for r in rows)
+    out["seconds"] = round(sum(r["seconds"] for r in rows), 3)
+    out["runs"] = rows
+    return out

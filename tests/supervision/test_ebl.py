@@ -1,0 +1,109 @@
+"""EBL generalisation on the seed's kind of example: a defective side plate that will not go in,
+recovered by discarding it and fetching a spare from the feeder."""
+import pytest
+
+from golog.reader import read_term
+from golog.terms import Var, term_variables
+from golog.writer import term_to_text
+from planner.frames import fact_of
+from recovery_ebl.ebl import Schema, generalise, instantiate
+from recovery_ebl.recovery import Recoverer
+from recovery_ebl.supervisor import Supervisor
+
+from .conftest import KB_FILE
+
+
+@pytest.fixture(scope="module")
+def recoverer():
+    supervisor = Supervisor.from_file(KB_FILE, seed=1)
+    supervisor.make_plan()
+    return Recoverer(supervisor)
+
+
+def state_before(recoverer, name_index: int) -> set:
+    """The nominal state before task operation `name_index` (from 1)."""
+    supervisor = recoverer.supervisor
+    state = set(supervisor.plan.frame_task.initial)
+    for step in supervisor.steps[:name_index - 1]:
+        state = (state - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+    return state
+
+
+def failed_plate_assembly(recoverer):
+    """The assembly of the second side plate, and the state it starts in (sp_o2 in the robot)."""
+    steps = recoverer.supervisor.steps
+    index = next(i for i, s in enumerate(steps, 1) if s.operator == "assemble_component" and
+                 s.parameters[2] == "sp_o2")
+    return steps[index - 1], state_before(recoverer, index)
+
+
+def tutor_steps(recoverer, state, heads):
+    recoverer._set_state(state)
+    return recoverer.operations([read_term(h) for h in heads], "tutor")
+
+
+def test_each_constant_in_one_role_becomes_one_variable_and_the_failure_supports_link_them(recoverer):
+    failed, state = failed_plate_assembly(recoverer)
+    state = state | {("defective", "sp_o2")}
+    heads = ["discard_object(sony_scara, gp_1, sp_o2)", "feed_part(feeder_sp, sp_o3, side_plate)",
+             "pick_part_from_feeder(sony_scara, gp_1, sp_o3, side_plate, feeder_sp)"]
+    schema = generalise(recoverer.task, failed, "mating_failure", [("defective", "sp_o2")],
+                        tutor_steps(recoverer, state, heads))
+    discard, feed, pick = schema.steps
+    failed_head = schema.failed
+    robot, tool, obj = failed_head.args[0], failed_head.args[1], failed_head.args[2]
+    # the failed operation's robot, tool and object are those the discard uses (supported by
+    # current_tool(R, T) and object_in_robot(Obj, R), the failure's supports)
+    assert discard.args == (robot, tool, obj)
+    # the fed object is the picked one, and the feeder the same (feed_part's adds support the pick)
+    assert feed.args[1] is pick.args[2] and feed.args[0] is pick.args[4]
+    # the pick uses the failed operation's robot and tool (current_tool supported by the failure)
+    assert pick.args[0] is robot and pick.args[1] is tool
+    # the diagnosis's fact is about the failed operation's object
+    assert schema.facts[0].name == "defective" and schema.facts[0].args[0] is obj
+    # what nothing in the episode supported became conditions: the feeder empty and its next name
+    texts = [term_to_text(c) for c in schema.conditions]
+    assert any(t.startswith("holds(no_part_available_in_feeder(") for t in texts)
+    assert any(t.startswith("holds(next_object_name(") for t in texts)
+    # nothing concrete is left of the objects: no constant sp_o2 or sp_o3 in the schema
+    assert "sp_o2" not in schema.text() and "sp_o3" not in schema.text()
+    assert all(isinstance(v, Var) for v in term_variables(schema.term()))
+
+
+def test_the_schema_reads_back_and_applies_to_another_object_and_refuses_what_does_not_hold(recoverer):
+    failed, state = failed_plate_assembly(recoverer)
+    heads = ["discard_object(sony_scara, gp_1, sp_o2)", "feed_part(feeder_sp, sp_o3, side_plate)",
+             "pick_part_from_feeder(sony_scara, gp_1, sp_o3, side_plate, feeder_sp)"]
+    schema = generalise(recoverer.task, failed, "mating_failure", [("defective", "sp_o2")],
+                        tutor_steps(recoverer, state | {("defective", "sp_o2")}, heads))
+    again = Schema.from_text(schema.text())
+    assert again.text() == schema.text()
+    found = instantiate(recoverer.kb, again, failed, "mating_failure", state)
+    assert found is not None
+    steps, facts = found
+    assert [term_to_text(s) for s in steps] == heads and facts == [("defective", "sp_o2")]
+    # another failure class, or a state where the feeder already presents a part: it does not apply
+    assert instantiate(recoverer.kb, again, failed, "collision", state) is None
+    busy = (state - {("no_part_available_in_feeder", "feeder_sp")}) | {("part_available_in_feeder", "sp_o9",
+                                                                         "feeder_sp")}
+    assert instantiate(recoverer.kb, again, failed, "mating_failure", busy) is None
+    # with the feeder's next name moved on, the schema names the new spare
+    later = (state - {("next_object_name", "feeder_sp", "sp_o3")}) | {("next_object_name", "feeder_sp", "sp_o4")}
+    steps, _ = instantiate(recoverer.kb, again, failed, "mating_failure", later)
+    assert term_to_text(steps[1]) == "feed_part(feeder_sp, sp_o4, side_plate)"
+
+
+def test_a_tutor_plan_naming_an_unknown_operator_or_a_head_that_does_not_hold_is_refused(recoverer):
+    from recovery_ebl.errors import SupervisorError
+    failed, state = failed_plate_assembly(recoverer)
+    with pytest.raises(SupervisorError, match="'throw_away' is not a task-level operator"):
+        tutor_steps(recoverer, state, ["throw_away(sony_scara, sp_o2)"])
+    with pytest.raises(SupervisorError, match="discard_object"):
+        tutor_steps(recoverer, state, ["discard_object(sony_scara, gp_1, no_such_object)"])
+
+
+def test_the_skeleton_drops_tool_and_pallet_handling_and_groups_repeats(recoverer):
+    steps = [read_term(t) for t in ("store_tool(R, T, P)", "get_tool(R, T2, P2)", "pick_part_from_feeder(R, T2, O, P3, F)",
+                                    "feed_pallet(Pl, S)", "discard_object(R, T2, O)", "discard_object(R, T2, O2)")]
+    schema = Schema(read_term("assemble_component(R, T, O, C, P, Pr, F)"), "mating_failure", [], [], steps)
+    assert schema.skeleton() == ["pick_part_from_feeder", "discard_object*2"]

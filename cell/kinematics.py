@@ -24,8 +24,8 @@ class Pose:
 
     def position(self) -> tuple[float, float, float, float]:
         """The pose as a position (X, Y, Z, Roll) in mm and degrees, rounded to 0.01."""
-        return (round(self.x * 1000, 2), round(self.y * 1000, 2), round(self.z * 1000, 2),
-                round(math.degrees(self.theta), 2))
+        return (round(float(self.x) * 1000, 2), round(float(self.y) * 1000, 2), round(float(self.z) * 1000, 2),
+                round(math.degrees(float(self.theta)), 2))      # Python floats: they go into golog terms
 
     def as_dict(self) -> dict:
         return {"x": round(self.x, 5), "y": round(self.y, 5), "z": round(self.z, 5),

@@ -67,7 +67,7 @@ class Diagnosis:
         return f"{self.step.operator}:{self.failure}"
 
     def text(self) -> str:
-        causes = ", ".join(c.name + (f" ({', '.join(_fact_text(f) for f in sorted(c.facts))})" if c.facts else "")
+        causes = ", ".join(c.name + (f" ({', '.join(fact_text(f) for f in sorted(c.facts))})" if c.facts else "")
                            for c in self.causes) or "none known"
         return f"{self.failure} in {self.operation} of {self.step.text()}; possible causes: {causes}"
 
@@ -257,5 +257,6 @@ def _descendants(kb: KnowledgeBase, name: str) -> list[str]:
     return out
 
 
-def _fact_text(fact: tuple) -> str:
+def fact_text(fact: tuple) -> str:
+    """A state fact as golog text."""
     return f"{fact[0]}({', '.join(map(str, fact[1:]))})" if len(fact) > 1 else str(fact[0])

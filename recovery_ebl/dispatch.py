@@ -99,6 +99,9 @@ class Dispatcher:
         self.kb, self.cell, self.profiles = kb, cell, profiles or Profiles()
         self.before_operation = before_operation
         self.executed = 0
+        # the next operation starts where no nominal one does (after a recovery): its trace is not
+        # judged by the profiles learned on the nominal plan's motions
+        self.unusual_start = False
         self.cell_frame = cell_frame(kb)
         self.part_of = part_types(kb)
         self.state: set[tuple] = set(initial_state)
@@ -213,7 +216,9 @@ class Dispatcher:
                                                      "op_implementation refuses it (the frames and the cell disagree)",
                     op, result, profile))
             self.context = self.context.advance(op)
-            excursions = self.profiles.check(profile, result.event_trace()) if envelopes else None
+            judged = envelopes and not self.unusual_start
+            self.unusual_start = False
+            excursions = self.profiles.check(profile, result.event_trace()) if judged else None
             if excursions is None:
                 unprofiled += 1
             elif excursions:

@@ -16,6 +16,8 @@ import time
 from dataclasses import dataclass, field, replace
 
 from cell.operation import ElementaryOperation
+from golog.errors import GologError
+from golog.reader import read_term
 from golog.terms import Struct, bind_unify, make_list, resolve, undo
 from golog.writer import term_to_text
 from planner.errors import PlannerError
@@ -24,7 +26,7 @@ from planner.frames import FrameOperator, fact_of, fact_term, task_operators
 from planner.ground import GroundOperator
 from planner.operation import TaskOperation, expand, ground_conditions, task_operations
 
-from .diagnosis import Diagnosis, ErrorModel, diagnose
+from .diagnosis import Diagnosis, ErrorModel, diagnose, fact_text
 from .dispatch import StepReport, StepStatus
 from .ebl import Schema, bind_operator, generalise, instantiate
 from .errors import DispatchError, SupervisorError
@@ -112,6 +114,48 @@ class ScriptedTutor(Tutor):
             if fault.fault.kind in ("defective_part", "missing_part") and fault.fault.target in objects:
                 return fault
         return next((f for f in reversed(injected) if f.fault.kind not in ("defective_part", "missing_part")), None)
+
+
+class PromptTutor(Tutor):
+    """A person at a prompt: shown the failure, its possible causes and the identified state, they
+    type the recovery plan, one task operation a line (`plan` shows what the planner would do from
+    the state with the facts given so far, `fact F` states a fact, `operators` lists the operators,
+    an empty line ends the plan, `stop` gives up)."""
+
+    def __init__(self, read=input, write=print):
+        self.read, self.write = read, write
+        self.calls = 0
+
+    def recovery(self, recoverer, diagnosis):
+        self.calls += 1
+        self.write(f"failure: {diagnosis.text()}")
+        self.write("state: " + ", ".join(fact_text(f) for f in sorted(diagnosis.state)
+                                         if f[0] not in ("object_type", "pallet_in_system", "next_object_name")))
+        steps, facts = [], []
+        while True:
+            try:
+                line = self.read("recovery> ").strip()
+            except EOFError:
+                return None
+            if line == "stop":
+                return None
+            if not line:
+                return TutorAnswer(steps, facts)
+            if line == "operators":
+                self.write(", ".join(sorted(recoverer.task.operators)))
+            elif line == "plan":
+                plan = recoverer.plan_from(diagnosis.state | set(facts))
+                self.write("no plan" if plan is None else
+                           "\n".join(s.text() for s in recovery_part(plan, diagnosis.step)) or "(do it again)")
+            else:
+                try:
+                    term = read_term(line[5:] if line.startswith("fact ") else line)
+                    if line.startswith("fact "):
+                        facts.append(fact_of(term))
+                    else:
+                        steps.append(term)
+                except (GologError, ValueError) as error:
+                    self.write(f"not understood: {error}")
 
 
 def recovery_part(plan: list[TaskOperation], failed: TaskOperation) -> list[TaskOperation]:
@@ -289,10 +333,11 @@ class Recoverer:
         return None
 
     def _attempt(self, steps, facts, rest, step, diagnosis, causes, start, depth, on_report):
-        """Execute a recovery plan, then the failed operation again (the first of `rest`, else of a
-        plan from the state reached). None when the cell refused the plan's first step (nothing
-        moved: another way may be tried); else (whether the redone operation was done, the steps
-        to go on with: those after it, what a recovery met on the way left, or None to stop)."""
+        """Execute a recovery plan, then the failed operation again (from `rest`, else from a plan
+        from the state reached: its steps up to the failed operation's, or its first). None when the
+        cell refused the plan's first step (nothing moved: another way may be tried); else (whether
+        the redone operation was done, the steps to go on with: those after it, what a recovery met
+        on the way left, or None to stop)."""
         status, nested = self._execute_steps(steps, facts, depth, on_report)
         if status == "refused":
             return None
@@ -301,9 +346,11 @@ class Recoverer:
         rest = rest if rest is not None else self._resume()
         if not rest:
             return rest is not None, rest
-        status, nested = self._execute_steps(rest[:1], [], depth, on_report)
+        # up to the failed operation done again (what the recovery plan left out comes first)
+        redo = min(len(recovery_part(rest, step)), len(rest) - 1) + 1
+        status, nested = self._execute_steps(rest[:redo], [], depth, on_report)
         if status == "done":
-            return True, rest[1:]
+            return True, rest[redo:]
         return False, nested
 
     def _with_facts(self, facts, build):

@@ -175,6 +175,7 @@ class Supervisor:
                 stopped = True
                 break
             rest = recoverer.recover(step, report, before, on_report=on_report)
+            dispatcher.unusual_start = True
             if rest is None:
                 safe_stop, stopped = recoverer.safe_stop(on_report), True
                 break

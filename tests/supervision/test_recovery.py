@@ -138,3 +138,37 @@ def test_every_fault_menu_names_known_classes():
         Provocation(0, problem, label)
     with pytest.raises(ValueError, match="has no fault 'sideways'"):
         Provocation(0, "transfer", "sideways")
+
+
+def test_a_person_at_the_prompt_gives_the_recovery_and_it_is_learned():
+    """The person asks for the planner's suggestion, states the fact they see, types the plan."""
+    from recovery_ebl.recovery import PromptTutor
+    supervisor = Supervisor.from_file(KB_FILE, 1)
+    supervisor.make_plan()
+    schedule = FaultSchedule([Provocation(100, "insertion", "defective", 0.9)], np.random.default_rng(1),
+                             recoverable=True)
+    shown, answers = [], iter([])
+
+    def read(prompt):
+        shown.append(prompt)
+        return next(answers)
+
+    tutor = PromptTutor(read, shown.append)
+    store = EpisodeStore()
+    recoverer = Recoverer(supervisor, store, tutor)
+    bad = {}
+
+    def script(diagnosis):
+        nonlocal answers
+        bad["object"] = diagnosis.held
+        answers = iter(["operators", "plan", f"fact defective({diagnosis.held})", "not a term (",
+                        f"discard_object(sony_scara, gp_1, {diagnosis.held})", ""])
+    recoverer.on_diagnosis = script
+    report = supervisor.run(faults=schedule, recoverer=recoverer)
+    assert tutor.calls == 1 and [r.by for r in recoverer.records] == ["tutor"], [(r.operation, r.failure, r.by, r.plan, r.note) for r in recoverer.records]
+    assert any(line.startswith("failure: mating_failure") for line in shown)
+    assert any("discard_object" in line for line in shown if isinstance(line, str) and "," in line)
+    assert any(str(line).startswith("not understood") for line in shown)
+    assert recoverer.records[0].plan == [f"discard_object(sony_scara, gp_1, {bad['object']})"]
+    assert report.completed and len(store) == 1
+    assert store.all()[0].schema.facts[0].name == "defective"

@@ -661,6 +661,19 @@ class OperationalServer:
         return self._idle("configure_fixture", fixture, {"product": product}, Outcome.CONFIGURED,
                           f"{fixture} set for {product}")
 
+    def bin_loose_parts(self) -> list[str]:
+        """A person puts every part that lies loose on the table (fallen, or left free outside the
+        buffer and the stations) into the discard bin; their names."""
+        bin_name = next((r.name for r in self.layout.resources.values() if r.kind == "discard_bin"), None)
+        if bin_name is None:
+            return []
+        loose = sorted(n for n, p in self.world.parts.items()
+                       if p.state == "fallen" or p.state == "free" and p.place in ("table",) + tuple(self.layout.tools))
+        for name in loose:
+            self.world.remove_part(name)
+            self.world.discarded[name] = bin_name
+        return loose
+
     def remove_unexpected_objects(self) -> list[str]:
         """A person takes every unexpected object out of the cell (the tutor's hand, not an
         operation of the robot); their names."""

@@ -60,6 +60,10 @@ class CampaignRun:
                            "diagnosis": f.diagnosis} for f in self.injected],
                "recoveries": [{"task_operation": r.operation, "failure": r.failure, "by": r.by, "plan": r.plan,
                                "depth": r.depth, **({"note": r.note} if r.note else {})} for r in self.recoveries]}
+        if report.final is not None:
+            out["final_check"] = {"components_in_place": report.final.components_in_place,
+                                  "components": len(report.final.components),
+                                  "goal_satisfied": report.final.goal_satisfied, "frames_agree": report.final.frames_agree}
         if report.safe_stop is not None:
             out["safe_stop"] = True
             out["robot_safe"] = report.safe_stop

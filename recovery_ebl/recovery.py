@@ -37,6 +37,7 @@ RECOVERY_PROBLEM = "recovery_problem"
 RECOVERY_OPERATORS = "recovery_operator"     # the class of the operators recovery problems add
 PLANNING_LIMIT = 10.0         # s for one recovery plan
 SETTLE_SAMPLES = 72           # 1.5 s at the sensor's 47.6 Hz: what was thrown has gone, what swings has stopped
+SAFE_STOP_ATTEMPTS = 3        # a fault may meet the safe stop too
 MAX_DEPTH = 2                 # recoveries inside recoveries
 MAX_ATTEMPTS = 3              # failures of one task operation (the same head) before a safe stop
 # the retract's guard: near the arm's vertical force limit (180 N; 5 counts a newton)
@@ -68,6 +69,7 @@ class TutorAnswer:
     steps: list
     facts: list[tuple] = field(default_factory=list)
     intervened: str = ""
+    stop: bool = False            # no recovery: the facts are told, then the cell stops safely
 
 
 class Tutor:
@@ -75,6 +77,11 @@ class Tutor:
 
     def recovery(self, recoverer: "Recoverer", diagnosis: Diagnosis) -> TutorAnswer | None:
         raise NotImplementedError
+
+    def clear(self, recoverer: "Recoverer") -> str:
+        """The request of a safe stop that could not get the robot safe: clear the way by hand
+        (what was done; nothing by default)."""
+        return ""
 
 
 class ScriptedTutor(Tutor):
@@ -98,11 +105,22 @@ class ScriptedTutor(Tutor):
             elif kind in ("collision", "obstruction") and not fault.fault.moving:
                 removed = recoverer.supervisor.cell.remove_unexpected_objects()
                 intervened = f"took {', '.join(removed)} out of the cell" if removed else ""
-        plan = recoverer.plan_from(diagnosis.state | truth)
+        binned = recoverer.supervisor.cell.bin_loose_parts()
+        if binned:
+            intervened = "; ".join(filter(None, [intervened, f"put {', '.join(binned)} into the bin"]))
+        state = {f for f in diagnosis.state if not (f[0] == "object_lost" and f[1] in binned)}
+        truth |= {("object_discarded", name) for name in binned}
+        plan = recoverer.plan_from(state | truth)
         if plan is None:
-            return None
+            return TutorAnswer([], sorted(truth), intervened, stop=True)
         return TutorAnswer([s.head for s in recovery_part(plan, diagnosis.step)], sorted(truth), intervened)
 
+
+    def clear(self, recoverer):
+        cell = recoverer.supervisor.cell
+        removed, binned = cell.remove_unexpected_objects(), cell.bin_loose_parts()
+        return "; ".join(filter(None, [f"took {', '.join(removed)} out of the cell" if removed else "",
+                                       f"put {', '.join(binned)} into the bin" if binned else ""]))
 
     def cause(self, diagnosis: Diagnosis):
         """The provoked fault behind a failure, as the person who saw them all would tell: a
@@ -125,6 +143,12 @@ class PromptTutor(Tutor):
     def __init__(self, read=input, write=print):
         self.read, self.write = read, write
         self.calls = 0
+
+    def clear(self, recoverer):
+        try:
+            return self.read("the robot cannot get to a safe place: clear its way, then press enter> ") or "cleared"
+        except EOFError:
+            return ""
 
     def recovery(self, recoverer, diagnosis):
         self.calls += 1
@@ -314,7 +338,9 @@ class Recoverer:
             plan_start = time.perf_counter()
             answer = self.tutor.recovery(self, diagnosis)
             planning = time.perf_counter() - plan_start
-            if answer is not None:
+            if answer is not None and answer.stop:
+                self._set_state(set(self.supervisor.dispatcher.state) | set(answer.facts))
+            elif answer is not None:
                 try:
                     steps = self._with_facts(answer.facts, lambda: self.operations(
                         answer.steps, f"tutor_{len(self.records) + 1}"))
@@ -357,6 +383,15 @@ class Recoverer:
         self._set_state(set(self.supervisor.dispatcher.state) | set(facts))
         return build()
 
+    @staticmethod
+    def _told(state: set[tuple]) -> set[tuple]:
+        """A state with what told facts imply: a missing or discarded object, or one put into the bin
+        by hand, is nowhere else; a lost one put into the bin is no longer lost."""
+        gone = {f[1] for f in state if f[0] in ("missing", "object_discarded")}
+        places = ("part_in_pallet", "part_available_in_feeder", "object_on_table")
+        out = {f for f in state if not (f[0] in places and f[1] in gone)}
+        return {f for f in out if not (f[0] == "object_lost" and ("object_discarded", f[1]) in out)}
+
     def _execute_steps(self, steps: list[TaskOperation], facts, depth: int, on_report) -> tuple[str, list | None]:
         """Execute steps, recovering from their own deviations: "done"; "refused" if the cell refused
         the first before anything moved; "recovered" with the rest of the assembly a recovery of a
@@ -396,7 +431,7 @@ class Recoverer:
         """The identified state becomes the knowledge base's; the gripper's frame is told what its
         jaws hold (a part lost on the way is no longer in it)."""
         dispatcher = self.supervisor.dispatcher
-        dispatcher.state = set(state)
+        dispatcher.state = self._told(set(state))
         dispatcher._write_state()
         seen = self.supervisor.cell.observe()
         dispatcher.context = Context(seen["tool_id"], seen["held"])
@@ -425,17 +460,45 @@ class Recoverer:
 
     def safe_stop(self, on_report=None) -> bool:
         """Put down what the robot holds, store its tool and park it (by a plan to that goal);
-        whether it got there."""
+        whether it got there. When that fails, the tutor is asked to clear the way (Tutor.clear) and
+        the part, which may sit askew in the jaws, is taken for unusable: the next tries put it into
+        the discard bin."""
         dispatcher = self.supervisor.dispatcher
         robot = self.supervisor.cell.robot
-        if not self.retract():
-            return False
-        plan = self.plan_from(set(dispatcher.state), [("robot_free", robot), ("no_tool_attached", robot)])
-        if plan is None:
-            return False
+        for attempt in range(SAFE_STOP_ATTEMPTS):
+            if not self.retract():
+                return False
+            state = self._as_sensed(set(dispatcher.state))
+            held = self.supervisor.cell.observe()["held"]
+            if attempt and held is not None:
+                self._set_state(state | {("defective", held)})
+                state = set(dispatcher.state)
+            if attempt and self.tutor is not None:
+                self.tutor.clear(self)
+                self._set_state(self._as_sensed(set(dispatcher.state)))
+                state = set(dispatcher.state)
+            plan = self.plan_from(state, [("robot_free", robot), ("no_tool_attached", robot)])
+            if plan is None:
+                return False
+            if self._run_plainly(plan, on_report):
+                return True
+        return False
+
+    def _as_sensed(self, state: set[tuple]) -> set[tuple]:
+        """The state with what the jaws hold as the sensor reads it (a part that fell on the way is
+        lost) and the parts a person put into the bin discarded."""
+        cell, robot = self.supervisor.cell, self.supervisor.cell.robot
+        held = cell.observe()["held"]
+        for fact in [f for f in state if f[0] == "object_in_robot" and f[1] != held]:
+            state = (state - {fact}) | {("robot_free", robot), ("object_lost", fact[1])}
+        state |= {("object_discarded", name) for name in cell.world.discarded}
+        return self._told(state)
+
+    def _run_plainly(self, plan, on_report) -> bool:
+        """Execute steps without recovering from their deviations; whether all were done."""
         for step in plan:
             try:
-                report = dispatcher.execute(step, 0, envelopes=False)
+                report = self.supervisor.dispatcher.execute(step, 0, envelopes=False)
             except DispatchError:
                 return False
             if on_report is not None:

@@ -231,11 +231,15 @@ class Supervisor:
                 believed[args[0]] = ("bin", None)
             elif kind == "object_on_table":
                 believed[args[0]] = ("buffer", None)
+            elif kind == "missing":
+                believed[args[0]] = ("missing", None)
         names = set(cell.world.parts) | set(cell.world.discarded) | \
             {n for items in cell.world.pallet_store.values() for n, *_ in items}
         out = []
         for name in sorted(names | set(believed)):
             where = cell.where(name)
+            if where is None and believed.get(name, ("",))[0] == "missing":
+                continue              # gone from the cell, and the knowledge base knows it
             seen = _place_kind(cell, where)
             if seen is None:
                 out.append(f"{name}: {where[0]} at {where[1]} in the cell, which is not a place for parts" if where

@@ -14,6 +14,7 @@ import numpy as np
 
 from cell.dataset import ATTRIBUTES, PROBLEMS, labels_of, part_status
 from golog.files import write_atomically
+from skil.data import SAMPLES_PER_TRACE
 
 from .classification import (CARRYING, NOT_APPLICABLE, TRAINING_FRAME, LearnedDiagnosis, ProblemExamples,
                              concept_frames, write_examples_files)
@@ -83,11 +84,13 @@ def collect_failures(kb_path: str | Path, runs: int = 30, seed: int = 2000, faul
             if report.status is StepStatus.DONE:
                 for result, here in zip(report.results, situations[-len(report.results):]):
                     for problem in here & set(PROBLEMS):
-                        nominal[problem].append(result.event_trace())
+                        if len(result.event_trace()) == SAMPLES_PER_TRACE:   # shorter motions: no window
+                            nominal[problem].append(result.event_trace())
                 return
             deviation = report.deviation
             fault = schedule.injected[-1] if schedule.injected else None
             if deviation is None or deviation.result is None or fault is None or \
+                    len(deviation.result.event_trace()) != SAMPLES_PER_TRACE or \
                     fault.executed != supervisor.dispatcher.executed - 1 or fault.provocation.problem not in PROBLEMS:
                 return
             problem = fault.provocation.problem

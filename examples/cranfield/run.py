@@ -191,8 +191,14 @@ def print_campaign(runs, summary: dict) -> None:
             plan = "; ".join(rec["plan"]) or "do it again"
             print(f"  {'  ' * rec['depth']}{rec['failure']} in {rec['task_operation']}: {rec['by']}"
                   f"{': ' + plan if rec['by'] != 'none' else ''}{' (' + rec['note'] + ')' if rec.get('note') else ''}")
-        if row["parts_unaccounted"]:
-            print("  parts unaccounted for: " + "; ".join(row["parts_unaccounted"]))
+        if "final_check" in row:
+            f = row["final_check"]
+            print(f"  final check: {f['components_in_place']} of {f['components']} components at their places in the "
+                  f"fixture; the knowledge base's state {'holds' if f['goal_satisfied'] else 'does not hold'} the goal")
+        if row.get("safe_stop"):
+            print(f"  safe stop: the robot {'parked, its tool stored' if row['robot_safe'] else 'could NOT be made safe'}")
+        print("  parts: " + ("; ".join(row["parts_unaccounted"]) if row["parts_unaccounted"] else
+                             "every one in a feeder, a pallet, the fixture, the buffer or the bin, as the knowledge base has it"))
     if len(rows) > 1:
         by = summary["recovered_by"]
         print(f"{summary['runs_completed']} of {len(rows)} runs completed; {summary['faults_injected']} faults, "

@@ -18,14 +18,24 @@ from .conftest import KB_FILE, copy_example, edit
 RUN = [sys.executable, str(KB_FILE.parent / "run.py")]
 
 
+class RefusingTutor(ScriptedTutor):
+    """A person who gives no recovery plan, but clears the robot's way when a safe stop asks."""
+
+    def recovery(self, recoverer, diagnosis):
+        self.calls += 1
+        return None
+
+
 def supervise(kb, seed, provocations, store, tutor=True, learned=True):
-    """A run with the provoked faults; without `learned`, failures are classified by their outcome."""
+    """A run with the provoked faults (`tutor`: True for the scripted tutor, False for none, or a
+    tutor class); without `learned`, failures are classified by their outcome."""
     supervisor = Supervisor.from_file(kb, seed)
     if not learned:
         supervisor.diagnoser = None
     supervisor.make_plan()
     schedule = FaultSchedule(list(provocations), np.random.default_rng(seed), recoverable=True)
-    recoverer = Recoverer(supervisor, store, ScriptedTutor(schedule) if tutor else None)
+    tutor = (ScriptedTutor if tutor is True else tutor)(schedule) if tutor else None
+    recoverer = Recoverer(supervisor, store, tutor)
     report = supervisor.run(faults=schedule, recoverer=recoverer)
     return supervisor, schedule, recoverer, report
 
@@ -83,8 +93,8 @@ def test_when_no_cause_leaves_a_trace_the_supervisor_replans_without_the_tutor(t
 
 def test_what_cannot_be_recovered_ends_in_a_safe_stop_with_the_robot_parked_and_every_part_accounted_for():
     obstacle = [Provocation(40, "approach-grasp", "fr_collision", 1.0)]
-    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, obstacle, EpisodeStore(), tutor=False)
-    assert schedule.injected and not report.completed
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, obstacle, EpisodeStore(), tutor=RefusingTutor)
+    assert schedule.injected and not report.completed and recoverer.tutor.calls >= 1
     # doing the operation again did not help: the causes that leave no trace were ruled out
     assert any(d is not None and d.notes and d.notes[0].startswith("ruled out") for d in recoverer.diagnoses)
     assert report.safe_stop is True

@@ -159,7 +159,7 @@ def supervised_campaign(args) -> int:
     summary = campaign_summary(runs) if args.runs > 1 else runs[0].summary()
     if args.plot:
         try:
-            summary["plot"] = draw_autonomy(runs, args.plot)
+            summary["plot"] = draw_autonomy(runs, args.plot, args.faults)
         except CellError as error:
             return _fail(args, str(error))
     if args.json:
@@ -208,13 +208,13 @@ def print_campaign(runs, summary: dict) -> None:
         print(f"wrote {summary['plot']['file']}")
 
 
-def draw_autonomy(runs, out: str) -> dict:
+def draw_autonomy(runs, out: str, faults: int) -> dict:
     """Tutor calls per fault and recoveries by kind against the run number."""
     rows = [r.summary() for r in runs]
     calls = {"tutor calls per detected fault": [r["tutor_calls"] / max(r["detected"], 1) for r in rows]}
     kinds = {f"by {k}": [r["recovered_by"][k] for r in rows] for k in ("episode", "replan", "tutor")}
     return draw_series(out, [("tutor calls per fault", calls), ("recoveries", kinds)], "run",
-                       f"Autonomy over a campaign of {len(rows)} runs, {rows[0]['faults_injected']} faults in the first")
+                       f"Autonomy over a campaign of {len(rows)} runs, {faults} faults asked for in each")
 
 
 def _check_operation_options(parser, args, steps) -> None:

@@ -196,4 +196,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except BrokenPipeError:      # the reader of our output went away (`| head`): not an error
+        sys.stderr.close()
+        sys.exit(0)

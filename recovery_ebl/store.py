@@ -87,6 +87,7 @@ class EpisodeStore:
                                      f"{', '.join(sorted(tables))})")
         except sqlite3.DatabaseError as error:
             raise StoreError(f"{self.path}: not an episode store ({error})") from None
+        self._schemas: dict[tuple[int, str], Schema] = {}     # read once: parsing costs more than the query
 
     def _transaction(self):
         return _Transaction(self.db)
@@ -152,10 +153,12 @@ class EpisodeStore:
 
     def _episode(self, row) -> Episode:
         episode_id, _, failure, text, skeleton, uses, successes, saved, match, created = row
-        try:
-            schema = Schema.from_text(text)
-        except Exception as error:  # a schema this version cannot read: say which
-            raise StoreError(f"{self.path}: episode {episode_id} does not read as a schema: {error}") from None
+        schema = self._schemas.get((episode_id, text))
+        if schema is None:
+            try:
+                schema = self._schemas[episode_id, text] = Schema.from_text(text)
+            except Exception as error:  # a schema this version cannot read: say which
+                raise StoreError(f"{self.path}: episode {episode_id} does not read as a schema: {error}") from None
         return Episode(episode_id, schema, failure, skeleton, uses, successes, saved, match, created)
 
 

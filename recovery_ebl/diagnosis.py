@@ -26,11 +26,10 @@ from planner.operation import TaskOperation
 
 from .dispatch import Deviation, DeviationKind, StepReport
 from .errors import SupervisorError
-from .faults import situation
+from .faults import MOTIONS, situation
 from .monitoring import Context
 
 ROOT_CLASSES = ("external_exception", "system_fault")
-MOTIONS = ("approach", "transfer", "depart", "insert")
 
 
 @dataclass(frozen=True)
@@ -60,11 +59,6 @@ class Diagnosis:
     def unique(self) -> bool:
         """Whether every remaining cause leaves the planner the same state."""
         return len({c.facts for c in self.causes}) <= 1
-
-    @property
-    def key(self) -> str:
-        """What episodes are indexed by: the failed operator and the failure class."""
-        return f"{self.step.operator}:{self.failure}"
 
     def text(self) -> str:
         causes = ", ".join(c.name + (f" ({', '.join(fact_text(f) for f in sorted(c.facts))})" if c.facts else "")

@@ -13,6 +13,7 @@ a spare); the assembly then goes on by a plan from the state the recovery reache
 from __future__ import annotations
 
 import time
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
 
 from cell.operation import ElementaryOperation
@@ -72,11 +73,12 @@ class TutorAnswer:
     stop: bool = False            # no recovery: the facts are told, then the cell stops safely
 
 
-class Tutor:
+class Tutor(ABC):
     """Who is asked when neither an episode nor replanning recovers (None: stop)."""
 
+    @abstractmethod
     def recovery(self, recoverer: "Recoverer", diagnosis: Diagnosis) -> TutorAnswer | None:
-        raise NotImplementedError
+        """The recovery for a diagnosed failure, or None."""
 
     def clear(self, recoverer: "Recoverer") -> str:
         """The request of a safe stop that could not get the robot safe: clear the way by hand

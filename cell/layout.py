@@ -128,6 +128,15 @@ class ObjectSpec:
 
 
 @dataclass(frozen=True)
+class CameraSpec:
+    """A fixed camera looking down at the table: the loose parts in its view, where they lie."""
+    name: str
+    view: tuple[tuple[float, float], tuple[float, float]]   # (x0, x1), (y0, y1), m
+    position_noise: float          # m, standard deviation
+    angle_noise: float             # rad, standard deviation
+
+
+@dataclass(frozen=True)
 class Layout:
     name: str
     source: str
@@ -141,6 +150,7 @@ class Layout:
     fits: dict[tuple[str, str], Fit]
     objects: dict[str, ObjectSpec]
     presence_sensors: tuple[str, ...]
+    cameras: tuple[CameraSpec, ...] = ()
 
     def reachable(self, x: float, y: float) -> bool:
         """Whether the arm can put its wrist at (x, y) within its joint limits."""
@@ -207,8 +217,11 @@ def _build(raw: dict, source: str) -> Layout:
         fits = {(f["part"], f["into"]): Fit(f["part"], f["into"], f["clearance"] * MM) for f in raw["fits"]}
         objects = {o["name"]: ObjectSpec(o["name"], o["type"], o["at"]) for o in raw["objects"]}
         table = (_pair(raw["table"]["x"]), _pair(raw["table"]["y"]))
+        cameras = tuple(CameraSpec(c["name"], (_pair(c["view"]["x"]), _pair(c["view"]["y"])),
+                                   float(c["noise"][0]) * MM, math.radians(float(c["noise"][1])))
+                        for c in raw.get("cameras", ()))
         layout = Layout(raw.get("name", Path(source).stem), source, table, robot, sensor, tools, res,
-                        pallets, types, fits, objects, tuple(raw.get("presence_sensors", ())))
+                        pallets, types, fits, objects, tuple(raw.get("presence_sensors", ())), cameras)
     except KeyError as exc:
         raise LayoutError(f"{source}: missing key {exc}") from None
     except (TypeError, ValueError, IndexError, AttributeError) as exc:
@@ -314,6 +327,12 @@ def _validate(layout: Layout) -> None:
     for n in layout.presence_sensors:
         if n not in layout.resources:
             raise LayoutError(f"{where('presence sensor', n)}: no such resource")
+    for c in layout.cameras:
+        (x0, x1), (y0, y1) = c.view
+        if not (x0 < x1 and y0 < y1):
+            raise LayoutError(f"{where('camera', c.name)}: its view {_mm(c.view[0])} x {_mm(c.view[1])} is empty")
+        if not (c.position_noise >= 0 and c.angle_noise >= 0):
+            raise LayoutError(f"{where('camera', c.name)}: negative noise")
 
 
 def _refuse_overlaps(boxes, message) -> None:

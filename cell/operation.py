@@ -27,6 +27,8 @@ OPERATIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "pallet_system": {"load_pallet": (NAME,), "unload_pallet": (NAME,)},
     "fixture": {"configure_fixture": (NAME,)},
 }
+# the robot's operations that move it to their position
+MOTIONS = tuple(op for op, kinds in OPERATIONS["robot"].items() if kinds == (POSITION,))
 
 
 def is_number(value) -> bool:

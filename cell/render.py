@@ -416,6 +416,7 @@ def draw_series(out, panels: list[tuple[str, dict[str, list[float]]]], xlabel: s
             for colour, (name, values) in zip(SERIES_COLOURS, series.items()):
                 ax.plot(range(1, len(values) + 1), values, marker="o", ms=3, lw=1.4, color=colour, label=name)
             ax.set_ylabel(ylabel, fontsize=8)
+            ax.set_ylim(bottom=0, top=max(1.0, max((v for vs in series.values() for v in vs), default=0)) * 1.05)
             ax.tick_params(labelsize=7)
             ax.legend(fontsize=7, frameon=False)
             ax.grid(alpha=0.3)
@@ -437,7 +438,7 @@ def _svg_series(panels, xlabel: str, title: str) -> str:
         oy = 30 + p * (ph + 30)
         values = [v for vs in series.values() for v in vs] or [0.0]
         n = max((len(vs) for vs in series.values()), default=1)
-        vmax = max(max(values), 1e-9) * 1.05
+        vmax = max(max(values), 1.0) * 1.05        # at least 0..1 (a share, or a count that stayed 0)
 
         def P(i, v, oy=oy, vmax=vmax, n=n):
             return left + (i / max(n - 1, 1)) * pw, oy + ph - v / vmax * ph

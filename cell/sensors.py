@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from .layout import SensorSpec
+from .layout import CameraSpec, SensorSpec
 
 NOISE_BLOCK = 512
 
@@ -45,3 +45,33 @@ class ForceTorqueSensor:
     def to_si(self, counts: np.ndarray) -> np.ndarray:
         """Counts back to newtons and newton metres (offsets removed)."""
         return (np.asarray(counts, float) - self.offsets) / self.inv_scale
+
+
+class Camera:
+    """A camera over the table that recognises the loose parts of the product (neither held, nor in
+    a pocket, nor mated) in its view and tells where each lies: [name, X, Y, Z, Roll] with the
+    position of the part's bottom centre in mm and the roll in degrees, to its noise. Foreign
+    objects in its view are counted, not recognised."""
+
+    def __init__(self, spec: CameraSpec, rng: np.random.Generator):
+        self.spec = spec
+        self.rng = rng
+
+    def _in_view(self, position) -> bool:
+        (x0, x1), (y0, y1) = self.spec.view
+        return x0 <= position[0] <= x1 and y0 <= position[1] <= y1
+
+    def look(self, world) -> dict:
+        """{"loose_parts": [[name, X, Y, Z, Roll], ...] by name, "foreign_objects": count}."""
+        seen = []
+        for name in sorted(world.parts):
+            part = world.parts[name]
+            if part.state not in ("free", "fallen") or not self._in_view(part.position):
+                continue
+            x, y = part.position
+            dx, dy = (float(v) for v in self.rng.normal(0.0, self.spec.position_noise, 2))
+            roll = math.degrees(part.body.angle + float(self.rng.normal(0.0, self.spec.angle_noise)))
+            seen.append([name, round((x + dx) * 1000, 1), round((y + dy) * 1000, 1),
+                         round(float(part.entity.zlo) * 1000, 1), round((roll + 180.0) % 360.0 - 180.0, 1)])
+        foreign = sum(self._in_view(o.position) for o in world.obstacles.values())
+        return {"loose_parts": seen, "foreign_objects": foreign}

@@ -18,7 +18,7 @@ from .kinematics import Pose
 from .layout import Layout, load_layout
 from .monitor import TRACE_LENGTH, Monitor, compile_condition
 from .operation import NAME, OPERATIONS, POSITION, ElementaryOperation, Outcome, is_number
-from .sensors import ForceTorqueSensor
+from .sensors import Camera, ForceTorqueSensor
 from .world import MATE_SEARCH, RESTING, JointReference, Mating, World, _filter
 
 SPEED = {"approach": (0.15, 0.8), "depart": (0.15, 0.8), "transfer": (0.30, 1.2), "insert": (0.02, 0.2)}
@@ -91,6 +91,8 @@ class OperationalServer:
         self.world = World(self.layout)
         self.rng = np.random.default_rng(seed)
         self.sensor = ForceTorqueSensor(self.layout.sensor, self.rng)
+        # the cameras draw their noise apart, so that looking changes no force/torque trace
+        self.cameras = [Camera(spec, np.random.default_rng([seed, i + 1])) for i, spec in enumerate(self.layout.cameras)]
         self.monitor = Monitor(self.world, self.sensor)
         self.robot = self.layout.robot.name
         self._guards = {"default": compile_condition(DEFAULT_GUARD), "insert": compile_condition(INSERT_GUARD)}
@@ -420,7 +422,7 @@ class OperationalServer:
                     hx, hy = p.body.local_to_world(local)
                     if math.hypot(hx - cx, hy - cy) <= MATE_SEARCH and p.entity.zhi > bottom + ENGAGE:
                         floor = p.entity.zhi - depth if depth < p.type.height - 1e-9 else None
-                        out.append(Mating(p, (0.0, 0.0), local, fit.clearance, floor))
+                        out.append(Mating(p, (0.0, 0.0), local, self._clearance(held, p, (hx, hy), others, fit), floor))
         ca, sa = math.cos(angle), math.sin(angle)
         for local, depth in _holes(held.type):
             hx, hy = cx + ca * local[0] - sa * local[1], cy + sa * local[0] + ca * local[1]
@@ -432,6 +434,18 @@ class OperationalServer:
                     floor = p.entity.zhi - depth if depth < held.type.height - 1e-9 else None
                     out.append(Mating(p, local, (0.0, 0.0), fit.clearance, floor))
         return out
+
+    def _clearance(self, held, host, xy, others, fit) -> float:
+        """The held part's diametral clearance in the host's hole at xy: the fit's, unless the hole is
+        made for another part that stands in it or ends in it (a peg under a plate resting on it),
+        and so is as wide as that part and its own fit."""
+        for p in others:
+            if p is not host and p.type.shape == "cylinder" and p.state == "mated" and \
+                    math.hypot(p.position[0] - xy[0], p.position[1] - xy[1]) <= MATE_SEARCH and \
+                    p.entity.zhi > host.entity.zlo - ENGAGE and p.entity.zlo < host.entity.zhi:
+                own = self.layout.fits.get((p.type.name, host.type.name))
+                return max(fit.clearance, p.type.size[0] + (own.clearance if own else 0.0) - held.type.size[0])
+        return fit.clearance
 
     # ------------------------------------------------------------ gripper
     def _attached(self, operation: str):
@@ -511,6 +525,7 @@ class OperationalServer:
             if drop - part.entity.zlo > 0.005:
                 part.state = "fallen"
                 outcome, reason = Outcome.DROPPED, f"{part.name} fell {1000 * (drop - part.entity.zlo):.0f} mm"
+                w.landed(part)
             else:
                 self._settle(part)
                 outcome, reason = Outcome.RELEASED, f"released {part.name} at {part.place}"
@@ -521,26 +536,18 @@ class OperationalServer:
         return self._result("ungrasp", tool.name, args, outcome, reason, start)
 
     def _settle(self, part) -> None:
-        """A released part: in a pallet or on a feeder it is held in its pocket, elsewhere it is free."""
+        """A released part: in a pallet or on a feeder it is held in its pocket, elsewhere it is free
+        (over the discard bin it falls in)."""
         w = self.world
-        x, y = part.position
-        for r in self.layout.resources.values():
-            if abs(x - r.center[0]) <= r.size[0] / 2 and abs(y - r.center[1]) <= r.size[1] / 2:
-                if r.kind == "discard_bin":
-                    w.remove_part(part.name)      # it falls into the bin, out of the robot's way
-                    w.discarded[part.name] = r.name
-                    return
-                place = w.pallet if r.kind == "pallet_system" and w.pallet else r.name
-                top = w.entities[place].zhi if place in w.entities else r.height
-                if r.kind in ("pallet_system", "feeder") and abs(part.entity.zlo - top) < 0.003:
-                    part.state, part.place = "pocket", place
-                    part.body.body_type = part.body.KINEMATIC
-                    part.shape.filter = _filter(RESTING)
-                    w._drop_friction(part)
-                else:
-                    part.place = place
-                return
-        part.place = "table"
+        r = w.landed(part)
+        if r is None or r.kind not in ("pallet_system", "feeder"):
+            return
+        top = w.entities[part.place].zhi if part.place in w.entities else r.height
+        if abs(part.entity.zlo - top) < 0.003:
+            part.state = "pocket"
+            part.body.body_type = part.body.KINEMATIC
+            part.shape.filter = _filter(RESTING)
+            w._drop_friction(part)
 
     # ------------------------------------------------------------ tools
     def _tool_place_here(self, operation):
@@ -685,10 +692,15 @@ class OperationalServer:
     # ------------------------------------------------------------ what the cell knows
     def observe(self) -> dict:
         """The sensors now: presence at the stations, the tool identity and jaw width, the held
-        object, the pallet and fixture readers, the arm's pose (mm, degrees) and the wrench (counts)."""
+        object, the pallet and fixture readers, the arm's pose (mm, degrees), the wrench (counts)
+        and what each camera sees (loose_parts:<camera>, foreign_objects:<camera>)."""
         reading = self.monitor.snapshot()
         reading["pose"] = list(self.world.pose().position())
         reading["wrench"] = [int(v) for v in self.monitor.last]
+        for camera in self.cameras:
+            seen = camera.look(self.world)
+            reading[f"loose_parts:{camera.spec.name}"] = seen["loose_parts"]
+            reading[f"foreign_objects:{camera.spec.name}"] = seen["foreign_objects"]
         return reading
 
     def where(self, obj: str) -> tuple[str, str] | None:

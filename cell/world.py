@@ -33,6 +33,7 @@ LATERAL_OVERLAP = 0.003      # m of height overlap below which two shapes are in
 ROLL_RADIUS = 0.05           # m: a joint-space move rolls the tool no faster than this rim at vmax
 RELEASE_STROKE = 0.006       # m the jaws open by to let a part go (opening wide would hit its neighbours)
 PALM_GAP = 0.003             # m the held part can be pushed up before it meets the palm
+FINGERTIP_HOLD = 0.1         # of its half length along the jaws, what must stay between the fingers to be held
 SLIP_DAMPING = 40.0          # N s/m, viscous relation between excess load and slip speed of a held part
 HOLE_CHAMFER = 0.0015
 MATE_SEARCH = 0.005          # m: a feature this close to its partner at the target takes part in a mating
@@ -319,7 +320,7 @@ class World:
         self.jaw = 0.0
         self.held: Part | None = None
         self.grip_capacity = 0.0     # N of friction the jaws can give
-        self.grip_scale = 1.0        # < 1 while a slip fault weakens the grip
+        self.grip_scale = 1.0        # < 1 while a slip fault weakens the grip (until the part is let go)
         self.slip = 0.0              # m the held part has slid down in the jaws
         self.hang = 0.0              # m from the held part's bottom to the tool centre point
         hx, hy, hz, htheta = rs.home
@@ -485,9 +486,13 @@ class World:
         part.body.mass = part.type.mass
         part.body.moment = pymunk.moment_for_circle(part.type.mass, 0, part.type.radius)
         self._drop_friction(part)
-        # the jaws centre the part across them; along the jaws it stays where it was
+        # the jaws centre the part across them (along the jaws it stays where it was), and parallel
+        # fingers closing on a box turn it square to them
         local = self.wrist.world_to_local(part.body.position)
         part.body.position = self.wrist.local_to_world((local.x, 0.0))
+        if part.type.shape == "box":
+            turn = part.body.angle - self.wrist.angle
+            part.body.angle = self.wrist.angle + math.pi * round(turn / math.pi)
         part.body.velocity = self.wrist.velocity
         self.hang = self.z - part.entity.zlo
         self.slip = 0.0
@@ -497,11 +502,15 @@ class World:
         part.shape.filter = _filter(MOVING, group=1)
         part.shape.collision_type = ROBOT
         self._robot_mask = -1
+        # the fingers hold it across the jaws (a groove along them, as far as the part reaches);
+        # along them and about its axis only the jaws' friction does
+        reach = part.type.size[0] / 2
+        fingers = pymunk.GrooveJoint(self.wrist, part.body, (-reach, 0.0), (reach, 0.0), (0, 0))
         lin = pymunk.PivotJoint(self.wrist, part.body, part.body.position)
         rot = pymunk.GearJoint(self.wrist, part.body, part.body.angle - self.wrist.angle, 1.0)
         lin.max_bias = rot.max_bias = 0.0
-        part.friction = [lin, rot]
-        self.space.add(lin, rot)
+        part.friction = [lin, rot, fingers]
+        self.space.add(lin, rot, fingers)
         self._set_grip_limits()
         self.grasp_offset = self.wrist.world_to_local(part.body.position)
         self.grasp_angle = part.body.angle - self.wrist.angle
@@ -509,7 +518,7 @@ class World:
     def _set_grip_limits(self):
         if self.held:
             cap = self.grip_capacity * self.grip_scale
-            lin, rot = self.held.friction
+            lin, rot, _ = self.held.friction
             lin.max_force = cap
             rot.max_force = cap * self.held.type.grasp_width / 2
 
@@ -523,6 +532,7 @@ class World:
         part.shape.collision_type = 0
         self.held = None
         self.grip_capacity = 0.0
+        self.grip_scale = 1.0        # a weakened grip is that grasp's: the next one holds as it should
         self.set_jaw(min(self.tool.jaw[1], self.jaw + RELEASE_STROKE))
         h = self._support(part.shape, part.entity.zlo + 0.004, exclude=(part.entity,)) \
             if on_support is None else on_support
@@ -691,8 +701,6 @@ class World:
                 body.apply_force_at_world_point((p.force[0] * s, p.force[1] * s), body.position)
         held = self.held
         if held is not None:
-            if self.matings:
-                self._mating_lateral()
             if self.n_part > 0:
                 # a part pressed onto a surface drags on it while it moves
                 v = held.body.velocity
@@ -702,6 +710,8 @@ class World:
                     held.body.apply_force_at_world_point((-f * v.x / speed, -f * v.y / speed),
                                                          held.body.position)
         self.space.step(dt)
+        if held is not None and self.matings:
+            self._mating_lateral()
         fz, mx, my = self._z_step(z_d, vz_d)
         self._update_tool_heights()
         # sensor: the force the tool exerts on the flange, in world axes (z up)
@@ -768,7 +778,7 @@ class World:
         n_t, n_p = n_t_sum / Z_SUBSTEPS, n_p_sum / Z_SUBSTEPS
         self.n_part = n_p
         self.z_contacts = self._found if (n_t > 0 or n_p > 0) else set()
-        if held is not None and slip > hang:
+        if held is not None and (slip > hang or self._past_fingertips()):
             self._drop_held()
         # moments of the vertical contact loads about the sensor (world axes): r x (0, 0, N)
         mx = my = 0.0
@@ -884,10 +894,32 @@ class World:
             my += rz * (-self.held.type.mass * ax)
         return mx, my
 
+    def _past_fingertips(self) -> bool:
+        """Whether the held part has been pushed along the jaws until only its end is between them."""
+        local = self.wrist.world_to_local(self.held.body.position)
+        return abs(local.x) >= (1.0 - FINGERTIP_HOLD) * self.held.type.size[0] / 2
+
     def _drop_held(self):
         part = self.held
         self.release()
         part.state = "fallen"
+        self.landed(part)
+
+    def landed(self, part: Part):
+        """A part let go has come to rest: over the discard bin it falls in (out of the work area);
+        elsewhere its place is the resource under its centre (the pallet in the pallet system), or
+        the table. The resource, or None."""
+        x, y = part.position
+        for r in self.layout.resources.values():
+            if abs(x - r.center[0]) <= r.size[0] / 2 and abs(y - r.center[1]) <= r.size[1] / 2:
+                if r.kind == "discard_bin":
+                    self.remove_part(part.name)
+                    self.discarded[part.name] = r.name
+                else:
+                    part.place = self.pallet if r.kind == "pallet_system" and self.pallet else r.name
+                return r
+        part.place = "table"
+        return None
 
     # ----------------------------------------------------------------- insertion
     def set_matings(self, matings: list[Mating]):
@@ -913,17 +945,26 @@ class World:
         return out
 
     def _mating_lateral(self):
-        """The walls of the holes push a captured, engaged part towards their axes."""
+        """The walls of the holes keep a captured, engaged part within its clearance of their axes:
+        the part, and the tool that holds it, are moved back to the wall and lose the speed that took
+        them through it (a contact far stiffer than the wrist's compliance, which then gives way and
+        the sensor feels it)."""
         held = self.held
         for m, ((ex, ey), clear, depth_in, captured) in zip(self.matings, self._mating_states()):
             if not captured or depth_in < -HOLE_CHAMFER:
                 continue
             e = math.hypot(ex, ey)
             excess = e - max(clear, 0.0)
-            if excess > 0 and e > 0:
-                # the wall is stiff; an explicit spring that stiff must be capped to stay stable
-                f = min(WALL_K * excess, 0.5 * (held.type.mass + self.wrist.mass) * excess / self.dt ** 2)
-                held.body.apply_force_at_world_point((f * ex / e, f * ey / e), held.body.local_to_world(m.held_local))
+            if excess <= 0 or e == 0:
+                continue
+            ux, uy = ex / e, ey / e
+            for body in (self.wrist, held.body):
+                body.position = (body.position.x + excess * ux, body.position.y + excess * uy)
+                v = body.velocity
+                outward = -(v.x * ux + v.y * uy)
+                if outward > 0:
+                    body.velocity = (v.x + outward * ux, v.y + outward * uy)
+                self.space.reindex_shapes_for_body(body)
 
     def _mating_resistance(self, engaged, bottom) -> float:
         """Vertical resistance of the engaged holes: wall friction of a misaligned part, interference

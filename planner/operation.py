@@ -60,6 +60,10 @@ class TaskOperation:
     def text(self) -> str:
         return term_to_text(self.head)
 
+    def after(self, state) -> set[tuple]:
+        """The state this operation leads to from `state`: its deletes gone, its goals true."""
+        return (set(state) - {fact_of(t) for t in self.deletes}) | {fact_of(g) for g in self.goals}
+
 
 def _member(term, facts) -> Struct:
     return Struct("member", (term, facts))
@@ -141,7 +145,7 @@ def task_operations(
                 _terms(frame_task, op, "delete"),
             )
         )
-        state = (state - {fact_of(t) for t in steps[-1].deletes}) | {fact_of(t) for t in goals}
+        state = steps[-1].after(state)
     for step, following in itertools.pairwise(steps):
         step.next_operation = following.name
     return steps

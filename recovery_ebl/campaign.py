@@ -35,6 +35,8 @@ class CampaignRun:
     parts: list[str]                       # parts the cell and the knowledge base disagree about
     seconds: float
     diagnoses: list[Diagnosis] = field(default_factory=list)
+    met: list[tuple[str, object, str]] = field(default_factory=list)   # (problem, 15-sample trace, class) of
+    # each detected fault of a learned problem, at the operation it was provoked in
 
     @property
     def detected(self) -> int:
@@ -84,10 +86,10 @@ def truth_failure(kb, injected: Injected) -> str | None:
 
 
 def supervised_run(kb_path: str | Path, seed: int, faults: int, store: EpisodeStore | None = None,
-                   menu=RECOVERABLE, tutor: Tutor | None = None, on_report=None) -> CampaignRun:
+                   menu=RECOVERABLE, tutor: Tutor | None = None, on_report=None, assume: bool = True) -> CampaignRun:
     """Plan and execute one assembly with `faults` faults drawn from `menu` ((problem, label)
     pairs), recovering from them with `store`'s episodes, replanning and `tutor` (by default the
-    scripted tutor, who saw the faults happen)."""
+    scripted tutor, who saw the faults happen); `assume`: the Recoverer's."""
     start = time.perf_counter()
     store = store if store is not None else EpisodeStore()
     supervisor = Supervisor.from_file(kb_path, seed)
@@ -110,13 +112,22 @@ def supervised_run(kb_path: str | Path, seed: int, faults: int, store: EpisodeSt
             fault.diagnosis = "correct"
         else:
             fault.diagnosis = diagnosis.failure
-    recoverer = Recoverer(supervisor, store, tutor, on_diagnosis=attribute)
+    met = []
+
+    def attribute_and_keep(diagnosis: Diagnosis | None) -> None:
+        fault = next((f for f in reversed(schedule.injected) if not f.detected), None)
+        attribute(diagnosis)
+        result = diagnosis.deviation.result if diagnosis is not None else None
+        if fault is not None and diagnosis is not None and diagnosis.problem == fault.provocation.problem and \
+                result is not None and diagnosis.deviation.elementary is fault.operation:
+            met.append((fault.provocation.problem, result.event_trace(), fault.truth))
+    recoverer = Recoverer(supervisor, store, tutor, on_diagnosis=attribute_and_keep, assume=assume)
     report = supervisor.run(faults=schedule, recoverer=recoverer, on_report=on_report)
     learned = len(store) - known
     store.forget_unprofitable()
     return CampaignRun(report, list(schedule.injected), recoverer.records, learned,
                        getattr(tutor, "calls", 0), supervisor.account_parts(), time.perf_counter() - start,
-                       [d for d in recoverer.diagnoses if d is not None])
+                       [d for d in recoverer.diagnoses if d is not None], met)
 
 
 def campaign_summary(runs: list[CampaignRun]) -> dict:

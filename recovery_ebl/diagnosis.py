@@ -1,17 +1,22 @@
 """Failure diagnosis (seed 001, section 3): confirmation, classification, explanation and status
 identification of a deviation the dispatcher reported.
 
+- *Confirmation* (`confirmed`): whether the deviation is an execution failure at all (an operation
+  that did what it should but whose trace left its profile is one only if the learned classifier
+  of its situation says so).
 - *Classification*: the execution failure the deviation shows (the knowledge base's
   observed_failure rules, from the elementary operation, its outcome and whether a part was carried).
 - *Explanation*: the root causes consistent with it, through the error taxonomy's causal links
   (`ErrorModel`, a networkx graph built from the error frames' may_cause slots and isa links), each
-  with the state fact it would make true for the objects in the failure's roles (cause_fact rules).
+  with the state fact it would make true for the objects in the failure's roles (cause_fact rules);
+  the sensors confirm or rule out what they can see (`verify`: cause_verdict rules, the camera).
 - *Identification*: the state the cell is in now, as planner facts: the state before the task
   operation, or after it when every action of it (grasp, ungrasp, attach, ...) succeeded and only a
-  motion failed; then what the sensors contradict (the object in the jaws); then the facts every
-  remaining cause agrees on. When the causes disagree (seed 001's spacer peg: the peg defective, the
-  side plate defective, or an object in the way) the state is not identified uniquely and recovery
-  must verify.
+  motion failed; then what the sensors contradict (the object in the jaws, the loose parts where
+  the camera sees them; a part the failure may have moved in the jaws is displaced); then the facts
+  every remaining cause agrees on. When the causes disagree (seed 001's spacer peg: the peg
+  defective, the side plate defective, or an object in the way) the state is not identified
+  uniquely: recovery assumes the likeliest (`Diagnosis.hypotheses`) and the redo verifies it.
 """
 from __future__ import annotations
 
@@ -19,6 +24,8 @@ from dataclasses import dataclass, field
 
 import networkx as nx
 
+from cell.dataset import PROBLEMS
+from cell.operation import MOTIONS
 from golog.kb import KnowledgeBase
 from golog.terms import Struct, Var, list_items, resolve
 from planner.frames import fact_of
@@ -26,8 +33,9 @@ from planner.operation import TaskOperation
 
 from .dispatch import Deviation, DeviationKind, StepReport
 from .errors import SupervisorError
-from .faults import MOTIONS, situation
+from .faults import situation
 from .monitoring import Context
+from .world_model import HOLDING, held_in
 
 ROOT_CLASSES = ("external_exception", "system_fault")
 
@@ -59,6 +67,16 @@ class Diagnosis:
     def unique(self) -> bool:
         """Whether every remaining cause leaves the planner the same state."""
         return len({c.facts for c in self.causes}) <= 1
+
+    def hypotheses(self) -> list[tuple[frozenset, list[str]]]:
+        """The distinct states the remaining causes would leave (their facts beyond the identified
+        state, and the causes that leave it), in the order of the causes (the likeliest first): what
+        recovery assumes in turn when the state is not identified uniquely (seed 001: "the recovery
+        actions will be, simultaneously, verification actions")."""
+        out: dict[frozenset, list[str]] = {}
+        for cause in self.causes:
+            out.setdefault(cause.facts, []).append(cause.name)
+        return list(out.items())
 
     def text(self) -> str:
         causes = ", ".join(c.name + (f" ({', '.join(fact_text(f) for f in sorted(c.facts))})" if c.facts else "")
@@ -139,34 +157,99 @@ def explain(kb: KnowledgeBase, model: ErrorModel, failure: str, held: str | None
     return causes
 
 
-def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot: str) -> tuple[set[tuple], list[str]]:
+def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot: str, observation: dict | None = None,
+             over_stations=frozenset()) -> tuple[set[tuple], list[str]]:
     """The state the cell is in after the failed task operation, from the state before it, the
-    operations it completed and the sensors (not yet any cause's facts); with notes on what was
+    operations it completed and the sensors (`observation`, by default the report's; the loose
+    parts in `over_stations` in the way), not yet any cause's facts; with notes on what was
     corrected."""
     notes = []
     actions = [op for op in step.elementary if op.operation not in MOTIONS]
     done = {id(r.request) for r in report.results if r.ok}
     if actions and all(id(op) in done for op in actions):
-        state = (before - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+        state = step.after(before)
         notes.append(f"every action of {step.text()} was done: only a motion failed")
     else:
         state = set(before)
-    held = report.observation.get("held")
-    believed = next((f[1] for f in state if f[0] == "object_in_robot"), None)
-    if held != believed:
-        if believed is not None:
-            state -= {f for f in state if f[0] == "object_in_robot" and f[1] == believed}
-            state |= {("robot_free", robot), ("object_lost", believed)}
+    state, sensed = as_sensed(state, report.observation if observation is None else observation, robot, over_stations)
+    return state, notes + sensed
+
+
+def loose_parts(observation: dict) -> dict[str, list]:
+    """The loose parts the cameras see: name -> [X, Y, Z, Roll] of its bottom."""
+    return {p[0]: p[1:] for key, parts in observation.items() if key.startswith("loose_parts:") for p in parts}
+
+
+LOOSE = ("object_on_table", "object_in_the_way")       # a loose part: on the table, or fallen over a station
+PLACES = ("part_in_pallet", "part_available_in_feeder", "object_lost") + LOOSE
+
+
+def sensed_facts(kb: KnowledgeBase, state: set[tuple]) -> set[tuple]:
+    """The state with the facts the sensors tell directly (the knowledge base's sensed_fact rules,
+    from the cell frame's readings) made true or false."""
+    out = set(state)
+    for answer in kb.query("sensed_fact(F, H)"):
+        fact = fact_of(answer["F"])
+        if str(answer["H"]) == "true":
+            out.add(fact)
+        else:
+            out.discard(fact)
+    return out
+
+
+def in_the_way(kb: KnowledgeBase) -> frozenset:
+    """The loose parts the camera (as the cell frame last read it) sees lying over a station."""
+    return frozenset(str(a["O"]) for a in kb.query("loose_part_over_station(O, _)"))
+
+
+def _loose_as_seen(state: set[tuple], observation: dict, over_stations=frozenset()) -> tuple[set[tuple], list[str]]:
+    """The parts a camera sees lying loose are on the table, or in the way where they lie over a
+    station (`over_stations`), wherever the state had them (a part knocked off its feeder or out of
+    its pallet, one lost on the way); one the state has loose that no camera sees is lost."""
+    notes = []
+    seen = loose_parts(observation)
+    if any(key.startswith("loose_parts:") for key in observation):
+        for fact in sorted(f for f in state if f[0] in LOOSE and f[1] not in seen):
+            state = (state - {fact}) | {("object_lost", fact[1])}
+            notes.append(f"the camera does not see {fact[1]}: lost")
+    for name in seen:
+        fact = ("object_in_the_way", name) if name in over_stations else ("object_on_table", name)
+        elsewhere = {f for f in state if f[0] in PLACES and f[1] == name} - {fact}
+        if not elsewhere and fact in state:
+            continue
+        state = (state - elsewhere) | {fact}
+        state |= {("no_part_available_in_feeder", f[2]) for f in elsewhere if f[0] == "part_available_in_feeder"}
+        notes.append(f"the camera sees {name} lying loose" + (" in the way" if name in over_stations else ""))
+    return state, notes
+
+
+def as_sensed(state: set[tuple], observation: dict, robot: str,
+              over_stations=frozenset()) -> tuple[set[tuple], list[str]]:
+    """The state with what the jaws hold as their sensor reads it, and the loose parts where the
+    cameras see them (in the way, those in `over_stations`): a part no longer in the jaws lies loose
+    where a camera sees it, else it is lost; a part in them is no longer where the state had it.
+    With notes on what changed."""
+    notes = []
+    held = observation.get("held")
+    believed = held_in(state)
+    state, moved = _loose_as_seen(state, observation, over_stations)
+    notes += moved
+    if held == believed:
+        return state, notes
+    if believed is not None:
+        state = {f for f in state if not (f[0] in HOLDING and f[1] == believed)} | {("robot_free", robot)}
+        if believed in loose_parts(observation):
+            notes.append(f"the jaws do not hold {believed}: the camera sees it lying loose")
+        else:
+            state.add(("object_lost", believed))
             notes.append(f"the jaws do not hold {believed}: lost")
-        if held is not None:
-            state = {f for f in state if not (f[0] in ("part_in_pallet", "part_available_in_feeder", "object_on_table")
-                                              and f[1] == held)}
-            if any(f[0] == "part_available_in_feeder" and f[1] == held for f in before):
-                feeder = next(f[2] for f in before if f[0] == "part_available_in_feeder" and f[1] == held)
-                state.add(("no_part_available_in_feeder", feeder))
-            state.discard(("robot_free", robot))
-            state.add(("object_in_robot", held, robot))
-            notes.append(f"the jaws hold {held}")
+    if held is not None:
+        feeders = {f[2] for f in state if f[0] == "part_available_in_feeder" and f[1] == held}
+        state = {f for f in state if not (f[0] in PLACES and f[1] == held)}
+        state |= {("no_part_available_in_feeder", feeder) for feeder in feeders}
+        state.discard(("robot_free", robot))
+        state.add(("object_in_robot", held, robot))
+        notes.append(f"the jaws hold {held}")
     return state, notes
 
 
@@ -192,16 +275,44 @@ def learned_failure(kb: KnowledgeBase, learned, step: TaskOperation, deviation: 
     return problem, labels, None
 
 
+def confirmed(kb: KnowledgeBase, learned, step: TaskOperation, deviation: Deviation, context) -> bool:
+    """Whether a deviation is an execution failure (seed 001: diagnosis first verifies that one
+    occurred). An operation that failed, was refused or whose goals the sensors contradict is one.
+    An operation that did what it should (its outcome a success) but whose trace left its
+    monitoring profile is one when the learned classifier of its situation (one of seed 000's
+    problems) calls the trace a failure, or when its situation is one of those problems and no
+    classifier was learned for it; an operation of no such situation, having done what it should,
+    is one when its trace left the band by more than the band is wide, else it only met something
+    the nominal runs never did (parts placed by a recovery lie a little otherwise)."""
+    if deviation.kind is not DeviationKind.ENVELOPE or deviation.result is None or not deviation.result.ok:
+        return True
+    op = deviation.elementary
+    position = next((i for i, o in enumerate(step.elementary) if o is op), None)
+    following = step.elementary[position + 1] if position is not None and position + 1 < len(step.elementary) else None
+    problems = situation(op, context or Context(), following) & set(PROBLEMS)
+    if not problems:
+        return any(max(e.low - e.value, e.value - e.high) > e.high - e.low for e in deviation.excursions)
+    if learned is None or not any(p in learned for p in problems):
+        return True
+    _, labels, _ = learned_failure(kb, learned, step, deviation, context or Context())
+    return labels.get("behaviour", "normal") != "normal"
+
+
 def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: StepReport,
-             before: set[tuple], robot: str, learned=None, context=None, refuted=frozenset()) -> Diagnosis | None:
-    """Confirm, classify, explain and identify a deviation (None when it shows no known failure).
+             before: set[tuple], robot: str, learned=None, context=None, refuted=frozenset(),
+             observation: dict | None = None) -> Diagnosis | None:
+    """Classify, explain and identify a deviation (None when it shows no known failure), from the
+    report and what the sensors read now (`observation`, the cell frame's readings; by default
+    the report's).
     With `learned` (classification.LearnedDiagnosis) and the `context` the failed operation started
     in, a failure of one of the learned problems is classified by its classifier (the finer class:
     a collision from behind rather than a collision), else by the outcome. Causes in `refuted`
     (what an earlier recovery of the same operation assumed, and the operation failed again) are
-    left out; when that leaves the finer class with none, the outcome's class explains it."""
+    left out; when that leaves the finer class with none, the outcome's class explains it; the
+    sensors narrow the causes further (verify)."""
+    observation = report.observation if observation is None else observation
     deviation = report.deviation
-    believed_held = next((f[1] for f in before if f[0] == "object_in_robot"), None)
+    believed_held = held_in(before)
     op = deviation.elementary
     carrying = believed_held is not None or _grasped_in(step, report)
     observed = classify(kb, deviation, carrying)
@@ -209,7 +320,7 @@ def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: 
     failure = finer or observed
     if failure is None:
         return None
-    held = report.observation.get("held") or believed_held or \
+    held = observation.get("held") or believed_held or \
         (op.arguments[0] if op is not None and op.operation == "grasp" else None)
     host = _host(kb, step, before)
     causes = [c for c in explain(kb, model, failure, held, host) if c.name not in refuted]
@@ -217,11 +328,52 @@ def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: 
     if not causes and finer and observed and observed != finer:
         failure = observed
         causes = [c for c in explain(kb, model, failure, held, host) if c.name not in refuted]
-    state, found = identify(step, report, before, robot)
+    causes, sensed = verify(kb, causes)
+    notes += sensed
+    state, found = identify(step, report, before, robot, observation, in_the_way(kb))
+    state = sensed_facts(kb, state)
     notes += found
+    if held is not None and held == observation.get("held") and _displaces(kb, model, failure):
+        state = {f for f in state if not (f[0] == "object_in_robot" and f[1] == held)} | \
+            {("object_displaced_in_robot", held, robot)}
+        notes.append(f"{held} may have moved in the jaws")
     common = frozenset.intersection(*(c.facts for c in causes)) if causes else frozenset()
     return Diagnosis(step, deviation, failure, op.operation, held, host, causes, state | set(common), notes,
                      problem, labels, observed)
+
+
+def verify(kb: KnowledgeBase, causes: list[Cause]) -> tuple[list[Cause], list[str]]:
+    """Narrow an explanation by what the sensors read now (the cell frame's readings): the knowledge
+    base's cause_verdict(Cause, Verdict) says, where a sensor can tell, whether a cause is seen or
+    not_seen (a camera that sees no foreign object rules out an object in the way). The causes
+    the sensors confirm, if any; else those they do not rule out, in the order of the knowledge
+    base's cause_preference list; with notes. When the sensors would rule out every cause, they are
+    kept (the sensors cannot explain the failure)."""
+    verdicts = {}
+    for cause in causes:
+        verdict = Var("V")
+        for _ in kb.engine.solve(Struct("cause_verdict", (cause.name, verdict))):
+            verdicts[cause.name] = str(resolve(verdict))
+            break
+    seen = [c for c in causes if verdicts.get(c.name) == "seen"]
+    kept = seen or [c for c in causes if verdicts.get(c.name) != "not_seen"] or causes
+    notes = [f"the sensors rule out {c.name}" for c in causes if c not in kept and c.name in verdicts]
+    notes += [f"the sensors confirm {c.name}" for c in kept if verdicts.get(c.name) == "seen"]
+    preference = Var("P")
+    order: list[str] = []
+    for _ in kb.engine.solve(Struct("cause_preference", (preference,))):
+        order = [str(n) for n in list_items(resolve(preference)) or []]
+        break
+    rank: dict[str, int] = {}
+    for i, name in enumerate(order):
+        rank.setdefault(name, i)
+    kept.sort(key=lambda c: (rank.get(c.name, len(rank)), c.name))
+    return kept, notes
+
+
+def _displaces(kb: KnowledgeBase, model: ErrorModel, failure: str) -> bool:
+    """Whether the failure may move the part in the jaws (displaces_held_part, for it or a class it is a kind of)."""
+    return any(kb.ask(Struct("displaces_held_part", (name,))) for name in model.superclasses(failure))
 
 
 def _grasped_in(step: TaskOperation, report: StepReport) -> bool:

@@ -18,6 +18,7 @@ report says what was observed, for diagnosis.
 """
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -28,12 +29,16 @@ from golog.kb import KnowledgeBase
 from golog.terms import Struct, Var, make_list
 from golog.writer import term_to_text
 from planner.frames import fact_of, fact_term
+from planner.errors import PlannerError
 from planner.operation import TaskOperation
 from skil.envelope import Excursion
 
 from .errors import DispatchError
 from .monitoring import Profiles, initial_context, profile_key, profile_name
-from .world_model import cell_frame, part_types
+from .world_model import HOLDING, cell_frame, part_types
+
+
+START_TOLERANCE = 2.0      # mm: an operation starts where a nominal one does
 
 
 class Verdict(Enum):
@@ -92,16 +97,20 @@ class Dispatcher:
     """Executes task operations in the cell and keeps the knowledge base's picture of it in step."""
 
     def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None,
-                 before_operation=None):
+                 before_operation=None, expand=None, starts: dict | None = None):
         """`before_operation(op, context, following, executed)`, if given, is called before the cell runs
         each elementary operation (with the operation after it in the step, or None, and how many the
-        cell has executed so far): where faults are provoked."""
+        cell has executed so far): where faults are provoked. `expand(head)`, if given, gives a task
+        operation's elementary operations from the knowledge base as it is when the operation's turn
+        comes (where the camera last saw a loose part); without it a step runs as it was planned.
+        `starts` (monitoring.profile_starts): where the nominal plan starts each profile's
+        operations; an operation that starts elsewhere (after a recovery, from where a part was
+        put down) is not judged by its profile, learned on motions from there."""
         self.kb, self.cell, self.profiles = kb, cell, profiles or Profiles()
         self.before_operation = before_operation
+        self.expand = expand
         self.executed = 0
-        # the next operation starts where no nominal one does (after a recovery): its trace is not
-        # judged by the profiles learned on the nominal plan's motions
-        self.unusual_start = False
+        self.starts = starts
         self.cell_frame = cell_frame(kb)
         self.part_of = part_types(kb)
         self.state: set[tuple] = set(initial_state)
@@ -176,25 +185,38 @@ class Dispatcher:
                 return "pocket", fact[2]
             if fact[0] == "part_available_in_feeder" and fact[1] == obj:
                 return "pocket", fact[2]
-            if fact[0] == "object_in_robot" and fact[1] == obj:
+            if fact[0] in HOLDING and fact[1] == obj:
                 return "held", None
             if fact[0] == "represented_by" and fact[2] == obj:
                 return "mated", None
-            if fact[0] == "object_on_table" and fact[1] == obj:
+            if fact[0] in ("object_on_table", "object_in_the_way") and fact[1] == obj:
                 return "on the table", None
         return None
 
     # ------------------------------------------------------------ a step
-    def execute(self, step: TaskOperation, index: int, envelopes: bool = True) -> StepReport:
+    def execute(self, step: TaskOperation, index: int, envelopes: bool = True,
+                done: list[OperationResult] | None = None) -> StepReport:
         """Run one task operation of a plan (`index`: its number in the plan, from 1). Without
         `envelopes` the traces are not checked against the monitoring profiles (a recovery's motions
         go where the nominal plan, which the profiles were learned on, never went); the outcomes
-        and the goals still are."""
+        and the goals still are. `done`: the results of its first elementary operations, which were
+        executed already (the step goes on after them)."""
+        if done:
+            return self._run(step, index, envelopes, list(done))
+        if self.expand is not None:
+            try:
+                step.elementary = self.expand(Struct(step.operator, tuple(step.parameters)) if step.parameters
+                                              else step.operator)
+            except PlannerError as error:
+                raise DispatchError(step.name, "-", str(error)) from None
         self.check(step)
-        results = []
+        return self._run(step, index, envelopes, [])
+
+    def _run(self, step: TaskOperation, index: int, envelopes: bool, results: list[OperationResult]) -> StepReport:
         unprofiled = 0
-        for position, op in enumerate(step.elementary):
+        for position, op in enumerate(step.elementary[len(results):], len(results)):
             profile = profile_name(profile_key(op, self.context, self.part_of))
+            judged = envelopes and self._from_a_nominal_start(profile)
             if self.before_operation is not None:
                 following = step.elementary[position + 1] if position + 1 < len(step.elementary) else None
                 self.before_operation(op, self.context, following, self.executed)
@@ -216,8 +238,6 @@ class Dispatcher:
                                                      "op_implementation refuses it (the frames and the cell disagree)",
                     op, result, profile))
             self.context = self.context.advance(op)
-            judged = envelopes and not self.unusual_start
-            self.unusual_start = False
             excursions = self.profiles.check(profile, result.event_trace()) if judged else None
             if excursions is None:
                 unprofiled += 1
@@ -232,10 +252,18 @@ class Dispatcher:
                                   contradicted=contradicted, observation=observation)
             return StepReport(index, step.name, step.text(), StepStatus.DEVIATION, results, goals, observation,
                               deviation, unprofiled)
-        self.state = (self.state - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+        self.state = step.after(self.state)
         self._write_state()
         return StepReport(index, step.name, step.text(), StepStatus.DONE, results, goals, observation,
                           unprofiled=unprofiled)
+
+    def _from_a_nominal_start(self, profile: str) -> bool:
+        """Whether the robot stands (within 2 mm) where the nominal plan starts operations of this profile."""
+        if self.starts is None:
+            return True
+        x, y = self.cell.world.pose().position()[:2]        # mm, as the controller reports it
+        return any(abs(x - sx) <= START_TOLERANCE and abs(y - sy) <= START_TOLERANCE
+                   for sx, sy in self.starts.get(profile, ()))
 
     def _deviation(self, step, index, results, unprofiled: int, deviation: Deviation) -> StepReport:
         deviation.observation = self._observe(results)
@@ -245,13 +273,18 @@ class Dispatcher:
     # ------------------------------------------------------------ sensing
     def _observe(self, results: list[OperationResult]) -> dict:
         """Read the sensors into the cell's frame, with what each elementary operation reported."""
-        observation = self.cell.observe()
-        readings = [Struct("reading", (_sensor(k), _term(v))) for k, v in observation.items() if k != "wrench"]
+        observation = self.look()
         reported = [Struct("result", (r.operation, r.resource, make_list(_arguments(r)), r.outcome.value,
                                       make_list(list(r.pose.position()))))
                     for r in results]
-        self.kb.frames.new_values(self.cell_frame, "sensor_readings", [make_list(readings)])
         self.kb.frames.new_values(self.cell_frame, "operation_results", [make_list(reported)])
+        return observation
+
+    def look(self) -> dict:
+        """Read the sensors into the cell's frame (what the operations reported stays as it was)."""
+        observation = self.cell.observe()
+        readings = [Struct("reading", (_sensor(k), _term(v))) for k, v in observation.items() if k != "wrench"]
+        self.kb.frames.new_values(self.cell_frame, "sensor_readings", [make_list(readings)])
         return observation
 
     def _verify(self, goal) -> Verdict:
@@ -269,7 +302,7 @@ class _Refused(Exception):
 def _agrees(believed: tuple, actual: tuple) -> bool:
     state, place = believed
     if state == "on the table":
-        return actual[0] in ("free", "pocket")
+        return actual[0] in ("free", "fallen", "pocket")
     return actual[0] == state and (place is None or actual[1] == place)
 
 
@@ -285,6 +318,10 @@ def _term(value):
         return "true" if value else "false"
     if isinstance(value, (list, tuple)):
         return make_list([_term(v) for v in value])
+    if isinstance(value, numbers.Integral):
+        return int(value)             # a numpy integer is no golog number
+    if isinstance(value, numbers.Real):
+        return float(value)
     return value
 
 

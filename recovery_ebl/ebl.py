@@ -205,22 +205,28 @@ def _unique(terms: list) -> list:
 
 
 def instantiate(kb: KnowledgeBase, schema: Schema, failed: TaskOperation, failure: str,
-                state: set[tuple]) -> tuple[list, list[tuple]] | None:
+                state: set[tuple], on_state: bool = True) -> tuple[list, list[tuple]] | None:
     """The schema applied to a failure: (the recovery's ground operator heads, the facts it assumes),
     or None when it does not apply (another failure, a head that does not unify, a condition that
     does not hold). A condition holds(F) is a fact of `state`, the others are asked of the
-    knowledge base."""
+    knowledge base; without `on_state`, only the conditions on the failure's own objects (those of
+    the failed operation and the diagnosis's facts) are asked, none of the state, and the steps keep
+    the variables the others would bind (they are then adapted to the state by planning along
+    them, which binds them step by step)."""
     if schema.failure != failure:
         return None
     fresh = schema.fresh()
     facts_list = make_list([fact_term(f) for f in sorted(state)])
-    goals = [Struct("=", (fresh.failed, failed.head))] + [_condition_goal(c, facts_list) for c in fresh.conditions]
+    own = {id(v) for v in term_variables(Struct("own", (fresh.failed, make_list(fresh.facts))))}
+    conditions = fresh.conditions if on_state else \
+        [c for c in fresh.conditions if not _on_state_condition(c) and all(id(v) in own for v in term_variables(c))]
+    goals = [Struct("=", (fresh.failed, failed.head))] + [_condition_goal(c, facts_list) for c in conditions]
     answer = Var("Answer")
     goals.append(Struct("=", (answer, make_list([make_list(fresh.steps), make_list(fresh.facts)]))))
     for _ in kb.engine.solve(conjunction(goals)):
         steps_term, facts_term = list_items(resolve(answer))
         steps = list_items(steps_term)
-        if any(_has_variables(s) for s in steps):
+        if on_state and any(_has_variables(s) for s in steps):
             continue
         return steps, [fact_of(f) for f in list_items(facts_term)]
     return None
@@ -234,6 +240,14 @@ def _condition_goal(condition, facts_list):
     if _is_negative(condition):
         return Struct("\\+", (_condition_goal(condition.args[0], facts_list),))
     return condition
+
+
+def _on_state_condition(condition) -> bool:
+    """Whether a schema condition is about the state (holds(F), not(holds(F)))."""
+    condition = resolve(condition)
+    if _is_negative(condition):
+        return _on_state_condition(condition.args[0])
+    return isinstance(condition, Struct) and condition.name == "holds" and len(condition.args) == 1
 
 
 def _has_variables(term) -> bool:

@@ -16,23 +16,22 @@ import numpy as np
 from cell.dataset import PROBLEMS, fault_for
 from cell.faults import Fault, inject
 from cell.kinematics import Pose
-from cell.operation import ElementaryOperation
+from cell.operation import MOTIONS, ElementaryOperation
 from cell.server import SPEED, OperationalServer
 
 from .monitoring import Context
 
 # situations beyond seed 000's four problems, with their classes
 PART_PROBLEMS = {"insertion": ("normal", "defective"), "grasp": ("normal", "missing")}
-MOTIONS = ("approach", "transfer", "depart", "insert")
 
 # (problem, label): the faults a campaign provokes by default, those the cell can come back from
-# without a person's hands: a thrown object that is gone after the hit, a defective part that has
-# a spare. A schedule made with `recoverable` (the default for these) provokes collisions only while
-# the robot carries no part (a hit while carrying moves the part in the jaws by millimetres, which
-# needs a regrasp the cell cannot do yet), and defective parts only where a feeder has a spare and
-# the part fits into (or over) another there, so that the defect shows at once (a defective part
-# that shows only when the next one will not go in needs a disassembly). Obstacles left standing, missing parts,
-# slips and the like need the tutor or end in a safe stop.
+# without a person's hands: a thrown object that is gone after the hit (a hit while carrying may
+# move the part in the jaws: it is put down and grasped again where the camera sees it), a
+# defective part that has a spare. A schedule made with `recoverable` (the default for these)
+# provokes defective parts only where a feeder has a spare and the part fits into (or over)
+# another there, so that the defect shows at once (a defective part that shows only when the next
+# one will not go in needs a disassembly). Obstacles left standing, missing parts and the like need
+# the tutor or end in a safe stop.
 RECOVERABLE = (("approach-grasp", "collision"), ("transfer", "back_col"), ("transfer", "left_col"),
                ("transfer", "right_col"), ("insertion", "defective"))
 EVERY_FAULT = RECOVERABLE + (("motion-with-part", "slip"), ("approach-grasp", "fr_collision"),
@@ -103,7 +102,7 @@ class FaultSchedule:
     """Provocations waiting for their place, and the faults provoked so far."""
     pending: list[Provocation]
     rng: np.random.Generator
-    recoverable: bool = False     # collisions only with no part held; defective parts only with a spare
+    recoverable: bool = False     # defective parts only with a spare
     injected: list[Injected] = field(default_factory=list)
 
     @classmethod
@@ -153,8 +152,6 @@ class FaultSchedule:
         fault = fault_for(provocation.problem, provocation.label, m, self.rng)
         if fault.kind == "slip" and cell.world.held is None:
             return None
-        if fault.kind == "collision" and self.recoverable and cell.world.held is not None:
-            return None            # a hit while carrying knocks the part in the jaws: it would need a regrasp
         if fault.kind == "collision" and fault.where != "tool" and cell.world.held is None:
             fault = replace(fault, where="tool")
         return fault

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cell.operation import ElementaryOperation, is_number
+from cell.operation import MOTIONS, ElementaryOperation, is_number
 from golog.kb import KnowledgeBase
 from golog.terms import make_list
 from skil.data import SAMPLES_PER_TRACE
@@ -24,7 +24,7 @@ from skil.envelope import Envelope, Excursion
 from skil.features import FeatureSpace
 
 from .errors import ProfileError
-from .world_model import part_types, plain
+from .world_model import held_in, part_types, plain
 
 TRAINING_FRAME = "monitoring_training"
 FEATURES = FeatureSpace(("F2",), 6)
@@ -174,11 +174,25 @@ def step_profiles(steps, initial_state, part_of) -> list[list[str]]:
     return out
 
 
+def profile_starts(steps, initial_state, part_of, home) -> dict[str, set[tuple[int, int]]]:
+    """Where the robot stands (x, y in whole mm) when the plan starts each profile's operations, from
+    `home` (mm) on: the profiles are learned on motions from there, and judge no other."""
+    context = initial_context(initial_state)
+    at = (round(home[0]), round(home[1]))
+    starts: dict[str, set[tuple[int, int]]] = {}
+    for step in steps:
+        for op in step.elementary:
+            starts.setdefault(profile_name(profile_key(op, context, part_of)), set()).add(at)
+            context = context.advance(op)
+            if op.operation in MOTIONS and op.arguments and isinstance(op.arguments[0], tuple):
+                at = (round(op.arguments[0][0]), round(op.arguments[0][1]))
+    return starts
+
+
 def initial_context(state) -> Context:
-    """The robot's context in a planning state (current_tool, object_in_robot facts)."""
+    """The robot's context in a planning state (its current_tool, the object it holds)."""
     tool = next((f[2] for f in state if f[0] == "current_tool"), None)
-    held = next((f[1] for f in state if f[0] == "object_in_robot"), None)
-    return Context(tool, held)
+    return Context(tool, held_in(state))
 
 
 def collect(layout, steps, initial_state, part_of, seeds, on_run=None) -> dict[tuple, list]:

@@ -1,7 +1,9 @@
-"""Failure recovery (seed 001, section 4): after a deviation the robot is retracted to the travel
-height and the failure diagnosed; then, in this order, a stored episode whose schema unifies with
-the failure is adapted, or the planner replans from the identified state (when the diagnosis
-identifies it uniquely), or the tutor is asked. A recovery plan is executed in the cell under the
+"""Failure recovery (seed 001, section 4): a deviation that diagnosis does not confirm as a failure
+lets the step go on; otherwise the robot is retracted to the travel height and the failure
+diagnosed; then, in this order, a stored episode whose schema unifies with the failure is adapted,
+or the planner replans from the identified state (when the causes left leave different states,
+from the likeliest one's: the recovery is then also a verification, and a failed redo rules the
+assumed causes out), or the tutor is asked. A recovery plan is executed in the cell under the
 same monitoring, a fault during it being recovered the same way (to a bounded depth); a successful
 recovery that did not come from an episode is generalised (ebl.py) and stored. What cannot be
 recovered ends in a safe stop: the part put down, the tool stored, the robot parked.
@@ -19,17 +21,18 @@ from dataclasses import dataclass, field, replace
 from cell.operation import ElementaryOperation
 from golog.errors import GologError
 from golog.reader import read_term
-from golog.terms import Struct, bind_unify, make_list, resolve, undo
+from golog.terms import Struct, bind_unify, make_list, resolve, term_variables, undo
 from golog.writer import term_to_text
 from planner.errors import PlannerError
 from planner.frame_plan import plan_problem
-from planner.frames import FrameOperator, fact_of, fact_term, task_operators
+from planner.frames import FrameOperator, _is_negative, fact_of, fact_term, task_operators
 from planner.ground import GroundOperator
 from planner.operation import TaskOperation, expand, ground_conditions, task_operations
 
-from .diagnosis import Diagnosis, ErrorModel, diagnose, fact_text
+from .diagnosis import (PLACES, Diagnosis, ErrorModel, as_sensed, confirmed, diagnose, fact_text, in_the_way,
+                        sensed_facts)
 from .dispatch import StepReport, StepStatus
-from .ebl import Schema, bind_operator, generalise, instantiate
+from .ebl import HANDLING, Schema, bind_operator, generalise, instantiate
 from .errors import DispatchError, SupervisorError
 from .monitoring import Context
 from .store import EpisodeStore
@@ -53,7 +56,7 @@ class Recovery:
     operation: str                # its head
     failure: str | None
     causes: list[str]
-    by: str                       # episode, replan, tutor, or none (a safe stop followed)
+    by: str                       # episode, replan, tutor; unconfirmed (no failure: the step went on); none (a safe stop followed)
     plan: list[str] = field(default_factory=list)
     episode: int | None = None    # the episode used
     learned: int | None = None    # the episode stored from it
@@ -110,13 +113,11 @@ class ScriptedTutor(Tutor):
         binned = recoverer.supervisor.cell.bin_loose_parts()
         if binned:
             intervened = "; ".join(filter(None, [intervened, f"put {', '.join(binned)} into the bin"]))
-        state = {f for f in diagnosis.state if not (f[0] == "object_lost" and f[1] in binned)}
         truth |= {("object_discarded", name) for name in binned}
-        plan = recoverer.plan_from(state | truth)
+        plan = recoverer.plan_from(recoverer._told(diagnosis.state | truth))
         if plan is None:
             return TutorAnswer([], sorted(truth), intervened, stop=True)
         return TutorAnswer([s.head for s in recovery_part(plan, diagnosis.step)], sorted(truth), intervened)
-
 
     def clear(self, recoverer):
         cell = recoverer.supervisor.cell
@@ -200,11 +201,15 @@ def _same_target(step: TaskOperation, failed: TaskOperation) -> bool:
 
 class Recoverer:
     def __init__(self, supervisor, store: EpisodeStore | None = None, tutor: Tutor | None = None,
-                 planning_limit: float = PLANNING_LIMIT, on_diagnosis=None):
+                 planning_limit: float = PLANNING_LIMIT, on_diagnosis=None, assume: bool = True):
         """`planning_limit`: seconds a recovery plan may take (a state the planner cannot recover
         from may not be proved hopeless quickly); `on_diagnosis(diagnosis)` sees every diagnosis
-        (None when a deviation showed no known failure)."""
+        (None when a deviation showed no known failure); `assume`: replan on the likeliest cause
+        when the causes left leave different states (False: replan only from a state identified
+        uniquely, and ask the tutor otherwise, as the original system did; no good part is thrown
+        away on a wrong guess)."""
         self.planning_limit = planning_limit
+        self.assume = assume
         self.on_diagnosis = on_diagnosis
         self.supervisor = supervisor
         self.kb = supervisor.kb
@@ -220,11 +225,26 @@ class Recoverer:
         self.diagnoses: list[Diagnosis | None] = []
         self.last_diagnosis: dict[str, Diagnosis | None] = {}     # by failed operation (its head)
         self.refuted: dict[str, set[str]] = {}
+        self.assumed: dict[str, set[str]] = {}    # by failed operation: the causes its recovery assumed
         self.plans = 0
 
     # ------------------------------------------------------------ planning
-    def plan_from(self, state: set[tuple], goal: list[tuple] | None = None) -> list[TaskOperation] | None:
-        """A plan from `state` to the problem's goal (or `goal`), as task operations; None if none."""
+    def plan_from(self, state: set[tuple], goal: list[tuple] | None = None, clear: bool = True) -> list[TaskOperation] | None:
+        """A plan from `state` to the problem's goal (or `goal`), as task operations; None if none.
+        With `clear`, loose parts in the way (fallen over a station) are cleared to the buffer first:
+        no operator of the plan asks for its station to be clear, so a plan would work round them."""
+        blocking = sorted(f[1] for f in state if f[0] == "object_in_the_way") if clear else []
+        if not blocking:
+            return self._plan(state, goal)
+        clearing = self._plan(state, [("object_on_table", name) for name in blocking])
+        if clearing is None:
+            return None
+        for step in clearing:
+            state = step.after(state)
+        rest = self._plan(state, goal)
+        return None if rest is None else clearing + rest
+
+    def _plan(self, state: set[tuple], goal: list[tuple] | None) -> list[TaskOperation] | None:
         frames = self.kb.frames
         if frames.exists(RECOVERY_PROBLEM):
             frames.delete_frame(RECOVERY_PROBLEM)
@@ -238,13 +258,16 @@ class Recoverer:
         result = plan_problem(self.kb, RECOVERY_PROBLEM, time_limit=self.planning_limit)
         if not result.result.solved:
             return None
-        return task_operations(result.frame_task, result.result.plan, f"recovery_{self.plans}")
+        try:
+            return task_operations(result.frame_task, result.result.plan, f"recovery_{self.plans}")
+        except PlannerError:
+            return None          # an operation of the plan cannot be expanded here (no room on the buffer)
 
-    def operations(self, heads: list, name: str) -> list[TaskOperation]:
-        """Task operations of ground operator heads, from the state the dispatcher is in (a
-        SupervisorError naming the head that is not one)."""
+    def operations(self, heads: list, name: str, state: set[tuple] | None = None) -> list[TaskOperation]:
+        """Task operations of ground operator heads, from `state` (by default the one the dispatcher
+        is in); a SupervisorError naming the head that is not one."""
         task = self.task
-        state = set(self.supervisor.dispatcher.state)
+        state = set(self.supervisor.dispatcher.state if state is None else state)
         steps = []
         for i, head in enumerate(heads, 1):
             head = resolve(head)
@@ -258,12 +281,13 @@ class Recoverer:
             ground = GroundOperator(term_to_text(head), operator, args, 1.0, ())
             try:
                 head_term, preconditions, goals = ground_conditions(task, ground, state)
-                shown = list(head.args) if isinstance(head, Struct) else []
+                head_term = resolve(head_term)
+                shown = list(head_term.args) if isinstance(head_term, Struct) else []
                 step = TaskOperation(f"{name}_{i:02d}_{operator}", operator, shown, preconditions, goals,
                                      expand(task, head_term), _deletes(task, operator, args))
             except PlannerError as error:
                 raise SupervisorError(f"{term_to_text(head)}: {error}") from None
-            state = (state - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+            state = step.after(state)
             steps.append(step)
         return steps
 
@@ -277,17 +301,23 @@ class Recoverer:
         start = time.perf_counter()
         key = step.text()
         self.attempts[key] = self.attempts.get(key, 0) + 1
+        if not confirmed(self.kb, self.supervisor.diagnoser, step, report.deviation, self.supervisor.dispatcher.context) \
+                and self.attempts[key] <= MAX_ATTEMPTS:
+            return self._go_on(step, report, before, depth, on_report, start)
         if not self.retract():
             self._record(step, None, [], "none", start, depth, note="the robot could not be retracted")
             return None
         context = self.supervisor.dispatcher.context
-        # the operation failed again after a recovery: the transient causes it assumed are refuted
+        observation = self.supervisor.dispatcher.look()       # what the sensors read now that the cell has settled
+        # the operation failed again after a recovery: the transient causes and the causes it
+        # assumed are refuted
         previous = self.last_diagnosis.get(key)
         refuted = self.refuted.setdefault(key, set())
         if previous is not None:
             refuted |= {c.name for c in previous.causes if c.transient or len(previous.causes) == 1}
+            refuted |= self.assumed.pop(key, set())
         diagnosis = diagnose(self.kb, self.model, step, report, before, self.supervisor.cell.robot,
-                             self.supervisor.diagnoser, context, frozenset(refuted))
+                             self.supervisor.diagnoser, context, frozenset(refuted), observation)
         self.last_diagnosis[key] = diagnosis
         self.diagnoses.append(diagnosis)
         if self.on_diagnosis is not None:
@@ -302,39 +332,61 @@ class Recoverer:
                          note="failed too often" if depth <= MAX_DEPTH else "recovery nested too deep")
             return None
         attempt = dict(step=step, diagnosis=diagnosis, causes=causes, start=start, depth=depth, on_report=on_report)
-        # (a) an episode
-        for episode in self.store.candidates(step.operator, diagnosis.failure):
+        identified = set(self.supervisor.dispatcher.state)
+        # (a) an episode (none can take away what needs a person's hands)
+        for episode in [] if self._needs_hands(identified) else self.store.candidates(step.operator, diagnosis.failure):
             match_start = time.perf_counter()
-            found = instantiate(self.kb, episode.schema, step, diagnosis.failure, self.supervisor.dispatcher.state)
+            found = instantiate(self.kb, episode.schema, step, diagnosis.failure, identified)
+            adapted = found is None
+            if adapted:      # its conditions on the state do not hold: plan along its skeleton
+                found = instantiate(self.kb, episode.schema, step, diagnosis.failure, identified, on_state=False)
+            steps = None
+            if found is not None:
+                heads, facts = found
+                try:
+                    steps = self._along(heads, facts, f"episode_{episode.id}") if adapted else \
+                        self._with_facts(facts, lambda: self.operations(heads, f"episode_{episode.id}"))
+                except SupervisorError:
+                    steps = None
             match = time.perf_counter() - match_start
-            if found is None:
-                continue
-            heads, facts = found
-            try:
-                steps = self._with_facts(facts, lambda: self.operations(heads, f"episode_{episode.id}"))
-            except SupervisorError:
+            if steps is None:
+                self._set_state(identified)
                 continue
             outcome = self._attempt(steps, facts, None, **attempt)
             self.store.record_use(episode.id, outcome is not None and outcome[0], match)
             if outcome is not None:
                 done, rest = outcome
                 self._record(step, diagnosis.failure, causes, "episode" if done else "none", start, depth,
-                             [s.text() for s in steps], episode=episode.id)
+                             [s.text() for s in steps], episode=episode.id,
+                             note="adapted along its skeleton" if adapted else "")
                 return rest
-        # (b) replanning, when the state is identified
-        if diagnosis.unique:
+            self._set_state(identified)
+        # (b) replanning from the identified state; when the causes leave different states, from
+        # the likeliest in turn: the redone operation verifies the assumption (if it fails again,
+        # the assumed causes are ruled out)
+        hypotheses = diagnosis.hypotheses() or [(frozenset(), [])]
+        for facts, assumed in hypotheses if self.assume or diagnosis.unique else []:
+            if self._needs_hands(identified | facts):
+                continue
             plan_start = time.perf_counter()
-            plan = self.plan_from(self.supervisor.dispatcher.state)
+            plan = self.plan_from(identified | facts)
             planning = time.perf_counter() - plan_start
-            if plan is not None:
-                prefix = recovery_part(plan, step)
-                outcome = self._attempt(prefix, [], plan[len(prefix):], **attempt)
-                if outcome is not None:
-                    done, rest = outcome
-                    learned = self._learn(step, diagnosis, [], prefix, planning) if done else None
-                    self._record(step, diagnosis.failure, causes, "replan" if done else "none", start, depth,
-                                 [s.text() for s in prefix], learned=learned)
-                    return rest
+            if plan is None:
+                continue
+            prefix = recovery_part(plan, step)
+            if not diagnosis.unique:
+                self.assumed[key] = set(assumed)
+            outcome = self._attempt(prefix, sorted(facts), plan[len(prefix):], **attempt)
+            if outcome is None:
+                self._set_state(identified)
+                continue
+            done, rest = outcome
+            learned = self._learn(step, diagnosis, sorted(facts) if not diagnosis.unique else [], prefix, planning) \
+                if done else None
+            self._record(step, diagnosis.failure, causes, "replan" if done else "none", start, depth,
+                         [s.text() for s in prefix], learned=learned,
+                         note="" if diagnosis.unique else f"assumed {', '.join(assumed)}")
+            return rest
         # (c) the tutor
         if self.tutor is not None:
             plan_start = time.perf_counter()
@@ -360,6 +412,20 @@ class Recoverer:
         self._record(step, diagnosis.failure, causes, "none", start, depth, note="no recovery")
         return None
 
+    def _go_on(self, step, report, before, depth, on_report, start) -> list[TaskOperation] | None:
+        """Finish a step whose deviation is not an execution failure (`confirmed`), then plan the rest
+        of the assembly from the state reached (None: a safe stop)."""
+        self._record(step, None, [], "unconfirmed", start, depth, note=f"not a failure: {report.deviation.reason}")
+        try:
+            finished = self.supervisor.dispatcher.execute(step, 0, envelopes=False, done=report.results)
+        except DispatchError:
+            return None
+        if on_report is not None:
+            on_report(finished)
+        if finished.status is not StepStatus.DONE:
+            return self.recover(step, finished, before, depth, on_report)
+        return self._resume()
+
     def _attempt(self, steps, facts, rest, step, diagnosis, causes, start, depth, on_report):
         """Execute a recovery plan, then the failed operation again (from `rest`, else from a plan
         from the state reached: its steps up to the failed operation's, or its first). None when the
@@ -381,6 +447,42 @@ class Recoverer:
             return True, rest[redo:]
         return False, nested
 
+    def _along(self, heads: list, facts: list[tuple], name: str) -> list[TaskOperation] | None:
+        """An episode's recovery adapted to a state its conditions do not hold in (seed 001: the
+        schema's abstract plan guides the planner): of its skeleton (no tool or pallet handling),
+        the steps its failure determines (what to do with the failed operation's objects: discard
+        the part, put it down to grasp it again), each preceded by a plan to its preconditions
+        where they do not hold, one whose effects hold already left out; the rest, which the state
+        decides (where a spare comes from), the planner finds when the assembly resumes. None when
+        no such step is left or one cannot be reached."""
+        state = set(self.supervisor.dispatcher.state) | set(facts)
+        out: list[TaskOperation] = []
+        for i, head in enumerate(heads, 1):
+            head = resolve(head)
+            if _name(head) in HANDLING or term_variables(head):
+                continue
+            step = self.operations([head], f"{name}_{i}", state)[0]
+            if not _hold(step.preconditions, state):
+                if all(fact_of(g) in state for g in step.goals):
+                    continue
+                goal = [fact_of(p) for p in step.preconditions if not _is_negative(resolve(p))]
+                gap = self.plan_from(state, goal)
+                if gap is None:
+                    return None
+                for s in gap:
+                    state = s.after(state)
+                out += gap
+                step = self.operations([head], f"{name}_{i}", state)[0]
+                if not _hold(step.preconditions, state):
+                    return None
+            out.append(step)
+            state = step.after(state)
+        return out or None
+
+    def _needs_hands(self, state: set[tuple]) -> bool:
+        """Whether the state holds a fact only a person can make false (needs_hands)."""
+        return any(self.kb.ask(Struct("needs_hands", (fact_term(f),))) for f in state)
+
     def _with_facts(self, facts, build):
         self._set_state(set(self.supervisor.dispatcher.state) | set(facts))
         return build()
@@ -388,11 +490,9 @@ class Recoverer:
     @staticmethod
     def _told(state: set[tuple]) -> set[tuple]:
         """A state with what told facts imply: a missing or discarded object, or one put into the bin
-        by hand, is nowhere else; a lost one put into the bin is no longer lost."""
+        by hand, is nowhere else (no longer lost, nor lying loose)."""
         gone = {f[1] for f in state if f[0] in ("missing", "object_discarded")}
-        places = ("part_in_pallet", "part_available_in_feeder", "object_on_table")
-        out = {f for f in state if not (f[0] in places and f[1] in gone)}
-        return {f for f in out if not (f[0] == "object_lost" and ("object_discarded", f[1]) in out)}
+        return {f for f in state if not (f[0] in PLACES and f[1] in gone)}
 
     def _execute_steps(self, steps: list[TaskOperation], facts, depth: int, on_report) -> tuple[str, list | None]:
         """Execute steps, recovering from their own deviations: "done"; "refused" if the cell refused
@@ -479,7 +579,7 @@ class Recoverer:
                 self.tutor.clear(self)
                 self._set_state(self._as_sensed(set(dispatcher.state)))
                 state = set(dispatcher.state)
-            plan = self.plan_from(state, [("robot_free", robot), ("no_tool_attached", robot)])
+            plan = self.plan_from(state, [("robot_free", robot), ("no_tool_attached", robot)], clear=False)
             if plan is None:
                 return False
             if self._run_plainly(plan, on_report):
@@ -488,11 +588,11 @@ class Recoverer:
 
     def _as_sensed(self, state: set[tuple]) -> set[tuple]:
         """The state with what the jaws hold as the sensor reads it (a part that fell on the way is
-        lost) and the parts a person put into the bin discarded."""
-        cell, robot = self.supervisor.cell, self.supervisor.cell.robot
-        held = cell.observe()["held"]
-        for fact in [f for f in state if f[0] == "object_in_robot" and f[1] != held]:
-            state = (state - {fact}) | {("robot_free", robot), ("object_lost", fact[1])}
+        on the table where the camera sees it, else lost) and the parts a person put into the bin
+        discarded."""
+        cell = self.supervisor.cell
+        state, _ = as_sensed(state, self.supervisor.dispatcher.look(), cell.robot, in_the_way(self.kb))
+        state = sensed_facts(self.kb, state)
         state |= {("object_discarded", name) for name in cell.world.discarded}
         return self._told(state)
 
@@ -548,6 +648,12 @@ def _deletes(task, operator: str, args: tuple) -> list:
         return [resolve(t) for t in schema.delete]
     finally:
         undo(trail, 0)
+
+
+def _hold(literals, state: set[tuple]) -> bool:
+    """Whether ground precondition literals hold in a state (not(F): F is not in it)."""
+    return all(fact_of(resolve(p).args[0]) not in state if _is_negative(resolve(p)) else fact_of(p) in state
+               for p in literals)
 
 
 def _name(term) -> str:

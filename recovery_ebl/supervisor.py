@@ -18,13 +18,13 @@ from golog.terms import list_items
 from golog.writer import term_to_text
 from planner.frame_plan import FramePlan, plan_problem
 from planner.frames import fact_of
-from planner.operation import TaskOperation, store_plan, task_operations
+from planner.operation import TaskOperation, expand, store_plan, task_operations
 
 from .dispatch import Dispatcher, StepReport, StepStatus
 from .errors import ProfileError, SupervisorError
 from .classification import LearnedDiagnosis
-from .monitoring import Profiles, name_profiles
-from .world_model import build_cell, cell_digest, part_types, plain
+from .monitoring import Profiles, name_profiles, profile_starts
+from .world_model import HOLDING, build_cell, cell_digest, part_types, plain
 
 PLACE_TOLERANCE_MM = 1.0
 ANGLE_TOLERANCE_DEG = 1.0
@@ -134,7 +134,11 @@ class Supervisor:
         self.steps = task_operations(self.plan.frame_task, self.plan.result.plan, self.plan_name)
         store_plan(self.plan.frame_task, self.steps, self.plan_name)
         name_profiles(self.kb, self.steps, self.plan.frame_task.initial, self.profiles)
-        self.dispatcher = Dispatcher(self.kb, self.cell, self.plan.frame_task.initial, self.profiles)
+        home = self.cell.layout.robot.home
+        self.dispatcher = Dispatcher(self.kb, self.cell, self.plan.frame_task.initial, self.profiles,
+                                     expand=lambda head: expand(self.plan.frame_task, head),
+                                     starts=profile_starts(self.steps, self.plan.frame_task.initial, self.part_of,
+                                                           (home[0] * 1000, home[1] * 1000)))
         for step in self.steps:
             self.dispatcher.check_static(step)
         self.planning_seconds = time.perf_counter() - start
@@ -175,7 +179,6 @@ class Supervisor:
                 stopped = True
                 break
             rest = recoverer.recover(step, report, before, on_report=on_report)
-            dispatcher.unusual_start = True
             if rest is None:
                 safe_stop, stopped = recoverer.safe_stop(on_report), True
                 break
@@ -213,8 +216,9 @@ class Supervisor:
         return FinalCheck(components, goal <= state, not disagreements, disagreements)
 
     def account_parts(self) -> list[str]:
-        """Every part must be in a feeder, a pallet, the gripper, the fixture, the buffer or the
-        discard bin, in the cell and in the knowledge base's state, the two agreeing; what is not."""
+        """Every part must be in a feeder, a pallet, the gripper, the fixture, on the table (loose,
+        where the camera sees it) or in the discard bin, in the cell and in the knowledge base's
+        state, the two agreeing; what is not."""
         cell, state = self.cell, self.dispatcher.state if self.dispatcher else set()
         believed = {}
         for fact in state:
@@ -223,14 +227,14 @@ class Supervisor:
                 believed[args[0]] = ("pallet", args[1])
             elif kind == "part_available_in_feeder":
                 believed[args[0]] = ("feeder", args[1])
-            elif kind == "object_in_robot":
+            elif kind in HOLDING:
                 believed[args[0]] = ("gripper", None)
             elif kind == "represented_by":
                 believed[args[1]] = ("fixture", None)
             elif kind == "object_discarded":
                 believed[args[0]] = ("bin", None)
-            elif kind == "object_on_table":
-                believed[args[0]] = ("buffer", None)
+            elif kind in ("object_on_table", "object_in_the_way"):
+                believed[args[0]] = ("table", None)
             elif kind == "missing":
                 believed[args[0]] = ("missing", None)
         names = set(cell.world.parts) | set(cell.world.discarded) | \
@@ -276,7 +280,7 @@ class Supervisor:
 
 
 def _place_kind(cell, where) -> tuple[str, str | None] | None:
-    """What kind of place (pallet, feeder, gripper, fixture, buffer, bin) a part's (state, place) is."""
+    """What kind of place (pallet, feeder, gripper, fixture, table, bin) a part's (state, place) is."""
     if where is None:
         return None
     state, place = where
@@ -292,8 +296,8 @@ def _place_kind(cell, where) -> tuple[str, str | None] | None:
             return "feeder", place
     if state == "discarded" or resource is not None and resource.kind == "discard_bin":
         return "bin", None
-    if resource is not None and resource.kind == "buffer":
-        return "buffer", None
+    if state in ("free", "fallen"):
+        return "table", None          # lying loose, where the camera sees it
     return None
 
 

@@ -33,7 +33,7 @@ def train_profiles(kb_path: str | Path, runs: int = 20, seed: int = 1000, k: flo
                    min_width: float = DEFAULT_MIN_WIDTH, on_run=None) -> Profiles:
     """Plan the knowledge base's problem, run the plan nominally `runs` times (seeds seed, seed+1, ...)
     and fit one profile per kind of elementary operation."""
-    supervisor = Supervisor.from_file(kb_path, seed, monitoring=False)
+    supervisor = Supervisor.from_file(kb_path, seed, monitoring=False, diagnosis=False)
     steps = supervisor.make_plan()
     samples = collect(cell_layout(supervisor.kb), steps, supervisor.plan.frame_task.initial,
                       supervisor.part_of, range(seed, seed + runs), on_run)
@@ -69,7 +69,8 @@ def collect_failures(kb_path: str | Path, runs: int = 30, seed: int = 2000, faul
     nominal: dict[str, list] = {p: [] for p in PROBLEMS}
     provoked = 0
     for run in range(runs):
-        supervisor = Supervisor.from_file(kb_path, seed + run)
+        # what is being learned is not used: the failures met on the way are classified by their outcome
+        supervisor = Supervisor.from_file(kb_path, seed + run, diagnosis=False)
         steps = supervisor.make_plan()
         operations = sum(len(s.elementary) for s in steps)
         schedule = FaultSchedule.random(faults_per_run, operations, [seed, run], DIAGNOSIS_FAULTS, magnitude)

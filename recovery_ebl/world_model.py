@@ -25,6 +25,13 @@ from golog.writer import atom_text, term_to_text
 
 from .errors import WorldModelError
 
+HOLDING = ("object_in_robot", "object_displaced_in_robot")     # the state facts that say the robot holds an object
+
+
+def held_in(state) -> str | None:
+    """The object the robot holds in a planning state."""
+    return next((f[1] for f in state if f[0] in HOLDING), None)
+
 def plain(term):
     """A golog term as Python data: lists as lists, atoms as str, numbers as numbers, compound
     terms as tuples (name, arguments...)."""
@@ -216,6 +223,11 @@ def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
             description["fits"].append({"part": part, "into": fit[1], "clearance": fit[2]})
     for sensor in f.members("presence_sensor"):
         description["presence_sensors"].append(f.value(sensor, "in_resource", "atom"))
+    for camera in f.members("camera"):
+        view = f.value(camera, "field_of_view", "limits")
+        description.setdefault("cameras", []).append({
+            "name": camera, "view": {"x": view[0], "y": view[1]},
+            "noise": [f.value(camera, "position_noise", "number"), f.value(camera, "angle_noise", "number")]})
     return description
 
 

@@ -198,7 +198,7 @@ def print_campaign(runs, summary: dict) -> None:
         if row.get("safe_stop"):
             print(f"  safe stop: the robot {'parked, its tool stored' if row['robot_safe'] else 'could NOT be made safe'}")
         print("  parts: " + ("; ".join(row["parts_unaccounted"]) if row["parts_unaccounted"] else
-                             "every one in a feeder, a pallet, the fixture, the buffer or the bin, as the knowledge base has it"))
+                             "every one in a feeder, a pallet, the fixture, on the table or in the bin, as the knowledge base has it"))
     if len(rows) > 1:
         by = summary["recovered_by"]
         print(f"{summary['runs_completed']} of {len(rows)} runs completed; {summary['faults_injected']} faults, "

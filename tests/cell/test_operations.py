@@ -320,16 +320,22 @@ def test_a_transfer_moves_in_joint_space_through_the_front_of_the_cell():
     assert all(math.hypot(p.x, p.y) > 0.06 for p in s.path("transfer", (-300, 0, 200, 0)))
 
 
-@pytest.mark.parametrize("oversize,seated", [(0.0, True), (0.0006, False)])
-def test_a_locking_pin_goes_into_the_hole_of_a_peg(oversize, seated):
+def pin_over_peg():
+    """A pin in gp_3's jaws above a peg that stands alone on the table: (the cell, the peg's type,
+    its top, the pin's target in the peg's axial hole)."""
     s = staged(seed=13)
     peg = s.layout.part_types["spacer_peg"]
     s.world.add_part("peg_t", peg, (0.05, 0.30), 0.0, state="pocket", place="table")
     s.stage(tool="gp_3", hold="p_o1")
     s.depart()
-    s.world.held.oversize = oversize
     top = s.world.parts["peg_t"].entity.zhi
-    target = hole_position(s, "peg_t", None, "lock_pin", top - peg.axial_hole_depth)
+    return s, peg, top, hole_position(s, "peg_t", None, "lock_pin", top - peg.axial_hole_depth)
+
+
+@pytest.mark.parametrize("oversize,seated", [(0.0, True), (0.0006, False)])
+def test_a_locking_pin_goes_into_the_hole_of_a_peg(oversize, seated):
+    s, peg, top, target = pin_over_peg()
+    s.world.held.oversize = oversize
     s.transfer(target[:2] + (200, 0))
     r = s.insert(target)
     assert r.ok == seated, r.reason
@@ -343,12 +349,7 @@ def test_a_locking_pin_goes_into_the_hole_of_a_peg(oversize, seated):
 
 
 def test_a_pin_pushed_past_the_floor_of_its_blind_hole_stops():
-    s = staged(seed=13)
-    peg = s.layout.part_types["spacer_peg"]
-    s.world.add_part("peg_t", peg, (0.05, 0.30), 0.0, state="pocket", place="table")
-    s.stage(tool="gp_3", hold="p_o1")
-    s.depart()
-    top = s.world.parts["peg_t"].entity.zhi
+    s, peg, top, _ = pin_over_peg()
     target = hole_position(s, "peg_t", None, "lock_pin", top - peg.axial_hole_depth - 0.004)
     s.transfer(target[:2] + (200, 0))
     assert s.insert(target).outcome is Outcome.GUARD

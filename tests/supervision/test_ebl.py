@@ -5,7 +5,6 @@ import pytest
 from golog.reader import read_term
 from golog.terms import Var, term_variables
 from golog.writer import term_to_text
-from planner.frames import fact_of
 from recovery_ebl.ebl import Schema, generalise, instantiate
 from recovery_ebl.recovery import Recoverer
 from recovery_ebl.supervisor import Supervisor
@@ -25,7 +24,7 @@ def state_before(recoverer, name_index: int) -> set:
     supervisor = recoverer.supervisor
     state = set(supervisor.plan.frame_task.initial)
     for step in supervisor.steps[:name_index - 1]:
-        state = (state - {fact_of(t) for t in step.deletes}) | {fact_of(g) for g in step.goals}
+        state = step.after(state)
     return state
 
 
@@ -107,3 +106,28 @@ def test_the_skeleton_drops_tool_and_pallet_handling_and_groups_repeats(recovere
                                     "feed_pallet(Pl, S)", "discard_object(R, T2, O)", "discard_object(R, T2, O2)")]
     schema = Schema(read_term("assemble_component(R, T, O, C, P, Pr, F)"), "mating_failure", [], [], steps)
     assert schema.skeleton() == ["pick_part_from_feeder", "discard_object*2"]
+
+
+def test_a_schema_whose_conditions_do_not_hold_is_adapted_by_planning_along_its_skeleton(recoverer):
+    """The feeder already presents a part: the schema's conditions (the feeder empty, its next name)
+    fail, so it guides the planner instead: what it does with the failed operation's part (discard
+    it) is done, where the spare comes from is left to the plan from there (the part presented)."""
+    failed, state = failed_plate_assembly(recoverer)
+    heads = ["discard_object(sony_scara, gp_1, sp_o2)", "feed_part(feeder_sp, sp_o3, side_plate)",
+             "pick_part_from_feeder(sony_scara, gp_1, sp_o3, side_plate, feeder_sp)"]
+    schema = generalise(recoverer.task, failed, "mating_failure", [("defective", "sp_o2")],
+                        tutor_steps(recoverer, state | {("defective", "sp_o2")}, heads))
+    busy = (state - {("no_part_available_in_feeder", "feeder_sp"), ("next_object_name", "feeder_sp", "sp_o3")}) | \
+        {("part_available_in_feeder", "sp_o3", "feeder_sp"), ("object_type", "sp_o3", "side_plate"),
+         ("next_object_name", "feeder_sp", "sp_o4")}
+    assert instantiate(recoverer.kb, schema, failed, "mating_failure", busy) is None
+    found = instantiate(recoverer.kb, schema, failed, "mating_failure", busy, on_state=False)
+    assert found is not None
+    heads_found, facts = found
+    recoverer._set_state(busy | set(facts))
+    steps = recoverer._along(heads_found, facts, "episode_1")
+    assert [s.text() for s in steps] == ["discard_object(sony_scara, gp_1, sp_o2)"]
+    after = (busy | set(facts)) - {("object_in_robot", "sp_o2", "sony_scara")} | \
+        {("object_discarded", "sp_o2"), ("robot_free", "sony_scara")}
+    rest = recoverer.plan_from(after)
+    assert rest[0].text() == "pick_part_from_feeder(sony_scara, gp_1, sp_o3, side_plate, feeder_sp)"

@@ -26,48 +26,124 @@ class RefusingTutor(ScriptedTutor):
         return None
 
 
-def supervise(kb, seed, provocations, store, tutor=True, learned=True):
+def supervise(kb, seed, provocations, store, tutor=True, learned=True, assume=True):
     """A run with the provoked faults (`tutor`: True for the scripted tutor, False for none, or a
-    tutor class); without `learned`, failures are classified by their outcome."""
-    supervisor = Supervisor.from_file(kb, seed)
-    if not learned:
-        supervisor.diagnoser = None
+    tutor class); without `learned`, failures are classified by their outcome; `assume`: the
+    Recoverer's."""
+    supervisor = Supervisor.from_file(kb, seed, diagnosis=learned)
     supervisor.make_plan()
     schedule = FaultSchedule(list(provocations), np.random.default_rng(seed), recoverable=True)
     tutor = (ScriptedTutor if tutor is True else tutor)(schedule) if tutor else None
-    recoverer = Recoverer(supervisor, store, tutor)
+    recoverer = Recoverer(supervisor, store, tutor, assume=assume)
     report = supervisor.run(faults=schedule, recoverer=recoverer)
     return supervisor, schedule, recoverer, report
 
 
+DEFECTIVE = [Provocation(100, "insertion", "defective", 0.9)]
+
+
 def test_a_defective_part_is_recovered_by_the_tutor_then_by_the_episode_learned_from_it(tmp_path):
+    """Without assumptions, the causes that disagree (the part or the plate it goes into) need the tutor."""
     store = EpisodeStore(tmp_path / "episodes.sqlite")
-    defective = [Provocation(100, "insertion", "defective", 0.9)]
-    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, defective, store)
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, DEFECTIVE, store, assume=False)
     assert schedule.injected and schedule.injected[0].fault.kind == "defective_part"
     bad = schedule.injected[0].fault.target
     assert [r.by for r in recoverer.records] == ["tutor"]
-    assert any(p.startswith("discard_object(") and bad in p for p in recoverer.records[0].plan)
+    assert any(p.startswith(("discard_object(", "discard_displaced_object(")) and bad in p
+               for p in recoverer.records[0].plan)
     assert report.completed and report.final.ok
     assert supervisor.account_parts() == []
     assert supervisor.cell.where(bad) == ("discarded", "bin_1")
     assert ("defective", bad) in supervisor.dispatcher.state and ("object_discarded", bad) in supervisor.dispatcher.state
     assert len(store) == 1
     # the next assembly meets the same failure: the episode recovers it, the tutor is not asked
-    supervisor, schedule, recoverer, report = supervise(KB_FILE, 2, defective, store)
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 2, DEFECTIVE, store, assume=False)
     assert [r.by for r in recoverer.records] == ["episode"] and recoverer.tutor.calls == 0
     assert report.completed and store.get(1).successes == 1
+
+
+def test_when_the_sensors_cannot_tell_the_causes_apart_the_likeliest_is_assumed_and_the_redo_verifies_it():
+    """Seed 001's spacer peg: the part or the plate it goes into may be defective, or something is in
+    the way. The camera sees nothing in the way; the part being mated is assumed defective, replaced,
+    and the mating done again confirms it; the episode learned keeps the assumption as its fact."""
+    store = EpisodeStore()
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, DEFECTIVE, store)
+    bad = schedule.injected[0].fault.target
+    diagnosis = recoverer.diagnoses[0]
+    assert not diagnosis.unique and "the sensors rule out unexpected_object" in diagnosis.notes
+    assert [c.name for c in diagnosis.causes][:2] == ["defective_part", "defective_host"]
+    assert [r.by for r in recoverer.records] == ["replan"] and recoverer.tutor.calls == 0
+    assert recoverer.records[0].note == "assumed defective_part"
+    # the part jammed may have moved in the jaws: it goes into the bin all the same
+    assert ("object_displaced_in_robot", bad, supervisor.cell.robot) in diagnosis.state
+    assert any(p.startswith("discard_displaced_object(") and bad in p for p in recoverer.records[0].plan)
+    assert report.completed and report.final.ok and supervisor.account_parts() == []
+    assert "defective(" in store.get(recoverer.records[0].learned).schema.text()
+
+
+def test_a_wrong_assumption_is_ruled_out_by_the_failed_redo(tmp_path):
+    """Told to assume first that the plate lies a little out of place (nothing to change: the
+    mating is tried again), the supervisor finds the mating fails again, rules that out, and then
+    assumes the part defective."""
+    kb = copy_example(tmp_path)
+    edit(kb.with_name("diagnosis.golog"), "cause_preference([", "cause_preference([misplaced_part, ")
+    supervisor, schedule, recoverer, report = supervise(kb, 1, DEFECTIVE, EpisodeStore(), learned=False)
+    assert recoverer.diagnoses[0].causes[0].name == "misplaced_part"
+    later = [d for d in recoverer.diagnoses[1:] if d is not None]
+    assert later and "misplaced_part" not in {c.name for c in later[0].causes}
+    assert any(n.startswith("ruled out by the failed recovery") and "misplaced_part" in n for n in later[0].notes)
+    assert "assumed defective_part" in [r.note for r in recoverer.records]
+    assert report.completed and supervisor.account_parts() == []
 
 
 COLLISIONS = [Provocation(40, "approach-grasp", "collision", 0.9), Provocation(120, "approach-grasp", "collision", 0.9)]
 
 
-def test_a_collision_whose_causes_disagree_asks_the_tutor_and_the_same_collision_later_needs_no_one():
+def test_the_camera_rules_out_an_object_in_the_way_and_a_collision_is_recovered_without_the_tutor():
+    """Classified by its outcome alone (a collision), the hit has causes that leave no trace and an
+    object in the way; the camera sees no foreign object once the cell has settled."""
     supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, COLLISIONS, EpisodeStore(), learned=False)
     assert len(schedule.injected) == 2
-    assert [r.by for r in recoverer.records] == ["tutor", "episode"]
-    assert recoverer.diagnoses[0].failure == "collision" and not recoverer.diagnoses[0].unique
+    first = recoverer.diagnoses[0]
+    assert first.failure == "collision" and first.unique and "the sensors rule out unexpected_object" in first.notes
+    assert [r.by for r in recoverer.records] == ["replan", "episode"] and recoverer.tutor.calls == 0
     assert report.completed and supervisor.account_parts() == []
+
+
+def test_an_object_left_standing_in_the_way_is_seen_and_taken_away_by_the_tutor():
+    """Only a person can take away what the cell does not know: no plan is tried around it."""
+    obstacle = [Provocation(13, "transfer", "front_col", 1.0)]
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, obstacle, EpisodeStore(), learned=False)
+    first = recoverer.diagnoses[0]
+    assert [c.name for c in first.causes] == ["unexpected_object"] and "the sensors confirm unexpected_object" in first.notes
+    assert recoverer.records[0].by == "tutor" and recoverer.records[0].note.startswith("took object_")
+    assert report.completed and supervisor.account_parts() == []
+
+
+def test_a_hit_while_carrying_moves_the_part_in_the_jaws_and_it_is_grasped_again_where_the_camera_sees_it():
+    """Seed 000's example: an object hits the gripper during a transfer and the part moves without
+    falling. The part is put down and grasped again (the grasp aimed where the camera sees it)."""
+    hit = [Provocation(13, "transfer", "back_col", 0.9)]      # the transfer that carries the first side plate
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, hit, EpisodeStore(), learned=False)
+    held = "sp_o1"
+    first = recoverer.diagnoses[0]
+    assert ("object_displaced_in_robot", held, supervisor.cell.robot) in first.state
+    record = recoverer.records[0]
+    assert record.by == "replan" and record.plan[0] == f"putdown_displaced_object(sony_scara, gp_1, {held})"
+    # grasped again where it lay, it was assembled where it belongs (the final check's tolerance)
+    assert any(s.text.startswith(("pickup_object(", "pickup_part(")) and held in s.text for s in report.steps)
+    assert report.completed and report.final.ok and supervisor.account_parts() == []
+
+
+def test_a_part_that_falls_from_the_jaws_onto_a_station_is_cleared_to_the_buffer_first():
+    slip = [Provocation(71, "motion-with-part", "slip", 0.9)]
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, slip, EpisodeStore(), learned=False)
+    first = recoverer.diagnoses[0]
+    fallen = next(f[1] for f in first.state if f[0] == "object_in_the_way")
+    assert [c.name for c in first.causes] == ["misplaced_part"]
+    assert recoverer.records[0].by == "replan" and recoverer.records[0].plan[0].startswith("clear_object(")
+    assert fallen in recoverer.records[0].plan[0]
+    assert report.completed and report.final.ok and supervisor.account_parts() == []
 
 
 def test_the_learned_classification_names_the_collision_and_lets_the_supervisor_replan():
@@ -95,8 +171,9 @@ def test_what_cannot_be_recovered_ends_in_a_safe_stop_with_the_robot_parked_and_
     obstacle = [Provocation(40, "approach-grasp", "fr_collision", 1.0)]
     supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, obstacle, EpisodeStore(), tutor=RefusingTutor)
     assert schedule.injected and not report.completed and recoverer.tutor.calls >= 1
-    # doing the operation again did not help: the causes that leave no trace were ruled out
-    assert any(d is not None and d.notes and d.notes[0].startswith("ruled out") for d in recoverer.diagnoses)
+    # the camera sees the object: no plan is tried round it, and the tutor gives none
+    assert "the sensors confirm unexpected_object" in recoverer.diagnoses[0].notes
+    assert recoverer.records[0].by == "none"
     assert report.safe_stop is True
     seen = supervisor.cell.observe()
     assert seen["tool_id"] is None and seen["held"] is None
@@ -165,20 +242,20 @@ def test_a_person_at_the_prompt_gives_the_recovery_and_it_is_learned():
 
     tutor = PromptTutor(read, shown.append)
     store = EpisodeStore()
-    recoverer = Recoverer(supervisor, store, tutor)
+    recoverer = Recoverer(supervisor, store, tutor, assume=False)
     bad = {}
 
     def script(diagnosis):
         nonlocal answers
         bad["object"] = diagnosis.held
         answers = iter(["operators", "plan", f"fact defective({diagnosis.held})", "not a term (",
-                        f"discard_object(sony_scara, gp_1, {diagnosis.held})", ""])
+                        f"discard_displaced_object(sony_scara, gp_1, {diagnosis.held})", ""])
     recoverer.on_diagnosis = script
     report = supervisor.run(faults=schedule, recoverer=recoverer)
     assert tutor.calls == 1 and [r.by for r in recoverer.records] == ["tutor"], [(r.operation, r.failure, r.by, r.plan, r.note) for r in recoverer.records]
     assert any(line.startswith("failure: mating_failure") for line in shown)
-    assert any("discard_object" in line for line in shown if isinstance(line, str) and "," in line)
+    assert any("discard_displaced_object" in line for line in shown if isinstance(line, str) and "," in line)
     assert any(str(line).startswith("not understood") for line in shown)
-    assert recoverer.records[0].plan == [f"discard_object(sony_scara, gp_1, {bad['object']})"]
+    assert recoverer.records[0].plan == [f"discard_displaced_object(sony_scara, gp_1, {bad['object']})"]
     assert report.completed and len(store) == 1
     assert store.all()[0].schema.facts[0].name == "defective"

@@ -358,7 +358,7 @@ class Recoverer:
                 done, rest = outcome
                 self._record(step, diagnosis.failure, causes, "episode" if done else "none", start, depth,
                              [s.text() for s in steps], episode=episode.id,
-                             note="adapted along its skeleton" if adapted else "")
+                             note=_after_redo("adapted along its skeleton" if adapted else "", done, rest))
                 return rest
             self._set_state(identified)
         # (b) replanning from the identified state; when the causes leave different states, from
@@ -385,7 +385,7 @@ class Recoverer:
                 if done else None
             self._record(step, diagnosis.failure, causes, "replan" if done else "none", start, depth,
                          [s.text() for s in prefix], learned=learned,
-                         note="" if diagnosis.unique else f"assumed {', '.join(assumed)}")
+                         note=_after_redo("" if diagnosis.unique else f"assumed {', '.join(assumed)}", done, rest))
             return rest
         # (c) the tutor
         if self.tutor is not None:
@@ -407,7 +407,8 @@ class Recoverer:
                     learned = self._learn(step, diagnosis, answer.facts, steps, planning) \
                         if done and not answer.intervened else None
                     self._record(step, diagnosis.failure, causes, "tutor" if done else "none", start, depth,
-                                 [s.text() for s in steps], learned=learned, note=answer.intervened)
+                                 [s.text() for s in steps], learned=learned,
+                                 note=_after_redo(answer.intervened, done, rest))
                     return rest
         self._record(step, diagnosis.failure, causes, "none", start, depth, note="no recovery")
         return None
@@ -612,6 +613,14 @@ class Recoverer:
     def _record(self, step, failure, causes, by, start, depth, plan=None, episode=None, learned=None, note=""):
         self.records.append(Recovery(step.name, step.text(), failure, causes, by, plan or [], episode, learned,
                                      time.perf_counter() - start, depth, note))
+
+
+def _after_redo(note: str, done: bool, rest) -> str:
+    """A recovery record's note, with what became of the failed operation done again."""
+    if done:
+        return note
+    said = "done again, it failed, and that was recovered in turn" if rest is not None else "done again, it failed"
+    return "; ".join(filter(None, [note, said]))
 
 
 def _redo_schema(task, step: TaskOperation, failure: str):

@@ -188,8 +188,12 @@ def print_campaign(runs, summary: dict) -> None:
             print(f"  fault: {fault['fault']} ({fault['problem']}) at {fault['operation']}: "
                   f"{'detected, ' + str(fault['diagnosis']) if fault['detected'] else 'not detected'}")
         for rec in row["recoveries"]:
+            indent = "  " * rec["depth"]
+            if rec["by"] == "unconfirmed":
+                print(f"  {indent}{rec['task_operation']} went on, {rec['note']}")
+                continue
             plan = "; ".join(rec["plan"]) or "do it again"
-            print(f"  {'  ' * rec['depth']}{rec['failure']} in {rec['task_operation']}: {rec['by']}"
+            print(f"  {indent}{rec['failure']} in {rec['task_operation']}: {rec['by']}"
                   f"{': ' + plan if rec['by'] != 'none' else ''}{' (' + rec['note'] + ')' if rec.get('note') else ''}")
         if "final_check" in row:
             f = row["final_check"]

@@ -208,9 +208,10 @@ class Supervisor:
             expected = plain(answer["B"])
             body = bodies.get(obj) if obj else None
             found = body["bottom"] if body else None
+            round_part = body is not None and self.cell.layout.part_types[body["type"]].shape == "cylinder"
             ok = body is not None and body["state"] == "mated" and \
                 math.dist(found[:3], expected[:3]) <= PLACE_TOLERANCE_MM and \
-                abs((found[3] - expected[3] + 180) % 360 - 180) <= ANGLE_TOLERANCE_DEG
+                (round_part or abs((found[3] - expected[3] + 180) % 360 - 180) <= ANGLE_TOLERANCE_DEG)
             components.append(ComponentCheck(component, obj, expected, found, body["state"] if body else None, ok))
         disagreements = self._frames_against_sensors()
         return FinalCheck(components, goal <= state, not disagreements, disagreements)

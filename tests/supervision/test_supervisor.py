@@ -160,3 +160,17 @@ def test_the_reported_seconds_are_the_wall_time_of_the_run(nominal_run):
     wall = time.perf_counter() - start
     assert report.completed and 0.9 * wall <= report.seconds <= wall
     assert report.planning_seconds < report.seconds
+
+
+def test_the_final_check_minds_the_turn_of_a_plate_not_of_a_round_pin(nominal_run):
+    supervisor, _ = nominal_run
+    world = supervisor.cell.world
+    for name, ok in (("p_o1", True), ("sp_o1", False)):
+        body = world.parts[name].body
+        angle = body.angle
+        body.angle = angle + math.radians(5)
+        try:
+            check = supervisor.final_check(supervisor.dispatcher)
+        finally:
+            body.angle = angle
+        assert next(c for c in check.components if c.object == name).ok is ok

@@ -2,8 +2,9 @@
 
 An elementary operation is a small typed value, `ElementaryOperation(operation, resource,
 arguments)`: `approach(sony_scara, [25, 405, 35, 0])` is
-`ElementaryOperation("approach", "sony_scara", ((25, 405, 35, 0),))`. Arguments are names (str)
-or positions (tuples of four numbers: X, Y, Z in millimetres, roll in degrees). What a kind of
+`ElementaryOperation("approach", "sony_scara", ((25, 405, 35, 0),))`. Arguments are names (str),
+positions (tuples of four numbers: X, Y, Z in millimetres, roll in degrees) or trajectories
+(tuples of positions one sensor period apart: what `follow` runs, a learned motion's rollout). What a kind of
 resource offers, and the kind of each argument, is `OPERATIONS`; `is_number` says what counts as
 a number in them.
 
@@ -16,19 +17,28 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-POSITION, NAME = "position", "name"
+POSITION, NAME, TRAJECTORY = "position", "name", "trajectory"
 
 # resource kind -> operation -> the kinds of its arguments
 OPERATIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "robot": {"transfer": (POSITION,), "approach": (POSITION,), "depart": (POSITION,),
-              "insert": (POSITION,), "attach_tool": (NAME,), "detach_tool": (NAME,), "dwell": ()},
+              "insert": (POSITION,), "follow": (TRAJECTORY,), "attach_tool": (NAME,), "detach_tool": (NAME,),
+              "dwell": ()},
     "gripper": {"grasp": (NAME,), "ungrasp": (NAME,)},
     "feeder": {"feed": (NAME,)},
     "pallet_system": {"load_pallet": (NAME,), "unload_pallet": (NAME,)},
     "fixture": {"configure_fixture": (NAME,)},
 }
-# the robot's operations that move it to their position
-MOTIONS = tuple(op for op, kinds in OPERATIONS["robot"].items() if kinds == (POSITION,))
+# the robot's operations that move it: to their position, or along their trajectory to its end
+MOTIONS = tuple(op for op, kinds in OPERATIONS["robot"].items() if kinds in ((POSITION,), (TRAJECTORY,)))
+
+
+def goal_of(op: "ElementaryOperation") -> tuple | None:
+    """Where a motion ends: its position, or its trajectory's last; None for a named target."""
+    if op.operation not in MOTIONS or not op.arguments or not isinstance(op.arguments[0], tuple):
+        return None
+    target = op.arguments[0]
+    return target[-1] if target and isinstance(target[0], tuple) else target
 
 
 def is_number(value) -> bool:
@@ -48,6 +58,8 @@ class ElementaryOperation:
 
 
 def _text(argument) -> str:
+    if isinstance(argument, tuple) and argument and isinstance(argument[0], tuple):
+        return f"<trajectory of {len(argument)} points to {_text(argument[-1])}>"
     if isinstance(argument, tuple):
         return "[" + ", ".join(f"{v:g}" for v in argument) + "]"
     return str(argument)

@@ -17,7 +17,7 @@ from .errors import OperationError, WorkspaceError
 from .kinematics import Pose
 from .layout import Layout, load_layout
 from .monitor import TRACE_LENGTH, Monitor, compile_condition
-from .operation import NAME, OPERATIONS, POSITION, ElementaryOperation, Outcome, is_number
+from .operation import NAME, OPERATIONS, POSITION, TRAJECTORY, ElementaryOperation, Outcome, is_number
 from .sensors import Camera, ForceTorqueSensor
 from .world import MATE_SEARCH, RESTING, JointReference, Mating, World, _filter
 
@@ -32,6 +32,7 @@ ENTRY_CLEARANCE = 0.005         # m above the highest feature where an insertion
 ENGAGE = 0.001                  # m two features must overlap in height to meet in an insertion
 SEAT_TOLERANCE = 0.001          # m between a seated part's bottom and what holds it up
 AT_TOLERANCE = 0.004
+FOLLOW_START = 0.002, math.radians(2.0)   # m, rad: how near the arm a path to follow must start
 IDLE_SAMPLES = TRACE_LENGTH     # a resource operation that moves nothing lasts one trace
 PALLET_SAMPLES = 95             # the pallet system takes 2 s to exchange a pallet
 
@@ -76,11 +77,13 @@ class OperationResult:
 
 @dataclass(frozen=True)
 class Leg:
-    """One straight (or joint-space) stretch of a guarded move."""
+    """One straight (or joint-space) stretch of a guarded move, or a given path (`path`: poses
+    one sensor period apart, x y z theta in SI) ending at `goal`."""
     goal: Pose
     speed: tuple[float, float]
     guard: object
     joint: bool = False
+    path: np.ndarray | None = None
 
 
 class OperationalServer:
@@ -161,6 +164,8 @@ class OperationalServer:
                     self.world.kin.check(Pose.from_position(value), what=f"{op}: target")
                 except WorkspaceError as exc:
                     raise WorkspaceError(str(exc)) from None
+            elif kind == TRAJECTORY:
+                self._check_trajectory(op, value)
             elif kind == NAME and not isinstance(value, str):
                 raise OperationError(f"{op}: {value!r} is not a name")
         name = op.arguments[0] if op.arguments else None
@@ -172,6 +177,16 @@ class OperationalServer:
                 (self.world.tool is None or self.world.tool.name != op.resource):
             raise OperationError(f"{op}: gripper '{op.resource}' is not attached to {self.robot}")
 
+    def _check_trajectory(self, op: ElementaryOperation, value) -> None:
+        if not (isinstance(value, tuple) and len(value) >= 2 and
+                all(isinstance(p, tuple) and len(p) == 4 and all(is_number(v) for v in p) for p in value)):
+            raise OperationError(f"{op.operation}: a trajectory is two or more positions [X, Y, Z, Roll]")
+        for i, point in enumerate(value):
+            try:
+                self.world.kin.check(Pose.from_position(point), what=f"{op.operation}: trajectory point {i}")
+            except WorkspaceError as exc:
+                raise WorkspaceError(str(exc)) from None
+
     def run(self, op: ElementaryOperation, guard=None, timeout=None) -> OperationResult:
         """Execute one elementary operation (checked first; OperationError if it cannot be asked)."""
         self.check(op)
@@ -182,6 +197,8 @@ class OperationalServer:
             result = getattr(self, op.operation)(arg)
         elif op.operation == "dwell":
             result = self.dwell()
+        elif op.operation == "follow":
+            result = self.follow(arg, guard=guard, timeout=timeout)
         else:
             result = getattr(self, op.operation)(op.resource, arg)
         result.request = op
@@ -252,8 +269,10 @@ class OperationalServer:
 
     def path(self, operation: str, target=None, height: float | None = None) -> list[Pose]:
         """The poses a motion operation will go through (checked against the workspace); a transfer,
-        which moves in joint space, is given as points along its way."""
+        which moves in joint space, is given as points along its way, a trajectory as its points."""
         w = self.world
+        if operation == "follow":
+            return [Pose.from_position(p) for p in target[1:]]
         now = w.pose()
         what = f"{operation} target '{target}'" if target is not None else operation
         if operation == "depart":
@@ -293,7 +312,10 @@ class OperationalServer:
         outcome, reason, event = Outcome.COMPLETED, "completed", None
         t_end = w.t + (timeout if timeout is not None else 1e9)
         for leg in legs:
-            w.command(leg.goal, *leg.speed, what=operation, joint=leg.joint)
+            if leg.path is not None:
+                w.follow(leg.path)
+            else:
+                w.command(leg.goal, *leg.speed, what=operation, joint=leg.joint)
             if timeout is None:
                 t_end = w.t + 2 * w.ref.duration + 1.0
             goal, cond = leg.goal, leg.guard
@@ -363,6 +385,23 @@ class OperationalServer:
         self.world.kin.check(goal, what=f"{operation} target")
         return self._guarded(operation, {"target": goal.as_dict()},
                              [Leg(goal, SPEED["transfer"], self._guard(guard, "default"))], timeout)
+
+    def follow(self, trajectory, guard=None, timeout=None) -> OperationResult:
+        """A guarded motion along a path (a learned motion's rollout): positions [X, Y, Z, Roll]
+        one sensor period apart, the first where the arm is now (OperationError if not)."""
+        w = self.world
+        path = np.array([[p[0] / 1000, p[1] / 1000, p[2] / 1000, math.radians(p[3])] for p in trajectory])
+        now = w.ref.at(w.t)[0]
+        off = math.dist(path[0, :3], (now.x, now.y, now.z))
+        if off > FOLLOW_START[0] or abs(path[0, 3] - now.theta) > FOLLOW_START[1]:
+            raise OperationError(f"follow: the trajectory starts {off * 1000:.1f} mm and "
+                                 f"{math.degrees(abs(path[0, 3] - now.theta)):.1f} degrees from the arm "
+                                 f"(at most {FOLLOW_START[0] * 1000:g} mm, {math.degrees(FOLLOW_START[1]):g})")
+        path[0] = (now.x, now.y, now.z, now.theta)
+        w.clear_matings()
+        goal = Pose(*map(float, path[-1]))
+        leg = Leg(goal, SPEED["transfer"], self._guard(guard, "default"), path=path)
+        return self._guarded("follow", {"target": _target_text(goal), "samples": len(path)}, [leg], timeout)
 
     def dwell(self, samples: int = TRACE_LENGTH) -> OperationResult:
         """Hold still for a number of sensor samples."""

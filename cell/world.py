@@ -96,6 +96,15 @@ class Push:
     force: tuple[float, float]
 
 
+def _cartesian_setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]):
+    """Joint angles, joint rates, z, vertical rate and tool angle the controller follows at t, for
+    a reference given in Cartesian space (its `at(t)`: pose and velocity)."""
+    pose, vel = self.at(t)
+    q1d, q2d = kin.track(pose.x, pose.y, q2_now) or q_now
+    w1, w2 = kin.jacobian_inverse_times(q1d, q2d, vel[0], vel[1])
+    return q1d, q2d, w1, w2, pose.z, vel[2], pose.theta
+
+
 @dataclass
 class Reference:
     """A straight-line Cartesian reference with a trapezoidal velocity profile."""
@@ -137,12 +146,31 @@ class Reference:
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
 
-    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]):
-        """Joint angles, joint rates, z, vertical rate and tool angle the controller follows at t."""
-        pose, vel = self.at(t)
-        q1d, q2d = kin.track(pose.x, pose.y, q2_now) or q_now
-        w1, w2 = kin.jacobian_inverse_times(q1d, q2d, vel[0], vel[1])
-        return q1d, q2d, w1, w2, pose.z, vel[2], pose.theta
+    setpoint = _cartesian_setpoint
+
+
+class TrajectoryReference:
+    """A path given as poses every `dt` seconds from t0 (a learned motion's rollout), followed
+    in Cartesian space, linear between its samples."""
+
+    def __init__(self, poses: np.ndarray, t0: float, dt: float):
+        self.poses, self.t0, self.dt = np.asarray(poses, dtype=float), t0, dt
+        self.duration = (len(self.poses) - 1) * dt
+        self.goal = Pose(*self.poses[-1])
+        self.velocities = np.vstack([np.diff(self.poses, axis=0) / dt, np.zeros((1, 4))])
+
+    def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
+        tau = min(max(t - self.t0, 0.0), self.duration) / self.dt
+        i = min(int(tau), len(self.poses) - 1)
+        f = tau - i
+        here = self.poses[i] if f == 0.0 else (1 - f) * self.poses[i] + f * self.poses[i + 1]
+        v = self.velocities[i] if t - self.t0 < self.duration else self.velocities[-1]
+        return Pose(*map(float, here)), (float(v[0]), float(v[1]), float(v[2]))
+
+    def done(self, t: float) -> bool:
+        return t - self.t0 >= self.duration
+
+    setpoint = _cartesian_setpoint
 
 
 class JointReference:
@@ -574,6 +602,13 @@ class World:
             self.ref = JointReference(self.kin, start, goal, q_start, self.t, vmax, amax)
         else:
             self.ref = Reference(start, goal, self.t, vmax, amax)
+
+    def follow(self, poses: np.ndarray):
+        """Start following a path: poses (x, y, z, theta) one sensor period apart, from the current
+        reference on (its first pose is where the reference is now; each is checked for reach)."""
+        for x, y, z, theta in poses:
+            self.kin.check(Pose(x, y, z, theta), "trajectory point")
+        self.ref = TrajectoryReference(poses, self.t, self.dt_sample)
 
     def teleport(self, pose: Pose):
         """Put the arm (and what it holds) at `pose` at rest, without simulating the way there."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cell.operation import MOTIONS, ElementaryOperation, is_number
+from cell.operation import ElementaryOperation, goal_of, is_number
 from golog.kb import KnowledgeBase
 from golog.terms import make_list
 from skil.data import SAMPLES_PER_TRACE
@@ -184,8 +184,9 @@ def profile_starts(steps, initial_state, part_of, home) -> dict[str, set[tuple[i
         for op in step.elementary:
             starts.setdefault(profile_name(profile_key(op, context, part_of)), set()).add(at)
             context = context.advance(op)
-            if op.operation in MOTIONS and op.arguments and isinstance(op.arguments[0], tuple):
-                at = (round(op.arguments[0][0]), round(op.arguments[0][1]))
+            goal = goal_of(op)
+            if goal is not None:
+                at = (round(goal[0]), round(goal[1]))
     return starts
 
 

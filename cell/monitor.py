@@ -12,7 +12,9 @@ from skil.data import MEASURED_TRACES as CHANNELS
 from skil.data import SAMPLES_PER_TRACE as TRACE_LENGTH
 
 from .errors import ConditionError
+from .world import PROPRIOCEPTION
 
+SIGNALS = CHANNELS + PROPRIOCEPTION   # what `Monitor.signals` holds per sample
 DISCRETE_EVERY = 10        # the discrete sensors are polled every tenth force/torque sample
 
 _OPS = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le,
@@ -74,13 +76,15 @@ def compile_condition(spec: dict) -> Condition:
 
 
 class Monitor:
-    """Ring buffer of force/torque samples (counts) with their times, and the discrete sensors."""
+    """Ring buffer of force/torque samples (counts) with their times and the arm's proprioception
+    (joints, rates, jaws: `world.PROPRIOCEPTION`) at each, and the discrete sensors."""
 
     def __init__(self, world, sensor, capacity: int = 4096):
         self.world = world
         self.sensor = sensor
         self.capacity = capacity
         self.buffer = np.zeros((capacity, 6), dtype=np.int64)
+        self.proprioception = np.zeros((capacity, len(PROPRIOCEPTION)))
         self.times = np.zeros(capacity)
         self.count = 0                       # samples taken since the start
         self.last = np.zeros(6)
@@ -96,6 +100,7 @@ class Monitor:
         counts = self.sensor.read(load, self.world.wrist.angle)
         k = self.count % self.capacity
         self.buffer[k] = counts
+        self.proprioception[k] = self.world.proprioception()
         self.times[k] = self.world.t
         self.count += 1
         self.last = counts
@@ -152,6 +157,13 @@ class Monitor:
                              f"(it holds {max(0, self.count - self.capacity)}..{self.count})")
         idx = np.arange(start, stop) % self.capacity
         return self.buffer[idx].copy()
+
+    def signals(self, start: int, stop: int) -> np.ndarray:
+        """The multimodal signals of samples [start, stop): force/torque (counts) and proprioception,
+        one row per sample (SIGNALS names the columns)."""
+        self.window(start, stop)            # the same bounds check
+        idx = np.arange(start, stop) % self.capacity
+        return np.hstack([self.buffer[idx], self.proprioception[idx]])
 
     def trace(self, event: int, after: int = TRACE_LENGTH, before: int = 0) -> np.ndarray:
         """The samples around the event sample: `before` ones before it, `after` ones starting after it."""

@@ -41,6 +41,8 @@ WALL_K = 4.0e4               # N/m, hole wall against a misaligned part
 INTERFERENCE_K = 3.0e8       # N/m^2, oversize part pressed into a hole
 
 
+PROPRIOCEPTION = ("q1", "q2", "z", "roll", "dq1", "dq2", "dz", "droll", "jaw")
+
 FIXED, RESTING, MOVING = 1, 2, 4     # collision categories: only moving things touch anything
 
 
@@ -580,6 +582,14 @@ class World:
     # ----------------------------------------------------------------- state
     def joints(self) -> tuple[float, float]:
         return self.link1.angle, self.link2.angle - self.link1.angle
+
+    def proprioception(self) -> tuple[float, ...]:
+        """What the controller knows of the arm itself: the joints (q1, q2 in rad, z in m, the tool's
+        roll in rad), their rates, and the jaws' opening (m; 0 without a gripper): PROPRIOCEPTION."""
+        q1, q2 = self.joints()
+        w1 = self.link1.angular_velocity
+        return (q1, q2, self.z, self.wrist.angle, w1, self.link2.angular_velocity - w1, self.vz,
+                self.wrist.angular_velocity, self.jaw if self.tool else 0.0)
 
     def pose(self) -> Pose:
         """The measured tool pose (from the joints, as the robot controller reports it)."""

@@ -16,7 +16,7 @@ import numpy as np
 from .errors import OperationError, WorkspaceError
 from .kinematics import Pose
 from .layout import Layout, load_layout
-from .monitor import TRACE_LENGTH, Monitor, compile_condition
+from .monitor import TRACE_LENGTH, Condition, Monitor, compile_condition
 from .operation import NAME, OPERATIONS, POSITION, TRAJECTORY, ElementaryOperation, Outcome, is_number
 from .sensors import Camera, ForceTorqueSensor
 from .world import MATE_SEARCH, RESTING, JointReference, Mating, World, _filter
@@ -33,6 +33,8 @@ ENGAGE = 0.001                  # m two features must overlap in height to meet 
 SEAT_TOLERANCE = 0.001          # m between a seated part's bottom and what holds it up
 AT_TOLERANCE = 0.004
 FOLLOW_START = 0.002, math.radians(2.0)   # m, rad: how near the arm a path to follow must start
+RELEASE_MARGIN = 50.0           # counts: how much harder a contact a motion leaves may press before it stops
+SETTLE_SAMPLES, SETTLED = 60, 12.0   # settle: wait at most 60 samples for the load to vary by 12 counts or less
 IDLE_SAMPLES = TRACE_LENGTH     # a resource operation that moves nothing lasts one trace
 PALLET_SAMPLES = 95             # the pallet system takes 2 s to exchange a pallet
 
@@ -304,10 +306,11 @@ class OperationalServer:
             return self._guards[default]
         return compile_condition(guard) if isinstance(guard, dict) else guard
 
-    def _guarded(self, operation, args, legs: list[Leg], timeout) -> OperationResult:
+    def _guarded(self, operation, args, legs: list[Leg], timeout, rebase: bool = True) -> OperationResult:
         w, m = self.world, self.monitor
         w.seated = False
-        m.set_baseline()
+        if rebase:
+            m.set_baseline()
         start = m.count
         outcome, reason, event = Outcome.COMPLETED, "completed", None
         t_end = w.t + (timeout if timeout is not None else 1e9)
@@ -386,22 +389,58 @@ class OperationalServer:
         return self._guarded(operation, {"target": goal.as_dict()},
                              [Leg(goal, SPEED["transfer"], self._guard(guard, "default"))], timeout)
 
-    def follow(self, trajectory, guard=None, timeout=None) -> OperationResult:
+    def follow(self, trajectory, guard=None, timeout=None, rebase: bool = True) -> OperationResult:
         """A guarded motion along a path (a learned motion's rollout): positions [X, Y, Z, Roll]
-        one sensor period apart, the first where the arm is now (OperationError if not)."""
+        one sensor period apart, the first where the arm is now, as the controller measures it
+        (OperationError if not). Without `rebase` the guards compare the load with the baseline of
+        the operation before (a recovery that starts pressed on what stopped that operation
+        judges its forces against the free load from before the contact, not the contact's)."""
         w = self.world
         path = np.array([[p[0] / 1000, p[1] / 1000, p[2] / 1000, math.radians(p[3])] for p in trajectory])
-        now = w.ref.at(w.t)[0]
+        now = w.pose()
         off = math.dist(path[0, :3], (now.x, now.y, now.z))
         if off > FOLLOW_START[0] or abs(path[0, 3] - now.theta) > FOLLOW_START[1]:
             raise OperationError(f"follow: the trajectory starts {off * 1000:.1f} mm and "
                                  f"{math.degrees(abs(path[0, 3] - now.theta)):.1f} degrees from the arm "
                                  f"(at most {FOLLOW_START[0] * 1000:g} mm, {math.degrees(FOLLOW_START[1]):g})")
-        path[0] = (now.x, now.y, now.z, now.theta)
+        held = w.ref.at(w.t)[0]         # where the controller holds the arm (pressed on something: off it)
+        path[0] = (held.x, held.y, held.z, held.theta)
         w.clear_matings()
         goal = Pose(*map(float, path[-1]))
-        leg = Leg(goal, SPEED["transfer"], self._guard(guard, "default"), path=path)
-        return self._guarded("follow", {"target": _target_text(goal), "samples": len(path)}, [leg], timeout)
+        cond = self._guard(guard, "default")
+        leg = Leg(goal, SPEED["transfer"], cond if rebase else self._releasing(cond), path=path)
+        return self._guarded("follow", {"target": _target_text(goal), "samples": len(path)}, [leg], timeout,
+                             rebase)
+
+    def _releasing(self, guard) -> Condition:
+        """`guard` for a motion that starts in a contact, judged against the baseline from before
+        it: armed once the contact has let go (the guard holds no longer), and until then tripping
+        only if the load moves further from the baseline than it was at the start (the contact
+        pressing harder rather than letting go)."""
+        m = self.monitor
+        start = float(np.linalg.norm(m.last - m.base))
+        armed = [not guard(m)]
+
+        def test(monitor) -> bool:
+            if armed[0]:
+                return guard(monitor)
+            if not guard(monitor):
+                armed[0] = True
+                return False
+            return float(np.linalg.norm(monitor.last - monitor.base)) > start + RELEASE_MARGIN
+        return Condition(f"{guard.text} once released", test, guard.discrete)
+
+    def settle(self, most: int = SETTLE_SAMPLES, spread: float = SETTLED) -> int:
+        """Hold still until the load has stopped ringing (the last 5 samples within `spread` counts
+        of each other), at most `most` samples; the guards' baseline stays as it was. Returns the
+        samples waited."""
+        m = self.monitor
+        for waited in range(0, most, 5):
+            for _ in range(5):
+                m.sample()
+            if np.ptp(m.window(m.count - 5, m.count), axis=0).max() <= spread:
+                return waited + 5
+        return most
 
     def dwell(self, samples: int = TRACE_LENGTH) -> OperationResult:
         """Hold still for a number of sensor samples."""

@@ -163,9 +163,9 @@ class TrajectoryReference:
 
     def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
         tau = min(max(t - self.t0, 0.0), self.duration) / self.dt
-        i = min(int(tau), len(self.poses) - 1)
-        f = tau - i
-        here = self.poses[i] if f == 0.0 else (1 - f) * self.poses[i] + f * self.poses[i + 1]
+        i = min(int(tau), len(self.poses) - 2)      # the last stretch takes its end (and float round-off)
+        f = min(tau - i, 1.0)
+        here = (1 - f) * self.poses[i] + f * self.poses[i + 1]
         v = self.velocities[i] if t - self.t0 < self.duration else self.velocities[-1]
         return Pose(*map(float, here)), (float(v[0]), float(v[1]), float(v[2]))
 

@@ -97,7 +97,7 @@ class Dispatcher:
     """Executes task operations in the cell and keeps the knowledge base's picture of it in step."""
 
     def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None,
-                 before_operation=None, expand=None, starts: dict | None = None):
+                 before_operation=None, expand=None, starts: dict | None = None, motion=None):
         """`before_operation(op, context, following, executed)`, if given, is called before the cell runs
         each elementary operation (with the operation after it in the step, or None, and how many the
         cell has executed so far): where faults are provoked. `expand(head)`, if given, gives a task
@@ -105,8 +105,12 @@ class Dispatcher:
         comes (where the camera last saw a loose part); without it a step runs as it was planned.
         `starts` (monitoring.profile_starts): where the nominal plan starts each profile's
         operations; an operation that starts elsewhere (after a recovery, from where a part was
-        put down) is not judged by its profile, learned on motions from there."""
+        put down) is not judged by its profile, learned on motions from there. `motion`
+        (adaptive.MotionRecovery), if given, runs each elementary operation and recovers from
+        anomalies inside motions; an operation it recovered counts as done (its recovery motion's
+        trace is judged by no profile)."""
         self.kb, self.cell, self.profiles = kb, cell, profiles or Profiles()
+        self.motion = motion
         self.before_operation = before_operation
         self.expand = expand
         self.executed = 0
@@ -217,12 +221,13 @@ class Dispatcher:
         for position, op in enumerate(step.elementary[len(results):], len(results)):
             profile = profile_name(profile_key(op, self.context, self.part_of))
             judged = envelopes and self._from_a_nominal_start(profile)
+            following = step.elementary[position + 1] if position + 1 < len(step.elementary) else None
             if self.before_operation is not None:
-                following = step.elementary[position + 1] if position + 1 < len(step.elementary) else None
                 self.before_operation(op, self.context, following, self.executed)
             self.executed += 1
             try:
-                result = self.cell.run(op)
+                result = self.cell.run(op) if self.motion is None else \
+                    self.motion.run(self.cell, step, position, op, following)
             except CellError as error:
                 return self._deviation(step, index, results, unprofiled, Deviation(
                     step.name, DeviationKind.REFUSED, f"{op}: {_without_prefix(str(error), f'{op}: ')}", op,
@@ -238,7 +243,8 @@ class Dispatcher:
                                                      "op_implementation refuses it (the frames and the cell disagree)",
                     op, result, profile))
             self.context = self.context.advance(op)
-            excursions = self.profiles.check(profile, result.event_trace()) if judged else None
+            recovered = result.operation != op.operation      # by a recovery motion: no profile of its own
+            excursions = self.profiles.check(profile, result.event_trace()) if judged and not recovered else None
             if excursions is None:
                 unprofiled += 1
             elif excursions:

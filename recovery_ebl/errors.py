@@ -22,3 +22,7 @@ class DispatchError(SupervisorError):
 
 class ProfileError(SupervisorError, ValueError):
     """A monitoring profile frame of the knowledge base that cannot be read as one."""
+
+
+class NodeError(SupervisorError, ValueError):
+    """A motion node or an adaptation that cannot be made or used; nothing was changed."""

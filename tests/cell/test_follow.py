@@ -3,11 +3,14 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cell import OperationalServer, OperationError, Pose, WorkspaceError
 from cell.dmp import DMP
 from cell.faults import Fault, inject
 from cell.operation import ElementaryOperation, Outcome, goal_of
+from cell.world import TrajectoryReference
 
 
 def arm_at(position):
@@ -93,3 +96,16 @@ def test_the_guards_stop_a_followed_path_on_an_obstacle():
     result = s.run(ElementaryOperation("follow", s.robot, (as_trajectory(path),)))
     assert result.outcome is Outcome.GUARD
     assert s.world.pose().y * 1000 < goal[1] - 20
+
+
+@settings(max_examples=200, deadline=None)
+@given(samples=st.integers(2, 300), dt=st.floats(0.001, 0.1), t0=st.floats(0.0, 1e4), when=st.floats(-1.0, 2.0))
+def test_a_path_reference_is_defined_at_any_time_and_ends_at_its_last_point(samples, dt, t0, when):
+    poses = np.cumsum(np.ones((samples, 4)) * 0.001, axis=0)
+    ref = TrajectoryReference(poses, t0, dt)
+    t = t0 + when * ref.duration
+    pose, _ = ref.at(t)
+    assert np.isfinite([pose.x, pose.y, pose.z, pose.theta]).all()
+    assert poses[0, 0] - 1e-12 <= pose.x <= poses[-1, 0] + 1e-12
+    end, _ = ref.at(t0 + ref.duration + 1e-9 * (1 + t0))
+    assert abs(end.x - poses[-1, 0]) < 1e-9 and ref.done(t0 + ref.duration + 1e-9 * (1 + t0))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from golog.errors import PrologError
 from golog.kb import KnowledgeBase
 from golog.reader import read_term
 from golog.terms import Struct, Var, bind_unify, list_items, make_list, rename, resolve, term_variables, undo
@@ -171,12 +172,22 @@ def bind_operator(kb: KnowledgeBase, operator, head, trail: list, state: set[tup
 
 
 def _on_state(literal):
-    """A negative or quantified state literal with its facts read from the state: not(F) as
-    not(holds(F)); all/3 is kept as the operator states it."""
+    """A negative or quantified state literal with its facts read from the state: F as holds(F),
+    not(F) as not(holds(F)), all(C, List, G) as all(C, List, G') with G's facts read so too, and
+    so for the lists and implications (A -> B) inside it (a quantified precondition, all(C, Prec,
+    assembled(C, Prod, Fix)), is about the state, not a procedure of the knowledge base)."""
     literal = resolve(literal)
+    items = list_items(literal) if not isinstance(literal, str) or literal == "[]" else None
+    if items is not None:
+        return make_list([_on_state(item) for item in items])
     if _is_negative(literal):
-        return Struct("not", (Struct("holds", (literal.args[0],)),))
-    return literal
+        return Struct("not", (_on_state(literal.args[0]),))
+    if _is_quantified(literal):
+        variable, listed, goal = literal.args
+        return Struct("all", (variable, listed, _on_state(goal)))
+    if isinstance(literal, Struct) and literal.name == "->" and len(literal.args) == 2:
+        return Struct("->", (_on_state(literal.args[0]), _on_state(literal.args[1])))
+    return Struct("holds", (literal,))
 
 
 def _is_state_fact(term) -> bool:
@@ -223,30 +234,47 @@ def instantiate(kb: KnowledgeBase, schema: Schema, failed: TaskOperation, failur
     goals = [Struct("=", (fresh.failed, failed.head))] + [_condition_goal(c, facts_list) for c in conditions]
     answer = Var("Answer")
     goals.append(Struct("=", (answer, make_list([make_list(fresh.steps), make_list(fresh.facts)]))))
-    for _ in kb.engine.solve(conjunction(goals)):
-        steps_term, facts_term = list_items(resolve(answer))
-        steps = list_items(steps_term)
-        if on_state and any(_has_variables(s) for s in steps):
-            continue
-        return steps, [fact_of(f) for f in list_items(facts_term)]
+    try:
+        for _ in kb.engine.solve(conjunction(goals)):
+            steps_term, facts_term = list_items(resolve(answer))
+            steps = list_items(steps_term)
+            if on_state and any(_has_variables(s) for s in steps):
+                continue
+            return steps, [fact_of(f) for f in list_items(facts_term)]
+    except PrologError as error:
+        raise SupervisorError(f"the episode's conditions cannot be evaluated in this knowledge base: {error}") \
+            from None
     return None
 
 
 def _condition_goal(condition, facts_list):
-    """A condition as a goal: holds(F) a member of the state's facts, not(holds(F)) not one."""
+    """A condition as a goal: holds(F) a member of the state's facts, not(holds(F)) not one,
+    all(C, List, G) with G read so, a list the conjunction of its items, A -> B as not (A and not B)."""
     condition = resolve(condition)
+    items = list_items(condition) if not isinstance(condition, str) or condition == "[]" else None
+    if items is not None:
+        return conjunction([_condition_goal(item, facts_list) for item in items]) if items else "true"
     if isinstance(condition, Struct) and condition.name == "holds" and len(condition.args) == 1:
         return Struct("member", (condition.args[0], facts_list))
     if _is_negative(condition):
         return Struct("\\+", (_condition_goal(condition.args[0], facts_list),))
+    if _is_quantified(condition):
+        variable, listed, goal = condition.args
+        return Struct("all", (variable, listed, _condition_goal(goal, facts_list)))
+    if isinstance(condition, Struct) and condition.name == "->" and len(condition.args) == 2:
+        # an implication holds unless its premise holds and its conclusion does not
+        premise, conclusion = (_condition_goal(c, facts_list) for c in condition.args)
+        return Struct("\\+", (Struct(",", (premise, Struct("\\+", (conclusion,)))),))
     return condition
 
 
 def _on_state_condition(condition) -> bool:
-    """Whether a schema condition is about the state (holds(F), not(holds(F)))."""
+    """Whether a schema condition is about the state (holds(F), not(holds(F)), all/3 over them)."""
     condition = resolve(condition)
     if _is_negative(condition):
         return _on_state_condition(condition.args[0])
+    if _is_quantified(condition):
+        return _on_state_condition(condition.args[2])
     return isinstance(condition, Struct) and condition.name == "holds" and len(condition.args) == 1
 
 

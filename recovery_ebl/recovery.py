@@ -223,6 +223,7 @@ class Recoverer:
                                                 [str(n) for n in self.kb.get_values(RECOVERY_OPERATORS, "subtypes") or []]})
         self.attempts: dict[str, int] = {}
         self.diagnoses: list[Diagnosis | None] = []
+        self.unusable_episodes: list[tuple[int, str]] = []   # episodes whose schema this knowledge base cannot read
         self.last_diagnosis: dict[str, Diagnosis | None] = {}     # by failed operation (its head)
         self.refuted: dict[str, set[str]] = {}
         self.assumed: dict[str, set[str]] = {}    # by failed operation: the causes its recovery assumed
@@ -336,10 +337,14 @@ class Recoverer:
         # (a) an episode (none can take away what needs a person's hands)
         for episode in [] if self._needs_hands(identified) else self.store.candidates(step.operator, diagnosis.failure):
             match_start = time.perf_counter()
-            found = instantiate(self.kb, episode.schema, step, diagnosis.failure, identified)
-            adapted = found is None
-            if adapted:      # its conditions on the state do not hold: plan along its skeleton
-                found = instantiate(self.kb, episode.schema, step, diagnosis.failure, identified, on_state=False)
+            try:
+                found = instantiate(self.kb, episode.schema, step, diagnosis.failure, identified)
+                adapted = found is None
+                if adapted:      # its conditions on the state do not hold: plan along its skeleton
+                    found = instantiate(self.kb, episode.schema, step, diagnosis.failure, identified, on_state=False)
+            except SupervisorError as error:    # a schema this knowledge base cannot read: not used
+                self.unusable_episodes.append((episode.id, str(error)))
+                continue
             steps = None
             if found is not None:
                 heads, facts = found

@@ -6,6 +6,7 @@ from golog.reader import read_term
 from golog.terms import Var, term_variables
 from golog.writer import term_to_text
 from recovery_ebl.ebl import Schema, generalise, instantiate
+from recovery_ebl.errors import SupervisorError
 from recovery_ebl.recovery import Recoverer
 from recovery_ebl.supervisor import Supervisor
 
@@ -90,6 +91,30 @@ def test_the_schema_reads_back_and_applies_to_another_object_and_refuses_what_do
     later = (state - {("next_object_name", "feeder_sp", "sp_o3")}) | {("next_object_name", "feeder_sp", "sp_o4")}
     steps, _ = instantiate(recoverer.kb, again, failed, "mating_failure", later)
     assert term_to_text(steps[1]) == "feed_part(feeder_sp, sp_o4, side_plate)"
+
+
+def test_a_quantified_precondition_of_a_recovery_step_is_read_from_the_state(recoverer):
+    """assemble_component needs all(C, Prec, assembled(C, Prod, Fix)): reused, the schema reads
+    assembled/3 in the state (the soak met it asked of the knowledge base as a procedure)."""
+    failed, state = failed_plate_assembly(recoverer)
+    state = state | {("defective", "sp_o2")}
+    heads = ["discard_object(sony_scara, gp_1, sp_o2)", "feed_part(feeder_sp, sp_o3, side_plate)",
+             "pick_part_from_feeder(sony_scara, gp_1, sp_o3, side_plate, feeder_sp)",
+             "assemble_component(sony_scara, gp_1, sp_o3, cranf_sp2, side_plate, cranfield_benchmark, fix_1)"]
+    schema = generalise(recoverer.task, failed, "mating_failure", [("defective", "sp_o2")],
+                        tutor_steps(recoverer, state, heads))
+    quantified = [c for c in schema.conditions if term_to_text(c).startswith("all(")]
+    assert quantified and all("holds(assembled(" in term_to_text(c) for c in quantified)
+    steps, _ = instantiate(recoverer.kb, Schema.from_text(schema.text()), failed, "mating_failure", state)
+    assert [term_to_text(s) for s in steps] == heads
+
+
+def test_a_schema_the_knowledge_base_cannot_evaluate_says_so(recoverer):
+    failed, state = failed_plate_assembly(recoverer)
+    schema = Schema.from_text(f"episode({term_to_text(failed.head)}, mating_failure, [], "
+                              "[all(C, [a], no_such_procedure(C))], [])")
+    with pytest.raises(SupervisorError, match="cannot be evaluated"):
+        instantiate(recoverer.kb, schema, failed, "mating_failure", state)
 
 
 def test_a_tutor_plan_naming_an_unknown_operator_or_a_head_that_does_not_hold_is_refused(recoverer):

@@ -1,8 +1,9 @@
-"""Command line of the supervisor: python -m recovery_ebl layout | train | train-diagnosis | episodes.
+"""Command line of the supervisor: python -m recovery_ebl layout | train | train-diagnosis | train-adaptive | episodes.
 
     python -m recovery_ebl layout [--check]          # cell/layouts/cranfield.json from the knowledge base
     python -m recovery_ebl train --runs 20 --seed 1000 [--json]   # monitoring profiles
     python -m recovery_ebl train-diagnosis --runs 40 --seed 2000 --faults 8 [--json]   # failure classifiers
+    python -m recovery_ebl train-adaptive --per-class 40 --seed 1 [--json]   # anomaly classifier (motions)
     python -m recovery_ebl episodes list|show ID|forget ID --store FILE [--json]       # the episode store
 
 Exit status 0 on success, 1 when the job failed (a knowledge base that does not load or describes
@@ -30,6 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KB = ROOT / "examples" / "cranfield" / "cranfield.golog"
 LAYOUT = ROOT / "cell" / "layouts" / "cranfield.json"
 PROFILES = ROOT / "examples" / "cranfield" / "monitoring.golog"
+ADAPTIVE = ROOT / "examples" / "cranfield" / "adaptive"
 
 
 def _layout(args) -> int:
@@ -103,6 +105,30 @@ def _train_diagnosis(args) -> int:
     return 0
 
 
+def _train_adaptive(args) -> int:
+    from .adaptive import leave_one_out_accuracy, training_windows, write_training
+    start = time.perf_counter()
+
+    def progress(anomaly, made):
+        if not args.json and made and made % 10 == 0:
+            print(f"  {anomaly}: {made} windows", flush=True)
+
+    windows, labels, groups = training_windows(args.per_class, args.seed, on_example=progress)
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    files = write_training(args.out, windows, labels, groups)
+    table = leave_one_out_accuracy(windows, labels, groups)
+    report = {"windows": len(labels), "per_class": args.per_class, "seed": args.seed, "files": [str(f) for f in files],
+              "leave_one_out": table, "seconds": round(time.perf_counter() - start, 2)}
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"{len(labels)} anomaly windows; wrote {', '.join(map(str, files))}")
+    print("leave-one-out accuracy per motion group (%)")
+    for group, row in table.items():
+        print(f"  {group:6} " + "  ".join(f"{k} {v}" for k, v in row.items()))
+    return 0
+
+
 def _episodes(args) -> int:
     from .store import EpisodeStore
     if not Path(args.store).exists():
@@ -166,15 +192,23 @@ def main(argv=None) -> int:
     diag.add_argument("--seed", type=number(int, 0), default=2000, help="seed of the first run (default 2000)")
     diag.add_argument("--faults", type=number(int, 1), default=8, help="faults provoked a run (default 8)")
     diag.add_argument("--json", action="store_true", help="print one JSON object")
+    adapt = sub.add_parser("train-adaptive", help="learn the anomaly classifier of motion-level recovery")
+    adapt.add_argument("--per-class", type=number(int, 2), default=40,
+                       help="detected windows of each anomaly type (default 40)")
+    adapt.add_argument("--seed", type=number(int, 0), default=1, help="seed of the scenes (default 1)")
+    adapt.add_argument("--out", default=str(ADAPTIVE), help="the directory of the training files "
+                                                           "(default: examples/cranfield/adaptive)")
+    adapt.add_argument("--json", action="store_true", help="print one JSON object")
     episodes = sub.add_parser("episodes", help="inspect the episode store")
     episodes.add_argument("action", choices=("list", "show", "forget"))
     episodes.add_argument("id", nargs="?", type=number(int, 1), help="the episode (show, forget)")
     episodes.add_argument("--store", required=True, help="the episode store (an SQLite file)")
     episodes.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    if args.command in ("train-diagnosis", "episodes"):
+    if args.command in ("train-diagnosis", "episodes", "train-adaptive"):
         try:
-            return {"train-diagnosis": _train_diagnosis, "episodes": _episodes}[args.command](args)
+            return {"train-diagnosis": _train_diagnosis, "episodes": _episodes,
+                    "train-adaptive": _train_adaptive}[args.command](args)
         except (GologError, PlannerError, CellError, SupervisorError, RuntimeError) as error:
             print(f"error: {error}", file=sys.stderr)
             return 1

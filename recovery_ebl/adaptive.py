@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -222,9 +223,56 @@ def training_windows(per_class: int, seed: int, magnitude=(0.3, 1.0), on_example
                 labels.append(anomaly)
                 groups.append("pick" if problem == "approach-grasp" else "move")
                 made += 1
-            if on_example is not None:
-                on_example(anomaly, made)
+                if on_example is not None:
+                    on_example(anomaly, made)
     return np.asarray(windows), labels, groups
+
+
+TRAINING_FILE = "anomalies.data.txt"      # the windows and their anomaly types (UCI format)
+GROUP_FILE = "anomalies.group.data.txt"   # the same windows, labelled by motion group
+
+
+def write_training(directory, windows, labels, groups) -> list:
+    """The classifier's training examples as two UCI-format files in `directory`."""
+    from skil.data import write_examples
+    directory = Path(directory)
+    write_examples(directory / TRAINING_FILE, windows, labels)
+    write_examples(directory / GROUP_FILE, windows, groups)
+    return [directory / TRAINING_FILE, directory / GROUP_FILE]
+
+
+def read_training(directory):
+    """(windows, labels, groups) from the files write_training wrote (NodeError naming a bad file)."""
+    from skil.data import read_examples
+    from skil.errors import SkilError
+    directory = Path(directory)
+    try:
+        windows, labels = read_examples(directory / TRAINING_FILE)
+        same, groups = read_examples(directory / GROUP_FILE)
+    except (OSError, SkilError, ValueError) as error:
+        raise NodeError(f"the anomaly classifier's training data in {directory} cannot be read: {error}") from None
+    if same.shape != windows.shape or not np.array_equal(same, windows):
+        raise NodeError(f"{directory / GROUP_FILE}: its windows are not those of {directory / TRAINING_FILE}")
+    return windows, list(labels), list(groups)
+
+
+def leave_one_out_accuracy(windows, labels, groups, algorithms=("skil", "qstar", "1nn", "forest")) -> dict:
+    """Percent of the training windows each learner classifies right when left out, per group
+    (the classifier's own protocol: one learner a group)."""
+    windows, labels, groups = np.asarray(windows, dtype=float), np.asarray(labels), np.asarray(groups)
+    table = {}
+    for group in sorted(set(groups)):
+        mine = np.flatnonzero(groups == group)
+        row = {}
+        for algorithm in algorithms:
+            right = 0
+            for i in mine:
+                rest = mine[mine != i]
+                model = TraceClassifier(algorithm).fit(windows[rest], labels[rest])
+                right += model.predict_one(windows[i]) == labels[i]
+            row[algorithm] = round(100.0 * right / len(mine), 1)
+        table[group] = {"examples": len(mine), **row}
+    return table
 
 
 @dataclass
@@ -238,6 +286,29 @@ class MotionEvent:
     truth: str | None = None     # the anomaly provoked, where the campaign knows it
 
 
+MOTION_RECOVERIES = ("adaptive_node", "demonstration", "nested_recovery", "task_level")
+
+
+@dataclass
+class AdaptiveSetup:
+    """What motion-level recovery keeps from one assembly to the next: the adaptive nodes and the
+    key map, the classifier, the demonstrator."""
+    adaptations: Adaptations
+    classifier: AnomalyClassifier
+    demonstrator: Demonstrator | None = None
+    max_depth: int = MAX_DEPTH
+
+    @classmethod
+    def from_files(cls, training_directory, adaptations_file=None, demonstrator=None) -> "AdaptiveSetup":
+        classifier = AnomalyClassifier().fit(*read_training(training_directory))
+        adaptations = Adaptations.load(adaptations_file) if adaptations_file and Path(adaptations_file).exists() \
+            else Adaptations()
+        return cls(adaptations, classifier, demonstrator)
+
+    def recovery(self, graph: TaskGraph) -> "MotionRecovery":
+        return MotionRecovery(graph, self.adaptations, self.classifier, self.demonstrator, self.max_depth)
+
+
 @dataclass
 class MotionRecovery:
     """Runs a plan's elementary operations for the dispatcher, recovering inside motions."""
@@ -246,7 +317,8 @@ class MotionRecovery:
     classifier: AnomalyClassifier
     demonstrator: Demonstrator | None = None
     max_depth: int = MAX_DEPTH
-    before_operation: object = None       # called before each recovery motion, as the dispatcher's is
+    before_operation: object = None       # called with each recovery motion before it runs (faults)
+    on_event: object = None               # called with each MotionEvent when it is met
     events: list[MotionEvent] = field(default_factory=list)
 
     def run(self, cell: OperationalServer, step, position: int, op: ElementaryOperation,
@@ -270,6 +342,8 @@ class MotionRecovery:
         key = (failed_id, anomaly, context)
         event = MotionEvent(key, str(op), depth, "task_level")
         self.events.append(event)
+        if self.on_event is not None:
+            self.on_event(event)
         if depth > self.max_depth or key in self.adaptations.declined or \
                 anomaly in ("object_slip", "no_object") or (held is not None and cell.world.held is None):
             return result

@@ -15,8 +15,10 @@ from pathlib import Path
 
 from golog.terms import Struct, Var, resolve
 
+from .adaptive import MOTION_RECOVERIES, AdaptiveSetup, MotionEvent
 from .diagnosis import Diagnosis
-from .faults import RECOVERABLE, FaultSchedule, Injected
+from .faults import ANOMALY_OF, RECOVERABLE, FaultSchedule, Injected
+from .nodes import TaskGraph
 from .recovery import Recoverer, Recovery, ScriptedTutor, Tutor
 from .store import EpisodeStore
 from .supervisor import RunReport, Supervisor
@@ -37,6 +39,7 @@ class CampaignRun:
     diagnoses: list[Diagnosis] = field(default_factory=list)
     met: list[tuple[str, object, str]] = field(default_factory=list)   # (problem, 15-sample trace, class) of
     # each detected fault of a learned problem, at the operation it was provoked in
+    motion_events: list[MotionEvent] = field(default_factory=list)    # anomalies met at the motion level
 
     @property
     def detected(self) -> int:
@@ -69,7 +72,22 @@ class CampaignRun:
         if report.safe_stop is not None:
             out["safe_stop"] = True
             out["robot_safe"] = report.safe_stop
+        if self.motion_events:
+            out["motion_level"] = motion_summary(self.motion_events)
         return out
+
+
+def motion_summary(events: list[MotionEvent]) -> dict:
+    """The anomalies met inside motions: how many, classified right, and what recovered each (the
+    nested ones are counted in the anomaly that started them)."""
+    first = [e for e in events if e.depth == 1]
+    return {"anomalies": len(events), "classified_correctly": sum(e.truth == e.key[1] for e in events),
+            "with_truth": sum(e.truth is not None for e in events),
+            "during_recoveries": sum(e.depth > 1 for e in events),
+            "recovered_by": {kind: sum(e.recovered_by == kind for e in first) for kind in MOTION_RECOVERIES},
+            "demonstrations": sum(e.recovered_by == "demonstration" for e in events),
+            "events": [{"key": list(e.key), "operation": e.operation, "depth": e.depth, "truth": e.truth,
+                        "recovered_by": e.recovered_by, "adaptive_node": e.adaptive_node} for e in events]}
 
 
 def truth_failure(kb, injected: Injected) -> str | None:
@@ -86,10 +104,14 @@ def truth_failure(kb, injected: Injected) -> str | None:
 
 
 def supervised_run(kb_path: str | Path, seed: int, faults: int, store: EpisodeStore | None = None,
-                   menu=RECOVERABLE, tutor: Tutor | None = None, on_report=None, assume: bool = True) -> CampaignRun:
+                   menu=RECOVERABLE, tutor: Tutor | None = None, on_report=None, assume: bool = True,
+                   adaptive: AdaptiveSetup | None = None) -> CampaignRun:
     """Plan and execute one assembly with `faults` faults drawn from `menu` ((problem, label)
     pairs), recovering from them with `store`'s episodes, replanning and `tutor` (by default the
-    scripted tutor, who saw the faults happen); `assume`: the Recoverer's."""
+    scripted tutor, who saw the faults happen); `assume`: the Recoverer's. With `adaptive`, anomalies
+    inside motions are first recovered at the motion level (its adaptive nodes and demonstrator),
+    faults may strike recovery motions too, and what the motion level cannot recover goes on to the
+    task level."""
     start = time.perf_counter()
     store = store if store is not None else EpisodeStore()
     supervisor = Supervisor.from_file(kb_path, seed)
@@ -97,6 +119,21 @@ def supervised_run(kb_path: str | Path, seed: int, faults: int, store: EpisodeSt
     schedule = FaultSchedule.random(faults, sum(len(s.elementary) for s in steps), seed, menu)
     tutor = tutor if tutor is not None else ScriptedTutor(schedule)
     known = len(store)
+    motion = None
+    if adaptive is not None:
+        motion = adaptive.recovery(TaskGraph(steps))
+        dispatcher = supervisor.dispatcher
+        motion.before_operation = lambda follow: schedule.before(supervisor.cell, follow, dispatcher.context, None,
+                                                                 dispatcher.executed)
+
+        def anomaly_met(event: MotionEvent) -> None:
+            fault = next((f for f in reversed(schedule.injected) if not f.detected), None)
+            if fault is not None:
+                fault.detected = True
+                event.truth = ANOMALY_OF.get((fault.provocation.problem, fault.provocation.label))
+                fault.diagnosis = "correct" if event.truth == event.key[1] else event.key[1]
+        motion.on_event = anomaly_met
+        dispatcher.motion = motion
 
     def attribute(diagnosis: Diagnosis | None) -> None:
         """The latest provoked fault not yet detected is what this deviation shows."""
@@ -127,7 +164,8 @@ def supervised_run(kb_path: str | Path, seed: int, faults: int, store: EpisodeSt
     store.forget_unprofitable()
     return CampaignRun(report, list(schedule.injected), recoverer.records, learned,
                        getattr(tutor, "calls", 0), supervisor.account_parts(), time.perf_counter() - start,
-                       [d for d in recoverer.diagnoses if d is not None], met)
+                       [d for d in recoverer.diagnoses if d is not None], met,
+                       motion.events if motion is not None else [])
 
 
 def campaign_summary(runs: list[CampaignRun]) -> dict:

@@ -21,8 +21,10 @@ from cell.server import SPEED, OperationalServer
 
 from .monitoring import Context
 
-# situations beyond seed 000's four problems, with their classes
-PART_PROBLEMS = {"insertion": ("normal", "defective"), "grasp": ("normal", "missing")}
+# situations beyond seed 000's four problems, with their classes (a recovery motion: a motion-level
+# recovery's follow, where a person may walk into the arm too)
+PART_PROBLEMS = {"insertion": ("normal", "defective"), "grasp": ("normal", "missing"),
+                 "recovery_motion": ("normal", "bump")}
 
 # (problem, label): the faults a campaign provokes by default, those the cell can come back from
 # without a person's hands: a thrown object that is gone after the hit (a hit while carrying may
@@ -41,8 +43,26 @@ EVERY_FAULT = RECOVERABLE + (("motion-with-part", "slip"), ("approach-grasp", "f
                              ("motion-with-part", "collision_in_part"), ("grasp", "missing"))
 
 
+# seed 002's anomalies, as the faults that provoke them (adaptive.ANOMALIES names the types): a
+# person's push while the arm moves, down to a pick or during a recovery motion; a finger on
+# something beside the part at a pick; the held part slipping; the part to pick taken away
+ADAPTIVE_FAULTS = (("transfer", "bump"), ("approach-grasp", "bump"), ("approach-grasp", "obstruction"),
+                   ("motion-with-part", "slip"), ("grasp", "missing"), ("recovery_motion", "bump"))
+ANOMALY_OF = {("transfer", "bump"): "human_collision", ("approach-grasp", "bump"): "human_collision",
+              ("recovery_motion", "bump"): "human_collision", ("motion-with-part", "bump"): "human_collision",
+              ("approach-grasp", "obstruction"): "tool_collision", ("approach-grasp", "fr_collision"): "tool_collision",
+              ("approach-grasp", "collision"): "human_collision", ("motion-with-part", "slip"): "object_slip",
+              ("transfer", "slip"): "object_slip", ("grasp", "missing"): "no_object",
+              ("transfer", "front_col"): "wall_collision", ("transfer", "back_col"): "human_collision",
+              ("transfer", "left_col"): "human_collision", ("transfer", "right_col"): "human_collision",
+              ("approach-ungrasp", "obstruction"): "wall_collision",
+              ("motion-with-part", "bottom_collision"): "wall_collision"}
+
+
 def situation(op: ElementaryOperation, context: Context, following: ElementaryOperation | None) -> set[str]:
     """The problems an elementary operation belongs to, in the context it starts in."""
+    if op.operation == "follow":
+        return {"recovery_motion"}
     after = following.operation if following is not None else None
     if op.operation == "approach":
         if context.held is None and after == "grasp":
@@ -147,6 +167,8 @@ class FaultSchedule:
         if provocation.problem == "grasp":
             target = op.arguments[0] if op.arguments else None
             return Fault("missing_part", m, target=target) if target in cell.world.parts else None
+        if provocation.problem == "recovery_motion":
+            return Fault("bump", m, at=float(self.rng.uniform(0.2, 0.6)))
         if cell.world.tool is None:
             return None            # seed 000's problems are all met with a gripper on the flange
         fault = fault_for(provocation.problem, provocation.label, m, self.rng)

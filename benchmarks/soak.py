@@ -44,8 +44,13 @@ def soak_one(seed: int, faults: int, store: EpisodeStore) -> dict:
                 "where": traceback.format_exc().splitlines()[-3:],
                 "seconds": round(time.perf_counter() - start, 1)}
     end = "completed" if run.report.completed else "safe_stop" if run.report.safe_stop else "stopped"
-    return {"seed": seed, "end": end, "faults": len(run.injected), "parts_unaccounted": run.parts,
-            "seconds": round(time.perf_counter() - start, 1)}
+    record = {"seed": seed, "end": end, "faults": len(run.injected), "parts_unaccounted": run.parts,
+              "seconds": round(time.perf_counter() - start, 1)}
+    if end != "completed":     # what the supervisor could not recover: the last recovery that gave up
+        last = next((r for r in reversed(run.recoveries) if r.by == "none"), None)
+        record["gave_up"] = {"operation": last.operation, "failure": last.failure, "note": last.note} \
+            if last is not None else None
+    return record
 
 
 def summarise(records: list[dict], **header) -> dict:

@@ -281,7 +281,11 @@ class OperationalServer:
             if target is None:
                 goals = [Pose(now.x, now.y, self.layout.robot.safe_z if height is None else now.z + height, now.theta)]
             else:
-                goals = [self.location(target)]
+                goal = self.location(target)
+                # a retreat turns the tool only once it is out: up at its roll (a part grasped the
+                # other way round by a recovery would turn in its pocket), then the turn
+                goals = [goal] if abs(goal.theta - now.theta) < math.radians(1.0) else \
+                    [Pose(goal.x, goal.y, goal.z, now.theta), goal]
         else:
             goal = self.location(target)
             if operation == "transfer":
@@ -379,8 +383,11 @@ class OperationalServer:
         return self._guarded("transfer", {"target": _target_text(target)}, [leg], timeout)
 
     def depart(self, target=None, height=None, guard=None, timeout=None) -> OperationResult:
-        """Motion back up: straight to `target`, or up to the travel height (or by `height`)."""
-        legs = [Leg(g, SPEED["depart"], self._guard(guard, "default")) for g in self.path("depart", target, height)]
+        """Motion back up: straight to `target` (up at the current roll first, when its roll is
+        another), or up to the travel height (or by `height`)."""
+        goals = self.path("depart", target, height)
+        # a turn on the spot is a joint-space leg (a Cartesian one interpolates the roll along the way)
+        legs = [Leg(g, SPEED["depart"], self._guard(guard, "default"), joint=i > 0) for i, g in enumerate(goals)]
         return self._guarded("depart", {"target": _target_text(target)} if target is not None else {}, legs, timeout)
 
     def move(self, goal: Pose, guard=None, timeout=None, operation="transfer") -> OperationResult:

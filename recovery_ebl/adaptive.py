@@ -337,7 +337,9 @@ class MotionRecovery:
 
     def _recover(self, cell, failed_id: int, op: ElementaryOperation, failed_goal, result: OperationResult,
                  held: str | None, part: str | None, depth: int, group: str) -> OperationResult:
-        anomaly = self.classifier.classify(result, held, depth > 1, group)
+        # a recovery motion lifts, turns and comes down again: what stops it is a push or something
+        # fixed it meets, as in a move (a pick's classes, a finger on a neighbour, are the first approach's)
+        anomaly = self.classifier.classify(result, held, depth > 1, group if depth == 1 else "move")
         context = part_shape(cell, part) if anomaly in SHAPE_MATTERS else "any"
         key = (failed_id, anomaly, context)
         event = MotionEvent(key, str(op), depth, "task_level")

@@ -129,12 +129,14 @@ class ErrorModel:
         return sorted(found & self.roots)
 
 
-def classify(kb: KnowledgeBase, deviation: Deviation, carrying: bool) -> str | None:
-    """The execution failure a deviation shows, or None when the knowledge base has no rule for it."""
+def classify(kb: KnowledgeBase, deviation: Deviation, carrying: bool, lost: bool = False) -> str | None:
+    """The execution failure a deviation shows, or None when the knowledge base has no rule for it;
+    `lost`: the robot was believed to carry a part its jaws no longer hold (the outcome part_gone,
+    whatever the operation reported: a transfer completes as well without the part it dropped)."""
     op = deviation.elementary
     if deviation.kind is DeviationKind.GOALS or op is None:
         return None
-    outcome = "envelope" if deviation.kind is DeviationKind.ENVELOPE else \
+    outcome = "part_gone" if lost else "envelope" if deviation.kind is DeviationKind.ENVELOPE else \
         deviation.result.outcome.value if deviation.result is not None else None
     if outcome is None:
         return None
@@ -279,13 +281,15 @@ def confirmed(kb: KnowledgeBase, learned, step: TaskOperation, deviation: Deviat
     """Whether a deviation is an execution failure (seed 001: diagnosis first verifies that one
     occurred). An operation that failed, was refused or whose goals the sensors contradict is one.
     An operation that did what it should (its outcome a success) but whose trace left its
-    monitoring profile is one when the learned classifier of its situation (one of seed 000's
+    monitoring profile is one when the part it carried is gone from the jaws, or when the learned classifier of its situation (one of seed 000's
     problems) calls the trace a failure, or when its situation is one of those problems and no
     classifier was learned for it; an operation of no such situation, having done what it should,
     is one when its trace left the band by more than the band is wide, else it only met something
     the nominal runs never did (parts placed by a recovery lie a little otherwise)."""
     if deviation.kind is not DeviationKind.ENVELOPE or deviation.result is None or not deviation.result.ok:
         return True
+    if context is not None and context.held is not None and not deviation.observation.get("held"):
+        return True               # it did what it should, but the part it carried is gone from the jaws
     op = deviation.elementary
     position = next((i for i, o in enumerate(step.elementary) if o is op), None)
     following = step.elementary[position + 1] if position is not None and position + 1 < len(step.elementary) else None
@@ -315,9 +319,10 @@ def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: 
     believed_held = held_in(before)
     op = deviation.elementary
     carrying = believed_held is not None or _grasped_in(step, report)
-    observed = classify(kb, deviation, carrying)
+    lost = believed_held is not None and not observation.get("held")
+    observed = classify(kb, deviation, carrying, lost)
     problem, labels, finer = learned_failure(kb, learned, step, deviation, context or Context())
-    failure = finer or observed
+    failure = observed if lost and observed else finer or observed
     if failure is None:
         return None
     held = observation.get("held") or believed_held or \

@@ -43,11 +43,13 @@ EVERY_FAULT = RECOVERABLE + (("motion-with-part", "slip"), ("approach-grasp", "f
                              ("motion-with-part", "collision_in_part"), ("grasp", "missing"))
 
 
-# seed 002's anomalies, as the faults that provoke them (adaptive.ANOMALIES names the types): a
-# person's push while the arm moves, down to a pick or during a recovery motion; a finger on
-# something beside the part at a pick; the held part slipping; the part to pick taken away
+# seed 002's anomalies inside motions, as the faults that provoke them (adaptive.ANOMALIES names
+# the types): a person's push while the arm moves, down to a pick or during a recovery motion; a
+# finger on something beside the part at a pick; the held part slipping. (No object, the part to
+# pick taken away, is no motion's anomaly: the jaws close on nothing, and the task level recovers
+# it; EVERY_FAULT provokes it, as ("grasp", "missing").)
 ADAPTIVE_FAULTS = (("transfer", "bump"), ("approach-grasp", "bump"), ("approach-grasp", "obstruction"),
-                   ("motion-with-part", "slip"), ("grasp", "missing"), ("recovery_motion", "bump"))
+                   ("motion-with-part", "slip"), ("recovery_motion", "bump"))
 ANOMALY_OF = {("transfer", "bump"): "human_collision", ("approach-grasp", "bump"): "human_collision",
               ("recovery_motion", "bump"): "human_collision", ("motion-with-part", "bump"): "human_collision",
               ("approach-grasp", "obstruction"): "tool_collision", ("approach-grasp", "fr_collision"): "tool_collision",

@@ -109,3 +109,17 @@ def test_a_path_reference_is_defined_at_any_time_and_ends_at_its_last_point(samp
     assert poses[0, 0] - 1e-12 <= pose.x <= poses[-1, 0] + 1e-12
     end, _ = ref.at(t0 + ref.duration + 1e-9 * (1 + t0))
     assert abs(end.x - poses[-1, 0]) < 1e-9 and ref.done(t0 + ref.duration + 1e-9 * (1 + t0))
+
+
+def test_a_depart_to_another_roll_goes_up_first_then_turns():
+    s = OperationalServer(seed=3)
+    s.stage(tool="gp_3")
+    assert s.execute(s.robot, "transfer", [300, 0, 60, 90]).ok
+    rolls = []
+    s.monitor.listeners.append(lambda m: rolls.append((m.world.z, math.degrees(m.world.wrist.angle))))
+    result = s.execute(s.robot, "depart", [300, 0, 200, 0])
+    assert result.ok
+    end = s.world.pose().position()
+    assert abs(end[2] - 200) < 0.5 and abs(end[3]) < 1.0
+    # below the travel height the tool kept its roll
+    assert all(abs(roll - 90) < 2 for z, roll in rolls if z < 0.19)

@@ -320,6 +320,7 @@ class MotionRecovery:
     before_operation: object = None       # called with each recovery motion before it runs (faults)
     on_event: object = None               # called with each MotionEvent when it is met
     events: list[MotionEvent] = field(default_factory=list)
+    failed_here: set = field(default_factory=set)   # (adaptive node, goal) where it did not recover, this run
 
     def run(self, cell: OperationalServer, step, position: int, op: ElementaryOperation,
             following: ElementaryOperation | None) -> OperationResult:
@@ -356,6 +357,10 @@ class MotionRecovery:
         situation = Situation(key, op, tuple(failed_goal), part, depth, group)
         if node is None:
             return self._demonstrated(cell, situation, event, result, held)
+        here = (node.node_id, tuple(round(v, 1) for v in failed_goal))
+        if here in self.failed_here:
+            return result           # it failed here before: the task level, not the same motion again
+        self.failed_here.add(here)
         event.adaptive_node = node.node_id
         try:
             path = node.trajectory(cell.world.pose().position(), failed_goal, cell.world.dt_sample)
@@ -368,9 +373,13 @@ class MotionRecovery:
         if outcome.ok:
             node.successes += 1
             event.recovered_by = "adaptive_node"
+            self.failed_here.discard(here)
             return outcome
-        return self._nested(cell, event, node.node_id, follow, node.goal_for(failed_goal), outcome, held, part,
-                            depth, group)
+        nested = self._nested(cell, event, node.node_id, follow, node.goal_for(failed_goal), outcome, held, part,
+                              depth, group)
+        if nested.ok:
+            self.failed_here.discard(here)
+        return nested
 
     def _nested(self, cell, event, failed_id, follow, goal, outcome, held, part, depth, group) -> OperationResult:
         """An anomaly in a recovery motion: recovered the same way, one level deeper."""

@@ -197,7 +197,8 @@ class AnomalyClassifier:
 # they are provoked; a slip is told by the held-object sensor, no object by the grasp's outcome
 TRAINING_SCENES = {
     "human_collision": (("approach-grasp", "bump"), ("transfer", "bump"), ("motion-with-part", "bump"),
-                        ("approach-grasp", "collision"), ("transfer", "back_col"), ("transfer", "left_col")),
+                        ("approach-grasp", "collision"), ("transfer", "back_col"), ("approach-ungrasp", "bump"),
+                        ("transfer", "left_col")),
     "tool_collision": (("approach-grasp", "obstruction"), ("approach-grasp", "fr_collision")),
     "wall_collision": (("transfer", "front_col"), ("motion-with-part", "bottom_collision"),
                        ("approach-ungrasp", "obstruction")),
@@ -284,6 +285,7 @@ class MotionEvent:
     recovered_by: str            # adaptive_node, demonstration, nested_recovery, or task_level
     adaptive_node: int | None = None
     truth: str | None = None     # the anomaly provoked, where the campaign knows it
+    again: bool = False          # met again where the key's adaptive node had not recovered it (not run)
 
 
 MOTION_RECOVERIES = ("adaptive_node", "demonstration", "nested_recovery", "task_level")
@@ -359,6 +361,7 @@ class MotionRecovery:
             return self._demonstrated(cell, situation, event, result, held)
         here = (node.node_id, tuple(round(v, 1) for v in failed_goal))
         if here in self.failed_here:
+            event.again = True
             return result           # it failed here before: the task level, not the same motion again
         self.failed_here.add(here)
         event.adaptive_node = node.node_id

@@ -87,7 +87,8 @@ def motion_summary(events: list[MotionEvent]) -> dict:
             "recovered_by": {kind: sum(e.recovered_by == kind for e in first) for kind in MOTION_RECOVERIES},
             "demonstrations": sum(e.recovered_by == "demonstration" for e in events),
             "events": [{"key": list(e.key), "operation": e.operation, "depth": e.depth, "truth": e.truth,
-                        "recovered_by": e.recovered_by, "adaptive_node": e.adaptive_node} for e in events]}
+                        "recovered_by": e.recovered_by, "adaptive_node": e.adaptive_node, "again": e.again}
+                       for e in events]}
 
 
 def truth_failure(kb, injected: Injected) -> str | None:

@@ -112,19 +112,24 @@ def _line(number_: int, total: int, run, nodes: int) -> str:
 
 def reuse(runs) -> dict:
     """After a key's first demonstration, how many of its later anomalies the adaptive node recovered
-    (alone or with a nested recovery) without the tutor; keys the tutor had no motion for apart."""
+    (alone or with a nested recovery) without the tutor; keys the tutor had no motion for apart, and
+    apart the anomalies met again where the key's node had already not recovered one (the task level
+    retrying the same pick with the same object in the way: the node is not run there again)."""
     seen: dict[tuple, str] = {}
     later = defaultdict(lambda: [0, 0])
+    again = 0
     for run in runs:
         for event in run.motion_events:
             key = tuple(event.key)
-            if key in seen and seen[key] == "demonstration":
+            if event.again:
+                again += 1
+            elif key in seen and seen[key] == "demonstration":
                 later[key][0] += 1
                 later[key][1] += event.recovered_by in ("adaptive_node", "nested_recovery")
             seen.setdefault(key, event.recovered_by)
     total = sum(n for n, _ in later.values())
     recovered = sum(k for _, k in later.values())
-    return {"later_anomalies": total, "recovered_without_tutor": recovered,
+    return {"later_anomalies": total, "recovered_without_tutor": recovered, "met_again_where_it_failed": again,
             "share": round(recovered / total, 3) if total else None,
             "per_key": {f"{k[0]}/{k[1]}/{k[2]}": {"later": n, "recovered": r} for k, (n, r) in sorted(later.items())},
             "keys_left_to_task_level": sorted(f"{k[0]}/{k[1]}/{k[2]}" for k, v in seen.items() if v == "task_level")}
@@ -167,10 +172,22 @@ def print_summary(summary: dict) -> None:
 
 
 def draw(runs, out: str) -> dict:
+    """Cumulative over the campaign: anomalies met, demonstrations asked, recoveries without the
+    tutor (the learning shows as the last pulling away from the second); per run: by kind."""
     rows = [motion_summary(r.motion_events) for r in runs]
-    demonstrations = {"demonstrations per anomaly": [r["demonstrations"] / max(r["anomalies"], 1) for r in rows]}
+
+    def cumulative(values):
+        total, out_ = 0, []
+        for v in values:
+            total += v
+            out_.append(total)
+        return out_
+    learning = {"anomalies met": cumulative(r["anomalies"] for r in rows),
+                "demonstrations": cumulative(r["demonstrations"] for r in rows),
+                "recovered by an adaptive node": cumulative(r["recovered_by"]["adaptive_node"] +
+                                                            r["recovered_by"]["nested_recovery"] for r in rows)}
     kinds = {f"by {k.replace('_', ' ')}": [r["recovered_by"][k] for r in rows] for k in rows[0]["recovered_by"]}
-    return draw_series(out, [("demonstrations per anomaly", demonstrations), ("anomalies met in motions", kinds)],
+    return draw_series(out, [("so far", learning), ("in the run", kinds)],
                        "run", f"Motion-level recovery over {len(rows)} runs")
 
 

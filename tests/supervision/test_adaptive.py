@@ -226,3 +226,22 @@ def test_a_person_at_the_prompt_gives_waypoints():
     assert any("not four numbers" in line for line in said)
     path = demonstration_path((0, 0, 0, 0), points, 0.02)
     assert path[-1] == pytest.approx((11.0, 21.0, 31.0, 5.0))
+
+
+@pytest.mark.slow
+def test_a_supervised_assembly_recovers_at_the_motion_level_and_keeps_every_part(classifier, tmp_path):
+    """Seed 2 meets a finger on something at a pick: demonstrated, then the campaign's keys."""
+    from recovery_ebl.adaptive import AdaptiveSetup
+    from recovery_ebl.campaign import supervised_run
+    from recovery_ebl.faults import ADAPTIVE_FAULTS
+    from .conftest import KB_FILE
+    setup = AdaptiveSetup(Adaptations(), classifier, ScriptedDemonstrator())
+    run = supervised_run(KB_FILE, 2, 5, None, ADAPTIVE_FAULTS, adaptive=setup)
+    summary = run.summary()
+    motion = summary["motion_level"]
+    assert motion["anomalies"] >= 1 and motion["demonstrations"] >= 1 and len(setup.adaptations) >= 1
+    assert any(e["recovered_by"] == "demonstration" for e in motion["events"])
+    assert run.parts == [] and (run.report.completed or run.report.safe_stop is not None)
+    setup.adaptations.save(tmp_path / "nodes.json")
+    again = Adaptations.load(tmp_path / "nodes.json")
+    assert set(again.nodes) == set(setup.adaptations.nodes)

@@ -140,7 +140,8 @@ def test_a_part_that_falls_from_the_jaws_onto_a_station_is_cleared_to_the_buffer
     supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, slip, EpisodeStore(), learned=False)
     first = recoverer.diagnoses[0]
     fallen = next(f[1] for f in first.state if f[0] == "object_in_the_way")
-    assert [c.name for c in first.causes] == ["misplaced_part"]
+    # the jaws no longer hold the part the robot carried: a lost part, whatever the insert reported
+    assert first.failure == "part_lost" and f"the jaws do not hold {fallen}: the camera sees it lying loose" in first.notes
     assert recoverer.records[0].by == "replan" and recoverer.records[0].plan[0].startswith("clear_object(")
     assert fallen in recoverer.records[0].plan[0]
     assert report.completed and report.final.ok and supervisor.account_parts() == []

@@ -37,9 +37,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cell.dataset import PROBLEMS, run_example  # noqa: E402
+from recovery_ebl.adaptive import node_features  # noqa: E402
 from skil.anomaly import HMMAnomalyDetector, MaxAbsScaler  # noqa: E402
-
-POSITIONS = slice(6, 10)          # q1, q2, z, roll in the monitor's signals
 
 
 def signals_of(problem: str, label: str, magnitude: float, seed) -> tuple[np.ndarray, int | None]:
@@ -51,9 +50,7 @@ def signals_of(problem: str, label: str, magnitude: float, seed) -> tuple[np.nda
         if not onset and label != "normal" and _acting(monitor.world):
             onset.append(len(rows) - 1)
     run_example(problem, label, magnitude, seed, on_sample=record)
-    x = np.array(rows)
-    x[:, POSITIONS] -= x[0, POSITIONS]
-    return x, (onset[0] if onset else None)
+    return node_features(rows), (onset[0] if onset else None)
 
 
 def _acting(world) -> bool:

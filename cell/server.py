@@ -101,6 +101,9 @@ class OperationalServer:
         self.monitor = Monitor(self.world, self.sensor)
         self.robot = self.layout.robot.name
         self._guards = {"default": compile_condition(DEFAULT_GUARD), "insert": compile_condition(INSERT_GUARD)}
+        # conditions every guarded motion also stops on, besides its own guards (an online anomaly
+        # detector watching the signals: recovery_ebl.adaptive)
+        self.watchers: list[Condition] = []
         for _ in range(3):
             self.monitor.sample()
 
@@ -329,9 +332,10 @@ class OperationalServer:
             settled = 0
             while True:
                 m.sample()
-                if cond(m):
+                hit = cond if cond(m) else next((c for c in self.watchers if c(m)), None)
+                if hit is not None:
                     event = m.count - 1
-                    outcome, reason = Outcome.GUARD, f"condition: {cond.text}"
+                    outcome, reason = Outcome.GUARD, f"condition: {hit.text}"
                     break
                 if w.t >= t_end:
                     event = m.count - 1

@@ -4,6 +4,7 @@
     python -m recovery_ebl train --runs 20 --seed 1000 [--json]   # monitoring profiles
     python -m recovery_ebl train-diagnosis --runs 40 --seed 2000 --faults 8 [--json]   # failure classifiers
     python -m recovery_ebl train-adaptive --per-class 40 --seed 1 [--json]   # anomaly classifier (motions)
+    python -m recovery_ebl train-detectors --runs 6 --seed 1000 [--json]    # each motion node's HMM
     python -m recovery_ebl episodes list|show ID|forget ID --store FILE [--json]       # the episode store
 
 Exit status 0 on success, 1 when the job failed (a knowledge base that does not load or describes
@@ -129,6 +130,28 @@ def _train_adaptive(args) -> int:
     return 0
 
 
+def _train_detectors(args) -> int:
+    from .adaptive import NodeDetectors
+    from .training import collect_node_signals
+    start = time.perf_counter()
+
+    def progress(seed, executions):
+        if not args.json:
+            print(f"  nominal run with seed {seed}: {executions} motion executions so far", flush=True)
+
+    runs = collect_node_signals(args.kb, args.runs, args.seed, progress)
+    detectors = NodeDetectors.fit(runs, n_states=args.states, seed=args.seed, margin=args.margin)
+    detectors.save(args.out)
+    report = {"nodes": len(detectors), "executions": {str(k): len(v) for k, v in sorted(runs.items())},
+              "runs": args.runs, "seed": args.seed, "states": args.states, "margin": args.margin, "file": str(args.out),
+              "seconds": round(time.perf_counter() - start, 2)}
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(f"{len(detectors)} node detectors from {args.runs} nominal runs in {report['seconds']} s; wrote {args.out}")
+    return 0
+
+
 def _episodes(args) -> int:
     from .store import EpisodeStore
     if not Path(args.store).exists():
@@ -199,16 +222,26 @@ def main(argv=None) -> int:
     adapt.add_argument("--out", default=str(ADAPTIVE), help="the directory of the training files "
                                                            "(default: examples/cranfield/adaptive)")
     adapt.add_argument("--json", action="store_true", help="print one JSON object")
+    detect = sub.add_parser("train-detectors", help="learn each motion node's HMM anomaly detector from nominal runs")
+    detect.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
+    detect.add_argument("--runs", type=number(int, 1), default=6, help="nominal runs (default 6)")
+    detect.add_argument("--seed", type=number(int, 0), default=1000, help="seed of the first run (default 1000)")
+    detect.add_argument("--states", type=number(int, 1), default=5, help="HMM states (default 5)")
+    detect.add_argument("--margin", type=number(float, 0), default=2.0,
+                        help="the threshold below the held-out runs' lowest score, in spreads (default 2)")
+    detect.add_argument("--out", default=str(ADAPTIVE / "detectors.json"), help="the detectors file "
+                                                                                "(default: examples/cranfield/adaptive/detectors.json)")
+    detect.add_argument("--json", action="store_true", help="print one JSON object")
     episodes = sub.add_parser("episodes", help="inspect the episode store")
     episodes.add_argument("action", choices=("list", "show", "forget"))
     episodes.add_argument("id", nargs="?", type=number(int, 1), help="the episode (show, forget)")
     episodes.add_argument("--store", required=True, help="the episode store (an SQLite file)")
     episodes.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    if args.command in ("train-diagnosis", "episodes", "train-adaptive"):
+    if args.command in ("train-diagnosis", "episodes", "train-adaptive", "train-detectors"):
         try:
-            return {"train-diagnosis": _train_diagnosis, "episodes": _episodes,
-                    "train-adaptive": _train_adaptive}[args.command](args)
+            return {"train-diagnosis": _train_diagnosis, "episodes": _episodes, "train-adaptive": _train_adaptive,
+                    "train-detectors": _train_detectors}[args.command](args)
         except (GologError, PlannerError, CellError, SupervisorError, RuntimeError) as error:
             print(f"error: {error}", file=sys.stderr)
             return 1

@@ -15,6 +15,7 @@ fit), an object slip, no object (the jaws close on nothing).
 """
 from __future__ import annotations
 
+import json
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -23,9 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from cell.errors import CellError
+from cell.monitor import SIGNALS, Condition
 from cell.operation import ElementaryOperation, Outcome, goal_of
 from cell.server import OperationalServer, OperationResult
+from golog.files import write_atomically
+from skil.anomaly import HMMAnomalyDetector
 from skil.diagnoser import TraceClassifier
+from skil.errors import SkilError
 
 from .errors import NodeError
 from .nodes import Adaptations, AdaptiveNode, TaskGraph
@@ -36,6 +41,67 @@ MAX_DEPTH = 3
 DEMONSTRATION_SPEED = 50.0        # mm/s along a demonstration's straight stretches
 DEMONSTRATION_TURN = 90.0         # degrees/s of roll
 LIFT = 25.0                       # mm the tutor lifts the tool off what a finger met
+
+
+# the joints' positions among the monitor's signals: identification reads them as the displacement
+# since the operation started (a node's instances start and end in different places)
+POSITIONS = [SIGNALS.index(name) for name in ("q1", "q2", "z", "roll")]
+DETECTORS_FORMAT = "node detectors 1"
+
+
+def node_features(rows) -> np.ndarray:
+    """An operation's multimodal samples (Monitor.signals rows) as anomaly identification reads
+    them: the forces, the joints' displacement since its first sample and their rates, the jaws."""
+    x = np.array(rows, dtype=float)
+    x[:, POSITIONS] -= x[0, POSITIONS]
+    return x
+
+
+class NodeDetectors(dict):
+    """An HMM anomaly detector per motion node (node id -> skil.anomaly.HMMAnomalyDetector), learned
+    from the node's nominal executions (in the order of the runs that made them): those of the first
+    two thirds of the runs train the HMM, the rest set its threshold (with
+    a margin of two spreads: a node's executions start and end in many places, more varied than
+    one scene's runs, and a false alarm stops a nominal assembly)."""
+
+    @classmethod
+    def fit(cls, runs_by_node: dict[int, list], n_states: int = 5, least: int = 9, seed: int = 0,
+            margin: float = 2.0) -> "NodeDetectors":
+        out = cls()
+        for node_id, runs in sorted(runs_by_node.items()):
+            if len(runs) < least:
+                continue          # too few executions to learn what nominal is: the guards alone watch it
+            # the executions come run by run: the first two thirds of the runs train, the last third
+            # holds out, so that every instance of the node (a peg, the shaft, another tool's
+            # jaws) is in both, and the threshold covers the rare ones too
+            cut = (2 * len(runs)) // 3
+            out[node_id] = HMMAnomalyDetector(n_states=n_states, margin=margin, random_state=seed).fit(
+                runs[:cut], runs[cut:])
+        return out
+
+    def save(self, path) -> None:
+        write_atomically(path, json.dumps({"format": DETECTORS_FORMAT,
+                                           "detectors": {str(k): d.to_dict() for k, d in self.items()}}))
+
+    @classmethod
+    def load(cls, path) -> "NodeDetectors":
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError) as error:
+            raise NodeError(f"{path}: cannot be read ({error})") from None
+        except json.JSONDecodeError as error:
+            raise NodeError(f"{path}:{error.lineno}:{error.colno}: not JSON ({error.msg})") from None
+        if not isinstance(data, dict) or data.get("format") != DETECTORS_FORMAT or \
+                not isinstance(data.get("detectors"), dict):
+            raise NodeError(f"{path}: not a file of node detectors (format '{DETECTORS_FORMAT}')")
+        out = cls()
+        for key, item in data["detectors"].items():
+            try:
+                out[int(key)] = HMMAnomalyDetector.from_dict(item)
+            except (ValueError, SkilError) as error:
+                raise NodeError(f"{path}: node {key}: {error}") from None
+        return out
 
 
 def part_shape(cell: OperationalServer, part: str | None) -> str:
@@ -299,16 +365,20 @@ class AdaptiveSetup:
     classifier: AnomalyClassifier
     demonstrator: Demonstrator | None = None
     max_depth: int = MAX_DEPTH
+    detectors: NodeDetectors | None = None
 
     @classmethod
-    def from_files(cls, training_directory, adaptations_file=None, demonstrator=None) -> "AdaptiveSetup":
+    def from_files(cls, training_directory, adaptations_file=None, demonstrator=None,
+                   detectors_file=None) -> "AdaptiveSetup":
         classifier = AnomalyClassifier().fit(*read_training(training_directory))
         adaptations = Adaptations.load(adaptations_file) if adaptations_file and Path(adaptations_file).exists() \
             else Adaptations()
-        return cls(adaptations, classifier, demonstrator)
+        detectors = NodeDetectors.load(detectors_file) if detectors_file else None
+        return cls(adaptations, classifier, demonstrator, detectors=detectors)
 
     def recovery(self, graph: TaskGraph) -> "MotionRecovery":
-        return MotionRecovery(graph, self.adaptations, self.classifier, self.demonstrator, self.max_depth)
+        return MotionRecovery(graph, self.adaptations, self.classifier, self.demonstrator, self.max_depth,
+                              detectors=self.detectors)
 
 
 @dataclass
@@ -323,6 +393,8 @@ class MotionRecovery:
     on_event: object = None               # called with each MotionEvent when it is met
     events: list[MotionEvent] = field(default_factory=list)
     failed_here: set = field(default_factory=set)   # (adaptive node, goal) where it did not recover, this run
+    detectors: NodeDetectors | None = None   # watch each motion node's signals online (else the guards alone)
+    recording: dict | None = None            # node id -> the features of its nominal executions (training)
 
     def run(self, cell: OperationalServer, step, position: int, op: ElementaryOperation,
             following: ElementaryOperation | None) -> OperationResult:
@@ -330,8 +402,13 @@ class MotionRecovery:
         recover at the motion level if it can. Returns the result of what ended the node: the
         operation's own, a recovery motion's (the node is then done), or the failure."""
         held = cell.world.held.name if cell.world.held else None
-        result = cell.run(op)
         node = self.graph.node_of(step, position)
+        start = cell.monitor.count
+        detector = self.detectors.get(node.node_id) if self.detectors and node is not None and node.moves else None
+        result = cell.run(op) if detector is None else self._watched(cell, op, detector)
+        if self.recording is not None and result.ok and node is not None and node.moves:
+            self.recording.setdefault(node.node_id, []).append(
+                node_features(cell.monitor.signals(start, cell.monitor.count)))
         if result.ok or node is None or not node.moves or goal_of(op) is None:
             return result
         part = held or (following.arguments[0] if following is not None and following.operation == "grasp"
@@ -390,6 +467,28 @@ class MotionRecovery:
         if result.ok:
             event.recovered_by = "nested_recovery"
         return result
+
+    @staticmethod
+    def _watched(cell, op: ElementaryOperation, detector: HMMAnomalyDetector) -> OperationResult:
+        """Run `op` with the node's HMM watching its signals sample by sample: the motion also stops
+        (a guard outcome) at the first sample the detector flags."""
+        online, first = detector.online(), []
+
+        def feed(monitor):
+            row = monitor.signals(monitor.count - 1, monitor.count)[0]
+            if not first:
+                first.append(row[POSITIONS].copy())
+            row[POSITIONS] -= first[0]
+            online.update(row)
+        flagged = Condition("the signals are unlikely under the node's nominal HMM",
+                            lambda monitor: online.flagged_at is not None, False)
+        cell.monitor.listeners.append(feed)
+        cell.watchers.append(flagged)
+        try:
+            return cell.run(op)
+        finally:
+            cell.monitor.listeners.remove(feed)
+            cell.watchers.remove(flagged)
 
     def _demonstrated(self, cell, situation: Situation, event: MotionEvent, result, held) -> OperationResult:
         """Ask the tutor; a demonstration that gets there becomes the key's adaptive node."""

@@ -19,11 +19,32 @@ from skil.data import SAMPLES_PER_TRACE
 from .classification import (CARRYING, NOT_APPLICABLE, TRAINING_FRAME, LearnedDiagnosis, ProblemExamples,
                              concept_frames, write_examples_files)
 from .dispatch import StepStatus
+from .errors import SupervisorError
 from .faults import FaultSchedule, situation
 from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH, Profiles, collect
 from .recovery import Recoverer, ScriptedTutor
 from .supervisor import Supervisor
 from .world_model import cell_digest, cell_layout
+
+def collect_node_signals(kb_path: str | Path, runs: int = 6, seed: int = 1000, on_run=None) -> dict[int, list]:
+    """Each motion node's multimodal features (adaptive.node_features) over `runs` nominal
+    assemblies (seeds seed, seed+1, ...): what the nodes' anomaly detectors learn nominal from."""
+    from .adaptive import AnomalyClassifier, MotionRecovery
+    from .nodes import Adaptations, TaskGraph
+    recording: dict[int, list] = {}
+    for run_seed in range(seed, seed + runs):
+        supervisor = Supervisor.from_file(kb_path, run_seed)
+        steps = supervisor.make_plan()
+        supervisor.dispatcher.motion = MotionRecovery(TaskGraph(steps), Adaptations(), AnomalyClassifier(),
+                                                      recording=recording)
+        report = supervisor.run()
+        if not report.completed:
+            raise SupervisorError(f"the nominal run with seed {run_seed} did not complete: "
+                                  f"{report.deviation.reason if report.deviation else 'its final check failed'}")
+        if on_run is not None:
+            on_run(run_seed, sum(len(v) for v in recording.values()))
+    return recording
+
 
 DIAGNOSIS_DIRECTORY = "diagnosis"                 # beside the knowledge base
 DIAGNOSIS_FILE = "diagnosis_training.golog"

@@ -51,7 +51,7 @@ class HMMAnomalyDetector:
         self.scaler_ = MaxAbsScaler().fit(nominal)
         self.hmm_ = GaussianHMM(self.n_states, self.covariance, self.n_iter,
                                 random_state=self.random_state).fit([self.scaler_.transform(r) for r in nominal])
-        scores = np.concatenate([self.scores(r) for r in held_out])
+        scores = np.concatenate([self.scores(r)[self.window - 1:] for r in held_out])
         self.threshold_ = float(scores.min() - self.margin * scores.std())
         return self
 
@@ -68,8 +68,43 @@ class HMMAnomalyDetector:
     def flag(self, run) -> int | None:
         """The first sample whose score is below the threshold, or None for a nominal run."""
         self._check_fitted()
-        below = np.flatnonzero(self.scores(run) < self.threshold_)
-        return int(below[0]) if len(below) else None
+        start = self.window - 1
+        below = np.flatnonzero(self.scores(run)[start:] < self.threshold_)
+        return int(below[0]) + start if len(below) else None
+
+    def to_dict(self) -> dict:
+        """The fitted detector as plain data (JSON)."""
+        self._check_fitted()
+        h = self.hmm_
+        return {"n_states": self.n_states, "covariance": self.covariance, "window": self.window,
+                "margin": self.margin, "threshold": self.threshold_, "scale": self.scaler_.scale_.tolist(),
+                "startprob": h.startprob_.tolist(), "transmat": h.transmat_.tolist(), "means": h.means_.tolist(),
+                "covars": h.covars_.tolist()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "HMMAnomalyDetector":
+        """A detector from `to_dict`'s data (SkilError naming what is wrong)."""
+        try:
+            detector = cls(int(data["n_states"]), str(data["covariance"]), int(data["window"]), float(data["margin"]))
+            hmm = GaussianHMM(detector.n_states, detector.covariance)
+            hmm.startprob_, hmm.transmat_ = np.asarray(data["startprob"], float), np.asarray(data["transmat"], float)
+            hmm.means_, hmm.covars_ = np.asarray(data["means"], float), np.asarray(data["covars"], float)
+            scaler = MaxAbsScaler()
+            scaler.scale_ = np.asarray(data["scale"], float)
+            k, d = hmm.means_.shape
+            shapes = {"startprob": (hmm.startprob_.shape, (k,)), "transmat": (hmm.transmat_.shape, (k, k)),
+                      "covars": (hmm.covars_.shape, (k, d) if detector.covariance == "diag" else (k, d, d)),
+                      "scale": (scaler.scale_.shape, (d,))}
+            bad = [name for name, (have, want) in shapes.items() if have != want]
+            if bad or k != detector.n_states:
+                raise ValueError(f"{', '.join(bad) or 'means'} of the wrong shape")
+            arrays = (hmm.startprob_, hmm.transmat_, hmm.means_, hmm.covars_, scaler.scale_)
+            if not all(np.isfinite(a).all() for a in arrays) or not np.isfinite(float(data["threshold"])):
+                raise ValueError("values that are not finite numbers")
+        except (KeyError, TypeError, ValueError) as error:
+            raise SkilError(f"not an anomaly detector: {type(error).__name__}: {error}") from None
+        detector.hmm_, detector.scaler_, detector.threshold_ = hmm, scaler, float(data["threshold"])
+        return detector
 
     def online(self) -> "OnlineDetector":
         self._check_fitted()
@@ -95,7 +130,8 @@ class OnlineDetector:
         x = self.detector.scaler_.transform(np.asarray(sample, dtype=float))
         self.recent.append(self.filter.update(x))
         self.score = sum(self.recent) / len(self.recent)
-        if self.flagged_at is None and self.score < self.detector.threshold_:
+        if self.flagged_at is None and self.count >= self.detector.window - 1 and \
+                self.score < self.detector.threshold_:
             self.flagged_at = self.count
         self.count += 1
         return self.flagged_at is not None

@@ -7,7 +7,8 @@
 Each run plans and executes the assembly with --faults anomalies provoked at random places: a
 person's push while the arm moves (also during a recovery motion), a finger on something beside
 the part at a pick, the held part slipping, the part to pick taken away. An anomaly inside a motion
-is classified (the classifier `python -m recovery_ebl train-adaptive` learned) and keyed by its
+(stopped by its guards, or with --detect hmm also by its node's HMM watching the signals) is
+classified (the classifier `python -m recovery_ebl train-adaptive` learned) and keyed by its
 node, its type and the part's shape; the first time a key is met the tutor demonstrates a recovery
 motion (the scripted tutor, or you at the prompt with --tutor prompt), which becomes an adaptive
 node (a DMP); later anomalies of the key run the adaptive node instead, from wherever the arm is,
@@ -57,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--adaptations", metavar="FILE", help="keep the adaptive nodes in FILE (JSON), read at the "
                                                               "start and written after each run")
     parser.add_argument("--training", default=str(TRAINING), help="the anomaly classifier's training directory")
+    parser.add_argument("--detect", choices=("guards", "hmm"), default="guards",
+                        help="what stops an anomalous motion: its guards, or also each node's HMM watching its "
+                             "signals online (TRAINING/detectors.json, python -m recovery_ebl train-detectors)")
     parser.add_argument("--plot", metavar="FILE", help="with --runs: demonstrations and recoveries per run (.png/.svg)")
     parser.add_argument("--kb", default=str(KB_FILE), help="the knowledge base to load")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -74,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     demonstrator = PromptDemonstrator() if args.tutor == "prompt" else ScriptedDemonstrator()
     runs = []
     try:
-        setup = AdaptiveSetup.from_files(args.training, args.adaptations, demonstrator)
+        setup = AdaptiveSetup.from_files(args.training, args.adaptations, demonstrator,
+                                         Path(args.training) / "detectors.json" if args.detect == "hmm" else None)
         store = EpisodeStore()
         for number_ in range(args.runs):
             run = supervised_run(args.kb, args.seed + number_, args.faults, store, ADAPTIVE_FAULTS, adaptive=setup)

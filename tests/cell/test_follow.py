@@ -123,3 +123,14 @@ def test_a_depart_to_another_roll_goes_up_first_then_turns():
     assert abs(end[2] - 200) < 0.5 and abs(end[3]) < 1.0
     # below the travel height the tool kept its roll
     assert all(abs(roll - 90) < 2 for z, roll in rolls if z < 0.19)
+
+
+def test_a_watcher_stops_any_guarded_motion_and_is_named():
+    from cell.monitor import Condition
+    s = OperationalServer(seed=3)
+    start = s.monitor.count
+    s.watchers.append(Condition("an outside detector", lambda m: m.count > start + 10, False))
+    result = s.execute(s.robot, "transfer", [300, 0, 200, 0])
+    assert result.outcome is Outcome.GUARD and result.reason == "condition: an outside detector"
+    s.watchers.clear()
+    assert s.execute(s.robot, "transfer", [300, 0, 200, 0]).ok

@@ -71,3 +71,26 @@ def test_bad_input_is_refused(detector):
         HMMAnomalyDetector(window=0)
     with pytest.raises(SkilError, match="has 2 channels"):
         detector.flag(nominal(1)[:, :2])
+
+
+def test_a_detector_saved_as_data_scores_as_before_and_bad_data_is_refused(detector):
+    import json
+    again = HMMAnomalyDetector.from_dict(json.loads(json.dumps(detector.to_dict())))
+    run = with_contact(nominal(500), 33, 15.0)
+    assert np.allclose(again.scores(run), detector.scores(run)) and again.flag(run) == detector.flag(run)
+    broken = detector.to_dict()
+    broken["transmat"] = broken["transmat"][:-1]
+    with pytest.raises(SkilError, match="transmat of the wrong shape"):
+        HMMAnomalyDetector.from_dict(broken)
+    broken = detector.to_dict()
+    broken["threshold"] = float("nan")
+    with pytest.raises(SkilError, match="not finite"):
+        HMMAnomalyDetector.from_dict(broken)
+    with pytest.raises(SkilError, match="not an anomaly detector"):
+        HMMAnomalyDetector.from_dict({"n_states": 5})
+
+
+def test_a_run_is_judged_once_its_window_is_full(detector):
+    run = nominal(600)
+    run[0, 0] += 500.0                  # the first sample alone, where one operation hands over to the next
+    assert detector.flag(run) is None or detector.flag(run) >= detector.window - 1

@@ -245,3 +245,42 @@ def test_a_supervised_assembly_recovers_at_the_motion_level_and_keeps_every_part
     setup.adaptations.save(tmp_path / "nodes.json")
     again = Adaptations.load(tmp_path / "nodes.json")
     assert set(again.nodes) == set(setup.adaptations.nodes)
+
+
+def synthetic_runs(seed, n=12, samples=40):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 1, samples)[:, None]
+    return [np.hstack([np.sin(np.pi * t) * 50 + rng.normal(0, 1, (samples, 6)), rng.normal(0, 0.01, (samples, 9))])
+            for _ in range(n)]
+
+
+def test_node_detectors_are_learned_per_node_saved_and_refused_when_foreign(tmp_path):
+    from recovery_ebl.adaptive import NodeDetectors
+    detectors = NodeDetectors.fit({3: synthetic_runs(1), 4: synthetic_runs(2, n=4)})
+    assert set(detectors) == {3}                     # node 4 has too few executions to learn from
+    odd = synthetic_runs(9, n=1)[0]
+    odd[20:, 2] += 40.0
+    assert detectors[3].flag(odd) is not None and all(detectors[3].flag(r) is None for r in synthetic_runs(1)[8:])
+    path = tmp_path / "detectors.json"
+    detectors.save(path)
+    assert NodeDetectors.load(path)[3].flag(odd) == detectors[3].flag(odd)
+    path.write_text('{"format": "node detectors 1", "detectors": {"3": {"n_states": 2}}}')
+    with pytest.raises(NodeError, match="node 3: not an anomaly detector"):
+        NodeDetectors.load(path)
+    path.write_text("[1,")
+    with pytest.raises(NodeError, match=r"detectors.json:1:4: not JSON"):
+        NodeDetectors.load(path)
+
+
+def test_a_nodes_detector_watches_its_motion_online_and_stops_it(classifier):
+    from recovery_ebl.adaptive import NodeDetectors
+    s = staged(4)
+    step = pick_step(s, "gp_3", "peg_o2")
+    detectors = NodeDetectors.fit({1: synthetic_runs(3)})
+    detectors[1].threshold_ = float("inf")          # everything is unlikely: it flags once its window is full
+    recovery = MotionRecovery(TaskGraph([step]), Adaptations(), classifier, None, detectors=detectors)
+    start = s.monitor.count
+    result = recovery.run(s, step, 0, step.elementary[0], step.elementary[1])
+    assert not result.ok and result.reason == "condition: the signals are unlikely under the node's nominal HMM"
+    assert result.event_sample - start == detectors[1].window - 1
+    assert s.watchers == [] and recovery.events and recovery.events[0].key[0] == 1

@@ -114,7 +114,7 @@ class ScriptedTutor(Tutor):
         if binned:
             intervened = "; ".join(filter(None, [intervened, f"put {', '.join(binned)} into the bin"]))
         truth |= {("object_discarded", name) for name in binned}
-        plan = recoverer.plan_from(recoverer._told(diagnosis.state | truth))
+        plan = recoverer.plan_from(diagnosis.state | truth)
         if plan is None:
             return TutorAnswer([], sorted(truth), intervened, stop=True)
         return TutorAnswer([s.head for s in recovery_part(plan, diagnosis.step)], sorted(truth), intervened)
@@ -234,6 +234,7 @@ class Recoverer:
         """A plan from `state` to the problem's goal (or `goal`), as task operations; None if none.
         With `clear`, loose parts in the way (fallen over a station) are cleared to the buffer first:
         no operator of the plan asks for its station to be clear, so a plan would work round them."""
+        state = self._told(state)
         blocking = sorted(f[1] for f in state if f[0] == "object_in_the_way") if clear else []
         if not blocking:
             return self._plan(state, goal)
@@ -496,9 +497,12 @@ class Recoverer:
     @staticmethod
     def _told(state: set[tuple]) -> set[tuple]:
         """A state with what told facts imply: a missing or discarded object, or one put into the bin
-        by hand, is nowhere else (no longer lost, nor lying loose)."""
+        by hand, is nowhere else (no longer lost, nor lying loose; the feeder that presented it
+        presents nothing)."""
         gone = {f[1] for f in state if f[0] in ("missing", "object_discarded")}
-        return {f for f in state if not (f[0] in PLACES and f[1] in gone)}
+        emptied = {("no_part_available_in_feeder", f[2]) for f in state
+                   if f[0] == "part_available_in_feeder" and f[1] in gone}      # a feeder that presented it has none now
+        return {f for f in state if not (f[0] in PLACES and f[1] in gone)} | emptied
 
     def _execute_steps(self, steps: list[TaskOperation], facts, depth: int, on_report) -> tuple[str, list | None]:
         """Execute steps, recovering from their own deviations: "done"; "refused" if the cell refused

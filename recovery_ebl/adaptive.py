@@ -397,14 +397,18 @@ class MotionRecovery:
     recording: dict | None = None            # node id -> the features of its nominal executions (training)
 
     def run(self, cell: OperationalServer, step, position: int, op: ElementaryOperation,
-            following: ElementaryOperation | None) -> OperationResult:
+            following: ElementaryOperation | None, watch: bool = True) -> OperationResult:
         """Run `op` (the step's elementary operation at `position`); on an anomaly in a motion node,
         recover at the motion level if it can. Returns the result of what ended the node: the
-        operation's own, a recovery motion's (the node is then done), or the failure."""
+        operation's own, a recovery motion's (the node is then done), or the failure. `watch`: let
+        the node's detector watch it (the dispatcher says so where its profile judges it too: an
+        operation of the nominal plan, from where nominal ones start; not a recovery's, whose
+        signals no nominal run had)."""
         held = cell.world.held.name if cell.world.held else None
         node = self.graph.node_of(step, position)
         start = cell.monitor.count
-        detector = self.detectors.get(node.node_id) if self.detectors and node is not None and node.moves else None
+        detector = self.detectors.get(node.node_id) \
+            if watch and self.detectors and node is not None and node.moves else None
         result = cell.run(op) if detector is None else self._watched(cell, op, detector)
         if self.recording is not None and result.ok and node is not None and node.moves:
             self.recording.setdefault(node.node_id, []).append(

@@ -227,7 +227,7 @@ class Dispatcher:
             self.executed += 1
             try:
                 result = self.cell.run(op) if self.motion is None else \
-                    self.motion.run(self.cell, step, position, op, following)
+                    self.motion.run(self.cell, step, position, op, following, watch=judged)
             except CellError as error:
                 return self._deviation(step, index, results, unprofiled, Deviation(
                     step.name, DeviationKind.REFUSED, f"{op}: {_without_prefix(str(error), f'{op}: ')}", op,

@@ -33,7 +33,7 @@ from skil.diagnoser import TraceClassifier
 from skil.errors import SkilError
 
 from .errors import NodeError
-from .nodes import Adaptations, AdaptiveNode, TaskGraph
+from .nodes import Adaptations, AdaptiveNode, TaskGraph, read_json
 
 ANOMALIES = ("human_collision", "tool_collision", "wall_collision", "object_slip", "no_object")
 SHAPE_MATTERS = ("tool_collision", "wall_collision")   # their recovery depends on the part's shape
@@ -86,15 +86,7 @@ class NodeDetectors(dict):
     @classmethod
     def load(cls, path) -> "NodeDetectors":
         path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError) as error:
-            raise NodeError(f"{path}: cannot be read ({error})") from None
-        except json.JSONDecodeError as error:
-            raise NodeError(f"{path}:{error.lineno}:{error.colno}: not JSON ({error.msg})") from None
-        if not isinstance(data, dict) or data.get("format") != DETECTORS_FORMAT or \
-                not isinstance(data.get("detectors"), dict):
-            raise NodeError(f"{path}: not a file of node detectors (format '{DETECTORS_FORMAT}')")
+        data = read_json(path, DETECTORS_FORMAT, "detectors", dict, "node detectors")
         out = cls()
         for key, item in data["detectors"].items():
             try:

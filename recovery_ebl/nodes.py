@@ -259,14 +259,7 @@ class Adaptations:
     @classmethod
     def load(cls, path: str | Path) -> "Adaptations":
         path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError) as error:
-            raise NodeError(f"{path}: cannot be read ({error})") from None
-        except json.JSONDecodeError as error:
-            raise NodeError(f"{path}:{error.lineno}:{error.colno}: not JSON ({error.msg})") from None
-        if not isinstance(data, dict) or data.get("format") != FORMAT or not isinstance(data.get("nodes"), list):
-            raise NodeError(f"{path}: not a file of adaptations (format '{FORMAT}')")
+        data = read_json(path, FORMAT, "nodes", list, "adaptations")
         out = cls()
         for i, item in enumerate(data["nodes"]):
             out.add(AdaptiveNode.from_dict(item, f"{path}: node {i + 1}"))
@@ -276,6 +269,20 @@ class Adaptations:
                 raise NodeError(f"{path}: declined key {i + 1} is not [node id, anomaly, context]")
             out.declined.add(tuple(key))
         return out
+
+
+def read_json(path: Path, file_format: str, key: str, kind: type, what: str) -> dict:
+    """A JSON file of ours: its data, whose "format" is `file_format` and whose `key` holds a `kind`
+    (NodeError naming the file, with line and column for a syntax error)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as error:
+        raise NodeError(f"{path}: cannot be read ({error})") from None
+    except json.JSONDecodeError as error:
+        raise NodeError(f"{path}:{error.lineno}:{error.colno}: not JSON ({error.msg})") from None
+    if not isinstance(data, dict) or data.get("format") != file_format or not isinstance(data.get(key), kind):
+        raise NodeError(f"{path}: not a file of {what} (format '{file_format}')")
+    return data
 
 
 def _write_frame(frames, name: str, isa: str, slots: dict) -> None:

@@ -284,3 +284,31 @@ def test_a_nodes_detector_watches_its_motion_online_and_stops_it(classifier):
     assert not result.ok and result.reason == "condition: the signals are unlikely under the node's nominal HMM"
     assert result.event_sample - start == detectors[1].window - 1
     assert s.watchers == [] and recovery.events and recovery.events[0].key[0] == 1
+
+
+def _adaptive_script():
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "examples" / "cranfield" / "adaptive.py"
+    spec = importlib.util.spec_from_file_location("cranfield_adaptive", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_campaign_script_refuses_bad_options_before_running():
+    script = _adaptive_script()
+    with pytest.raises(SystemExit) as exit_:
+        script.main(["--plot", "campaign.png"])          # one run: nothing to plot
+    assert exit_.value.code == 2
+    with pytest.raises(SystemExit) as exit_:
+        script.main(["--runs", "2", "--plot", "campaign.txt"])
+    assert exit_.value.code == 2
+
+
+def test_the_campaign_script_says_when_its_files_are_foreign(tmp_path, capsys):
+    script = _adaptive_script()
+    bad = tmp_path / "nodes.json"
+    bad.write_text('{"format": "something else"}')
+    assert script.main(["--faults", "0", "--adaptations", str(bad)]) == 1
+    assert "not a file of adaptations" in capsys.readouterr().err

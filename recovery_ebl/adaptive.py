@@ -60,9 +60,9 @@ def node_features(rows) -> np.ndarray:
 class NodeDetectors(dict):
     """An HMM anomaly detector per motion node (node id -> skil.anomaly.HMMAnomalyDetector), learned
     from the node's nominal executions (in the order of the runs that made them): those of the first
-    two thirds of the runs train the HMM, the rest set its threshold (with
-    a margin of two spreads: a node's executions start and end in many places, more varied than
-    one scene's runs, and a false alarm stops a nominal assembly)."""
+    two thirds of the runs train the HMM, the rest set its threshold, with a margin of two spreads
+    (a node's executions start and end in many places, more varied than one scene's runs, and a
+    false alarm stops a nominal assembly)."""
 
     @classmethod
     def fit(cls, runs_by_node: dict[int, list], n_states: int = 5, least: int = 9, seed: int = 0,
@@ -136,10 +136,10 @@ class Demonstrator(ABC):
 
 class ScriptedDemonstrator(Demonstrator):
     """A tutor who sees the cell (tests, campaigns): after a push or a throw it guides the arm on the
-    way it was going, to where it was going; with a finger on something at the pick of a round or square part it lifts
-    the tool, turns it a quarter turn and brings it down to grasp the part the other way round;
-    for an elongated part, a slip, a missing part or an adapted motion that does not fit it has no
-    motion to show."""
+    way it was going, to where it was going; with a finger on something at the pick of a round or
+    square part it lifts the tool, turns it a quarter turn and brings it down to grasp the part the
+    other way round; for an elongated part, a slip, a missing part or an adapted motion that does not
+    fit it has no motion to show."""
 
     def waypoints(self, cell, situation):
         self.calls += 1

@@ -148,10 +148,11 @@ def campaign(runs, setup) -> dict:
                      "safe_stop": run.report.safe_stop is not None, "anomalies_provoked": len(run.injected),
                      **{k: m[k] for k in ("anomalies", "classified_correctly", "with_truth", "during_recoveries",
                                           "recovered_by", "demonstrations")},
-                     "task_level_recoveries": {k: v for k, v in run.recovered_by().items()},
+                     "task_level_recoveries": run.recovered_by(),
                      "task_tutor_calls": run.tutor_calls, "parts_unaccounted": run.parts,
                      "seconds": round(run.seconds, 2), "events": m["events"]})
-    keys = ("anomalies", "classified_correctly", "with_truth", "during_recoveries", "demonstrations", "task_tutor_calls")
+    keys = ("anomalies", "classified_correctly", "with_truth", "during_recoveries", "demonstrations",
+            "task_tutor_calls")
     return {"runs_completed": sum(r["completed"] for r in rows), "runs": len(rows),
             "safe_stops": sum(r["safe_stop"] for r in rows), **{k: sum(r[k] for r in rows) for k in keys},
             "recovered_by": {k: sum(r["recovered_by"][k] for r in rows) for k in rows[0]["recovered_by"]},
@@ -171,7 +172,8 @@ def print_summary(summary: dict) -> None:
         print(f"after a key's demonstration, {reuse_['recovered_without_tutor']} of its {reuse_['later_anomalies']} "
               f"later anomalies recovered without the tutor ({100 * reuse_['share']:.0f}%)")
     if reuse_["keys_left_to_task_level"]:
-        print("keys without a motion recovery (the task level takes them): " + ", ".join(reuse_["keys_left_to_task_level"]))
+        print("keys without a motion recovery (the task level takes them): "
+              + ", ".join(reuse_["keys_left_to_task_level"]))
     if "plot" in summary:
         print(f"wrote {summary['plot']['file']}")
 

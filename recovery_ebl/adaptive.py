@@ -422,8 +422,7 @@ class MotionRecovery:
         self.events.append(event)
         if self.on_event is not None:
             self.on_event(event)
-        if depth > self.max_depth or key in self.adaptations.declined or \
-                anomaly in ("object_slip", "no_object") or (held is not None and cell.world.held is None):
+        if depth > self.max_depth or key in self.adaptations.declined or anomaly in ("object_slip", "no_object"):
             return result
         # a recovery starts once the arm has stopped ringing from what stopped it (a push leaves the
         # wrist swinging for a second; a motion started then would stop on the swing)

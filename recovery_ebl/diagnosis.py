@@ -27,7 +27,7 @@ import networkx as nx
 from cell.dataset import PROBLEMS
 from cell.operation import MOTIONS
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, Var, list_items, resolve
+from golog.terms import Struct, Var, list_items, make_list, resolve
 from planner.frames import fact_of
 from planner.operation import TaskOperation
 
@@ -147,11 +147,17 @@ def classify(kb: KnowledgeBase, deviation: Deviation, carrying: bool, lost: bool
     return None
 
 
-def explain(kb: KnowledgeBase, model: ErrorModel, failure: str, held: str | None, host: str | None) -> list[Cause]:
-    """The failure's possible root causes with the state facts each would make true."""
+def explain(kb: KnowledgeBase, model: ErrorModel, failure: str, held: str | None, host: str | None,
+            parameters: tuple = ()) -> list[Cause]:
+    """The failure's possible root causes with the state facts each would make true; those that lie
+    in a kind of station the failed task operation (its `parameters`) does not work at left out
+    (cause_applies)."""
     roles = Struct("roles", (held or "none", host or "none"))
+    stations = make_list(list(parameters))
     causes = []
     for name in model.causes(failure):
+        if not kb.ask(Struct("cause_applies", (name, stations))):
+            continue
         fact = Var("Fact")
         facts = frozenset(fact_of(resolve(fact)) for _ in kb.engine.solve(Struct("cause_fact", (name, roles, fact))))
         transient = kb.ask(Struct("transient", (name,)))
@@ -328,11 +334,11 @@ def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: 
     held = observation.get("held") or believed_held or \
         (op.arguments[0] if op is not None and op.operation == "grasp" else None)
     host = _host(kb, step, before)
-    causes = [c for c in explain(kb, model, failure, held, host) if c.name not in refuted]
+    causes = [c for c in explain(kb, model, failure, held, host, tuple(step.parameters)) if c.name not in refuted]
     notes = [f"ruled out by the failed recovery: {', '.join(sorted(refuted))}"] if refuted else []
     if not causes and finer and observed and observed != finer:
         failure = observed
-        causes = [c for c in explain(kb, model, failure, held, host) if c.name not in refuted]
+        causes = [c for c in explain(kb, model, failure, held, host, tuple(step.parameters)) if c.name not in refuted]
     causes, sensed = verify(kb, causes)
     notes += sensed
     state, found = identify(step, report, before, robot, observation, in_the_way(kb))

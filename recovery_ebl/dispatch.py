@@ -178,6 +178,8 @@ class Dispatcher:
                 raise DispatchError(step.name, str(op), f"'{obj}' is {actual[0]} at {actual[1]} in the cell, "
                                                         "but the knowledge base does not know it")
             return
+        if actual is None and op.operation == "grasp":
+            return       # a part gone from its place is what the grasp finds out (the jaws close on nothing)
         if actual is None or not _agrees(believed, actual):
             said = f"{believed[0]} at {believed[1]}" if believed[1] else believed[0]
             seen = f"{actual[0]} at {actual[1]}" if actual else "not in the cell"

@@ -330,6 +330,7 @@ class Recoverer:
         self._set_state(diagnosis.state)
         causes = [c.name for c in diagnosis.causes]
         if self.attempts[key] > MAX_ATTEMPTS or depth > MAX_DEPTH:
+            self._give_up(diagnosis)
             self._record(step, diagnosis.failure, causes, "none", start, depth,
                          note="failed too often" if depth <= MAX_DEPTH else "recovery nested too deep")
             return None
@@ -394,6 +395,7 @@ class Recoverer:
                          note=_after_redo("" if diagnosis.unique else f"assumed {', '.join(assumed)}", done, rest))
             return rest
         # (c) the tutor
+        answer = None
         if self.tutor is not None:
             plan_start = time.perf_counter()
             answer = self.tutor.recovery(self, diagnosis)
@@ -405,6 +407,7 @@ class Recoverer:
                     steps = self._with_facts(answer.facts, lambda: self.operations(
                         answer.steps, f"tutor_{len(self.records) + 1}"))
                 except SupervisorError as error:
+                    self._give_up(diagnosis)
                     self._record(step, diagnosis.failure, causes, "none", start, depth, note=f"tutor: {error}")
                     return None
                 outcome = self._attempt(steps, answer.facts, None, **attempt)
@@ -416,8 +419,19 @@ class Recoverer:
                                  [s.text() for s in steps], learned=learned,
                                  note=_after_redo(answer.intervened, done, rest))
                     return rest
+        if answer is None or not answer.stop:
+            self._give_up(diagnosis)
         self._record(step, diagnosis.failure, causes, "none", start, depth, note="no recovery")
         return None
+
+    def _give_up(self, diagnosis: Diagnosis) -> None:
+        """The state a recovery that gives up leaves for the safe stop and the person who comes: the
+        identified one with, when the causes disagree and recovery assumes (`assume`), the
+        likeliest one's facts (a part the jaws closed on nothing at is taken for missing rather
+        than left at its place)."""
+        hypotheses = diagnosis.hypotheses()
+        if self.assume and hypotheses and not diagnosis.unique:
+            self._set_state(set(self.supervisor.dispatcher.state) | hypotheses[0][0])
 
     def _go_on(self, step, report, before, depth, on_report, start) -> list[TaskOperation] | None:
         """Finish a step whose deviation is not an execution failure (`confirmed`), then plan the rest

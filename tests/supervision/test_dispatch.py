@@ -82,13 +82,25 @@ def test_a_step_refused_when_its_turn_comes_leaves_nothing_half_done():
 def test_an_object_not_where_the_knowledge_base_says_is_refused_before_the_step():
     supervisor, dispatcher = fresh()
     index = run_until(supervisor, dispatcher, "pick_part_from_feeder")
-    supervisor.cell.world.remove_part("sp_o1")          # gone from the feeder, the KB does not know
+    part = supervisor.cell.world.parts["sp_o1"]
+    part.state, part.place = "free", "table"            # knocked off the feeder, the KB does not know
     before = (supervisor.kb.snapshot(), cell_state(supervisor.cell))
-    with pytest.raises(DispatchError, match="'sp_o1' is not in the cell, not pocket at feeder_sp as the knowledge "
+    with pytest.raises(DispatchError, match="'sp_o1' is free at table, not pocket at feeder_sp as the knowledge "
                                             "base says") as raised:
         dispatcher.execute(supervisor.steps[index - 1], index)
     assert raised.value.elementary == "grasp(gp_1, sp_o1)"
     assert (supervisor.kb.snapshot(), cell_state(supervisor.cell)) == before
+
+
+def test_a_part_gone_from_its_place_is_what_the_grasp_finds_out():
+    # nothing tells the supervisor before: the jaws close on nothing, a deviation to diagnose
+    supervisor, dispatcher = fresh()
+    index = run_until(supervisor, dispatcher, "pick_part_from_feeder")
+    supervisor.cell.world.remove_part("sp_o1")
+    report = dispatcher.execute(supervisor.steps[index - 1], index)
+    assert report.status is StepStatus.DEVIATION
+    assert report.deviation.elementary.operation == "grasp"
+    assert report.deviation.result.outcome.value == "nothing_grasped"
 
 
 def test_a_precondition_the_knowledge_base_does_not_hold_is_refused():

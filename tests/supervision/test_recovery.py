@@ -183,6 +183,51 @@ def test_what_cannot_be_recovered_ends_in_a_safe_stop_with_the_robot_parked_and_
     assert supervisor.account_parts() == []
 
 
+def test_a_part_missing_from_its_feeder_is_replaced_by_the_next_the_feeder_presents():
+    """A feeder's faults explain a part missing at a feeder; the jaws that closed on nothing rule
+    out a broken tool, the tool sensor a missing one."""
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, [Provocation(1, "grasp", "missing", 0.9)],
+                                                        EpisodeStore())
+    diagnosis = recoverer.diagnoses[0]
+    assert diagnosis.step.operator == "pick_part_from_feeder" and diagnosis.failure == "grasp_failure"
+    assert [c.name for c in diagnosis.causes] == ["missing_part", "feeder_jammed", "misplaced_part", "feeder_stock_empty"]
+    assert {"the sensors rule out tool_breakdown", "the sensors rule out missing_tool"} <= set(diagnosis.notes)
+    assert [r.by for r in recoverer.records] == ["replan"] and recoverer.records[0].plan[0].startswith("feed_part(")
+    assert report.completed and supervisor.account_parts() == []
+
+
+def test_a_pin_missing_from_its_pallet_without_a_spare_ends_in_a_safe_stop_that_knows_it_missing():
+    """No feeder's fault explains a pin missing from its pallet. With no spare pin, the supervisor
+    assumes it lies a little out of place and grasps again; the jaws close on nothing again, the
+    pin is missing, and the safe stop's state says so (the grasp tried, not a peek at the cell)."""
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, [Provocation(150, "grasp", "missing", 0.9)],
+                                                        EpisodeStore())
+    pin = schedule.injected[0].fault.target
+    first, second = (d for d in recoverer.diagnoses if d is not None)
+    assert first.step.operator == "pick_part_from_pallet" and pin.startswith("p_o")
+    assert [c.name for c in first.causes] == ["missing_part", "misplaced_part"]
+    assert "the sensors rule out pallet_system_breakdown" in first.notes
+    assert [c.name for c in second.causes] == ["missing_part"] and second.unique
+    assert recoverer.records[-1].note == "assumed misplaced_part; done again, it failed"
+    assert not report.completed and report.safe_stop
+    assert ("missing", pin) in supervisor.dispatcher.state
+    assert not any(f[0] == "part_in_pallet" and f[1] == pin for f in supervisor.dispatcher.state)
+    assert supervisor.account_parts() == []
+
+
+def test_a_recovery_that_gives_up_leaves_the_likeliest_cause_in_the_state(monkeypatch):
+    """Too deep to try anything, the causes disagreeing: the safe stop's state is the likeliest
+    cause's (the pin missing), not the pin at its place where the jaws closed on nothing."""
+    monkeypatch.setattr("recovery_ebl.recovery.MAX_DEPTH", -1)
+    supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, [Provocation(150, "grasp", "missing", 0.9)],
+                                                        EpisodeStore())
+    pin = schedule.injected[0].fault.target
+    assert not recoverer.diagnoses[0].unique
+    assert [(r.by, r.note) for r in recoverer.records] == [("none", "recovery nested too deep")]
+    assert report.safe_stop and ("missing", pin) in supervisor.dispatcher.state
+    assert supervisor.account_parts() == []
+
+
 def test_a_supervised_run_reports_the_design_keys():
     run = supervised_run(KB_FILE, 3, 3, EpisodeStore())
     summary = run.summary()

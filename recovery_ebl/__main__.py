@@ -188,18 +188,27 @@ def _episodes(args) -> int:
         store.close()
 
 
+def _in_source_tree(parser: argparse.ArgumentParser, default: Path, option: str) -> Path:
+    """A default that lives in the project's source tree (the Cranfield example), or a usage error
+    where the library was installed without it."""
+    if not default.exists():
+        parser.error(f"{option} is needed: the default, {default.relative_to(ROOT)}, is the Cranfield example of "
+                     "the project's source tree, which an installed library does not have")
+    return default
+
+
 def main(argv=None) -> int:
     first, _, rest = __doc__.partition("\n")
     parser = argparse.ArgumentParser(prog="python -m recovery_ebl", description=first,
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=rest)
     sub = parser.add_subparsers(dest="command", required=True)
     lay = sub.add_parser("layout", help="write the cell's layout file from the knowledge base")
-    lay.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
+    lay.add_argument("--kb", help="the knowledge base (default: the Cranfield one, in the source tree)")
     lay.add_argument("--out", help="the layout file (default: cell/layouts/cranfield.json for the Cranfield "
                                    "knowledge base, layout.json beside another)")
     lay.add_argument("--check", action="store_true", help="only say whether the file is current (exit 1 if not)")
     train = sub.add_parser("train", help="learn the monitoring profiles from nominal runs of the plan")
-    train.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
+    train.add_argument("--kb", help="the knowledge base (default: the Cranfield one, in the source tree)")
     train.add_argument("--runs", type=number(int, 2), default=20, help="nominal runs (at least 2; default 20)")
     train.add_argument("--seed", type=number(int, 0), default=1000, help="seed of the first run (default 1000)")
     train.add_argument("--k", type=number(float, 0, strict=True), default=DEFAULT_K,
@@ -210,7 +219,7 @@ def main(argv=None) -> int:
                                      "which it consults)")
     train.add_argument("--json", action="store_true", help="print one JSON object")
     diag = sub.add_parser("train-diagnosis", help="learn the failure classifiers from faults provoked in the plan")
-    diag.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
+    diag.add_argument("--kb", help="the knowledge base (default: the Cranfield one, in the source tree)")
     diag.add_argument("--runs", type=number(int, 1), default=40, help="supervised runs (default 40)")
     diag.add_argument("--seed", type=number(int, 0), default=2000, help="seed of the first run (default 2000)")
     diag.add_argument("--faults", type=number(int, 1), default=8, help="faults provoked a run (default 8)")
@@ -219,17 +228,17 @@ def main(argv=None) -> int:
     adapt.add_argument("--per-class", type=number(int, 2), default=40,
                        help="detected windows of each anomaly type (default 40)")
     adapt.add_argument("--seed", type=number(int, 0), default=1, help="seed of the scenes (default 1)")
-    adapt.add_argument("--out", default=str(ADAPTIVE), help="the directory of the training files "
+    adapt.add_argument("--out", help="the directory of the training files "
                                                            "(default: examples/cranfield/adaptive)")
     adapt.add_argument("--json", action="store_true", help="print one JSON object")
     detect = sub.add_parser("train-detectors", help="learn each motion node's HMM anomaly detector from nominal runs")
-    detect.add_argument("--kb", default=str(KB), help="the knowledge base (default: the Cranfield one)")
+    detect.add_argument("--kb", help="the knowledge base (default: the Cranfield one, in the source tree)")
     detect.add_argument("--runs", type=number(int, 1), default=6, help="nominal runs (default 6)")
     detect.add_argument("--seed", type=number(int, 0), default=1000, help="seed of the first run (default 1000)")
     detect.add_argument("--states", type=number(int, 1), default=5, help="HMM states (default 5)")
     detect.add_argument("--margin", type=number(float, 0), default=2.0,
                         help="the threshold below the held-out runs' lowest score, in spreads (default 2)")
-    detect.add_argument("--out", default=str(ADAPTIVE / "detectors.json"), help="the detectors file "
+    detect.add_argument("--out", help="the detectors file "
                                                                                 "(default: examples/cranfield/adaptive/detectors.json)")
     detect.add_argument("--json", action="store_true", help="print one JSON object")
     episodes = sub.add_parser("episodes", help="inspect the episode store")
@@ -238,6 +247,12 @@ def main(argv=None) -> int:
     episodes.add_argument("--store", required=True, help="the episode store (an SQLite file)")
     episodes.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
+    if getattr(args, "kb", "") is None:
+        args.kb = str(_in_source_tree(parser, KB, "--kb"))
+    if args.command == "train-adaptive" and args.out is None:
+        args.out = str(_in_source_tree(parser, ADAPTIVE, "--out"))
+    if args.command == "train-detectors" and args.out is None:
+        args.out = str(_in_source_tree(parser, ADAPTIVE, "--out") / "detectors.json")
     if args.command in ("train-diagnosis", "episodes", "train-adaptive", "train-detectors"):
         try:
             return {"train-diagnosis": _train_diagnosis, "episodes": _episodes, "train-adaptive": _train_adaptive,

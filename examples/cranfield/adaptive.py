@@ -27,20 +27,16 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from cell.arguments import number  # noqa: E402
-from cell.errors import CellError  # noqa: E402
-from cell.render import PICTURE_SUFFIXES, draw_series  # noqa: E402
-from golog.errors import GologError  # noqa: E402
-from planner.errors import PlannerError  # noqa: E402
-from recovery_ebl.adaptive import AdaptiveSetup, PromptDemonstrator, ScriptedDemonstrator  # noqa: E402
-from recovery_ebl.campaign import motion_summary, supervised_run  # noqa: E402
-from recovery_ebl.errors import SupervisorError  # noqa: E402
-from recovery_ebl.faults import ADAPTIVE_FAULTS  # noqa: E402
-from recovery_ebl.store import EpisodeStore  # noqa: E402
+from cell.arguments import number
+from cell.errors import CellError
+from cell.render import PICTURE_SUFFIXES, draw_series
+from golog.errors import GologError
+from planner.errors import PlannerError
+from recovery_ebl.adaptive import AdaptiveSetup, PromptDemonstrator, ScriptedDemonstrator
+from recovery_ebl.campaign import motion_summary, supervised_run
+from recovery_ebl.errors import SupervisorError
+from recovery_ebl.faults import ADAPTIVE_FAULTS
+from recovery_ebl.store import EpisodeStore
 
 KB_FILE = Path(__file__).resolve().parent / "cranfield.golog"
 TRAINING = Path(__file__).resolve().parent / "adaptive"

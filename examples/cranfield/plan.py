@@ -21,10 +21,6 @@ import time
 from collections import Counter
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
 from golog.kb import KnowledgeBase, LoadError
 from golog.terms import list_items
 from golog.writer import term_to_text

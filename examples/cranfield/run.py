@@ -30,10 +30,6 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
 from cell.arguments import number
 from cell.errors import CellError
 from cell.render import ANIMATION_SUFFIXES, PICTURE_SUFFIXES, draw_series, draw_trace, scene, write_animation

@@ -107,3 +107,17 @@ def test_the_layout_command_writes_and_checks(tmp_path, capsys):
     assert "is not the layout" in capsys.readouterr().err
     assert main(["layout", "--kb", str(tmp_path / "missing.golog")]) == 1
     assert "missing.golog" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", [["layout"], ["train"], ["train-diagnosis"], ["train-detectors"], ["train-adaptive"]])
+def test_an_installed_library_without_the_example_asks_for_the_knowledge_base(monkeypatch, tmp_path, capsys, command):
+    # a regular install has no examples/: the defaults that live there are a usage error, not a traceback
+    import recovery_ebl.__main__ as cli
+    monkeypatch.setattr(cli, "ROOT", tmp_path)
+    monkeypatch.setattr(cli, "KB", tmp_path / "examples" / "cranfield" / "cranfield.golog")
+    monkeypatch.setattr(cli, "ADAPTIVE", tmp_path / "examples" / "cranfield" / "adaptive")
+    with pytest.raises(SystemExit) as raised:
+        main(command)
+    assert raised.value.code == 2
+    assert "is needed: the default, examples/cranfield/" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

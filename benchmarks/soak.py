@@ -13,7 +13,8 @@ then lives in `--store FILE`, by default the log's name with `.sqlite`): a long 
 stopped and resumed, or split into seed ranges run side by side and summed with `--summarise
 LOG...`.
 
-Targets: 0 crashes, 0 parts unaccounted for, every run that did not complete a safe stop.
+Targets: 0 crashes, 0 parts unaccounted for, every run that did not complete a safe stop; the
+exit status is 1 when one is missed (CI runs 20 assemblies beside the tests).
 """
 from __future__ import annotations
 
@@ -67,6 +68,12 @@ def summarise(records: list[dict], **header) -> dict:
             "seconds_per_assembly": round(sum(r["seconds"] for r in records) / max(1, len(records)), 1)}
 
 
+def met(summary: dict) -> bool:
+    """Whether a soak met its targets."""
+    return summary["crashes"] == 0 and summary["runs_with_parts_unaccounted"] == 0 and \
+        not summary["stopped_without_safe_stop"]
+
+
 def _read_log(path: pathlib.Path) -> list[dict]:
     records, lines = [], path.read_text().splitlines()
     for number, line in enumerate(lines, 1):
@@ -93,8 +100,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.summarise:
         records = [r for log in args.summarise for r in _read_log(log)]
-        print(json.dumps(summarise(records, logs=[str(p) for p in args.summarise])))
-        return 0 if not any(r["end"] == "crash" for r in records) else 1
+        summary = summarise(records, logs=[str(p) for p in args.summarise])
+        print(json.dumps(summary))
+        return 0 if met(summary) else 1
     records = _read_log(args.log) if args.log and args.log.exists() else []
     store_path = args.store or (args.log.with_suffix(".sqlite") if args.log else ":memory:")
     store = EpisodeStore(store_path)
@@ -117,8 +125,9 @@ def main(argv=None) -> int:
     finally:
         if log:
             log.close()
-    print(json.dumps(summarise(records, faults_per_assembly=args.faults, seed=args.seed, episodes=len(store))))
-    return 0 if not any(r["end"] == "crash" for r in records) else 1
+    summary = summarise(records, faults_per_assembly=args.faults, seed=args.seed, episodes=len(store))
+    print(json.dumps(summary))
+    return 0 if met(summary) else 1
 
 
 if __name__ == "__main__":

@@ -1,14 +1,17 @@
 """Planner benchmark: our planner, pyperplan and Fast Downward on the same PDDL tasks, one run.
 
-    python benchmarks/planning.py [--quick] [--no-fast-downward]
+    python benchmarks/planning.py [--quick] [--no-fast-downward] [--startup]
 
 For each task (each search timed --repeat times, the fastest kept, as the machine may be busy):
 A* with LM-cut (expansions, search seconds, expansions per second) for us (with the compiled
 LM-cut where it is built, and with the Python one), for pyperplan (imported in-process) and for
 Fast Downward (from the `up-fast-downward` package, run as a subprocess, when installed); greedy
 best-first search with h_FF for us and pyperplan. ADL tasks are run by us and Fast Downward only
-(pyperplan reads STRIPS only). Prints one JSON object; the `summary` holds the ratios the targets
-are stated in.
+(pyperplan reads STRIPS only). Start-up: `python -m planner` and `python -m pyperplan` (both A*
+with LM-cut) on the same trivial task (blocks p04-0), as commands, interleaved --startup-runs
+times, the fastest of each kept, in CPU seconds (the machine may be busy) and wall seconds.
+Prints one JSON object; the `summary` holds the ratios the targets are stated in; with
+--startup, only the start-up comparison is run.
 """
 
 from __future__ import annotations
@@ -18,8 +21,12 @@ import io
 import json
 import logging
 import re
+import resource
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from contextlib import redirect_stdout
 from pathlib import Path
@@ -164,6 +171,36 @@ def fast_downward(domain_file: Path, problem_file: Path) -> dict:
     }
 
 
+def startup(runs: int) -> dict:
+    """Both planners as commands on blocks p04-0: the fastest of `runs` runs of each, in CPU
+    seconds of the process (user + system) and wall seconds, and ours / pyperplan's."""
+    with tempfile.TemporaryDirectory() as directory:
+        for name in files("blocks", "p04-0"):  # pyperplan writes its plan beside the problem
+            shutil.copy(name, directory)
+        domain, problem = (str(Path(directory) / n) for n in ("domain.pddl", "p04-0.pddl"))
+        commands = {
+            "ours": [sys.executable, "-m", "planner", domain, problem],
+            "pyperplan": [sys.executable, "-m", "pyperplan", "-H", "lmcut", domain, problem],
+        }
+        cpu = {name: [] for name in commands}
+        wall = {name: [] for name in commands}
+        for _ in range(runs):
+            for name, command in commands.items():
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                start = time.perf_counter()
+                subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               check=True, cwd=directory)
+                wall[name].append(time.perf_counter() - start)
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                cpu[name].append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    out = {"task": "blocks/p04-0", "runs": runs}
+    for name in commands:
+        out[name] = {"cpu_seconds": round(min(cpu[name]), 4), "wall_seconds": round(min(wall[name]), 4)}
+    for kind in ("cpu_seconds", "wall_seconds"):
+        out[f"{kind}_ratio"] = round(out["ours"][kind] / out["pyperplan"][kind], 3)
+    return out
+
+
 def spread(key: str, rows: list[dict], median: bool = True) -> dict:
     """`key`_min, (`key`_median,) `key`_max over the rows."""
     values = [r[key] for r in rows]
@@ -185,7 +222,12 @@ def main(argv: list[str] | None = None) -> int:
         metavar="N",
         help="time each search N times and keep the fastest (default 3)",
     )
+    parser.add_argument("--startup", action="store_true", help="only the start-up comparison")
+    parser.add_argument("--startup-runs", type=int, default=10, metavar="N")
     args = parser.parse_args(argv)
+    if args.startup:
+        print(json.dumps({"startup": startup(args.startup_runs)}, indent=1))
+        return 0
     binary = None if args.no_fast_downward else downward.binary()
     rows = []
     for domain, problem in QUICK if args.quick else STRIPS + ADL:
@@ -264,7 +306,10 @@ def main(argv: list[str] | None = None) -> int:
             if r["astar_lmcut"]["fast_downward"]["config"] == "astar(lmcut())"
             if r["astar_lmcut"]["fast_downward"]["expanded_per_second"]
         )
-    print(json.dumps({"tasks": rows, "summary": summary}, indent=1))
+    launch = startup(args.startup_runs)
+    summary["startup_cpu_ratio"] = launch["cpu_seconds_ratio"]
+    summary["startup_wall_ratio"] = launch["wall_seconds_ratio"]
+    print(json.dumps({"tasks": rows, "startup": launch, "summary": summary}, indent=1))
     return 0
 
 

@@ -2,68 +2,56 @@
 
 The pipeline is `Task` (lifted, from `planner.pddl.parse_task` or built by another front-end)
 -> `ground_task` -> `GroundTask` -> `solve` -> `SearchResult`, checked by `validate_plan`.
+
+The names below are imported on first use, so that `import planner` (and `python -m planner`,
+which imports this package first) loads only the modules a run needs.
 """
 
-from planner.ground import Clause, ConditionalEffect, GroundOperator, GroundTask
-from planner.grounding import ground_task
-from planner.normal_form import GroundingError
-from planner.pddl import PDDLError, PDDLSyntaxError, parse_task, parse_task_text
-from planner.pddl_writer import export_pddl
-from planner.search import SearchResult, solve
-from planner.task import (
-    FALSE,
-    TRUE,
-    And,
-    Atom,
-    Binding,
-    Effect,
-    Equals,
-    Exists,
-    Forall,
-    FunctionTerm,
-    Imply,
-    Not,
-    Or,
-    Predicate,
-    Schema,
-    Task,
-    Var,
-    substitute,
-)
-from planner.validate import ValidationResult, validate_plan
+from importlib import import_module
 
-__all__ = [
-    "FALSE",
-    "TRUE",
-    "And",
-    "Atom",
-    "Binding",
-    "Clause",
-    "ConditionalEffect",
-    "Effect",
-    "Equals",
-    "Exists",
-    "Forall",
-    "FunctionTerm",
-    "GroundOperator",
-    "GroundTask",
-    "GroundingError",
-    "Imply",
-    "Not",
-    "Or",
-    "PDDLError",
-    "PDDLSyntaxError",
-    "Predicate",
-    "Schema",
-    "SearchResult",
-    "Task",
-    "ValidationResult",
-    "Var",
-    "export_pddl",
-    "ground_task",
-    "parse_task",
-    "parse_task_text",
-    "solve",
-    "substitute",
-    "validate_plan",
-]
+_MODULES = {
+    "planner.errors": ["PDDLError", "PDDLSyntaxError", "PlannerError"],
+    "planner.ground": ["Clause", "ConditionalEffect", "GroundOperator", "GroundTask"],
+    "planner.grounding": ["ground_task"],
+    "planner.limits": ["LimitExceeded", "Limits"],
+    "planner.normal_form": ["GroundingError"],
+    "planner.pddl": ["parse_task", "parse_task_text"],
+    "planner.pddl_writer": ["export_pddl"],
+    "planner.search": ["SearchResult", "solve"],
+    "planner.task": [
+        "FALSE",
+        "TRUE",
+        "And",
+        "Atom",
+        "Binding",
+        "Effect",
+        "Equals",
+        "Exists",
+        "Forall",
+        "FunctionTerm",
+        "Imply",
+        "Not",
+        "Or",
+        "Predicate",
+        "Schema",
+        "Task",
+        "Var",
+        "substitute",
+    ],
+    "planner.validate": ["ValidationResult", "validate_plan"],
+}
+_HOME = {name: module for module, names in _MODULES.items() for name in names}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str):
+    if name not in _HOME:
+        raise AttributeError(f"module 'planner' has no attribute {name!r}")
+    value = getattr(import_module(_HOME[name]), name)
+    globals()[name] = value  # the next access does not come here
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME))

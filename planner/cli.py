@@ -7,12 +7,13 @@ import json
 import sys
 import time
 
+from planner.errors import PlannerError
 from planner.grounding import ground_task
 from planner.heuristics import HEURISTICS
-from planner.normal_form import GroundingError
-from planner.pddl import PDDLError, parse_task
-from planner.pddl_writer import export_pddl
+from planner.limits import LimitExceeded, Limits, peak_mb
+from planner.pddl import parse_task
 from planner.search import SEARCHES, solve
+from planner.search.result import SearchResult
 from planner.validate import validate_plan
 
 
@@ -27,12 +28,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--search", choices=SEARCHES, default="astar")
     parser.add_argument("--heuristic", choices=list(HEURISTICS), default="lmcut")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--time-limit", type=float, metavar="S", help="search time budget (s)")
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="S",
+        help="time budget of the whole run: parsing, grounding, heuristic set-up, search",
+    )
     parser.add_argument(
         "--memory-limit",
         type=float,
         metavar="MB",
-        help="memory budget (resident MB of the process)",
+        help="memory budget (resident MB of the process), for the whole run",
     )
     parser.add_argument(
         "--export-pddl",
@@ -47,46 +53,91 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    start = time.perf_counter()
+class _Stopped(Exception):
+    """A limit was reached before the search: the report says in which phase."""
+
+    def __init__(self, stop: LimitExceeded, phase: str) -> None:
+        super().__init__(stop.reason)
+        self.stop = stop
+        self.phase = phase
+
+
+def _phase(phase: str, limits: Limits, run):
+    """`run()`, with a limit reached (or memory exhausted) in it reported as `_Stopped`."""
     try:
-        task = parse_task(args.domain, args.problem)
-        ground = ground_task(task)
-    except (PDDLError, GroundingError) as error:
+        return run()
+    except LimitExceeded as stop:
+        raise _Stopped(stop, phase) from None
+    except MemoryError:
+        raise _Stopped(limits.out_of_memory(), phase) from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        limits = Limits(args.time_limit, args.memory_limit)
+    except ValueError as error:
+        parser.error(str(error))
+    start = time.perf_counter()
+    report: dict[str, object] = {
+        "facts": None, "operators": None, "grounding_seconds": None, "search_seconds": None
+    }
+    try:
+        task = _phase("parsing", limits, lambda: parse_task(args.domain, args.problem, limits))
+        ground = _phase("grounding", limits, lambda: ground_task(task, limits=limits))
+        report["grounding_seconds"] = round(time.perf_counter() - start, 6)
+        report["facts"] = len(ground.facts)
+        report["operators"] = len(ground.operators)
+        if args.export_pddl:
+            paths = _export(ground if args.ground else task, args.export_pddl)
+            if not args.json:
+                print(f"wrote {paths[0]} and {paths[1]}")
+        result = solve(ground, args.search, args.heuristic, limits=limits)
+    except PlannerError as error:
         return _fail(args, str(error))
-    grounding_seconds = time.perf_counter() - start
-    if args.export_pddl:
-        try:
-            paths = export_pddl(ground if args.ground else task, args.export_pddl)
-        except (OSError, ValueError) as error:
-            return _fail(args, f"--export-pddl {args.export_pddl}: {error}")
-        if not args.json:
-            print(f"wrote {paths[0]} and {paths[1]}")
-    result = solve(
-        ground,
-        args.search,
-        args.heuristic,
-        time_limit=args.time_limit,
-        memory_limit=args.memory_limit,
-    )
-    report = result.to_json()
-    report["seconds"] = round(time.perf_counter() - start, 6)
-    report["search_seconds"] = round(result.seconds, 6)
-    report["grounding_seconds"] = round(grounding_seconds, 6)
-    report["facts"] = len(ground.facts)
-    report["operators"] = len(ground.operators)
+    except _Stopped as stopped:
+        result = SearchResult(
+            stopped.stop.status, reason=f"{stopped.stop.reason} while {stopped.phase}"
+        )
+    else:
+        report["search_seconds"] = round(result.seconds, 6)
+    report = {**result.to_json(), **report}
     if result.solved:
-        check = validate_plan(task, result.plan_strings())
-        report["valid"] = check.valid
-        if not check.valid:
-            report["status"] = "invalid"
-            report["reason"] = check.message
+        report["valid"] = _validate(task, result, limits, report)
+    report["seconds"] = round(time.perf_counter() - start, 6)
+    report["peak_mb"] = round(peak_mb(), 1)
     if args.json:
         print(json.dumps(report))
     else:
         _print_report(report)
     return 0 if report["status"] == "solved" else 1
+
+
+def _export(task, directory: str):
+    from planner.pddl_writer import export_pddl  # only runs that export need the writer
+
+    try:
+        return export_pddl(task, directory)
+    except (OSError, ValueError) as error:
+        raise PlannerError(f"--export-pddl {directory}: {error}") from None
+
+
+def _validate(task, result: SearchResult, limits: Limits, report: dict) -> bool | None:
+    """Whether the lifted validator accepts the plan (None: the limits stopped it first, which
+    the report's reason says); an invalid plan turns the report's status to "invalid"."""
+    try:
+        check = validate_plan(task, result.plan_strings(), limits)
+    except LimitExceeded as stop:
+        report["reason"] = f"the plan was not validated: {stop.reason}"
+        return None
+    except MemoryError:
+        report["reason"] = f"the plan was not validated: {limits.out_of_memory().reason}"
+        return None
+    if not check.valid:
+        report["status"] = "invalid"
+        report["reason"] = check.message
+    return check.valid
 
 
 def _fail(args, message: str) -> int:
@@ -110,10 +161,11 @@ def _fail(args, message: str) -> int:
 
 
 def _print_report(report: dict) -> None:
-    print(
-        f"task: {report['facts']} facts, {report['operators']} ground operators "
-        f"(grounded in {report['grounding_seconds']:.3f} s)"
-    )
+    if report["facts"] is not None:
+        print(
+            f"task: {report['facts']} facts, {report['operators']} ground operators "
+            f"(grounded in {report['grounding_seconds']:.3f} s)"
+        )
     guided = f" with {report['heuristic']}" if report["heuristic"] else ""
     bound = report["lower_bound"]
     proven = (
@@ -121,8 +173,9 @@ def _print_report(report: dict) -> None:
         if bound is not None and report["status"] != "solved"
         else ""
     )
+    searched = f"search: {report['algorithm']}{guided}, " if report["algorithm"] else ""
     print(
-        f"search: {report['algorithm']}{guided}, status: {report['status']}"
+        f"{searched}status: {report['status']}"
         + (f" ({report['reason']}{proven})" if report["reason"] else "")
     )
     if report["status"] == "solved":

@@ -11,44 +11,69 @@ clauses holds (`clauses` has one element for STRIPS and conjunctive ADL operator
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
 
+from planner.limits import UNLIMITED, Limits
 from planner.task import Fact, fact_str
+from planner.value import Record, Value, set_field
 
 
-@dataclass(frozen=True, slots=True)
-class Clause:
+class Clause(Value):
     """A conjunction of literals: facts in `pos` true and facts in `neg` false (bit masks)."""
 
-    pos: int = 0
-    neg: int = 0
+    __slots__ = ("pos", "neg")
+    pos: int
+    neg: int
+
+    def __init__(self, pos: int = 0, neg: int = 0) -> None:
+        set_field(self, "pos", pos)
+        set_field(self, "neg", neg)
 
     def holds(self, state: int) -> bool:
         return state & self.pos == self.pos and not state & self.neg
 
 
-@dataclass(frozen=True, slots=True)
-class ConditionalEffect:
+class ConditionalEffect(Value):
     """Adds `add` and deletes `delete` when `condition` holds in the state before the operator."""
 
+    __slots__ = ("condition", "add", "delete")
     condition: Clause
-    add: int = 0
-    delete: int = 0
+    add: int
+    delete: int
+
+    def __init__(self, condition: Clause, add: int = 0, delete: int = 0) -> None:
+        set_field(self, "condition", condition)
+        set_field(self, "add", add)
+        set_field(self, "delete", delete)
 
 
-@dataclass(slots=True, eq=False)
 class GroundOperator:
-    """A ground operator. `schema` and `args` name the schema instance it comes from."""
+    """A ground operator. `schema` and `args` name the schema instance it comes from; `index`
+    is its place in its task's operators. Operators are equal only to themselves."""
 
-    name: str
-    schema: str
-    args: tuple[str, ...]
-    cost: float
-    clauses: tuple[Clause, ...]
-    add: int = 0
-    delete: int = 0
-    conditional: tuple[ConditionalEffect, ...] = ()
-    index: int = -1
+    __slots__ = ("name", "schema", "args", "cost", "clauses", "add", "delete", "conditional",
+                 "index")
+
+    def __init__(
+        self,
+        name: str,
+        schema: str,
+        args: tuple[str, ...],
+        cost: float,
+        clauses: tuple[Clause, ...],
+        add: int = 0,
+        delete: int = 0,
+        conditional: tuple[ConditionalEffect, ...] = (),
+        index: int = -1,
+    ) -> None:
+        self.name = name
+        self.schema = schema
+        self.args = args
+        self.cost = cost
+        self.clauses = clauses
+        self.add = add
+        self.delete = delete
+        self.conditional = conditional
+        self.index = index
 
     def applicable(self, state: int) -> bool:
         for clause in self.clauses:
@@ -87,24 +112,34 @@ def mask_of(indices: Iterable[int]) -> int:
     return mask
 
 
-@dataclass(slots=True)
-class GroundTask:
-    """A ground task. `facts[i]` is the fact of bit `i`; `goal` is in DNF like preconditions."""
+class GroundTask(Record):
+    """A ground task. `facts[i]` is the fact of bit `i`; `goal` is in DNF like preconditions;
+    `unsolvable_reason` is set when grounding already proves the goal unreachable."""
 
-    name: str
-    facts: list[Fact]
-    operators: list[GroundOperator]
-    init: int
-    goal: tuple[Clause, ...]
-    fact_index: dict[Fact, int] = field(default_factory=dict)
-    static_facts: frozenset = frozenset()
-    unsolvable_reason: str | None = None  # set when grounding already proves the goal unreachable
-    _successors: "SuccessorGenerator | None" = None
+    __slots__ = ("name", "facts", "operators", "init", "goal", "fact_index", "static_facts",
+                 "unsolvable_reason", "_successors")
 
-    def __post_init__(self) -> None:
-        if not self.fact_index:
-            self.fact_index = {fact: i for i, fact in enumerate(self.facts)}
-        for i, op in enumerate(self.operators):
+    def __init__(
+        self,
+        name: str,
+        facts: list[Fact],
+        operators: list[GroundOperator],
+        init: int,
+        goal: tuple[Clause, ...],
+        fact_index: dict[Fact, int] | None = None,
+        static_facts: frozenset = frozenset(),
+        unsolvable_reason: str | None = None,
+    ) -> None:
+        self.name = name
+        self.facts = facts
+        self.operators = operators
+        self.init = init
+        self.goal = goal
+        self.fact_index = fact_index or {fact: i for i, fact in enumerate(facts)}
+        self.static_facts = static_facts
+        self.unsolvable_reason = unsolvable_reason
+        self._successors: SuccessorGenerator | None = None
+        for i, op in enumerate(operators):
             op.index = i
 
     def goal_reached(self, state: int) -> bool:
@@ -136,6 +171,12 @@ class GroundTask:
             self._successors = SuccessorGenerator(self.operators)
         return self._successors.applicable(state)
 
+    def build_successors(self, limits: Limits) -> None:
+        """Build the successor generator now, within `limits` (a search calls this before its
+        first `applicable`, which would build it unchecked; it takes seconds on large tasks)."""
+        if self._successors is None:
+            self._successors = SuccessorGenerator(self.operators, limits)
+
     def operator(self, name: str) -> GroundOperator:
         for op in self.operators:
             if op.name == name:
@@ -155,15 +196,17 @@ class SuccessorGenerator:
     Results keep the order of `operators`, so search is deterministic.
     """
 
-    def __init__(self, operators: Sequence[GroundOperator]) -> None:
+    def __init__(self, operators: Sequence[GroundOperator], limits: Limits = UNLIMITED) -> None:
         usage: dict[int, int] = {}
         for op in operators:
+            limits.check()
             for clause in op.clauses:
                 for f in bits(clause.pos):
                     usage[f] = usage.get(f, 0) + 1
         groups: dict[int, list[tuple[int, int, int]]] = {}
         always: list[tuple[int, int, int]] = []
         for op in operators:
+            limits.check()
             for clause in op.clauses:
                 entry = (op.index, clause.pos, clause.neg)
                 if clause.pos:

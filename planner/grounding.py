@@ -14,9 +14,9 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 from planner.ground import Clause, ConditionalEffect, GroundOperator, GroundTask
+from planner.limits import UNLIMITED, Limits
 from planner.normal_form import (
     GroundingError,
     Instantiator,
@@ -43,15 +43,19 @@ from planner.task import (
 DNF_LIMIT = 4096
 
 
-@dataclass(slots=True)
 class _Candidate:
-    """An operator before reachability: ground NNF formulas, literal effects."""
+    """An operator before reachability: a ground NNF precondition (planner.normal_form) and
+    literal effects (fact, is a delete, ground condition)."""
 
-    schema: str
-    args: tuple[str, ...]
-    cost: float
-    precondition: object  # ground formula (planner.normal_form)
-    effects: list[tuple[tuple, bool, object]]  # (fact, is a delete, condition)
+    __slots__ = ("schema", "args", "cost", "precondition", "effects")
+
+    def __init__(self, schema: str, args: tuple[str, ...], cost: float, precondition,
+                 effects: list[tuple[tuple, bool, object]]) -> None:
+        self.schema = schema
+        self.args = args
+        self.cost = cost
+        self.precondition = precondition
+        self.effects = effects
 
     @property
     def name(self) -> str:
@@ -62,18 +66,19 @@ def fluent_predicates(task: Task) -> set[str]:
     return {effect.atom.predicate for schema in task.schemas for effect in schema.effects}
 
 
-def ground_task(task: Task, dnf_limit: int = DNF_LIMIT) -> GroundTask:
-    """Ground `task`; raises `GroundingError` for what cannot be grounded."""
+def ground_task(task: Task, dnf_limit: int = DNF_LIMIT, limits: Limits = UNLIMITED) -> GroundTask:
+    """Ground `task`; raises `GroundingError` for what cannot be grounded, `LimitExceeded`
+    when `limits` are passed (checked for every binding, candidate operator and clause)."""
     fluents = fluent_predicates(task)
     static_facts = {f for f in task.init if f[0] not in fluents}
-    inst = Instantiator(task, lambda p: p not in fluents, static_facts)
-    join = _StaticJoin(static_facts)
+    inst = Instantiator(task, lambda p: p not in fluents, static_facts, limits)
+    join = _StaticJoin(static_facts, limits)
     candidates: list[_Candidate] = []
     for schema in task.schemas:
         candidates.extend(_ground_schema(task, schema, inst, join))
     init = {f for f in task.init if f[0] in fluents}
     goal = inst.ground(task.goal, {}, "goal")
-    ground = _build(task, candidates, init, goal, frozenset(static_facts), dnf_limit)
+    ground = _build(task, candidates, init, goal, frozenset(static_facts), dnf_limit, limits)
     if goal is False:
         ground.unsolvable_reason = _why_static_goal_fails(task, inst)
     return ground
@@ -92,7 +97,7 @@ def _why_static_goal_fails(task: Task, inst: Instantiator) -> str:
 # ---------------------------------------------------------------- parameter bindings
 
 
-def _ground_schema(task: Task, schema: Schema, inst: Instantiator, join: "_StaticJoin"):
+def _ground_schema(task: Task, schema: Schema, inst: Instantiator, join: _StaticJoin):
     join_atoms = [
         part
         for part in _conjuncts(schema.precondition)
@@ -153,7 +158,8 @@ def _conjuncts(formula):
 class _StaticJoin:
     """Extends bindings by matching static precondition atoms against the static facts."""
 
-    def __init__(self, static_facts: set) -> None:
+    def __init__(self, static_facts: set, limits: Limits) -> None:
+        self.limits = limits
         self._by_predicate: dict[str, list[Fact]] = {}
         for fact in sorted(static_facts):
             self._by_predicate.setdefault(fact[0], []).append(fact)
@@ -203,6 +209,7 @@ class _StaticJoin:
                 binding[t.name] if isinstance(t, Var) else t for t in (atom.args[i] for i in bound)
             )
             for fact in self._matches(atom.predicate, bound, values):
+                self.limits.check()
                 extended = dict(binding)
                 ok = True
                 for term, value in zip(atom.args, fact[1:]):
@@ -268,9 +275,10 @@ def _build(
     goal,
     static_facts: frozenset,
     dnf_limit: int,
+    limits: Limits,
 ) -> GroundTask:
     """Keep what is relaxed-reachable, decide literals on unreachable facts, build masks."""
-    reached, fired = _relaxed_reachable(candidates, init)
+    reached, fired = _relaxed_reachable(candidates, init, limits)
     facts = sorted(reached)
     index = {fact: i for i, fact in enumerate(facts)}
 
@@ -283,11 +291,12 @@ def _build(
     def clauses_of(formula, where: str) -> tuple[Clause, ...]:
         return tuple(
             Clause(mask(pos), mask(neg))
-            for pos, neg in dnf(restrict(formula, reached), dnf_limit, where)
+            for pos, neg in dnf(restrict(formula, reached), dnf_limit, where, limits)
         )
 
     operators = []
     for c in (c for c, on in zip(candidates, fired) if on):
+        limits.check()
         clauses = clauses_of(c.precondition, c.name)
         add, delete, conditional = set(), set(), []
         for fact, is_delete, condition in c.effects:
@@ -318,7 +327,7 @@ def _build(
     goal_clauses = clauses_of(goal, "goal")
     reason = None
     if not goal_clauses and goal is not False:
-        reason = _why_unreachable(candidates, reached, goal)
+        reason = _why_unreachable(candidates, reached, goal, limits)
     return GroundTask(
         task.name,
         facts,
@@ -380,7 +389,9 @@ def _positive_facts(formula, out: set) -> set:
     return out
 
 
-def _relaxed_reachable(candidates: list[_Candidate], init: set) -> tuple[set, list[bool]]:
+def _relaxed_reachable(
+    candidates: list[_Candidate], init: set, limits: Limits
+) -> tuple[set, list[bool]]:
     """Facts and operators reachable when deletes and negative literals are ignored.
 
     Semi-naive: a precondition or effect condition is re-evaluated only when a fact it mentions
@@ -391,6 +402,7 @@ def _relaxed_reachable(candidates: list[_Candidate], init: set) -> tuple[set, li
     done_effects: set[tuple[int, int]] = set()
     watchers: dict = {}
     for i, c in enumerate(candidates):
+        limits.check()
         for fact in _positive_facts(c.precondition, set()):
             watchers.setdefault(fact, []).append((i, -1))
         for j, (_, is_delete, condition) in enumerate(c.effects):
@@ -401,6 +413,7 @@ def _relaxed_reachable(candidates: list[_Candidate], init: set) -> tuple[set, li
     while agenda:
         new_facts = set()
         for i, j in sorted(agenda):
+            limits.check()
             c = candidates[i]
             if j < 0:
                 if fired[i] or not relaxed_holds(c.precondition, reached):
@@ -424,9 +437,9 @@ def _relaxed_reachable(candidates: list[_Candidate], init: set) -> tuple[set, li
     return reached, fired
 
 
-def _why_unreachable(candidates: list[_Candidate], reached: set, goal) -> str:
+def _why_unreachable(candidates: list[_Candidate], reached: set, goal, limits: Limits) -> str:
     added = {fact for c in candidates for fact, is_delete, _ in c.effects if not is_delete}
-    clauses = dnf(goal, DNF_LIMIT, "goal")
+    clauses = dnf(goal, DNF_LIMIT, "goal", limits)
     if not clauses:
         return "the goal contradicts itself: it can hold in no state"
     pos, _ = min(clauses, key=lambda clause: (len(clause[0] - reached), sorted(clause[0])))

@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping
 from itertools import product
 
 from planner.errors import PlannerError
+from planner.limits import UNLIMITED, Limits
 from planner.task import And, Atom, Equals, Exists, Forall, Formula, Imply, Not, Or, Task, Var
 
 GroundFormula = object  # True | False | tuple
@@ -37,8 +38,15 @@ def ground_atom(atom: Atom, binding: Mapping[str, str], where: str) -> tuple:
 class Instantiator:
     """Grounds formulas of one task; `is_static(predicate)` and the static facts decide atoms."""
 
-    def __init__(self, task: Task, is_static: Callable[[str], bool], static_facts: set) -> None:
+    def __init__(
+        self,
+        task: Task,
+        is_static: Callable[[str], bool],
+        static_facts: set,
+        limits: Limits = UNLIMITED,
+    ) -> None:
         self.task = task
+        self.limits = limits
         self.is_static = is_static
         self.static_facts = static_facts
         self._domains: dict[str, list[str]] = {}
@@ -56,9 +64,12 @@ class Instantiator:
         return value in self._domain_sets[type_name]
 
     def bindings(self, variables, binding: Mapping[str, str]):
-        """Every extension of `binding` over the typed `variables`, in a fixed order."""
+        """Every extension of `binding` over the typed `variables`, in a fixed order (each
+        checks the limits: quantifiers and parameters are where grounding multiplies)."""
         names = [v.name for v, _ in variables]
+        check = self.limits.check
         for values in product(*(self.domain(t) for _, t in variables)):
+            check()
             extended = dict(binding)
             extended.update(zip(names, values))
             yield extended
@@ -126,7 +137,9 @@ def _junction(parts, name: str, absorbing: bool) -> GroundFormula:
     return kept[0] if len(kept) == 1 else (name, kept)
 
 
-def dnf(formula: GroundFormula, limit: int, where: str) -> list[tuple[frozenset, frozenset]]:
+def dnf(
+    formula: GroundFormula, limit: int, where: str, limits: Limits = UNLIMITED
+) -> list[tuple[frozenset, frozenset]]:
     """The clauses `(positive facts, negative facts)` of the DNF; contradictory ones dropped.
 
     Clauses subsumed by another clause are removed, so the result is small where it can be.
@@ -141,12 +154,13 @@ def dnf(formula: GroundFormula, limit: int, where: str) -> list[tuple[frozenset,
         return (
             [(frozenset([fact]), frozenset())] if positive else [(frozenset(), frozenset([fact]))]
         )
-    children = [dnf(part, limit, where) for part in formula[1]]
+    children = [dnf(part, limit, where, limits) for part in formula[1]]
     if kind == "or":
         clauses = [c for child in children for c in child]
     else:
         clauses = [(frozenset(), frozenset())]
         for child in sorted(children, key=len):
+            limits.check()
             merged = []
             for pos, neg in clauses:
                 for cpos, cneg in child:
@@ -158,13 +172,14 @@ def dnf(formula: GroundFormula, limit: int, where: str) -> list[tuple[frozenset,
                 raise GroundingError(
                     f"{where}: the disjunctive normal form has more than {limit} clauses"
                 )
-    return _minimal(clauses)
+    return _minimal(clauses, limits)
 
 
-def _minimal(clauses):
+def _minimal(clauses, limits: Limits):
     unique = sorted(set(clauses), key=lambda c: (len(c[0]) + len(c[1]), sorted(c[0]), sorted(c[1])))
     kept = []
     for pos, neg in unique:
+        limits.check()  # the subsumption test is quadratic in the clauses
         if not any(kpos <= pos and kneg <= neg for kpos, kneg in kept):
             kept.append((pos, neg))
     return kept

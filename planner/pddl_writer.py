@@ -4,19 +4,41 @@
 written lifted: the binder is code). `ground_pddl(ground_task)` writes one parameterless action
 per ground operator, with its DNF precondition, conditional effects and cost; a comment line
 above each action gives the operator's own name. Names that PDDL does not allow (such as the
-frame system's `o#21`) are rewritten to legal, unique names.
+frame system's `o#21`) are rewritten to legal, unique names in a ground task, and refused in a
+lifted one. What is written reads back (`planner.pddl`) as the same task; numbers are written in
+plain decimal notation, exactly, and one the reader would refuse is refused here.
 """
 
 from __future__ import annotations
 
+import math
 import re
+from decimal import Decimal
 from pathlib import Path
 
 from golog.files import write_atomically
+from planner.errors import PlannerError
 from planner.ground import Clause, GroundTask, bits
+from planner.pddl_syntax import KEYWORDS, MAX_NUMBER, NAME
 from planner.task import TRUE, And, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task
 
 _LEGAL = re.compile(r"[a-z][a-z0-9_\-]*")
+
+
+class ExportError(PlannerError, ValueError):
+    """A task that cannot be written as PDDL that reads back the same."""
+
+
+def pddl_number(value: int | float) -> str:
+    """`value` as PDDL reads numbers: digits, a sign and a decimal point, no exponent (for a
+    float, the shortest decimal that reads back as the same float)."""
+    if not math.isfinite(value) or abs(value) > MAX_NUMBER:
+        raise ExportError(f"the number {value} is out of the range of PDDL numbers (at most "
+                          f"2**53 = {MAX_NUMBER} in magnitude)")
+    if isinstance(value, int):
+        return str(value)
+    text = format(Decimal(repr(value)), "f")
+    return text if "." in text else text + ".0"  # a float reads back as a float
 
 
 class Names:
@@ -24,7 +46,7 @@ class Names:
 
     def __init__(self) -> None:
         self._out: dict[str, str] = {}
-        self._used: set[str] = set()
+        self._used: set[str] = set(KEYWORDS)  # a fact (not ...) would read as a negation
 
     def __call__(self, name: str) -> str:
         if name not in self._out:
@@ -89,13 +111,52 @@ def _requirements(formulas, effects, costs: bool) -> str:
     return "(:requirements " + " ".join(sorted(found)) + ")"
 
 
+def _quantified_variables(formula):
+    if isinstance(formula, Not):
+        yield from _quantified_variables(formula.body)
+    elif isinstance(formula, And | Or):
+        for part in formula.parts:
+            yield from _quantified_variables(part)
+    elif isinstance(formula, Imply):
+        yield from _quantified_variables(formula.condition)
+        yield from _quantified_variables(formula.consequence)
+    elif isinstance(formula, Forall | Exists):
+        yield from formula.variables
+        yield from _quantified_variables(formula.body)
+
+
+def _check_names(task: Task) -> None:
+    """Every name of a lifted task is one the reader reads back unchanged."""
+    named = [("domain", task.domain_name), ("problem", task.name)]
+    named += [("type", t) for t in task.types] + [("object", o) for o in task.objects]
+    for p in task.predicates.values():
+        named += [("predicate", p.name)] + [("variable", v.name) for v, _ in p.parameters]
+    for s in task.schemas:
+        named += [("operator", s.name)] + [("variable", v.name) for v, _ in s.parameters]
+        formulas = [s.precondition] + [e.condition for e in s.effects]
+        variables = [v for e in s.effects for v in e.variables]
+        variables += [v for f in formulas for v in _quantified_variables(f)]
+        named += [("variable", v.name) for v, _ in variables]
+        if isinstance(s.cost, FunctionTerm):
+            named.append(("function", s.cost.name))
+    named += [("variable", v.name) for v, _ in _quantified_variables(task.goal)]
+    named += [("function", key[0]) for key in task.function_values]
+    for kind, name in named:
+        if not NAME.fullmatch(name) or (kind in ("predicate", "function") and name in KEYWORDS):
+            raise ExportError(
+                f"{kind} {name!r} has no PDDL name that reads back the same; "
+                f"export the ground task instead, which renames"
+            )
+
+
 def lifted_pddl(task: Task) -> tuple[str, str]:
     for schema in task.schemas:
         if schema.binder is not None:
-            raise ValueError(
+            raise ExportError(
                 f"operator {schema.name} binds its parameters with code; "
                 f"export the ground task instead"
             )
+    _check_names(task)
     costs = any(s.cost != 1 for s in task.schemas)
     formulas = [s.precondition for s in task.schemas] + [task.goal]
     formulas += [e.condition for s in task.schemas for e in s.effects]
@@ -116,22 +177,24 @@ def lifted_pddl(task: Task) -> tuple[str, str]:
         params = " ".join(f"{v} - {t}" for v, t in p.parameters)
         lines.append(f"    ({p.name}{' ' + params if params else ''})")
     lines.append("  )")
-    functions = sorted(
-        {
-            s.cost.name: len(s.cost.args) for s in task.schemas if isinstance(s.cost, FunctionTerm)
-        }.items()
+    # the functions of costs and of initial values (name -> arity), and total-cost for costs
+    functions = {key[0]: len(key) - 1 for key in task.function_values}
+    functions.update(
+        (s.cost.name, len(s.cost.args)) for s in task.schemas if isinstance(s.cost, FunctionTerm)
     )
-    if costs:
-        lines.append(
-            "  (:functions (total-cost) - number "
-            + " ".join(f"({n} {' '.join(f'?a{i}' for i in range(k))})" for n, k in functions)
-            + ")"
-        )
+    declared = ["(total-cost)"] if costs else []
+    declared += [
+        "(" + " ".join([name, *(f"?a{i}" for i in range(arity))]) + ")"
+        for name, arity in sorted(functions.items())
+    ]
+    if declared:
+        lines.append(f"  (:functions {' '.join(declared)} - number)")
     for s in task.schemas:
         params = " ".join(f"{v} - {t}" for v, t in s.parameters)
         effect = " ".join(str(e) for e in s.effects)
         if costs:
-            effect += f" (increase (total-cost) {s.cost})"
+            cost = s.cost if isinstance(s.cost, FunctionTerm) else pddl_number(s.cost)
+            effect += f" (increase (total-cost) {cost})"
         lines += [
             f"  (:action {s.name}",
             f"    :parameters ({params})",
@@ -140,7 +203,7 @@ def lifted_pddl(task: Task) -> tuple[str, str]:
         ]
     lines.append(")")
     init = [f"({' '.join(f)})" for f in sorted(task.init)]
-    init += [f"(= ({' '.join(k)}) {v:g})" for k, v in sorted(task.function_values.items())]
+    init += [f"(= ({' '.join(k)}) {pddl_number(v)})" for k, v in sorted(task.function_values.items())]
     if costs:
         init.append("(= (total-cost) 0)")
     objects = _typed_objects({o: t for o, t in task.objects.items() if o not in task.constants})
@@ -227,7 +290,7 @@ def ground_pddl(task: GroundTask) -> tuple[str, str]:
             for e in op.conditional
         ]
         if costs:
-            effects.append(f"(increase (total-cost) {op.cost:g})")
+            effects.append(f"(increase (total-cost) {pddl_number(op.cost)})")
         lines += [
             f"  ; {op.name}",
             f"  (:action {action_names(op.name.strip('()').replace(' ', '_'))}",

@@ -8,33 +8,41 @@ atom (a fact) is a tuple `(predicate, arg1, ..., argN)`.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
-from typing import Union
+
+from planner.value import Record, Value, set_field
 
 ROOT_TYPE = "object"
 
 
-@dataclass(frozen=True, slots=True)
-class Var:
+class Var(Value):
     """A variable of a schema or a quantifier (the name carries no '?')."""
 
+    __slots__ = ("name",)
     name: str
+
+    def __init__(self, name: str) -> None:
+        set_field(self, "name", name)
 
     def __str__(self) -> str:
         return "?" + self.name
 
 
-Term = Union[str, Var]
+Term = str | Var
 Fact = tuple  # (predicate, arg1, ..., argN), all constants
 
 
-@dataclass(frozen=True, slots=True)
-class Location:
+class Location(Value):
     """Where a piece of a task was written, for error messages."""
 
+    __slots__ = ("source", "line", "column")
     source: str
-    line: int = 0
-    column: int = 0
+    line: int
+    column: int
+
+    def __init__(self, source: str, line: int = 0, column: int = 0) -> None:
+        set_field(self, "source", source)
+        set_field(self, "line", line)
+        set_field(self, "column", column)
 
     def __str__(self) -> str:
         return f"{self.source}:{self.line}:{self.column}" if self.line else self.source
@@ -43,52 +51,73 @@ class Location:
 # ---------------------------------------------------------------- formulas
 
 
-@dataclass(frozen=True, slots=True)
-class Atom:
+class Atom(Value):
+    __slots__ = ("predicate", "args")
     predicate: str
-    args: tuple[Term, ...] = ()
+    args: tuple[Term, ...]
+
+    def __init__(self, predicate: str, args: tuple[Term, ...] = ()) -> None:
+        set_field(self, "predicate", predicate)
+        set_field(self, "args", args)
 
     def __str__(self) -> str:
         return "(" + " ".join([self.predicate, *map(str, self.args)]) + ")"
 
 
-@dataclass(frozen=True, slots=True)
-class Equals:
+class Equals(Value):
+    __slots__ = ("left", "right")
     left: Term
     right: Term
+
+    def __init__(self, left: Term, right: Term) -> None:
+        set_field(self, "left", left)
+        set_field(self, "right", right)
 
     def __str__(self) -> str:
         return f"(= {self.left} {self.right})"
 
 
-@dataclass(frozen=True, slots=True)
-class Not:
-    body: "Formula"
+class Not(Value):
+    __slots__ = ("body",)
+    body: Formula
+
+    def __init__(self, body: Formula) -> None:
+        set_field(self, "body", body)
 
     def __str__(self) -> str:
         return f"(not {self.body})"
 
 
-@dataclass(frozen=True, slots=True)
-class And:
-    parts: tuple["Formula", ...] = ()
+class And(Value):
+    __slots__ = ("parts",)
+    parts: tuple[Formula, ...]
+
+    def __init__(self, parts: tuple[Formula, ...] = ()) -> None:
+        set_field(self, "parts", parts)
 
     def __str__(self) -> str:
         return "(and " + " ".join(map(str, self.parts)) + ")" if self.parts else "(and)"
 
 
-@dataclass(frozen=True, slots=True)
-class Or:
-    parts: tuple["Formula", ...] = ()
+class Or(Value):
+    __slots__ = ("parts",)
+    parts: tuple[Formula, ...]
+
+    def __init__(self, parts: tuple[Formula, ...] = ()) -> None:
+        set_field(self, "parts", parts)
 
     def __str__(self) -> str:
         return "(or " + " ".join(map(str, self.parts)) + ")" if self.parts else "(or)"
 
 
-@dataclass(frozen=True, slots=True)
-class Imply:
-    condition: "Formula"
-    consequence: "Formula"
+class Imply(Value):
+    __slots__ = ("condition", "consequence")
+    condition: Formula
+    consequence: Formula
+
+    def __init__(self, condition: Formula, consequence: Formula) -> None:
+        set_field(self, "condition", condition)
+        set_field(self, "consequence", consequence)
 
     def __str__(self) -> str:
         return f"(imply {self.condition} {self.consequence})"
@@ -98,25 +127,33 @@ def _typed_list(variables: tuple[tuple[Var, str], ...]) -> str:
     return " ".join(f"{v} - {t}" for v, t in variables)
 
 
-@dataclass(frozen=True, slots=True)
-class Forall:
+class Forall(Value):
+    __slots__ = ("variables", "body")
     variables: tuple[tuple[Var, str], ...]
-    body: "Formula"
+    body: Formula
+
+    def __init__(self, variables: tuple[tuple[Var, str], ...], body: Formula) -> None:
+        set_field(self, "variables", variables)
+        set_field(self, "body", body)
 
     def __str__(self) -> str:
         return f"(forall ({_typed_list(self.variables)}) {self.body})"
 
 
-@dataclass(frozen=True, slots=True)
-class Exists:
+class Exists(Value):
+    __slots__ = ("variables", "body")
     variables: tuple[tuple[Var, str], ...]
-    body: "Formula"
+    body: Formula
+
+    def __init__(self, variables: tuple[tuple[Var, str], ...], body: Formula) -> None:
+        set_field(self, "variables", variables)
+        set_field(self, "body", body)
 
     def __str__(self) -> str:
         return f"(exists ({_typed_list(self.variables)}) {self.body})"
 
 
-Formula = Union[Atom, Equals, Not, And, Or, Imply, Forall, Exists]
+Formula = Atom | Equals | Not | And | Or | Imply | Forall | Exists
 TRUE = And(())
 FALSE = Or(())
 
@@ -124,17 +161,29 @@ FALSE = Or(())
 # ---------------------------------------------------------------- effects
 
 
-@dataclass(frozen=True, slots=True)
-class Effect:
+class Effect(Value):
     """One literal effect, made under `condition`, for every binding of `variables` (a forall).
 
     A nested PDDL effect `(forall (?x) (when C (and (p ?x) (not (q ?x)))))` becomes two of these.
     """
 
+    __slots__ = ("atom", "delete", "condition", "variables")
     atom: Atom
-    delete: bool = False
-    condition: Formula = TRUE
-    variables: tuple[tuple[Var, str], ...] = ()
+    delete: bool
+    condition: Formula
+    variables: tuple[tuple[Var, str], ...]
+
+    def __init__(
+        self,
+        atom: Atom,
+        delete: bool = False,
+        condition: Formula = TRUE,
+        variables: tuple[tuple[Var, str], ...] = (),
+    ) -> None:
+        set_field(self, "atom", atom)
+        set_field(self, "delete", delete)
+        set_field(self, "condition", condition)
+        set_field(self, "variables", variables)
 
     def __str__(self) -> str:
         text = f"(not {self.atom})" if self.delete else str(self.atom)
@@ -145,22 +194,25 @@ class Effect:
         return text
 
 
-@dataclass(frozen=True, slots=True)
-class FunctionTerm:
+class FunctionTerm(Value):
     """A numeric fluent such as `(road-length ?from ?to)`, used for action costs."""
 
+    __slots__ = ("name", "args")
     name: str
-    args: tuple[Term, ...] = ()
+    args: tuple[Term, ...]
+
+    def __init__(self, name: str, args: tuple[Term, ...] = ()) -> None:
+        set_field(self, "name", name)
+        set_field(self, "args", args)
 
     def __str__(self) -> str:
         return "(" + " ".join([self.name, *map(str, self.args)]) + ")"
 
 
-Cost = Union[int, float, FunctionTerm]
+Cost = int | float | FunctionTerm
 
 
-@dataclass(frozen=True, slots=True)
-class Binding:
+class Binding(Value):
     """One solution of a binder: parameter values (names without '?'), and a precondition that
     holds for this instance only, conjoined with the schema's own.
 
@@ -169,18 +221,22 @@ class Binding:
     `[peg1, peg2]` becomes `(and (assembled peg1 ...) (assembled peg2 ...))`.
     """
 
+    __slots__ = ("values", "precondition")
     values: Mapping[str, str]
-    precondition: "Formula" = TRUE
+    precondition: Formula
+
+    def __init__(self, values: Mapping[str, str], precondition: Formula = TRUE) -> None:
+        set_field(self, "values", values)
+        set_field(self, "precondition", precondition)
 
 
 # A binder enumerates bindings of (some of) a schema's parameters, each a `Binding` or a plain
 # mapping from parameter name to object.  The grounder extends each binding over the remaining
 # parameters by joining the schema's static preconditions and the typed domains.
-Binder = Callable[["Task", "Schema"], Iterable[Union[Binding, Mapping[str, str]]]]
+Binder = Callable[["Task", "Schema"], Iterable[Binding | Mapping[str, str]]]
 
 
-@dataclass(slots=True)
-class Schema:
+class Schema(Record):
     """An operator schema: parameters, cost, precondition formula, literal effects.
 
     `binder`, when given, enumerates parameter bindings computed outside the task (the frame
@@ -189,47 +245,89 @@ class Schema:
     domains joined with the static atoms of the precondition.
     """
 
-    name: str
-    parameters: tuple[tuple[Var, str], ...]
-    precondition: Formula = TRUE
-    effects: tuple[Effect, ...] = ()
-    cost: Cost = 1
-    binder: Binder | None = None
-    location: Location | None = None
+    __slots__ = ("name", "parameters", "precondition", "effects", "cost", "binder", "location")
+
+    def __init__(
+        self,
+        name: str,
+        parameters: tuple[tuple[Var, str], ...],
+        precondition: Formula = TRUE,
+        effects: tuple[Effect, ...] = (),
+        cost: Cost = 1,
+        binder: Binder | None = None,
+        location: Location | None = None,
+    ) -> None:
+        self.name = name
+        self.parameters = parameters
+        self.precondition = precondition
+        self.effects = effects
+        self.cost = cost
+        self.binder = binder
+        self.location = location
 
     def __str__(self) -> str:
         return f"({self.name} {_typed_list(self.parameters)})"
 
 
-@dataclass(frozen=True, slots=True)
-class Predicate:
+class Predicate(Value):
+    __slots__ = ("name", "parameters")
     name: str
-    parameters: tuple[tuple[Var, str], ...] = ()
+    parameters: tuple[tuple[Var, str], ...]
+
+    def __init__(self, name: str, parameters: tuple[tuple[Var, str], ...] = ()) -> None:
+        set_field(self, "name", name)
+        set_field(self, "parameters", parameters)
 
     @property
     def arity(self) -> int:
         return len(self.parameters)
 
 
-@dataclass(slots=True)
-class Task:
+class Task(Record):
     """A lifted planning problem.
 
     `types` maps each type to its parent type (`object` has none); `objects` maps each object
     (constant) to its type; `init` holds the true facts (closed world); `function_values` holds the
-    numeric fluents of the initial state used by action costs, keyed by `(name, arg1, ...)`.
+    numeric fluents of the initial state used by action costs, keyed by `(name, arg1, ...)`;
+    `constants` are the objects declared in the domain.
     """
 
-    name: str
-    domain_name: str
-    types: dict[str, str | None] = field(default_factory=lambda: {ROOT_TYPE: None})
-    objects: dict[str, str] = field(default_factory=dict)
-    predicates: dict[str, Predicate] = field(default_factory=dict)
-    schemas: list[Schema] = field(default_factory=list)
-    init: set[Fact] = field(default_factory=set)
-    goal: Formula = TRUE
-    function_values: dict[tuple, float] = field(default_factory=dict)
-    constants: set[str] = field(default_factory=set)  # objects declared in the domain
+    __slots__ = (
+        "name",
+        "domain_name",
+        "types",
+        "objects",
+        "predicates",
+        "schemas",
+        "init",
+        "goal",
+        "function_values",
+        "constants",
+    )
+
+    def __init__(
+        self,
+        name: str,
+        domain_name: str,
+        types: dict[str, str | None] | None = None,
+        objects: dict[str, str] | None = None,
+        predicates: dict[str, Predicate] | None = None,
+        schemas: list[Schema] | None = None,
+        init: set[Fact] | None = None,
+        goal: Formula = TRUE,
+        function_values: dict[tuple, float] | None = None,
+        constants: set[str] | None = None,
+    ) -> None:
+        self.name = name
+        self.domain_name = domain_name
+        self.types = {ROOT_TYPE: None} if types is None else types
+        self.objects = {} if objects is None else objects
+        self.predicates = {} if predicates is None else predicates
+        self.schemas = [] if schemas is None else schemas
+        self.init = set() if init is None else init
+        self.goal = goal
+        self.function_values = {} if function_values is None else function_values
+        self.constants = set() if constants is None else constants
 
     def subtypes(self, type_name: str) -> set[str]:
         """`type_name` and every type below it."""

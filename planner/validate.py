@@ -10,9 +10,9 @@ reported with the goal conditions that fail.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
 
 from planner.ground import GroundOperator, GroundTask, bits
+from planner.limits import UNLIMITED, Limits
 from planner.task import (
     And,
     Atom,
@@ -29,18 +29,29 @@ from planner.task import (
     fact_str,
     substitute,
 )
+from planner.value import Record
 
 
-@dataclass(slots=True)
-class ValidationResult:
+class ValidationResult(Record):
     """`step` is the 1-based index of the failing step (None: all steps applied)."""
 
-    valid: bool
-    message: str
-    step: int | None = None
-    operator: str | None = None
-    failures: list[str] = field(default_factory=list)
-    cost: float = 0
+    __slots__ = ("valid", "message", "step", "operator", "failures", "cost")
+
+    def __init__(
+        self,
+        valid: bool,
+        message: str,
+        step: int | None = None,
+        operator: str | None = None,
+        failures: list[str] | None = None,
+        cost: float = 0,
+    ) -> None:
+        self.valid = valid
+        self.message = message
+        self.step = step
+        self.operator = operator
+        self.failures = [] if failures is None else failures
+        self.cost = cost
 
     def __bool__(self) -> bool:
         return self.valid
@@ -55,21 +66,23 @@ def parse_step(text: str) -> tuple[str, tuple[str, ...]]:
 
 
 def validate_plan(
-    task: Task | GroundTask, plan: Sequence[str | GroundOperator]
+    task: Task | GroundTask, plan: Sequence[str | GroundOperator], limits: Limits = UNLIMITED
 ) -> ValidationResult:
+    """Re-execute `plan` on `task`; `limits` are checked at every step."""
     names = [step.name if isinstance(step, GroundOperator) else step for step in plan]
     if isinstance(task, GroundTask):
-        return _validate_ground(task, names)
-    return _validate_lifted(task, names)
+        return _validate_ground(task, names, limits)
+    return _validate_lifted(task, names, limits)
 
 
 # ---------------------------------------------------------------- ground
 
 
-def _validate_ground(task: GroundTask, names: list[str]) -> ValidationResult:
+def _validate_ground(task: GroundTask, names: list[str], limits: Limits) -> ValidationResult:
     by_name = {op.name: op for op in task.operators}
     state, cost = task.init, 0
     for step, name in enumerate(names, 1):
+        limits.check()
         schema, args = parse_step(name)
         key = "(" + " ".join((schema, *args)) + ")"
         op = by_name.get(key)
@@ -125,6 +138,19 @@ def _clause_failures(task: GroundTask, clauses, state: int) -> list[str]:
 class _Evaluator:
     def __init__(self, task: Task) -> None:
         self.task = task
+        self._objects: dict[str, list[str]] = {}
+        self._object_sets: dict[str, frozenset] = {}
+
+    def objects_of_type(self, type_name: str) -> list[str]:
+        """The objects of a type, sorted (computed once per type: plans can be long)."""
+        if type_name not in self._objects:
+            self._objects[type_name] = self.task.objects_of_type(type_name)
+            self._object_sets[type_name] = frozenset(self._objects[type_name])
+        return self._objects[type_name]
+
+    def is_of_type(self, value: str, type_name: str) -> bool:
+        self.objects_of_type(type_name)
+        return value in self._object_sets[type_name]
 
     def holds(self, formula, binding: dict, state: set) -> bool:
         if isinstance(formula, Atom):
@@ -154,7 +180,7 @@ class _Evaluator:
             yield binding
             return
         (var, type_name), rest = variables[0], variables[1:]
-        for obj in self.task.objects_of_type(type_name):
+        for obj in self.objects_of_type(type_name):
             yield from self.bindings(rest, {**binding, var.name: obj})
 
 
@@ -179,12 +205,13 @@ def _conjuncts(formula):
         yield formula
 
 
-def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
+def _validate_lifted(task: Task, names: list[str], limits: Limits) -> ValidationResult:
     evaluator = _Evaluator(task)
     state = set(task.init)
     cost = 0
     allowed: dict[str, set] = {}
     for step, text in enumerate(names, 1):
+        limits.check()
         name, args = parse_step(text)
         try:
             schema = task.schema(name)
@@ -200,7 +227,7 @@ def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
             )
         binding = {}
         for (var, type_name), value in zip(schema.parameters, args):
-            if value not in task.objects_of_type(type_name):
+            if not evaluator.is_of_type(value, type_name):
                 return ValidationResult(
                     False, f"step {step}: {value} is not an object of type {type_name}", step, text
                 )
@@ -246,7 +273,8 @@ def _validate_lifted(task: Task, names: list[str]) -> ValidationResult:
             for full in evaluator.bindings(effect.variables, binding):
                 if evaluator.holds(effect.condition, full, state):
                     (deletes if effect.delete else adds).add(_ground(effect.atom, full))
-        state = (state - deletes) | adds
+        state -= deletes  # in place: a step costs its effects, not the size of the state
+        state |= adds
         cost += _cost(task, schema.cost, binding)
     goal_failures = [
         _show(part, {}) for part in _conjuncts(task.goal) if not evaluator.holds(part, {}, state)

@@ -7,6 +7,7 @@ estimate, `inf` for a state from which the goal is unreachable even ignoring del
 from planner.heuristics.basic import BlindHeuristic, HAddHeuristic, HFFHeuristic, HMaxHeuristic
 from planner.heuristics.lmcut import LMCutHeuristic
 from planner.heuristics.relaxation import INF, RelaxedTask
+from planner.limits import UNLIMITED, Limits
 
 HEURISTICS = {
     "blind": BlindHeuristic,
@@ -17,14 +18,12 @@ HEURISTICS = {
 }
 
 
-def make_heuristic(name: str, task):
-    """The heuristic called `name` (a key of HEURISTICS) for the ground `task`."""
-    try:
-        return HEURISTICS[name](task)
-    except KeyError:
-        raise ValueError(
-            f"unknown heuristic {name!r}; choose from {', '.join(HEURISTICS)}"
-        ) from None
+def make_heuristic(name: str, task, limits: Limits = UNLIMITED):
+    """The heuristic called `name` (a key of HEURISTICS) for the ground `task`; its set-up and
+    its evaluations stop with `LimitExceeded` when `limits` are passed."""
+    if name not in HEURISTICS:
+        raise ValueError(f"unknown heuristic {name!r}; choose from {', '.join(HEURISTICS)}")
+    return HEURISTICS[name](task, limits=limits)
 
 
 __all__ = [

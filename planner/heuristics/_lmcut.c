@@ -6,9 +6,10 @@
  * Kernel(num_facts, true_fact, goal_fact, pre, eff, owner, owner_cost)
  *   pre, eff: one list of fact indices per relaxed operator; owner: its cost owner (an index
  *   into owner_cost, the costs).
- * Kernel.evaluate(state: bytes) -> float
+ * Kernel.evaluate(state: bytes, seconds: float = inf) -> float | None
  *   the LM-cut value of the state given as a little-endian fact bitset (inf: a dead end); the
- *   state may not hold TRUE or GOAL.
+ *   state may not hold TRUE or GOAL. None when the computation took more than `seconds`: the
+ *   clock is read once per cut, so a large task stops within one cut of its time limit.
  */
 
 #define PY_SSIZE_T_CLEAN
@@ -18,6 +19,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 typedef struct {
     double value;
@@ -656,17 +658,32 @@ cut_round(Kernel *self)
     return m;
 }
 
+/* seconds on a monotonic clock (its origin is arbitrary: only differences are used) */
+static double
+monotonic_seconds(void)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)now.tv_sec + now.tv_nsec * 1e-9;
+}
+
 static PyObject *
-Kernel_evaluate(Kernel *self, PyObject *arg)
+Kernel_evaluate(Kernel *self, PyObject *args)
 {
     if (!self->ready) {
         PyErr_SetString(PyExc_RuntimeError, "Kernel is not initialised");
         return NULL;
     }
+    PyObject *arg;
+    double seconds = HUGE_VAL;
+    if (!PyArg_ParseTuple(args, "O|d:evaluate", &arg, &seconds))
+        return NULL;
     char *state;
     Py_ssize_t length;
     if (PyBytes_AsStringAndSize(arg, &state, &length) < 0)
         return NULL;
+    /* the time budget is relative, so this clock need not be the caller's */
+    double deadline = seconds == HUGE_VAL ? HUGE_VAL : monotonic_seconds() + seconds;
     if (explore(self, (const unsigned char *)state, length) < 0)
         return NULL;
     int goal = self->goal_fact;
@@ -674,6 +691,8 @@ Kernel_evaluate(Kernel *self, PyObject *arg)
         return PyFloat_FromDouble(HUGE_VAL);
     double h_max = self->fact_cost[goal], h = 0;
     while (self->fact_cost[goal] > 0) {
+        if (deadline != HUGE_VAL && monotonic_seconds() > deadline)
+            Py_RETURN_NONE;
         double m = cut_round(self);
         if (m < 0 || repair(self) < 0)
             return NULL;
@@ -684,8 +703,9 @@ Kernel_evaluate(Kernel *self, PyObject *arg)
 }
 
 static PyMethodDef Kernel_methods[] = {
-    {"evaluate", (PyCFunction)Kernel_evaluate, METH_O,
-     "evaluate(state: bytes) -> float: the LM-cut value of a little-endian fact bitset."},
+    {"evaluate", (PyCFunction)Kernel_evaluate, METH_VARARGS,
+     "evaluate(state: bytes, seconds: float = inf) -> float | None: the LM-cut value of a "
+     "little-endian fact bitset; None when it takes more than `seconds`."},
     {NULL, NULL, 0, NULL},
 };
 

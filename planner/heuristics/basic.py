@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF, RelaxedTask
+from planner.limits import UNLIMITED, Limits
 
 
 class BlindHeuristic:
@@ -11,7 +12,7 @@ class BlindHeuristic:
 
     admissible = True
 
-    def __init__(self, task: GroundTask) -> None:
+    def __init__(self, task: GroundTask, limits: Limits = UNLIMITED) -> None:
         self.task = task
         self.cheapest = min((op.cost for op in task.operators), default=0)
 
@@ -22,8 +23,10 @@ class BlindHeuristic:
 class _RelaxedHeuristic:
     additive = False
 
-    def __init__(self, task: GroundTask, relaxed: RelaxedTask | None = None) -> None:
-        self.relaxed = relaxed or RelaxedTask(task)
+    def __init__(
+        self, task: GroundTask, relaxed: RelaxedTask | None = None, limits: Limits = UNLIMITED
+    ) -> None:
+        self.relaxed = relaxed or RelaxedTask(task, limits)
 
     def _explore(self, state: int):
         r = self.relaxed

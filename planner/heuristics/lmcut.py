@@ -26,10 +26,12 @@ compare both with a plain implementation.
 
 from __future__ import annotations
 
+import time
 from heapq import heappop, heappush
 
 from planner.ground import GroundTask, mask_of
 from planner.heuristics.relaxation import INF, RelaxedTask
+from planner.limits import UNLIMITED, Limits
 
 try:
     from planner.heuristics._lmcut import Kernel
@@ -45,11 +47,17 @@ class LMCutHeuristic:
     admissible = True
 
     def __init__(
-        self, task: GroundTask, relaxed: RelaxedTask | None = None, compiled: bool | None = None
+        self,
+        task: GroundTask,
+        relaxed: RelaxedTask | None = None,
+        compiled: bool | None = None,
+        limits: Limits = UNLIMITED,
     ) -> None:
         """`compiled`: use the compiled computation (True: it must be used; None: where it is
-        built and integer costs sum to at most 2**53, which its doubles hold exactly)."""
-        self.relaxed = relaxed or RelaxedTask(task)
+        built and integer costs sum to at most 2**53, which its doubles hold exactly). `limits`
+        bound the set-up and every evaluation (checked once per cut)."""
+        self.limits = limits
+        self.relaxed = relaxed or RelaxedTask(task, limits)
         self.relevant = r = self.relaxed.goal_relevant()
         self._op_cost = [r.cost[c] for c in r.owner]
         owner_costs = [r.cost[c] for c in set(r.owner)]  # what values are sums of
@@ -69,7 +77,10 @@ class LMCutHeuristic:
                 r.num_facts, r.true_fact, r.goal_fact, r.pre, r.eff, r.owner, r.cost
             )
             self._state_bytes = (len(task.facts) + 7) // 8
-        self._pre_mask = [mask_of(p) for p in r.pre]  # for the Python computation's zone test
+        self._pre_mask = []  # for the Python computation's zone test
+        for pre in r.pre:
+            limits.check()
+            self._pre_mask.append(mask_of(pre))
         self._compute = self._evaluate_compiled if self.compiled else self._evaluate
         # States that differ only in goal-irrelevant facts have the same value: remember values
         # by relevant part where there are irrelevant facts (the search caches by state already).
@@ -98,7 +109,14 @@ class LMCutHeuristic:
 
     def _evaluate_compiled(self, state: int) -> float:
         state &= self.relevant.relevant_mask
-        return self._kernel.evaluate(state.to_bytes(self._state_bytes, "little"))
+        packed = state.to_bytes(self._state_bytes, "little")
+        deadline = self.limits.deadline
+        if deadline == INF:
+            return self._kernel.evaluate(packed)
+        h = self._kernel.evaluate(packed, deadline - time.monotonic())
+        if h is None:
+            raise self.limits.out_of_time()
+        return h
 
     def _evaluate(self, state: int) -> float:
         r = self.relevant
@@ -113,7 +131,9 @@ class LMCutHeuristic:
         start = r.start_facts(state)
         h_max = fact_cost[goal]
         h = 0
+        check = self.limits.check
         while fact_cost[goal] > 0:
+            check()
             # goal zone: facts that reach GOAL through zero-cost justification edges
             zone = 1 << goal
             stack = [goal]

@@ -18,6 +18,7 @@ from copy import copy
 from heapq import heappop, heappush
 
 from planner.ground import GroundTask, bits
+from planner.limits import UNLIMITED, Limits
 
 INF = float("inf")
 
@@ -25,7 +26,8 @@ INF = float("inf")
 class RelaxedTask:
     """Flat lists: `pre[o]`, `eff[o]`, `owner[o]`; `cost[owner]`; indexes by fact."""
 
-    def __init__(self, task: GroundTask) -> None:
+    def __init__(self, task: GroundTask, limits: Limits = UNLIMITED) -> None:
+        self.limits = limits
         n = len(task.facts)
         self.relevant_mask = (1 << n + 2) - 1  # every fact
         self.true_fact, self.goal_fact = n, n + 1
@@ -35,6 +37,7 @@ class RelaxedTask:
         self.owner: list[int] = []
         self.cost: list[float] = [op.cost for op in task.operators]
         for op in task.operators:
+            limits.check()
             for clause in op.clauses:
                 base = list(bits(clause.pos))
                 self._add(base, list(bits(op.add)), op.index)
@@ -52,7 +55,9 @@ class RelaxedTask:
         self.pre_count = [len(p) for p in self.pre]
         self.precondition_of: list[list[int]] = [[] for _ in range(self.num_facts)]
         self.achievers: list[list[int]] = [[] for _ in range(self.num_facts)]
+        check = self.limits.check
         for o in range(self.num_ops):
+            check()
             for f in self.pre[o]:
                 self.precondition_of[f].append(o)
             for f in self.eff[o]:
@@ -71,6 +76,7 @@ class RelaxedTask:
         stack = [self.goal_fact]
         keep = set()
         while stack:
+            self.limits.check()
             for o in self.achievers[stack.pop()]:
                 if o not in keep:
                     keep.add(o)

@@ -9,22 +9,15 @@ interchangeable objects do not multiply the search. See docs/planner.md for when
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Hashable
 from heapq import heappop, heappush
 from itertools import count
 
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF
-from planner.search.result import (
-    OUT_OF_MEMORY,
-    UNSOLVABLE,
-    Budget,
-    BudgetExceeded,
-    SearchResult,
-    exhausted,
-    solved,
-    unsolved,
-)
+from planner.limits import UNLIMITED, LimitExceeded, Limits
+from planner.search.result import UNSOLVABLE, SearchResult, exhausted, solved, unsolved
 from planner.search.space import SearchSpace
 
 Heuristic = Callable[[int], float]
@@ -50,46 +43,50 @@ def best_first_search(
     greedy: bool = False,
     cost_to_go: Heuristic | None = None,
     equivalence: Callable[[int], Hashable] | None = None,
-    time_limit: float | None = None,
-    memory_limit: float | None = None,
+    limits: Limits = UNLIMITED,
     admissible: bool = False,
 ) -> SearchResult:
     """A* (or greedy best-first when `greedy`) from the initial state of `task`.
 
     `admissible` says whether the estimates are admissible, which makes an A* plan optimal.
-    A* reopens a node when it finds a cheaper path to it; greedy search never does.
+    A* reopens a node when it finds a cheaper path to it; greedy search never does. `limits`
+    are checked at every expansion and before every evaluation.
     """
     algorithm = "gbfs" if greedy else "astar"
-    budget = Budget(time_limit, memory_limit)
+    start = time.perf_counter()
+
+    def seconds() -> float:
+        return time.perf_counter() - start
+
     if task.unsolvable_reason:
-        return SearchResult(
-            UNSOLVABLE, reason=task.unsolvable_reason, algorithm=algorithm, seconds=budget.elapsed()
-        )
+        return unsolved(UNSOLVABLE, task.unsolvable_reason, seconds(), algorithm)
     h_of = combined(heuristic, cost_to_go)
     space = SearchSpace(task, equivalence)
     tie = count()
-    init_key = space.add_root()
-    h_init = h_of(task.init)
-    evaluated = 1
-    if h_init == INF:
-        return SearchResult(
-            UNSOLVABLE,
-            reason="the goal is unreachable from the initial state even ignoring deletes",
-            evaluated=1,
-            seconds=budget.elapsed(),
-            algorithm=algorithm,
-        )
-    h_cache = {init_key: h_init}
-    # entries: (priority, h, insertion order, g, key); priority is h (greedy) or g + h, g = 0
-    open_list = [(h_init, h_init, next(tie), 0, init_key)]
-    expanded = generated = 0
-    g_of, closed = space.g, set()
+    expanded = generated = evaluated = 0
     # A* always pops f <= the optimal cost (an optimal path keeps a node with its optimal g on the
     # open list), so the largest f popped is a lower bound on it, as long as the estimates are
     # admissible and `equivalence` only merges states that are symmetric (docs/planner.md)
     proves_bound = admissible and not greedy
     bound = None
+    check = limits.check
     try:
+        task.build_successors(limits)
+        init_key = space.add_root()
+        h_init = h_of(task.init)
+        evaluated = 1
+        if h_init == INF:
+            return unsolved(
+                UNSOLVABLE,
+                "the goal is unreachable from the initial state even ignoring deletes",
+                seconds(),
+                algorithm,
+                evaluated=1,
+            )
+        h_cache = {init_key: h_init}
+        # entries: (priority, h, insertion order, g, key); priority is h (greedy) or g + h, g = 0
+        open_list = [(h_init, h_init, next(tie), 0, init_key)]
+        g_of, closed = space.g, set()
         while open_list:
             f, h, _, g, key = heappop(open_list)
             if g > g_of[key] or (greedy and key in closed):
@@ -97,12 +94,12 @@ def best_first_search(
             if proves_bound and (bound is None or f > bound):
                 bound = f
             closed.add(key)
-            budget.check()
+            check()
             expanded += 1
             state = space.state[key]
             if task.goal_reached(state):
-                return solved(space.plan(key), budget, algorithm, expanded, generated, evaluated,
-                              optimal=admissible and not greedy)
+                return solved(space.plan(key), seconds(), algorithm, expanded, generated,
+                              evaluated, optimal=admissible and not greedy)
             for op in task.applicable(state):
                 successor = op.apply(state)
                 generated += 1
@@ -112,6 +109,7 @@ def best_first_search(
                     continue
                 succ_h = h_cache.get(succ_key)
                 if succ_h is None:
+                    check()  # one evaluation can cost more than the rest of an expansion
                     succ_h = h_of(successor)
                     evaluated += 1
                     h_cache[succ_key] = succ_h
@@ -121,10 +119,12 @@ def best_first_search(
                     open_list,
                     (succ_h if greedy else new_g + succ_h, succ_h, next(tie), new_g, succ_key),
                 )
-    except BudgetExceeded as stop:
-        return unsolved(stop.status, stop.reason, budget, algorithm, expanded, generated, evaluated,
-                        bound)
-    except MemoryError:
-        return unsolved(OUT_OF_MEMORY, "out of memory", budget, algorithm, expanded, generated,
+    except LimitExceeded as stop:
+        return unsolved(stop.status, stop.reason, seconds(), algorithm, expanded, generated,
                         evaluated, bound)
-    return unsolved(UNSOLVABLE, exhausted(len(g_of)), budget, algorithm, expanded, generated, evaluated)
+    except MemoryError:
+        exhausted_memory = limits.out_of_memory()
+        return unsolved(exhausted_memory.status, exhausted_memory.reason, seconds(), algorithm, expanded, generated,
+                        evaluated, bound)
+    return unsolved(UNSOLVABLE, exhausted(len(g_of)), seconds(), algorithm, expanded, generated,
+                    evaluated)

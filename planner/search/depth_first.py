@@ -8,22 +8,15 @@ search complete on finite tasks. Plans are not optimal in general.
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from collections.abc import Callable, Hashable
 
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF
+from planner.limits import UNLIMITED, LimitExceeded, Limits
 from planner.search.best_first import Heuristic, combined
-from planner.search.result import (
-    OUT_OF_MEMORY,
-    UNSOLVABLE,
-    Budget,
-    BudgetExceeded,
-    SearchResult,
-    exhausted,
-    solved,
-    unsolved,
-)
+from planner.search.result import UNSOLVABLE, SearchResult, exhausted, solved, unsolved
 from planner.search.space import SearchSpace
 
 
@@ -33,26 +26,32 @@ def depth_first_search(
     *,
     cost_to_go: Heuristic | None = None,
     equivalence: Callable[[int], Hashable] | None = None,
-    time_limit: float | None = None,
-    memory_limit: float | None = None,
+    limits: Limits = UNLIMITED,
 ) -> SearchResult:
-    budget = Budget(time_limit, memory_limit)
+    """The seeds' depth-first search; `limits` are checked at every expansion and evaluation."""
+    start = time.perf_counter()
+
+    def seconds() -> float:
+        return time.perf_counter() - start
+
     if task.unsolvable_reason:
-        return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm="dfs")
+        return unsolved(UNSOLVABLE, task.unsolvable_reason, seconds(), "dfs")
     h_of = combined(heuristic, cost_to_go)
     space = SearchSpace(task, equivalence)
     root = space.add_root()
     expanded = generated = evaluated = 0
     # each frame: (key, g, successors still to try, best first)
     stack = [(root, 0, None)]
+    check = limits.check
     try:
+        task.build_successors(limits)
         while stack:
             key, g, pending = stack[-1]
             if pending is None:
-                budget.check()
+                check()
                 state = space.state[key]
                 if task.goal_reached(state):
-                    return solved(space.plan(key), budget, "dfs", expanded, generated, evaluated)
+                    return solved(space.plan(key), seconds(), "dfs", expanded, generated, evaluated)
                 expanded += 1
                 children = []
                 for op in task.applicable(state):
@@ -61,6 +60,7 @@ def depth_first_search(
                     succ_key, new = space.offer(successor, g + op.cost, key, op.index, reopen=False)
                     if not new:
                         continue
+                    check()
                     h = h_of(successor)
                     evaluated += 1
                     if h != INF:
@@ -73,39 +73,47 @@ def depth_first_search(
                 stack.append((child, child_g, None))
             else:
                 stack.pop()
-    except BudgetExceeded as stop:
-        return unsolved(stop.status, stop.reason, budget, "dfs", expanded, generated, evaluated)
+    except LimitExceeded as stop:
+        return unsolved(stop.status, stop.reason, seconds(), "dfs", expanded, generated, evaluated)
     except MemoryError:
-        return unsolved(OUT_OF_MEMORY, "out of memory", budget, "dfs", expanded, generated, evaluated)
-    return unsolved(UNSOLVABLE, exhausted(len(space.g)), budget, "dfs", expanded, generated, evaluated)
+        exhausted_memory = limits.out_of_memory()
+        return unsolved(exhausted_memory.status, exhausted_memory.reason, seconds(), "dfs", expanded, generated, evaluated)
+    return unsolved(UNSOLVABLE, exhausted(len(space.g)), seconds(), "dfs", expanded, generated,
+                    evaluated)
 
 
 def breadth_first_search(
     task: GroundTask,
     *,
     equivalence: Callable[[int], Hashable] | None = None,
-    time_limit: float | None = None,
-    memory_limit: float | None = None,
+    limits: Limits = UNLIMITED,
 ) -> SearchResult:
-    """Blind breadth-first search: a plan with the fewest steps (optimal for unit costs)."""
-    budget = Budget(time_limit, memory_limit)
+    """Blind breadth-first search: a plan with the fewest steps (optimal for unit costs);
+    `limits` are checked at every expansion."""
+    start = time.perf_counter()
+
+    def seconds() -> float:
+        return time.perf_counter() - start
+
     if task.unsolvable_reason:
-        return SearchResult(UNSOLVABLE, reason=task.unsolvable_reason, algorithm="bfs")
+        return unsolved(UNSOLVABLE, task.unsolvable_reason, seconds(), "bfs")
     space = SearchSpace(task, equivalence)
     root = space.add_root()
     expanded = generated = 0
     unit = task.unit_cost
 
     def found(key) -> SearchResult:
-        return solved(space.plan(key), budget, "bfs", expanded, generated, optimal=unit)
+        return solved(space.plan(key), seconds(), "bfs", expanded, generated, optimal=unit)
 
     if task.goal_reached(task.init):
         return found(root)
     queue = deque([root])
+    check = limits.check
     try:
+        task.build_successors(limits)
         while queue:
             key = queue.popleft()
-            budget.check()
+            check()
             expanded += 1
             state = space.state[key]
             g = space.g[key]
@@ -117,8 +125,9 @@ def breadth_first_search(
                     if task.goal_reached(successor):
                         return found(succ_key)
                     queue.append(succ_key)
-    except BudgetExceeded as stop:
-        return unsolved(stop.status, stop.reason, budget, "bfs", expanded, generated)
+    except LimitExceeded as stop:
+        return unsolved(stop.status, stop.reason, seconds(), "bfs", expanded, generated)
     except MemoryError:
-        return unsolved(OUT_OF_MEMORY, "out of memory", budget, "bfs", expanded, generated)
-    return unsolved(UNSOLVABLE, exhausted(len(space.g)), budget, "bfs", expanded, generated)
+        exhausted_memory = limits.out_of_memory()
+        return unsolved(exhausted_memory.status, exhausted_memory.reason, seconds(), "bfs", expanded, generated)
+    return unsolved(UNSOLVABLE, exhausted(len(space.g)), seconds(), "bfs", expanded, generated)

@@ -2,17 +2,16 @@
 conditional effects), against a brute-force model of the semantics written here."""
 
 import heapq
-from unittest import mock
 
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from planner.grounding import ground_task
 from planner.heuristics import make_heuristic
+from planner.limits import LimitExceeded, Limits
 from planner.pddl import parse_task
 from planner.pddl_writer import export_pddl
-from planner.search import OUT_OF_TIME, SOLVED, UNSOLVABLE, best_first, solve
-from planner.search.result import Budget, BudgetExceeded
+from planner.search import OUT_OF_TIME, SOLVED, UNSOLVABLE, best_first_search, solve
 from planner.task import And, Atom, Effect, Not, Predicate, Schema, Task
 from planner.validate import validate_plan
 
@@ -178,29 +177,31 @@ def test_exported_pddl_reads_back_to_the_same_optimum(tmp_path_factory, spec):
         assert solve(again, "ucs").cost == expected
 
 
-class _ExpansionBudget(Budget):
-    """A budget that runs out after a given number of expansions (deterministic, unlike time)."""
+class _CountedLimits(Limits):
+    """Limits that run out after a given number of checks (deterministic, unlike time)."""
 
-    def __init__(self, expansions: int) -> None:
+    def __init__(self, checks: int) -> None:
         super().__init__()
-        self.left = expansions
+        self.left = checks
 
     def check(self) -> None:
         if self.left == 0:
-            raise BudgetExceeded(OUT_OF_TIME, "expansion budget reached")
+            raise LimitExceeded(OUT_OF_TIME, "check budget reached")
         self.left -= 1
 
 
 @SETTINGS
 @given(random_tasks(), st.integers(0, 30))
-def test_the_lower_bound_of_a_stopped_astar_never_exceeds_the_optimum(spec, expansions):
+def test_the_lower_bound_of_a_stopped_astar_never_exceeds_the_optimum(spec, checks):
     # zero-cost operators and inconsistent estimates make A* reopen states; the bound must hold
     ground = ground_task(to_task(spec))
     optimum = true_cost(spec, frozenset(spec[2]))
-    with mock.patch.object(best_first, "Budget", lambda *limits: _ExpansionBudget(expansions)):
-        for search, heuristic in [("ucs", "blind"), ("astar", "hmax"), ("astar", "lmcut")]:
-            result = solve(ground, search, heuristic)
-            if result.status == OUT_OF_TIME:
-                assert result.lower_bound is not None and result.lower_bound <= optimum, search
-            elif result.status == SOLVED:
-                assert result.lower_bound == result.cost == optimum, search
+    for heuristic in (None, "hmax", "lmcut"):
+        h = heuristic and make_heuristic(heuristic, ground)
+        result = best_first_search(ground, h, admissible=True, limits=_CountedLimits(checks))
+        if result.status == OUT_OF_TIME:
+            # stopped before the first expansion, it has popped nothing and claims nothing
+            assert result.lower_bound is None or result.lower_bound <= optimum, heuristic
+            assert result.lower_bound is not None or result.expanded == 0, heuristic
+        elif result.status == SOLVED:
+            assert result.lower_bound == result.cost == optimum, heuristic

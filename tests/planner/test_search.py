@@ -5,7 +5,15 @@ import pytest
 
 from planner.ground import bits
 from planner.heuristics import LMCutHeuristic
-from planner.search import OUT_OF_MEMORY, OUT_OF_TIME, SOLVED, UNSOLVABLE, solve
+from planner.limits import Limits
+from planner.search import (
+    OUT_OF_MEMORY,
+    OUT_OF_TIME,
+    SOLVED,
+    UNSOLVABLE,
+    best_first_search,
+    solve,
+)
 from planner.validate import validate_plan
 from tests.planner.helpers import ADL_TASKS, STRIPS_TASKS, load, paths
 
@@ -111,9 +119,11 @@ def test_astar_reports_a_proven_lower_bound():
     _, ground = load("logistics", "p02.pddl")
     optimum = solve(ground, "astar", "lmcut")
     assert optimum.optimal and optimum.lower_bound == optimum.cost == 20
-    initial = solve(ground, "astar", "lmcut", time_limit=0.0)  # stops at the first expansion
+    # a heuristic set up without limits, a search that stops at its first expansion
+    h = LMCutHeuristic(ground)
+    initial = best_first_search(ground, h, admissible=True, limits=Limits(time_limit=0.0))
     assert initial.status == OUT_OF_TIME
-    assert initial.lower_bound == LMCutHeuristic(ground)(ground.init) == 19  # the root's f
+    assert initial.lower_bound == h(ground.init) == 19  # the root's f
     stopped = solve(ground, "astar", "blind", time_limit=0.3)  # blind A* is far from done then
     assert stopped.status == OUT_OF_TIME
     assert 1 <= stopped.lower_bound < optimum.cost

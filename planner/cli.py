@@ -1,4 +1,5 @@
-"""`python -m planner DOMAIN PROBLEM`: read PDDL, ground, search, print the plan."""
+"""`python -m planner DOMAIN PROBLEM`: read PDDL, ground, search, print the plan. (`python -m planner
+frames KB...` plans from a knowledge base's frames: planner/frames_cli.py.)"""
 
 from __future__ import annotations
 

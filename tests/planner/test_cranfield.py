@@ -1,12 +1,12 @@
-"""examples/cranfield/plan.py: the 53-operation plan found and proven optimal, the JSON
-contract, Figure 7 frames, PDDL export checked by other planners, and the variants."""
+"""`python -m planner frames` on the Cranfield knowledge base (and examples/cranfield/plan.py over
+it): the 53-operation plan found and proven optimal, the JSON contract, Figure 7 frames, PDDL
+export checked by other planners, the variants and other goals."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import re
 import os
+import re
 import subprocess
 import sys
 from collections import Counter
@@ -16,9 +16,11 @@ import pytest
 
 from benchmarks import downward
 from planner.frame_plan import plan_problem
+from planner.frames_cli import main as frames_main
 from planner.operation import check_plan
 from planner.pddl_writer import export_pddl
 from planner.positive import without_negative_preconditions
+from planner.variants import make_variant
 from tests.cranfield.test_plan_53 import PLAN_53, SEED_COUNTS
 from tests.planner.cranfield_variants import load, reduced
 
@@ -36,18 +38,12 @@ CONTRACT = {
 }
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("cranfield_plan", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-PLAN_SCRIPT = _script()
+KB_FILE = ROOT / "examples" / "cranfield" / "cranfield.golog"
 
 
 def run(capsys, *args) -> tuple[int, str]:
-    status = PLAN_SCRIPT.main(list(args))
+    """`python -m planner frames` on the Cranfield knowledge base."""
+    status = frames_main([str(KB_FILE), *args])
     return status, capsys.readouterr().out
 
 
@@ -254,9 +250,7 @@ def test_assembled_components_shorten_the_plan(capsys):
     )
     assert report["cost"] < 53
     kb = load()
-    PLAN_SCRIPT.make_variant(
-        kb, PLAN_SCRIPT.build_parser().parse_args(["--assembled", "cranf_cb1"])
-    )
+    make_variant(kb, "cranfield_problem", assembled=["cranf_cb1"])
     check = check_plan(plan_problem(kb, "cranfield_variant").frame_task, report["plan"])
     assert check.valid
 
@@ -343,3 +337,28 @@ def test_export_pddl_strips_has_no_negative_preconditions(tmp_path, capsys):
         part.split(":effect")[0] for part in domain.split(":precondition")[1:]
     ]
     assert not any("(not " in text for text in preconditions)
+
+
+def test_another_goal_is_planned_from_the_problems_initial_state(capsys):
+    status, out = run(capsys, "--json", "--goal", "assembled(cranf_sp1, cranfield_benchmark, fix_1)")
+    report = json.loads(out)
+    assert status == 0 and report["optimal"] and report["problem"] == "cranfield_goal"
+    assert report["plan"][-1].startswith("assemble_component(") and "cranf_sp1" in report["plan"][-1]
+    assert report["length"] < 10
+
+
+def test_the_problem_is_the_knowledge_bases_only_one_or_named(tmp_path, capsys):
+    status, out = run(capsys, "--json", "--problem", "gp_1")
+    assert status == 1 and json.loads(out)["reason"] == "--problem gp_1: not a planning_problem frame of the knowledge base"
+    other = tmp_path / "other.golog"
+    other.write_text("Frame: other_problem {\nisa: planning_problem\n}\n")
+    status = frames_main([str(KB_FILE), str(other), "--json"])
+    reason = json.loads(capsys.readouterr().out)["reason"]
+    assert status == 1 and reason == ("the knowledge base has 2 planning_problem frames: cranfield_problem, "
+                                      "other_problem; name one with --problem")
+
+
+def test_a_goal_that_does_not_read_is_named(capsys):
+    status, out = run(capsys, "--json", "--goal", "assembled(cranf_sp1")
+    reason = json.loads(out)["reason"]
+    assert status == 1 and reason.startswith("--goal 'assembled(cranf_sp1': --goal:1:") and "syntax error" in reason

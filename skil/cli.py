@@ -10,7 +10,8 @@ from pathlib import Path
 
 from golog.files import write_atomically
 
-from .data import DataFormatError, read_problem
+from .data import read_problem
+from .errors import SkilError
 from .evaluation import ALGORITHMS, EXTRA_ALGORITHMS, PROTOCOLS, leave_one_out, problem_labels
 from .features import FeatureSpace
 from .induction import SKIL
@@ -29,7 +30,8 @@ def _spec(text: str | None) -> ProblemSpec | None:
 
 def _add_features(parser: argparse.ArgumentParser, strategy: str, traces: int, spec: bool = True) -> None:
     parser.add_argument("--strategy", default=strategy, help=f"F1..F4 joined by '+', e.g. F2+F3 (default {strategy})")
-    parser.add_argument("--traces", type=int, choices=(6, 14), default=traces, help="measured traces only, or with the 2D/3D magnitudes")
+    parser.add_argument("--traces", type=int, choices=(6, 14), default=traces,
+                        help="measured traces only, or with the 2D/3D magnitudes")
     if spec:
         parser.add_argument("--spec", help="SKIL problem specification: a JSON file or a shipped name "
                                            "(approach_grasp, approach_ungrasp); decomposes the class into attributes")
@@ -110,7 +112,7 @@ def main(argv=None) -> int:
         args.check(args)
     try:
         return {"evaluate": _evaluate, "tables": _tables, "rules": _rules, "plot": _plot}[args.command](args)
-    except (DataFormatError, SpecError, ValueError) as error:
+    except (SkilError, ValueError) as error:  # bad data, specification or size: the message says which
         print(f"error: {error}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # the reader of our output went away (`| head`): not an error

@@ -17,11 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .data import Problem
+from .errors import ProblemTooLarge
 from .features import FeatureSpace
 from .forest import SKILForest
 from .induction import SKIL
-from .interpolation import concat_labels, interpolate as interpolate_examples
-from .knn import KNearestNeighbours, exact_squared_distances
+from .interpolation import concat_labels
+from .interpolation import interpolate as interpolate_examples
+from .knn import ExactDistances, KNearestNeighbours
 from .qstar import QStar
 from .spec import ProblemSpec, SpecError
 
@@ -29,6 +31,10 @@ ALGORITHMS = ("skil", "qstar", "1nn")   # the seed's
 EXTRA_ALGORITHMS = ("knn", "forest")     # k-NN with k > 1, a forest of SKIL trees
 PROTOCOLS = ("paper", "honest")
 WHOLE = "all"
+# Memory bounds: what leave-one-out trains on (feature values of the originals and the interpolated
+# examples: 1 GiB as float64, a few GiB with SKIL's sorted copies) and 1-NN's block of distances.
+POOL_VALUES = 2 ** 27
+BLOCK_DISTANCES = 2 ** 22
 
 
 def make_model(algorithm: str, spec: ProblemSpec | None = None, **options):
@@ -113,15 +119,19 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
         raise ValueError(f"k must be at least 1, not {options['k']}")
     if options.get("k", 1) > n - 1 and not interpolate:  # interpolation adds training examples
         raise ValueError(f"k = {options['k']} is more than the {n - 1} training examples of a fold")
+    if X.size > POOL_VALUES:
+        raise ProblemTooLarge(f"{n} examples of {X.shape[1]} features are {X.size} values, more than the "
+                              f"{POOL_VALUES} leave-one-out holds in memory; use fewer features or examples")
+    pool = _pool(problem.traces, X, target, space, interpolate, protocol)
     if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
-        predicted, sizes = _one_nn_folds(problem.traces, X, target, space, interpolate, protocol)
+        predicted = _one_nn_folds(pool)
     else:
-        model = (algorithm, spec if learns_attributes else None, options)
-        predicted, sizes = _generic_folds(problem.traces, X, target, space, interpolate, protocol, model, jobs)
+        predicted = _generic_folds(pool, (algorithm, spec if learns_attributes else None, options), jobs)
     if learns_attributes:
         predicted_by_attribute = {a: np.array([row[j] for row in predicted], dtype=object) for j, a in enumerate(names)}
     else:
-        predicted_by_attribute = _split_joint(np.asarray(predicted, dtype=object), names) if multi else {names[0]: np.asarray(predicted, dtype=object)}
+        predicted = np.asarray(predicted, dtype=object)
+        predicted_by_attribute = _split_joint(predicted, names) if multi else {names[0]: predicted}
     accuracy = {}
     for a in names:
         applies = np.array([v is not None for v in labels[a]])
@@ -131,18 +141,18 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
         for a in names:
             whole &= predicted_by_attribute[a] == labels[a]
         accuracy[WHOLE] = 100.0 * float(whole.mean())
-    return Evaluation(accuracy, n, X.shape[1], time.perf_counter() - start, float(np.mean(sizes)),
+    return Evaluation(accuracy, n, X.shape[1], time.perf_counter() - start, float(np.mean(pool.sizes())),
                       {a: v.tolist() for a, v in predicted_by_attribute.items()})
 
 
-def _interpolated(traces, target, space):
+def _interpolated(traces, target, space, max_examples=None):
     """Features, labels and parents of the examples interpolated from (traces, target).
 
     A generated example depends only on its two parents, and whether two examples are neighbours
     depends only on them, so interpolating inside fold i (honest protocol) gives exactly the
     examples interpolated from the whole set whose parents are not i, in the same order.
     """
-    generated = interpolate_examples(traces, target)
+    generated = interpolate_examples(traces, target, max_examples)
     features = space.transform(generated.traces) if len(generated.traces) else np.zeros((0, space.count(traces.shape[1])))
     return features, generated.labels, generated.parents
 
@@ -151,59 +161,84 @@ def _take(labels, index):
     return {k: v[index] for k, v in labels.items()} if isinstance(labels, dict) else labels[index]
 
 
-def _fold_training(i, X, target, interpolate, protocol, pool):
-    """Training features and labels for the fold that leaves out original example i."""
-    keep = np.arange(len(X)) != i
-    X_train, y_train = X[keep], _take(target, keep)
+@dataclass
+class _Pool:
+    """Every example a fold may train on: the originals, then the interpolated ones."""
+
+    X: np.ndarray
+    labels: np.ndarray | dict
+    originals: int
+    parents: np.ndarray          # interpolated x 2: the originals each was made from
+    honest: bool                 # a fold leaves out the examples made from its original too
+
+    def left_out(self, i: int) -> np.ndarray:
+        """The rows fold i does not train on: original i, and in the honest protocol those made from it."""
+        if not self.honest:
+            return np.array([i])
+        return np.concatenate([[i], self.originals + np.flatnonzero(np.any(self.parents == i, axis=1))])
+
+    def rows(self, i: int) -> np.ndarray:
+        """The rows fold i trains on, in order."""
+        keep = np.ones(len(self.X), dtype=bool)
+        keep[self.left_out(i)] = False
+        return np.flatnonzero(keep)
+
+    def sizes(self) -> np.ndarray:
+        """The training set size of each fold."""
+        sizes = np.full(self.originals, len(self.X) - 1)
+        if self.honest:
+            sizes -= np.bincount(self.parents.ravel(), minlength=self.originals)
+        return sizes
+
+
+def _pool(traces, X, target, space, interpolate, protocol) -> _Pool:
     if not interpolate:
-        return X_train, y_train
-    X_new, y_new, parents = pool
-    if protocol == "honest":
-        own = ~np.any(parents == i, axis=1)
-        X_new, y_new = X_new[own], _take(y_new, own)
-    return np.vstack([X_train, X_new]), concat_labels(y_train, y_new)
+        return _Pool(X, target, len(X), np.zeros((0, 2), dtype=int), False)
+    limit = POOL_VALUES // max(1, X.shape[1]) - len(X)
+    X_new, y_new, parents = _interpolated(traces, target, space, max_examples=limit)
+    return _Pool(np.vstack([X, X_new]), concat_labels(target, y_new), len(X), parents, protocol == "honest")
 
 
-def _generic_folds(traces, X, target, space, interpolate, protocol, model, jobs):
-    pool = _interpolated(traces, target, space) if interpolate else None
-    job = (X, target, interpolate, protocol, model, pool)
-    folds = np.arange(len(X))
+def _generic_folds(pool, model, jobs):
+    folds = np.arange(pool.originals)
     if jobs <= 1:
-        return _run_folds(job, folds)
+        return _run_folds((pool, model), folds)
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     chunks = np.array_split(folds, min(jobs, len(folds)))
-    with ProcessPoolExecutor(len(chunks), mp_context=multiprocessing.get_context("fork")) as pool:
-        parts = list(pool.map(_run_folds, [job] * len(chunks), chunks))
-    return [p for part in parts for p in part[0]], [s for part in parts for s in part[1]]
+    with ProcessPoolExecutor(len(chunks), mp_context=multiprocessing.get_context("fork")) as executor:
+        parts = list(executor.map(_run_folds, [(pool, model)] * len(chunks), chunks))
+    return [p for part in parts for p in part]
 
 
-def _run_folds(job, folds):
-    X, target, interpolate, protocol, (algorithm, spec, options), pool = job
-    predicted, sizes = [], []
-    for i in folds:
-        X_train, y_train = _fold_training(i, X, target, interpolate, protocol, pool)
-        row = make_model(algorithm, spec, **options).fit(X_train, y_train).predict(X[i:i + 1])[0]
-        predicted.append(row)
-        sizes.append(len(X_train))
-    return predicted, sizes
+def _run_folds(job, folds) -> list:
+    """The prediction of each fold for its left-out original."""
+    pool, (algorithm, spec, options) = job
+    queries = pool.X[folds]
+    if algorithm == "skil":  # grows only the nodes each left-out example reaches
+        return list(SKIL(spec=spec).fold_predictions(pool.X, pool.labels, map(pool.left_out, folds), queries))
+    predicted = []
+    for i, query in zip(folds, queries):
+        rows = pool.rows(i)
+        model = make_model(algorithm, spec, **options).fit(pool.X[rows], _take(pool.labels, rows))
+        predicted.append(model.predict(query[None])[0])
+    return predicted
 
 
-def _one_nn_folds(traces, X, target, space, interpolate, protocol):
-    """1-NN leave-one-out from distance matrices (ties go to the lowest index, originals first)."""
-    n = len(X)
-    d = exact_squared_distances(X, X)
-    np.fill_diagonal(d, np.inf)
-    if not interpolate:
-        return target[np.argmin(d, axis=1)], [n - 1] * n
-    X_new, y_new, parents = _interpolated(traces, target, space)
-    d_new = exact_squared_distances(X, X_new)
-    sizes = np.full(n, n - 1 + len(X_new))
-    if protocol == "honest":
-        own = np.zeros((n, len(X_new)), dtype=bool)  # own[i, g]: example g was generated from i
-        own[parents[:, 0], np.arange(len(X_new))] = True
-        own[parents[:, 1], np.arange(len(X_new))] = True
-        d_new[own] = np.inf
-        sizes -= own.sum(axis=1)
-    pool = np.concatenate([target, y_new])
-    return pool[np.argmin(np.hstack([d, d_new]), axis=1)], sizes.tolist()
+def _one_nn_folds(pool):
+    """1-NN leave-one-out by blocks of left-out examples, in memory linear in the pool (ties go to
+    the lowest index, so originals first)."""
+    n = pool.originals
+    nearest = np.empty(n, dtype=int)
+    to_pool = ExactDistances(pool.X)
+    step = max(1, BLOCK_DISTANCES // len(pool.X))
+    for start in range(0, n, step):
+        rows = np.arange(start, min(n, start + step))
+        d = to_pool(pool.X[rows])
+        d[rows - start, rows] = np.inf
+        if pool.honest:  # the examples made from the left-out one are not in its fold
+            for parent in pool.parents.T:
+                made = np.flatnonzero((parent >= start) & (parent < start + len(rows)))
+                d[parent[made] - start, n + made] = np.inf
+        nearest[rows] = np.argmin(d, axis=1)
+    return pool.labels[nearest]

@@ -40,6 +40,57 @@ class Node:
     def is_leaf(self) -> bool:
         return not self.children
 
+    def branch(self, value: float) -> int | None:
+        """The branch a feature value goes down (None: a symbolic value never seen here)."""
+        if self.threshold is not None:
+            return 0 if value <= self.threshold else 1
+        return self.branches.index(value) if value in self.branches else None
+
+
+class _Reference:
+    """All the rows of a `fold_predictions` call split by some tests from the root: the node of each
+    fold that took these tests is these rows less the fold's left-out ones.
+
+    Removing r examples from a node lowers the weighted-entropy numerator m * H of any cut by at
+    most r * g(m), g(j) = j log j - (j-1) log(j-1), and never raises it (fewer examples of one class
+    on one side). So in a fold, a feature whose lowest numerator here is more than r * g(m) above
+    the lowest of all features cannot hold the fold's best cut, nor one tied with it.
+    """
+
+    SLACK = 1e-9  # per example, far above rounding and the 1e-12 by which entropies tie
+
+    def __init__(self, members: np.ndarray):
+        self.members = members
+        self.lowest: dict[str, np.ndarray] = {}     # attribute -> lowest entropy per numeric feature
+        self.defined: dict[str, int] = {}           # attribute -> members carrying it
+        self.children: dict[tuple, _Reference] = {}
+
+    def rows_to_search(self, model: SKIL, attribute: str, defined: int) -> np.ndarray:
+        """The numeric features (indices) whose cuts can be the best for the `defined` examples
+        carrying `attribute` in a fold's node, a subset of this node's."""
+        if attribute not in self.lowest:
+            codes = model.codes_[attribute]
+            mine = self.members[codes[self.members] >= 0]
+            self.lowest[attribute], self.defined[attribute] = model._lowest_cut_entropies(mine, attribute), mine.size
+        lowest, m = self.lowest[attribute], self.defined[attribute]
+        best = lowest.min(initial=np.inf)
+        if not np.isfinite(best):
+            return np.zeros(0, dtype=np.int64)  # no feature has a cut here, so none has in a subset
+        reach = (m - defined) * (model._xlogx[m] - model._xlogx[m - 1]) + self.SLACK * m
+        return np.flatnonzero(lowest * m <= best * m + reach)
+
+    def child(self, node: Node, branch: int, XT: np.ndarray) -> _Reference:
+        """The reference node below this one by the test of a fold's `node` and its `branch`."""
+        key = (node.feature, node.threshold, node.branches, branch)
+        if key not in self.children:
+            column = XT[node.feature, self.members]
+            if node.threshold is not None:
+                goes = column <= node.threshold if branch == 0 else column > node.threshold
+            else:
+                goes = column == node.branches[branch]
+            self.children[key] = _Reference(self.members[goes])
+        return self.children[key]
+
 
 class SKIL:
     """Hierarchical entropy-driven induction.
@@ -62,6 +113,56 @@ class SKIL:
 
     # ---- fitting -------------------------------------------------------------------------------
     def fit(self, X, y, feature_names=None):
+        self._prepare(X, y, feature_names)
+        self.nodes_ = []
+        self._grow(np.arange(len(X)))
+        self._release()
+        return self
+
+    def fold_predictions(self, X, y, left_out, queries) -> np.ndarray:
+        """For each fold (the rows of X it leaves out) what fitting the other rows predicts for the
+        fold's row of `queries`: one row per fold, as `predict` gives them.
+
+        The same predictions as fitting each fold, much faster: X is sorted once for every fold; a
+        fold grows only the nodes its query reaches; and a fold's node is the rows of all folds that
+        took the same tests (a reference) less the fold's left-out rows, so a feature whose best cut
+        in the reference is too far above the reference's best for so few removals to close the gap
+        is not searched (see `_Reference`). Needs max_features None (which nodes are grown would
+        change the random draws).
+        """
+        if self.max_features is not None:
+            raise ValueError("fold_predictions needs max_features=None: the random feature draws depend on the "
+                             "nodes grown")
+        queries = np.asarray(queries, dtype=float)
+        self._prepare(X, y, None)
+        try:
+            root = _Reference(np.arange(len(X)))
+            out = np.zeros(len(X), dtype=bool)
+            table = []
+            for rows, query in zip(left_out, queries):
+                out[rows] = True
+                table.append(self._fold_prediction(root, out, query))
+                out[rows] = False
+        finally:
+            self._release()
+        predicted = np.array([[values[a] for a in self.attributes_] for values in table], dtype=object)
+        return predicted[:, 0] if self.single_ else predicted
+
+    def _fold_prediction(self, reference: _Reference, out: np.ndarray, x: np.ndarray) -> dict[str, str | None]:
+        """The prediction for x of the tree fit on the rows not `out`, growing only the nodes x reaches."""
+        members = reference.members[~out[reference.members]]
+        known: dict[str, str] = {}
+        active, depth = self._roots(), 0
+        while True:
+            node, parts = self._node(members, known, active, depth, reference)
+            branch = node.branch(float(x[node.feature])) if parts else None
+            if branch is None:
+                return node.prediction
+            reference = reference.child(node, branch, self._XT)
+            members, known, active, depth = parts[branch], node.known, node.active, depth + 1
+
+    def _prepare(self, X, y, feature_names) -> None:
+        """Learned attributes that do not depend on the tree, and the presorted columns."""
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or len(X) == 0:
             raise ValueError(f"X must be a non-empty examples x features matrix, got shape {X.shape}")
@@ -89,38 +190,46 @@ class SKIL:
         self._sorted = np.take_along_axis(self._columns, self._order, axis=1)
         self._xlogx = _xlogx_table(len(X))
         self._rng = np.random.default_rng(self.random_state)
-        self.nodes_ = []
-        self._grow(np.arange(len(X)))
+
+    def _release(self) -> None:
         del self._XT, self._columns, self._order, self._sorted, self._xlogx, self._rng
-        return self
 
     def _grow(self, root_members: np.ndarray) -> None:
-        stack = [(root_members, {}, tuple(a for a in self.spec_.roots if a in self.codes_), 0, None)]
+        stack: list[tuple[np.ndarray, dict[str, str], tuple[str, ...], int, int | None]] = [
+            (root_members, {}, self._roots(), 0, None)]
         while stack:
             members, known, active, depth, parent = stack.pop()
-            known, fixed, active = self._determine(members, dict(known), active)
-            node = Node(depth, len(members), known, fixed, active, self._leaf_values(members, known, active))
+            node, parts = self._node(members, known, active, depth)
             index = len(self.nodes_)
             self.nodes_.append(node)
             if parent is not None:
                 self.nodes_[parent].children.append(index)
-            if not active or len(members) < self.min_split or (self.max_depth is not None and depth >= self.max_depth):
-                continue
-            test = self._best_test(members, active)
-            if test is None:
-                continue
-            node.attribute, node.feature, split = test
-            if node.feature in self.symbolic:
-                column = self._X_column(node.feature, members)
-                node.branches = tuple(np.unique(column).tolist())
-                parts = [members[column == value] for value in node.branches]
-            else:
-                node.threshold = split
-                goes_left = self._X_column(node.feature, members) <= split
-                parts = [members[goes_left], members[~goes_left]]
             # children are pushed in reverse so that they are numbered in branch order
             for part in reversed(parts):
-                stack.append((part, known, active, depth + 1, index))
+                stack.append((part, node.known, node.active, depth + 1, index))
+
+    def _roots(self) -> tuple[str, ...]:
+        return tuple(a for a in self.spec_.roots if a in self.codes_)
+
+    def _node(self, members, known, active, depth, reference=None) -> tuple[Node, list[np.ndarray]]:
+        """The node of `members` below a node that knew `known` with `active` attributes, and the
+        members of each of its branches (none for a leaf); `reference` a node of which `members`
+        is a subset, to search fewer features."""
+        known, fixed, active = self._determine(members, dict(known), active)
+        node = Node(depth, len(members), known, fixed, active, self._leaf_values(members, known, active))
+        if not active or len(members) < self.min_split or (self.max_depth is not None and depth >= self.max_depth):
+            return node, []
+        test = self._best_test(members, active, reference)
+        if test is None:
+            return node, []
+        node.attribute, node.feature, split = test
+        column = self._X_column(node.feature, members)
+        if node.feature in self.symbolic:
+            node.branches = tuple(np.unique(column).tolist())
+            return node, [members[column == value] for value in node.branches]
+        node.threshold = split
+        goes_left = column <= split
+        return node, [members[goes_left], members[~goes_left]]
 
     def _X_column(self, feature: int, members: np.ndarray) -> np.ndarray:
         return self._XT[feature, members]
@@ -159,20 +268,22 @@ class SKIL:
             pending += [b for b in self.spec_.enabled_by(attribute, value) if b in self.codes_ and values[b] is None]
         return values
 
-    def _best_test(self, members, active):
+    def _best_test(self, members, active, reference=None):
         """(attribute, feature, threshold or None) of lowest conditional entropy, or None if nothing informs."""
         best = None
-        rows = np.arange(self._numeric.size)
-        if self.max_features is not None and self.max_features < rows.size:
-            rows = np.sort(self._rng.choice(rows.size, self.max_features, replace=False))
+        every = np.arange(self._numeric.size)
+        if self.max_features is not None and self.max_features < every.size:
+            every = np.sort(self._rng.choice(every.size, self.max_features, replace=False))
         for attribute in active:
             codes = self.codes_[attribute]
             defined = members[codes[members] >= 0]
             if defined.size < 2:
                 continue
             k = len(self.values_[attribute])
+            rows = every if reference is None else reference.rows_to_search(self, attribute, defined.size)
             prior = self._node_entropy(np.bincount(codes[defined], minlength=k)[None, :], defined.size)[0]
-            for entropy, feature, split in (self._numeric_split(defined, codes, k, rows), self._symbolic_split(defined, codes, k)):
+            splits = (self._numeric_split(defined, codes, k, rows), self._symbolic_split(defined, codes, k))
+            for entropy, feature, split in splits:
                 if feature is None or prior - entropy <= MIN_GAIN:
                     continue
                 if best is None or entropy < best[0] - 1e-12:
@@ -184,10 +295,34 @@ class SKIL:
         return (table[total] - table[counts].sum(axis=-1)) / np.maximum(total, 1)
 
     def _numeric_split(self, defined, codes, k, rows):
-        """Best cut over the numeric features `rows` (indices into the numeric features), from the
-        presorted columns restricted to the examples `defined`."""
-        if not rows.size:
+        """Best cut over the numeric features `rows` (indices into the numeric features) for the
+        examples `defined`: (weighted entropy, feature, threshold), or (inf, None, None)."""
+        cuts = self._cut_entropies(defined, codes, k, rows)
+        if cuts is None:
             return np.inf, None, None
+        values, cut, row_start, weighted = cuts
+        best = self._widest_of_best(weighted, values, cut, row_start, defined.size)
+        threshold = (values[cut[best]] + values[cut[best] + 1]) / 2
+        return float(weighted[best]), int(self._numeric[rows[cut[best] // defined.size]]), float(threshold)
+
+    def _lowest_cut_entropies(self, defined, attribute) -> np.ndarray:
+        """The weighted entropy of `attribute` at the best cut of each numeric feature for the examples
+        `defined` (inf for a feature without a cut)."""
+        codes, k = self.codes_[attribute], len(self.values_[attribute])
+        rows = np.arange(self._numeric.size)
+        lowest = np.full(rows.size, np.inf)
+        cuts = self._cut_entropies(defined, codes, k, rows)
+        if cuts is not None:
+            _, cut, _, weighted = cuts
+            np.minimum.at(lowest, cut // defined.size, weighted)
+        return lowest
+
+    def _cut_entropies(self, defined, codes, k, rows):
+        """The values of the features `rows` sorted for the examples `defined` (flat: one row of m
+        values a feature), the boundary cuts in them, where each cut's row starts, and each cut's
+        weighted entropy; None without a cut. The presorted columns are filtered, not sorted again."""
+        if not rows.size:
+            return None
         m = defined.size
         n = self._order.shape[1]
         every = rows.size == self._numeric.size  # avoid copying the columns when all are used
@@ -208,15 +343,13 @@ class SKIL:
             labels = codes[order[kept]]
         cut = _boundary_cuts(values, labels, m)
         if not cut.size:
-            return np.inf, None, None
+            return None
         row_start = cut - cut % m
         left, right = _class_counts(labels, k, cut, row_start, m)
         table = self._xlogx
         sizes = cut - row_start + 1
         weighted = (table[sizes] + table[m - sizes] - table[left].sum(axis=1) - table[right].sum(axis=1)) / m
-        best = self._widest_of_best(weighted, values, cut, row_start, m)
-        threshold = (values[cut[best]] + values[cut[best] + 1]) / 2
-        return float(weighted[best]), int(self._numeric[rows[cut[best] // m]]), float(threshold)
+        return values, cut, row_start, weighted
 
     @staticmethod
     def _widest_of_best(weighted, values, cut, row_start, m) -> int:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ProblemTooLarge
+
 GROUP = 3  # samples per group in the qualitative description
 
 
@@ -27,12 +29,6 @@ def qualitative_signature(traces: np.ndarray) -> np.ndarray:
     return np.concatenate([average, slopes], axis=1).transpose(0, 2, 1)
 
 
-def similar_traces(traces: np.ndarray) -> np.ndarray:
-    """Boolean examples x examples x traces: trace t of examples i and j are qualitatively similar."""
-    signature = qualitative_signature(traces)
-    return np.all(signature[:, None] == signature[None, :], axis=3)
-
-
 @dataclass
 class Interpolated:
     """Generated examples with, for each, the original examples (motivating, neighbour) it came from."""
@@ -42,23 +38,54 @@ class Interpolated:
     parents: np.ndarray  # generated x 2 indices into the originals
 
 
-def interpolate(traces: np.ndarray, labels: dict[str, np.ndarray] | np.ndarray) -> Interpolated:
-    """One new example per unordered pair of neighbours (same labels, at least one similar trace)."""
+def interpolate(traces: np.ndarray, labels: dict[str, np.ndarray] | np.ndarray,
+                max_examples: int | None = None) -> Interpolated:
+    """One new example per unordered pair of neighbours (same labels, at least one similar trace).
+
+    The neighbours are searched by blocks of motivating examples, in memory linear in the examples;
+    ProblemTooLarge if more than `max_examples` (None: no limit) would be generated.
+    """
     traces = np.asarray(traces, dtype=float)
     single = not isinstance(labels, dict)
-    label_sets = {"class": np.asarray(labels, dtype=object)} if single else labels
-    n = len(traces)
-    same_class = np.ones((n, n), dtype=bool)
-    for values in label_sets.values():
-        same_class &= values[:, None] == values[None, :]
-    similar = similar_traces(traces)
-    neighbours = same_class & similar.any(axis=2)
-    motivating, neighbour = np.nonzero(np.triu(neighbours, k=1))  # row-major: deterministic order
-    mask = similar[motivating, neighbour][:, None, :]
+    label_sets = labels if isinstance(labels, dict) else {"class": np.asarray(labels, dtype=object)}
+    signature = qualitative_signature(traces)
+    motivating, neighbour = _neighbour_pairs(signature, _class_codes(label_sets), max_examples)
+    mask = np.all(signature[motivating] == signature[neighbour], axis=2)[:, None, :]  # the similar traces
     averaged = (traces[motivating] + traces[neighbour]) / 2
     new = np.where(mask, averaged, traces[motivating])
     new_labels = {k: v[motivating] for k, v in label_sets.items()}
     return Interpolated(new, new_labels["class"] if single else new_labels, np.stack([motivating, neighbour], axis=1))
+
+
+def _class_codes(label_sets: dict[str, np.ndarray]) -> np.ndarray:
+    """One integer per example, equal for two examples exactly when all their labels are."""
+    lookup: dict[tuple, int] = {}
+    return np.array([lookup.setdefault(row, len(lookup)) for row in zip(*label_sets.values())], dtype=np.int64)
+
+
+BLOCK_COMPARISONS = 2 ** 24  # signature comparisons per block of motivating examples
+
+
+def _neighbour_pairs(signature: np.ndarray, classes: np.ndarray, max_pairs: int | None):
+    """(motivating, neighbour) of each unordered pair of neighbours, motivating < neighbour, in
+    row-major order."""
+    n = len(signature)
+    step = max(1, BLOCK_COMPARISONS // max(1, n * signature.shape[1] * signature.shape[2]))
+    found, count = [], 0
+    for start in range(0, n, step):
+        rows = np.arange(start, min(n, start + step))
+        similar = np.all(signature[rows, None] == signature[None, :], axis=3).any(axis=2)
+        pairs = similar & (classes[rows, None] == classes[None, :]) & (np.arange(n)[None, :] > rows[:, None])
+        motivating, neighbour = np.nonzero(pairs)
+        count += motivating.size
+        if max_pairs is not None and count > max_pairs:
+            raise ProblemTooLarge(f"interpolation would make more than {max_pairs} examples from {n} "
+                                  f"(already {count} from the first {rows[-1] + 1}): more than fit in memory; "
+                                  f"evaluate without interpolation, or on fewer examples or features")
+        found.append((motivating + start, neighbour))
+    if not found:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
 
 
 def concat_labels(first, second):

@@ -12,16 +12,40 @@ def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.maximum(d, 0.0)
 
 
+class ExactDistances:
+    """Squared distances to the rows of `b`, exact for integer data (so that ties are real ties): by
+    a matrix product when every partial sum is an integer below 2**53 (as for the raw samples of the
+    UCI files), else as sums of squared differences. What depends on b alone is computed once."""
+
+    def __init__(self, b: np.ndarray):
+        self.b = np.asarray(b, dtype=float)
+        self.largest = _largest_integer(self.b)
+        self.norms = (self.b * self.b).sum(1)
+
+    def __call__(self, a: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        largest = _largest_integer(a)
+        if largest is not None and self.largest is not None and a.shape[1] * (largest + self.largest) ** 2 < 2.0 ** 53:
+            return (a * a).sum(1)[:, None] + self.norms[None, :] - 2.0 * a @ self.b.T
+        b = self.b
+        out = np.empty((len(a), len(b)))
+        step = max(1, 2_000_000 // max(1, b.size))  # bound the temporary's memory
+        for start in range(0, len(a), step):
+            diff = a[start:start + step, None, :] - b[None, :, :]
+            out[start:start + step] = np.einsum("ijk,ijk->ij", diff, diff)
+        return out
+
+
+def _largest_integer(x: np.ndarray) -> float | None:
+    """The largest magnitude in x if x holds only integers, else None."""
+    if not x.size or not np.all(np.isfinite(x)) or not np.array_equal(x, np.round(x)):
+        return None
+    return float(np.abs(x).max())
+
+
 def exact_squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Squared distances computed as sums of squared differences: exact ties for integer data."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    out = np.empty((len(a), len(b)))
-    step = max(1, 2_000_000 // max(1, b.size))  # bound the temporary's memory
-    for start in range(0, len(a), step):
-        diff = a[start:start + step, None, :] - b[None, :, :]
-        out[start:start + step] = np.einsum("ijk,ijk->ij", diff, diff)
-    return out
+    """Squared distances between the rows of a and of b, exact for integer data (see ExactDistances)."""
+    return ExactDistances(b)(a)
 
 
 def vote(neighbour_labels: np.ndarray, classes: np.ndarray) -> np.ndarray:

@@ -12,6 +12,38 @@ import numpy as np
 
 from .knn import KNearestNeighbours, squared_distances
 
+BLOCK_DISTANCES = 2 ** 22  # examples x prototypes distances computed at once
+
+
+class _Nearest:
+    """For each example, its nearest prototype's distance and class, and its nearest prototype of
+    its own class; ties go to the lower prototype index. Kept as vectors: the examples x prototypes
+    distances are computed by blocks of examples, never held whole."""
+
+    def __init__(self, X, norms, codes, prototypes, owners):
+        n = len(X)
+        self.codes = codes
+        self.distance, self.any_class = np.empty(n), np.empty(n, dtype=owners.dtype)
+        self.own, self.own_distance = np.empty(n, dtype=np.int64), np.empty(n)
+        squares = (prototypes * prototypes).sum(axis=1)
+        step = max(1, BLOCK_DISTANCES // len(prototypes))
+        for start in range(0, n, step):
+            rows = slice(start, min(n, start + step))
+            d = np.maximum(norms[rows, None] + squares - 2.0 * X[rows] @ prototypes.T, 0.0)
+            index = np.arange(d.shape[0])
+            closest = np.argmin(d, axis=1)
+            self.distance[rows], self.any_class[rows] = d[index, closest], owners[closest]
+            d[codes[rows, None] != owners[None, :]] = np.inf
+            self.own[rows] = np.argmin(d, axis=1)
+            self.own_distance[rows] = d[index, self.own[rows]]
+
+    def add(self, column, owner, index) -> None:
+        """A new prototype of class `owner`, numbered `index` (after every other), at distances `column`."""
+        closer = column < self.distance
+        self.distance[closer], self.any_class[closer] = column[closer], owner
+        mine = (self.codes == owner) & (column < self.own_distance)
+        self.own_distance[mine], self.own[mine] = column[mine], index
+
 
 class QStar:
     def __init__(self, max_passes: int = 20, standardize: bool = False):
@@ -30,13 +62,11 @@ class QStar:
         self.passes_ = 0
         while self.passes_ < self.max_passes:
             self.passes_ += 1
-            d = np.maximum(norms[:, None] + (prototypes * prototypes).sum(axis=1) - 2.0 * X @ prototypes.T, 0.0)
-            d, prototypes, owners, added = self._add_misclassified(X, norms, codes, d, prototypes, owners)
-            d[codes[:, None] != owners[None, :]] = np.inf
-            assigned = np.argmin(d, axis=1)
-            if not added and previous is not None and np.array_equal(assigned, previous):
+            nearest = _Nearest(X, norms, codes, prototypes, owners)
+            prototypes, owners, added = self._add_misclassified(X, norms, codes, nearest, prototypes, owners)
+            if not added and previous is not None and np.array_equal(nearest.own, previous):
                 break
-            prototypes, owners, assigned = self._move(X, assigned, prototypes, owners)
+            prototypes, owners, assigned = self._move(X, nearest.own, prototypes, owners)
             previous = assigned
         self.prototypes_ = prototypes
         self.prototype_classes_ = self.classes_[owners]
@@ -44,30 +74,23 @@ class QStar:
         return self
 
     @staticmethod
-    def _add_misclassified(X, norms, codes, d, prototypes, owners):
-        """One pass in order: each misclassified example becomes a prototype (distances kept up to date)."""
-        nearest = np.argmin(d, axis=1)
-        best = d[np.arange(len(X)), nearest]
-        nearest_class = owners[nearest]
-        new_rows, new_columns = [], []
+    def _add_misclassified(X, norms, codes, nearest, prototypes, owners):
+        """One pass in order: each misclassified example becomes a prototype (`nearest` kept up to date)."""
+        new_rows = []
         i = 0
         while True:  # jump to the next misclassified example in order: the others change nothing
-            wrong = np.flatnonzero(nearest_class[i:] != codes[i:])
+            wrong = np.flatnonzero(nearest.any_class[i:] != codes[i:])
             if not wrong.size:
                 break
             i += int(wrong[0])
             column = np.maximum(norms + norms[i] - 2.0 * (X @ X[i]), 0.0)
             column[i] = 0.0
-            closer = column < best
-            best[closer] = column[closer]
-            nearest_class[closer] = codes[i]
+            nearest.add(column, codes[i], len(prototypes) + len(new_rows))
             new_rows.append(i)
-            new_columns.append(column)
             i += 1
         if not new_rows:
-            return d, prototypes, owners, 0
-        return (np.hstack([d, np.stack(new_columns, axis=1)]), np.vstack([prototypes, X[new_rows]]),
-                np.concatenate([owners, codes[new_rows]]), len(new_rows))
+            return prototypes, owners, 0
+        return np.vstack([prototypes, X[new_rows]]), np.concatenate([owners, codes[new_rows]]), len(new_rows)
 
     @staticmethod
     def _move(X, assigned, prototypes, owners):

@@ -155,3 +155,10 @@ def test_figure8_has_one_legend_below_the_panels():
         assert max(bar.get_height() for bar in bars) == 92.0  # d: mean of the best three, 91-93
     finally:
         plt.close(figure)
+
+
+def test_a_problem_too_large_for_memory_is_refused_with_its_size(capsys, data_dir, monkeypatch):
+    from skil import evaluation
+    monkeypatch.setattr(evaluation, "POOL_VALUES", 5000)
+    code, _, err = _run(capsys, "evaluate", data_dir / "lp1.data.txt", "--algorithm", "skil")
+    assert code == 1 and "88 examples of 90 features are 7920 values, more than the 5000" in err

@@ -37,3 +37,16 @@ def test_plot_refuses_a_table_it_cannot_read_and_a_name_that_is_not_png(tmp_path
     assert done.returncode == 1 and "not the JSON written by" in done.stderr
     done = run("plot", table, "--out", tmp_path / "f.svg")
     assert done.returncode == 1 and "use a .png file name" in done.stderr
+
+
+@pytest.mark.parametrize("row, where, message", [
+    ("\t1\t1\t1e300\t1\t1\t1", ":2:6:", "not a number: '1e300'"),
+    ("\t1\t\uff11\t1\t1\t1\t1", ":2:4:", "non-ASCII character"),
+    ("\t1\t1\x0c\t1\t1\t1\t1", ":2:5:", "control character"),
+])
+def test_a_value_the_reader_refuses_is_named_without_a_traceback(tmp_path, row, where, message):
+    path = tmp_path / "bad.txt"
+    path.write_text("normal\n" + f"{row}\n" * 15, encoding="utf-8")
+    done = run("evaluate", path, "--algorithm", "qstar")
+    assert done.returncode == 1 and f"{path}{where}" in done.stderr and message in done.stderr
+    assert "Traceback" not in done.stderr

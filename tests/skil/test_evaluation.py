@@ -1,10 +1,17 @@
+import json
+import tracemalloc
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from skil import evaluation
 from skil.data import Problem
+from skil.errors import ProblemTooLarge
+from skil.evaluation import leave_one_out
 from skil.features import FeatureSpace
 from skil.interpolation import interpolate
-from skil.evaluation import leave_one_out
+from skil.spec import builtin_spec
 
 
 def test_honest_folds_equal_interpolation_inside_the_fold(lp1):
@@ -21,12 +28,12 @@ def test_honest_folds_equal_interpolation_inside_the_fold(lp1):
 
 
 def test_honest_protocol_never_trains_on_the_left_out_example(lp1):
-    X_new, y_new, parents = evaluation._interpolated(lp1.traces, lp1.single_labels(), FeatureSpace())
     X = FeatureSpace().transform(lp1.traces)
+    pool = evaluation._pool(lp1.traces, X, lp1.single_labels(), FeatureSpace(), True, "honest")
     for i in (3, 50):
-        X_train, _ = evaluation._fold_training(i, X, lp1.single_labels(), True, "honest", (X_new, y_new, parents))
-        assert len(X_train) == len(lp1) - 1 + np.sum(~np.any(parents == i, axis=1))
-        assert not np.any(np.all(X_train == X[i], axis=1))
+        rows = pool.rows(i)
+        assert len(rows) == pool.sizes()[i] == len(lp1) - 1 + np.sum(~np.any(pool.parents == i, axis=1))
+        assert not np.any(np.all(pool.X[rows] == X[i], axis=1))
 
 
 def test_paper_protocol_leaks_and_honest_does_not(lp1):
@@ -50,3 +57,41 @@ def test_several_attributes_and_the_whole_concept():
         assert set(result.accuracy) == {"a", "b", "all"}
         assert result.accuracy["all"] <= min(result.accuracy["a"], result.accuracy["b"])
         assert result.accuracy["a"] == 100.0 and result.accuracy["b"] == 100.0
+
+
+RECORDED = json.loads((Path(__file__).parent / "recorded_predictions.json").read_text())["runs"]
+
+
+@pytest.mark.parametrize("run", RECORDED, ids=lambda r: "-".join(str(r.get(k)) for k in ("file", "algorithm", "strategy",
+                                                                                       "traces", "protocol", "spec")))
+def test_predictions_are_those_recorded_before_the_speed_ups(run, lp1, lp4):
+    """SKIL's shared folds, 1-NN and interpolation by blocks: the same predictions, example for example."""
+    problem = {"lp1": lp1, "lp4": lp4}[run["file"]]
+    options = {"n_trees": run["n_trees"]} if "n_trees" in run else {}
+    result = leave_one_out(problem, run["algorithm"], run["strategy"], run["traces"], interpolate=run["protocol"] is not None,
+                           protocol=run["protocol"] or "paper", spec=builtin_spec(run["spec"]) if run.get("spec") else None,
+                           **options)
+    assert result.predictions == run["predictions"] and result.accuracy == run["accuracy"]
+
+
+def test_one_nn_leave_one_out_takes_memory_linear_in_the_examples(monkeypatch):
+    """The old code held the examples x examples distances, 8 n^2 bytes: 128 MB here, 212 GiB for
+    a 50 MB file. By blocks of 1 MB (so that the test's n can be small) it needs a fraction of that."""
+    monkeypatch.setattr(evaluation, "BLOCK_DISTANCES", 2 ** 17)
+    rng = np.random.default_rng(0)
+    n = 4000
+    traces = rng.integers(-50, 50, size=(n, 15, 6)).astype(float)
+    problem = Problem(traces, {"class": np.where(traces[:, 0, 0] > 0, "up", "down").astype(object)})
+    tracemalloc.start()
+    result = leave_one_out(problem, "1nn", "F1", 6)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert result.examples == n and peak < 8 * n * n / 3
+
+
+def test_too_many_interpolated_examples_is_refused_up_front(lp1, monkeypatch):
+    monkeypatch.setattr(evaluation, "POOL_VALUES", 200 * 90)  # room for 112 interpolated examples, not 249
+    with pytest.raises(ProblemTooLarge, match="more than 112 examples from 88"):
+        leave_one_out(lp1, "skil", "F1", 6, interpolate=True)
+    with pytest.raises(ProblemTooLarge, match="88 examples of 490 features"):
+        leave_one_out(lp1, "1nn", "F1+2+3+4", 14)

@@ -2,7 +2,8 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sklearn.tree import DecisionTreeClassifier
 
 from skil.evaluation import leave_one_out
@@ -166,7 +167,7 @@ def test_rules_are_the_tree(lp4):
     X, names = FeatureSpace.parse("F2", 6).transform_with_names(lp4.traces)
     model = SKIL().fit(X, lp4.single_labels(), feature_names=names)
     # thresholds print with 4 significant digits: use examples away from them
-    for x, matches, label in zip(X, _apply_rules(model, X), model.predict(X)):
+    for matches, label in zip(_apply_rules(model, X), model.predict(X)):
         assert len(matches) == 1 and matches[0]["class"] == label
     assert model.taxonomy().splitlines()[0].startswith("(any) (n=117)")
 
@@ -196,3 +197,39 @@ def test_bad_input():
     model = SKIL().fit(np.eye(3), ["a", "b", "c"])
     with pytest.raises(ValueError):
         model.predict(np.zeros((1, 4)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(8, 70), st.integers(1, 8), st.integers(2, 4), st.integers(1, 12),
+       st.booleans(), st.sampled_from([2, 5]), st.sampled_from([None, 3]))
+def test_fold_predictions_are_those_of_fitting_each_fold(seed, n, d, k, values, symbolic, min_split, max_depth):
+    """Sorting once, growing only the query's path and searching only the features a reference node
+    leaves possible change nothing: on small integer data (many ties), with a symbolic feature or
+    not, leaving out one row or several (the honest protocol's folds)."""
+    rng = np.random.default_rng(seed)
+    X = rng.integers(0, values + 1, size=(n, d)).astype(float)
+    y = np.array([f"c{v}" for v in rng.integers(0, k, n)], dtype=object)
+    options = dict(symbolic=[0] if symbolic else (), min_split=min_split, max_depth=max_depth)
+    folds = [rng.choice(n, size=rng.integers(1, min(6, n - 1) + 1), replace=False) for _ in range(12)]
+    queries = np.vstack([X[fold[0]] if j % 2 else rng.integers(0, values + 2, d) for j, fold in enumerate(folds)])
+    expected = [SKIL(**options).fit(np.delete(X, fold, axis=0), np.delete(y, fold)).predict(q[None])[0]
+                for fold, q in zip(folds, queries)]
+    assert SKIL(**options).fold_predictions(X, y, folds, queries).tolist() == expected
+
+
+def test_fold_predictions_of_a_hierarchy_are_those_of_fitting_each_fold():
+    rng = np.random.default_rng(4)
+    X, labels = _two_levels(150, rng, 0.15)
+    X = np.round(X * 20)  # ties
+    folds = [np.array([i]) for i in range(0, 150, 3)] + [rng.choice(150, 8, replace=False) for _ in range(10)]
+    queries = X[[fold[0] for fold in folds]]
+    expected = []
+    for fold, q in zip(folds, queries):
+        keep = np.setdiff1d(np.arange(150), fold)
+        expected.append(SKIL(spec=TWO_LEVELS).fit(X[keep], {a: v[keep] for a, v in labels.items()}).predict(q[None])[0].tolist())
+    assert SKIL(spec=TWO_LEVELS).fold_predictions(X, labels, folds, queries).tolist() == expected
+
+
+def test_fold_predictions_refuse_random_feature_draws():
+    with pytest.raises(ValueError, match="max_features"):
+        SKIL(max_features=2).fold_predictions(np.eye(3), ["a", "b", "c"], [[0]], np.eye(3)[:1])

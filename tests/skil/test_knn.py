@@ -1,5 +1,8 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 from sklearn.neighbors import KNeighborsClassifier
 
 from skil.evaluation import leave_one_out
@@ -49,3 +52,15 @@ def test_fast_path_equals_generic_path(lp1, protocol):
     fast = leave_one_out(lp1, "1nn", "F2", 6, interpolate=True, protocol=protocol)
     generic = leave_one_out(lp1, "knn", "F2", 6, interpolate=True, protocol=protocol, k=1)
     assert fast.predictions == generic.predictions
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 120).flatmap(lambda f: st.tuples(
+    hnp.arrays(np.int64, st.tuples(st.integers(1, 5), st.just(f)), elements=st.integers(-10 ** 6, 10 ** 6)),
+    hnp.arrays(np.int64, st.tuples(st.integers(1, 6), st.just(f)), elements=st.integers(-10 ** 6, 10 ** 6)))))
+def test_distances_of_integer_data_are_exact(case):
+    """Whether by the matrix product or by differences, integer samples get their exact distances."""
+    a, b = case
+    exact = ((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)  # int64: no rounding at these sizes
+    assert np.array_equal(exact_squared_distances(a.astype(float), b.astype(float)), exact.astype(float))
+    assert np.array_equal(exact_squared_distances(a + 0.5, b + 0.5), exact.astype(float))  # by differences

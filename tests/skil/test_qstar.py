@@ -1,6 +1,10 @@
-import numpy as np
-from hypothesis import given, settings, strategies as st
+import tracemalloc
 
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skil import qstar
 from skil.evaluation import leave_one_out
 from skil.qstar import QStar
 
@@ -65,3 +69,18 @@ def test_matches_a_plain_implementation(seed, n, classes):
     prototypes, owners = _plain_qstar(X, y)
     assert model.prototypes_.shape == prototypes.shape
     assert np.allclose(model.prototypes_, prototypes) and list(model.prototype_classes_) == list(owners)
+
+
+def test_memory_stays_below_the_examples_x_prototypes_distances(monkeypatch):
+    """Random labels make about half the examples prototypes: the old code held their distances to
+    every example (6000 x 3000 here, 144 MB; quadratic in a large file); by blocks of 2 MB it does not."""
+    monkeypatch.setattr(qstar, "BLOCK_DISTANCES", 2 ** 18)
+    rng = np.random.default_rng(0)
+    n = 6000
+    X = rng.normal(size=(n, 10))
+    y = np.array(["a", "b"], dtype=object)[rng.integers(0, 2, n)]
+    tracemalloc.start()
+    model = QStar(max_passes=2).fit(X, y)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert len(model.prototypes_) > n / 3 and peak < 8 * n * len(model.prototypes_) / 4

@@ -21,8 +21,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from skil.evaluation import leave_one_out  # noqa: E402
 from skil.data import read_problem  # noqa: E402
+from skil.evaluation import leave_one_out  # noqa: E402
 from skil.features import FeatureSpace  # noqa: E402
 from skil.tables import data_files, seed_tables  # noqa: E402
 

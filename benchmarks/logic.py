@@ -236,7 +236,7 @@ def frame_chain(depth: int) -> str:
         slots = [f"isa: level{level - 1}"] if level else ["speed: 3"]
         slots += [f"local_{level}_{k}: {k}" for k in range(3)]
         frames.append(f"Frame: level{level} {{\n" + "\n".join(slots) + "\n}")
-    return "\n\n".join(frames) + "\nslot_loop(N) :- between(1, N, _), speed(level%d, _), fail.\nslot_loop(_).\n" % depth
+    return "\n\n".join(frames) + f"\nslot_loop(N) :- between(1, N, _), speed(level{depth}, _), fail.\nslot_loop(_).\n"
 
 
 def frame_lookup(depth: int, lookups: int) -> dict:

@@ -84,7 +84,7 @@ def _read_log(path: pathlib.Path) -> list[dict]:
         except json.JSONDecodeError as error:
             if number == len(lines):
                 break       # the last line of a soak killed while writing it: that assembly runs again
-            raise SystemExit(f"{path}:{number}: not a soak record ({error.msg})")
+            raise SystemExit(f"{path}:{number}: not a soak record ({error.msg})") from None
     return records
 
 

@@ -5,6 +5,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from .arguments import number
@@ -23,7 +24,7 @@ def _magnitude(text: str) -> tuple[float, float]:
     return pair
 
 
-def _dataset(args) -> int:
+def _dataset(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     try:
         examples = generate(args.problem, args.examples, args.seed, args.magnitude,
@@ -57,7 +58,7 @@ def _dataset(args) -> int:
     return 0
 
 
-def _render(args) -> int:
+def _render(args: argparse.Namespace) -> int:
     from .render import RenderError, render_animation, render_cell
     try:
         if args.animate:
@@ -71,7 +72,7 @@ def _render(args) -> int:
     return 0
 
 
-def _trace(args) -> int:
+def _trace(args: argparse.Namespace) -> int:
     from .render import RenderError, render_trace
     try:
         info = render_trace(args.file, args.out, args.index, args.nominal, args.k, args.label)
@@ -86,7 +87,7 @@ def _trace(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cell", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     d = sub.add_parser("dataset", help="simulated failure traces in the UCI format")

@@ -3,11 +3,15 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from typing import TypeVar
+
+N = TypeVar("N", int, float)
 
 
-def number(kind, low, strict: bool = False):
+def number(kind: type[N], low: float, strict: bool = False) -> Callable[[str], N]:
     """An argparse type: a finite number of `kind` (int or float) >= `low` (> `low` if strict)."""
-    def parse(text: str):
+    def parse(text: str) -> N:
         try:
             value = kind(text)
         except ValueError:

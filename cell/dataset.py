@@ -9,7 +9,9 @@ collision type and part status, one file per attribute.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +20,7 @@ from skil.data import write_examples
 
 from .faults import Fault, inject
 from .kinematics import Pose, WorkspaceError
+from .monitor import Monitor
 from .server import SPEED, OperationalServer
 
 ATTRIBUTES = ("failure_type", "collision_type", "part_status")
@@ -58,7 +61,7 @@ class Example:
     labels: dict[str, str]
     detected: bool
     simulated: float
-    info: dict = field(default_factory=dict)
+    info: dict[str, object] = field(default_factory=dict)
 
 
 def _mix(problem: Problem, n: int, rng: np.random.Generator) -> list[str]:
@@ -73,7 +76,8 @@ def _mix(problem: Problem, n: int, rng: np.random.Generator) -> list[str]:
     return labels
 
 
-def _random_start(server, goal: Pose, rng, dist=(0.08, 0.16), dz=(0.04, 0.08)) -> Pose:
+def _random_start(server: OperationalServer, goal: Pose, rng: np.random.Generator,
+                  dist: tuple[float, float] = (0.08, 0.16), dz: tuple[float, float] = (0.04, 0.08)) -> Pose:
     for _ in range(50):
         a = rng.uniform(0, 2 * math.pi)
         d = rng.uniform(*dist)
@@ -88,7 +92,7 @@ def _random_start(server, goal: Pose, rng, dist=(0.08, 0.16), dz=(0.04, 0.08)) -
     raise RuntimeError("no start pose found in the workspace")
 
 
-def part_status(server) -> str:
+def part_status(server: OperationalServer) -> str:
     """How the held part sits in the jaws now: ok, slightly_moved, moved, or lost (seed 000, section 3)."""
     w = server.world
     if w.held is None:
@@ -97,7 +101,8 @@ def part_status(server) -> str:
     return "ok" if d < 0.0015 else "slightly_moved" if d < 0.006 else "moved"
 
 
-def _collision(rng, magnitude: float, moving: bool, side: str, where: str, at) -> Fault:
+def _collision(rng: np.random.Generator, magnitude: float, moving: bool, side: str, where: str,
+               at: tuple[float, float]) -> Fault:
     return Fault("collision", magnitude, side=side, where=where, moving=moving, at=float(rng.uniform(*at)))
 
 
@@ -150,7 +155,8 @@ def labels_of(problem: str, fault: Fault | None, part_status: str) -> dict[str, 
     }
 
 
-def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None) -> Example:
+def run_example(problem: str, label: str, magnitude: float, seed: int | Sequence[int],
+                on_sample: Callable[[Monitor], object] | None = None) -> Example:
     """Run one example of `problem` with the fault that `label` names (none for normal);
     `on_sample(monitor)` is called after every sensor sample (for animations)."""
     if problem not in PROBLEMS:
@@ -167,7 +173,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
         server.stage(pose=_random_start(server, goal, rng))
         fault = fault_for(problem, label, magnitude, rng)
         goals = server.path("approach", part)
-        op = lambda: server.approach(part)
+        op = partial(server.approach, part)
         speed = SPEED["approach"]
     else:
         tool, part = CARRY_SCENES[rng.integers(len(CARRY_SCENES))]
@@ -180,7 +186,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             server.stage(pose=_random_start(server, dest, rng, dist=(0.15, 0.3), dz=(0.0, 0.0)))
             fault = fault_for(problem, label, magnitude, rng)
             goals = server.path("transfer", place)
-            op = lambda: server.transfer(place)
+            op = partial(server.transfer, place)
             speed = SPEED["transfer"]
         elif problem == "approach-ungrasp":
             place = PLACES[rng.integers(len(PLACES))]
@@ -188,7 +194,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             server.stage(pose=_random_start(server, goal, rng, dist=(0.05, 0.12), dz=(0.03, 0.07)))
             fault = fault_for(problem, label, magnitude, rng)
             goals = server.path("approach", place)
-            op = lambda: server.approach(place)
+            op = partial(server.approach, place)
             speed = SPEED["approach"]
         else:
             start = server.world.pose()
@@ -204,7 +210,7 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
             server.stage(pose=mid)
             fault = fault_for(problem, label, magnitude, rng)
             goals = [goal]
-            op = lambda: server.move(goal)
+            op = partial(server.move, goal)
             speed = SPEED["transfer"]
     if label == "slip" and server.world.held is None:
         raise ValueError(f"problem '{problem}' carries no part to slip")
@@ -219,7 +225,8 @@ def run_example(problem: str, label: str, magnitude: float, seed, on_sample=None
                    {"result": result.reason, "checks": checks, **info})
 
 
-def generate(problem: str, n: int, seed: int, magnitude=(0.3, 1.0), classes=None) -> list[Example]:
+def generate(problem: str, n: int, seed: int, magnitude: tuple[float, float] = (0.3, 1.0),
+             classes: Sequence[str] | None = None) -> list[Example]:
     """n examples of `problem`, reproducible from `seed`; `classes` replaces the problem's class mix
     by equal shares of the classes named (its own, or slip and bump)."""
     if problem not in PROBLEMS:
@@ -246,7 +253,7 @@ def attribute_path(out: Path, attribute: str) -> Path:
 def write(examples: list[Example], out: str | Path, attributes: bool = False) -> list[str]:
     """Write the behaviour labels to `out` and, with attributes, one more file per attribute."""
     out = Path(out)
-    traces = [e.trace for e in examples]
+    traces = np.asarray([e.trace for e in examples], dtype=float)
     write_examples(out, traces, [e.labels["behaviour"] for e in examples])
     files = [str(out)]
     if attributes:

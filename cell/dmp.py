@@ -25,12 +25,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import make_interp_spline
 from scipy.linalg import expm
 from scipy.signal import lfilter, lfiltic
 
 from .errors import CellError
-
 
 MIN_SAMPLES = 6        # the quintic spline the fit reads derivatives from needs six
 
@@ -43,7 +43,7 @@ class DMP:
     """A discrete DMP for any number of degrees of freedom (fitted state ends with `_`)."""
 
     def __init__(self, n_basis: int = 50, stiffness: float = 150.0, damping: float | None = None,
-                 alpha: float = 4.0, overlap: float = 1.5, regularisation: float = 1e-9, substeps: int = 10):
+                 alpha: float = 4.0, overlap: float = 1.5, regularisation: float = 1e-9, substeps: int = 10) -> None:
         if n_basis < 2:
             raise DMPError(f"a DMP needs at least 2 basis functions, not {n_basis}")
         if not stiffness > 0:
@@ -58,7 +58,7 @@ class DMP:
         self.widths = 1.0 / (overlap * widths) ** 2
 
     # ------------------------------------------------------------------ model
-    def phase(self, t: np.ndarray, duration: float) -> np.ndarray:
+    def phase(self, t: ArrayLike, duration: float) -> np.ndarray:
         """The canonical system's phase at times t of a motion lasting `duration`."""
         return np.exp(-self.alpha * np.asarray(t, dtype=float) / duration)
 
@@ -66,12 +66,12 @@ class DMP:
         psi = np.exp(-self.widths * (s[:, None] - self.centres) ** 2)
         return psi * s[:, None] / psi.sum(axis=1, keepdims=True)
 
-    def forcing(self, s: np.ndarray) -> np.ndarray:
+    def forcing(self, s: ArrayLike) -> np.ndarray:
         """The learned forcing term at phases s: (len(s), dofs)."""
         return self._features(np.asarray(s, dtype=float)) @ self.weights_
 
     # -------------------------------------------------------------------- fit
-    def fit(self, demonstration, dt: float) -> "DMP":
+    def fit(self, demonstration: ArrayLike, dt: float) -> DMP:
         """Fit to one demonstration sampled every `dt` seconds: an array (samples, dofs)."""
         y = np.asarray(demonstration, dtype=float)
         if y.ndim == 1:
@@ -102,8 +102,9 @@ class DMP:
         return self
 
     # ---------------------------------------------------------------- rollout
-    def rollout(self, start=None, goal=None, duration: float | None = None, dt: float | None = None,
-                samples: int | None = None, start_velocity=None) -> np.ndarray:
+    def rollout(self, start: ArrayLike | None = None, goal: ArrayLike | None = None, duration: float | None = None,
+                dt: float | None = None, samples: int | None = None,
+                start_velocity: ArrayLike | None = None) -> np.ndarray:
         """Positions (samples, dofs) of the motion from `start` to `goal` lasting `duration`, sampled
         every `dt` (defaults: the demonstration's); `samples` (default: up to the end of the
         duration) may carry it on past the end, where it settles on the goal. It starts with the
@@ -156,7 +157,7 @@ class DMP:
             out[2:] = lfilter(b, a, u[2:], axis=0, zi=zi)[0]
         return out
 
-    def _vector(self, value, what: str) -> np.ndarray:
+    def _vector(self, value: ArrayLike, what: str) -> np.ndarray:
         v = np.atleast_1d(np.asarray(value, dtype=float))
         if v.shape != (self.n_dofs_,) or not np.isfinite(v).all():
             raise DMPError(f"the {what} must be {self.n_dofs_} finite numbers, not {value!r}")

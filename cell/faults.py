@@ -7,14 +7,20 @@ nominal behaviour (lighter, slower objects; softer obstructions; smaller offsets
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import pymunk
 
 from .errors import FaultError
 from .kinematics import Pose
 from .layout import PartType
-from .world import Push
+from .world import Part, Push, World
+
+if TYPE_CHECKING:
+    from .server import OperationalServer
 
 KINDS = ("collision", "obstruction", "misplaced_part", "missing_part", "defective_part", "missing_tool",
          "wrong_tool", "slip", "bump", "feeder_jam")
@@ -34,7 +40,7 @@ class Fault:
     target: str | None = None     # the part, feeder or tool place concerned
     direction: float | None = None  # misplacement or bump direction (rad, table axes); None: random
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise FaultError(f"unknown fault kind '{self.kind}' (kinds: {', '.join(KINDS)})")
         if not 0.0 <= self.magnitude <= 1.0:
@@ -44,7 +50,7 @@ class Fault:
         if self.where not in WHERE:
             raise FaultError(f"unknown collision place '{self.where}'")
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, object]:
         return asdict(self)
 
 
@@ -55,7 +61,8 @@ def _box_type(size: float, height: float, mass: float) -> PartType:
 def _sideways_path(start: Pose, goals: list[Pose]) -> list[Pose]:
     """The first stretch of the path that moves sideways (the whole way for a transfer, which is
     given as points along its joint-space path; the across leg of an approach)."""
-    points, prev = [], start
+    points: list[Pose] = []
+    prev = start
     for g in goals:
         sideways = math.hypot(g.x - prev.x, g.y - prev.y) > max(1e-3, 0.5 * abs(g.z - prev.z))
         if sideways:
@@ -70,7 +77,7 @@ def _sideways_path(start: Pose, goals: list[Pose]) -> list[Pose]:
     return points
 
 
-def _length(points) -> float:
+def _length(points: Sequence[Pose]) -> float:
     return sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(points, points[1:]))
 
 
@@ -87,24 +94,32 @@ def _along(points: list[Pose], f: float) -> tuple[Pose, tuple[float, float]]:
     raise ValueError("empty path")
 
 
-def _side_vector(direction, side):
+def _side_vector(direction: tuple[float, float], side: str) -> tuple[float, float]:
     dx, dy = direction
     return {"front": (dx, dy), "back": (-dx, -dy), "left": (-dy, dx), "right": (dy, -dx)}[side]
 
 
-def _extent(shape, center, u) -> float:
+def _extent(shape: pymunk.Shape, center: pymunk.Vec2d, u: tuple[float, float]) -> float:
     """How far the shape reaches from `center` along unit vector u."""
-    if hasattr(shape, "get_vertices"):
-        body = shape.body
+    body = _body(shape)
+    if isinstance(shape, pymunk.Poly):
         return max((body.local_to_world(v) - center).dot(u) for v in shape.get_vertices())
-    return shape.radius + (shape.body.position - center).dot(u)
+    return shape.radius + (body.position - center).dot(u)
+
+
+def _body(shape: pymunk.Shape) -> pymunk.Body:
+    """The body a shape of the cell is on (every one is on one)."""
+    if shape.body is None:
+        raise FaultError("a shape of the cell is on no body")
+    return shape.body
 
 
 def _path_time(start: Pose, goals: list[Pose], vmax: float, amax: float) -> float:
     """About how long the path takes: its length at full speed, plus the time to speed up and slow
     down in each leg (a new leg where the path turns by more than 20 degrees; a transfer's points
     along its joint-space path make one leg)."""
-    t, prev, heading = 0.0, start, None
+    t, prev = 0.0, start
+    heading: tuple[float, ...] | None = None
     for g in goals:
         step = (g.x - prev.x, g.y - prev.y, g.z - prev.z)
         d = math.sqrt(sum(c * c for c in step))
@@ -118,7 +133,7 @@ def _path_time(start: Pose, goals: list[Pose], vmax: float, amax: float) -> floa
     return t
 
 
-def _band(world, fault: Fault, z_path: float, rng) -> tuple[float | None, float]:
+def _band(world: World, fault: Fault, z_path: float, rng: np.random.Generator) -> tuple[float | None, float]:
     """(bottom, top) of an object that hits what `fault.where` names when the tool is at height z;
     bottom None means the object stands on whatever is below it."""
     held = world.held
@@ -135,7 +150,7 @@ def _band(world, fault: Fault, z_path: float, rng) -> tuple[float | None, float]
     return None, max(top, bottom + 0.005)
 
 
-def _stand(world, obj, lo, hi):
+def _stand(world: World, obj: Part, lo: float | None, hi: float) -> None:
     """Give an object its height interval: from `lo` (or what lies under it) up to `hi`."""
     support = world._support(obj.shape, hi - 0.004, exclude=(obj.entity,))
     obj.entity.zlo = support if lo is None else lo
@@ -143,7 +158,8 @@ def _stand(world, obj, lo, hi):
     world.low_zone = max(world.low_zone, hi + 0.05)
 
 
-def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, speed=(0.3, 1.2)) -> dict:
+def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.random.Generator,
+           speed: tuple[float, float] = (0.3, 1.2)) -> dict[str, object]:
     """Prepare `fault` in the server's world for an operation about to follow `goals`.
 
     Returns a description of what was done (for the record)."""
@@ -151,7 +167,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
     m = fault.magnitude
     start = w.pose()
     t0 = w.t
-    info = {"fault": fault.as_dict()}
+    info: dict[str, object] = {"fault": fault.as_dict()}
     if fault.kind == "collision":
         path = _sideways_path(start, goals)
         mass = 0.2 + 2.5 * m
@@ -163,7 +179,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             perp = (-direction[1], direction[0])
             target = w.held.shape if (fault.where != "tool" and w.held) else \
                 (w.tool_shapes[0] if w.tool else None)
-            reach = (_extent(target, target.body.position, perp) if target is not None else 0.02) + 0.015
+            reach = (_extent(target, _body(target).position, perp) if target is not None else 0.02) + 0.015
             off = float(rng.choice([-1.0, 1.0])) * (1.0 - m) * 0.9 * reach
             # stand it on the path where it touches nothing else (moving back towards the start)
             for f in np.arange(fault.at, 0.2, -0.05):
@@ -184,7 +200,8 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
             t_hit = t0 + fault.at * _path_time(start, goals, *speed)
             direction = _along(path, fault.at)[1]
 
-            def launch(world, fault=fault, direction=direction, speed_rel=speed_rel, mass=mass, rng=rng):
+            def launch(world: World, fault: Fault = fault, direction: tuple[float, float] = direction,
+                       speed_rel: float = speed_rel, mass: float = mass, rng: np.random.Generator = rng) -> None:
                 if not world.tool_shapes:
                     return          # the tool is gone by now (the operation ended before the throw)
                 u = _side_vector(direction, fault.side)
@@ -200,11 +217,18 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
                 _stand(world, obj, max(0.0, hi - 0.06) if lo is None else lo, hi)
                 v = world.wrist.velocity
                 obj.body.velocity = (v.x - u[0] * speed_rel, v.y - u[1] * speed_rel)
-                world.events.append((world.t + 0.12, lambda wd, o=obj: wd._add_table_friction(o)))
+
+                def lands(wd: World, o: Part = obj) -> None:
+                    wd._add_table_friction(o)
+
+                def leaves(wd: World, o: Part = obj) -> None:
+                    if o.name in wd.obstacles:
+                        wd.remove_part(o.name)
+
+                world.events.append((world.t + 0.12, lands))
                 # a thrown object flies past and leaves the work area: a second after the hit it is
                 # gone (long after the 15 samples a trace keeps), where one standing in the way stays
-                world.events.append((world.t + THROWN_OBJECT_GONE,
-                                     lambda wd, o=obj: o.name in wd.obstacles and wd.remove_part(o.name)))
+                world.events.append((world.t + THROWN_OBJECT_GONE, leaves))
                 world.events.sort(key=lambda e: e[0])
 
             w.events.append((t_hit, launch))
@@ -265,11 +289,14 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
                 w.tool_at[place] = None
         else:
             other = next(p for p, t in w.tool_at.items() if t and p != place)
+            here, there = w.tool_at.get(place), w.tool_at[other]
+            if here is None or there is None:
+                raise FaultError(f"wrong_tool: tool place '{place}' holds no tool to swap with '{other}'")
             for p in (place, other):
                 w.space.remove(w.stored_tool_shapes.pop(p))
-            w.tool_at[place], w.tool_at[other] = w.tool_at[other], w.tool_at[place]
-            for p in (place, other):
-                w._store_tool_shape(w.tool_at[p], p)
+            w.tool_at[place], w.tool_at[other] = there, here
+            w._store_tool_shape(there, place)
+            w._store_tool_shape(here, other)
         info.update(place=place, now=w.tool_at.get(place))
     elif fault.kind == "slip":
         if w.held is None:
@@ -278,7 +305,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
         scale = weight / w.grip_capacity * (1.6 - 1.3 * m)
         t_slip = t0 + fault.at * _path_time(start, goals, *speed)
 
-        def weaken(world, scale=scale):
+        def weaken(world: World, scale: float = scale) -> None:
             world.grip_scale = scale
             world._set_grip_limits()
 
@@ -301,7 +328,7 @@ def inject(server, fault: Fault, goals: list[Pose], rng: np.random.Generator, sp
     return info
 
 
-def _touches(world, obj) -> bool:
+def _touches(world: World, obj: Part) -> bool:
     """Whether the object overlaps anything that shares its heights."""
     for hit in world._query_all(obj.shape):
         e = getattr(hit.shape, "entity", None)
@@ -311,7 +338,7 @@ def _touches(world, obj) -> bool:
     return False
 
 
-def _target_part(world, fault: Fault):
+def _target_part(world: World, fault: Fault) -> Part:
     if fault.target in world.parts:
         return world.parts[fault.target]
     at = [p for p in world.parts.values() if p.place == fault.target and p.state != "held"]

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .errors import WorkspaceError
@@ -17,7 +18,7 @@ class Pose:
     theta: float = 0.0
 
     @classmethod
-    def from_position(cls, position) -> "Pose":
+    def from_position(cls, position: Sequence[float]) -> Pose:
         """A pose from a knowledge-base position [X, Y, Z, Roll] (mm, degrees)."""
         x, y, z, roll = (float(v) for v in position)
         return cls(x / 1000, y / 1000, z / 1000, math.radians(roll))
@@ -27,7 +28,7 @@ class Pose:
         return (round(float(self.x) * 1000, 2), round(float(self.y) * 1000, 2), round(float(self.z) * 1000, 2),
                 round(math.degrees(float(self.theta)), 2))      # Python floats: they go into golog terms
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, float]:
         return {"x": round(self.x, 5), "y": round(self.y, 5), "z": round(self.z, 5),
                 "theta": round(self.theta, 5)}
 
@@ -35,7 +36,7 @@ class Pose:
 class Scara:
     """Kinematic model of the arm described by a RobotSpec."""
 
-    def __init__(self, spec: RobotSpec):
+    def __init__(self, spec: RobotSpec) -> None:
         self.spec = spec
         self.l1, self.l2 = spec.links
         self.bx, self.by = spec.base

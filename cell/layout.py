@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources as _resources
 from pathlib import Path
+from typing import Any
 
 from .errors import LayoutError
 
@@ -175,18 +177,23 @@ class Layout:
         return system.center[0] + dx, system.center[1] + dy
 
 
-def _pair(v, scale=MM):
+Box = tuple[float, float, float, float]      # x0, x1, y0, y1
+
+
+def _pair(v: Sequence[float], scale: float = MM) -> tuple[float, float]:
     return (float(v[0]) * scale, float(v[1]) * scale)
 
 
-def _build(raw: dict, source: str) -> Layout:
+def _build(raw: Mapping[str, Any], source: str) -> Layout:
+    """The layout of plain data (parsed JSON, or the knowledge base's description of the cell)."""
     try:
         r = raw["robot"]
         home = r["home"]
+        first_joint, second_joint = r["joint_limits_deg"]
         robot = RobotSpec(
             name=r["name"], base=_pair(r["base"]), links=_pair(r["links"]),
             link_masses=_pair(r.get("link_masses", (8.0, 4.0)), 1.0),
-            joint_limits=tuple(_pair(lim, math.pi / 180) for lim in r["joint_limits_deg"]),
+            joint_limits=(_pair(first_joint, math.pi / 180), _pair(second_joint, math.pi / 180)),
             torque_limits=_pair(r["torque_limits"], 1.0), z_range=_pair(r["z_range"]),
             z_force_limit=float(r["z_force_limit"]), flange_mass=float(r["flange_mass"]),
             safe_z=float(r["travel_height"]) * MM,
@@ -199,7 +206,7 @@ def _build(raw: dict, source: str) -> Layout:
                                      _pair(t["jaw"]), float(t["grip_force"]), float(t["friction"]),
                                      t["place"], t.get("finger_length", 25) * MM, t.get("finger_radius", 5) * MM)
                  for t in raw["tools"]}
-        res = {}
+        res: dict[str, ResourceSpec] = {}
         for e in raw["resources"]:
             res[e["name"]] = ResourceSpec(
                 e["name"], e["kind"], _pair(e["center"]), _pair(e["size"]), e["height"] * MM,
@@ -207,7 +214,7 @@ def _build(raw: dict, source: str) -> Layout:
         pallets = {p["name"]: PalletSpec(p["name"], p["system"], _pair(p["size"]), p["height"] * MM,
                                          {k: _pair(v) for k, v in p["slots"].items()})
                    for p in raw["pallets"]}
-        types = {}
+        types: dict[str, PartType] = {}
         for name, t in raw["part_types"].items():
             size = _pair(t["size"]) if t["shape"] == "box" else (t["diameter"] * MM, t["diameter"] * MM)
             holes = {k: Hole(v[0] * MM, v[1] * MM, v[2] * MM) for k, v in t.get("holes", {}).items()}
@@ -230,22 +237,22 @@ def _build(raw: dict, source: str) -> Layout:
     return layout
 
 
-def _box(center, size):
+def _box(center: Sequence[float], size: Sequence[float]) -> Box:
     return (center[0] - size[0] / 2, center[0] + size[0] / 2, center[1] - size[1] / 2, center[1] + size[1] / 2)
 
 
-def _overlap(a, b) -> bool:
+def _overlap(a: Box, b: Box) -> bool:
     return a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]
 
 
-def _inside(inner, outer) -> bool:
+def _inside(inner: Box, outer: Box) -> bool:
     return outer[0] <= inner[0] and inner[1] <= outer[1] and outer[2] <= inner[2] and inner[3] <= outer[3]
 
 
 def _validate(layout: Layout) -> None:
     src = layout.source
 
-    def where(section, name):
+    def where(section: str, name: str) -> str:
         return f"{src}: {section} '{name}'"
 
     for t in layout.tools.values():
@@ -283,8 +290,8 @@ def _validate(layout: Layout) -> None:
                 raise LayoutError(f"{where('resource', e.name)}: unknown pallet '{p}'")
     order = {e.name: i for i, e in enumerate(stations)}
     _refuse_overlaps(sorted((_box(e.center, e.size), e.name) for e in stations),
-                     lambda a, b: f"{where('resource', max(a, b, key=order.get))}: its footprint overlaps that of "
-                                  f"'{min(a, b, key=order.get)}'")
+                     lambda a, b: f"{where('resource', max(a, b, key=order.__getitem__))}: its footprint overlaps "
+                                  f"that of '{min(a, b, key=order.__getitem__)}'")
     for pt in layout.part_types.values():
         if pt.tool not in layout.tools:
             raise LayoutError(f"{where('part type', pt.name)}: unknown tool '{pt.tool}'")
@@ -297,15 +304,15 @@ def _validate(layout: Layout) -> None:
         for hole, h in pt.holes.items():
             if not _inside(_box((h.x, h.y), (0, 0)), _box((0, 0), pt.size)):
                 raise LayoutError(f"{where('part type', pt.name)}: hole '{hole}' at {_mm((h.x, h.y))} is outside the part")
-    for (part, into) in layout.fits:
-        if part not in layout.part_types or into not in layout.part_types:
-            raise LayoutError(f"{where('fit', part + ' into ' + into)}: unknown part type")
-    for p in layout.pallets.values():
-        system = layout.resources.get(p.system)
+    for (held, into) in layout.fits:
+        if held not in layout.part_types or into not in layout.part_types:
+            raise LayoutError(f"{where('fit', held + ' into ' + into)}: unknown part type")
+    for spec in layout.pallets.values():
+        system = layout.resources.get(spec.system)
         if system is None or system.kind != "pallet_system":
-            raise LayoutError(f"{where('pallet', p.name)}: '{p.system}' is not a pallet system")
-        if p.name not in system.pallets:
-            raise LayoutError(f"{where('pallet', p.name)}: pallet system '{p.system}' does not list it")
+            raise LayoutError(f"{where('pallet', spec.name)}: '{spec.system}' is not a pallet system")
+        if spec.name not in system.pallets:
+            raise LayoutError(f"{where('pallet', spec.name)}: pallet system '{spec.system}' does not list it")
     for o in layout.objects.values():
         if o.type not in layout.part_types:
             raise LayoutError(f"{where('object', o.name)}: unknown part type '{o.type}'")
@@ -323,7 +330,11 @@ def _validate(layout: Layout) -> None:
     for pallet in layout.pallets.values():
         boxes = sorted((_box(pallet.slots[o.name], layout.part_types[o.type].size), o.name)
                        for o in layout.objects.values() if o.at == pallet.name)
-        _refuse_overlaps(boxes, lambda a, b: f"{where('object', b)}: it overlaps object '{a}' in pallet '{pallet.name}'")
+
+        def overlap(a: str, b: str, pallet_name: str = pallet.name) -> str:
+            return f"{where('object', b)}: it overlaps object '{a}' in pallet '{pallet_name}'"
+
+        _refuse_overlaps(boxes, overlap)
     for n in layout.presence_sensors:
         if n not in layout.resources:
             raise LayoutError(f"{where('presence sensor', n)}: no such resource")
@@ -335,10 +346,10 @@ def _validate(layout: Layout) -> None:
             raise LayoutError(f"{where('camera', c.name)}: negative noise")
 
 
-def _refuse_overlaps(boxes, message) -> None:
+def _refuse_overlaps(boxes: Iterable[tuple[Box, str]], message: Callable[[str, str], str]) -> None:
     """Raise a LayoutError (message(a, b)) for the first two overlapping boxes; `boxes` are
     ((x0, x1, y0, y1), name) sorted by x0, swept along x so that this is not quadratic."""
-    active: list = []
+    active: list[tuple[Box, str]] = []
     for box, name in boxes:
         active = [(b, n) for b, n in active if b[1] > box[0]]
         for other, other_name in active:
@@ -347,7 +358,7 @@ def _refuse_overlaps(boxes, message) -> None:
         active.append((box, name))
 
 
-def _mm(pair) -> str:
+def _mm(pair: Iterable[float]) -> str:
     return "(" + ", ".join(f"{v * 1000:g}" for v in pair) + ") mm"
 
 
@@ -380,6 +391,6 @@ def _parse(text: str, source: str) -> Layout:
     return _build(raw, source)
 
 
-def layout_from_dict(raw: dict, source: str = "<dict>") -> Layout:
+def layout_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Layout:
     """Build a layout from plain data (the schema of the layout files)."""
     return _build(raw, source)

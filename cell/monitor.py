@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -12,13 +14,19 @@ from skil.data import MEASURED_TRACES as CHANNELS
 from skil.data import SAMPLES_PER_TRACE as TRACE_LENGTH
 
 from .errors import ConditionError
-from .world import PROPRIOCEPTION
+from .sensors import ForceTorqueSensor
+from .world import PROPRIOCEPTION, World
 
 SIGNALS = CHANNELS + PROPRIOCEPTION   # what `Monitor.signals` holds per sample
 DISCRETE_EVERY = 10        # the discrete sensors are polled every tenth force/torque sample
 
-_OPS = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le,
-        "==": operator.eq, "!=": operator.ne}
+Reading = bool | float | str | None   # a discrete sensor's: presence, jaw width (mm), tool, held object, ...
+# the sensors' readings by name (presence:<resource>, tool_id, jaw, held, pallet:<system>, ...; the
+# server's observe adds the pose, the wrench and what each camera sees): each of its own kind, JSON-like
+Readings = dict[str, Any]
+
+_OPS: dict[str, Callable[[Any, Any], bool]] = {">": operator.gt, ">=": operator.ge, "<": operator.lt,
+                                               "<=": operator.le, "==": operator.eq, "!=": operator.ne}
 _DERIVED = {"Fxy": (0, 1), "Fxyz": (0, 1, 2), "Txy": (3, 4), "Txyz": (3, 4, 5)}
 
 
@@ -26,14 +34,14 @@ _DERIVED = {"Fxy": (0, 1), "Fxyz": (0, 1, 2), "Txy": (3, 4), "Txyz": (3, 4, 5)}
 class Condition:
     """A compiled condition; `text` is how it reads."""
     text: str
-    test: object           # callable(monitor) -> bool
+    test: Callable[[Monitor], bool]
     discrete: bool
 
-    def __call__(self, monitor: "Monitor") -> bool:
+    def __call__(self, monitor: Monitor) -> bool:
         return self.test(monitor)
 
 
-def compile_condition(spec: dict) -> Condition:
+def compile_condition(spec: object) -> Condition:
     """Build a condition from data, e.g. {"sensor": "Fz", "op": ">", "value": 120}.
 
     Sensors: Fx..Tz, Fxy, Fxyz, Txy, Txyz (counts); a leading "d" (dFz, dFxy) means the change from the
@@ -46,8 +54,11 @@ def compile_condition(spec: dict) -> Condition:
         if key in spec:
             parts = [compile_condition(s) for s in spec[key]]
             agg = any if key == "any" else all
-            return Condition(f" {key} ".join(f"({p.text})" for p in parts) or key,
-                             lambda m, ps=parts, a=agg: a(p(m) for p in ps),
+
+            def test(m: Monitor, ps: list[Condition] = parts, a: Callable[[Iterable[object]], bool] = agg) -> bool:
+                return a(p(m) for p in ps)
+
+            return Condition(f" {key} ".join(f"({p.text})" for p in parts) or key, test,
                              any(p.discrete for p in parts))
     try:
         sensor, op, value = spec["sensor"], spec["op"], spec["value"]
@@ -79,7 +90,7 @@ class Monitor:
     """Ring buffer of force/torque samples (counts) with their times and the arm's proprioception
     (joints, rates, jaws: `world.PROPRIOCEPTION`) at each, and the discrete sensors."""
 
-    def __init__(self, world, sensor, capacity: int = 4096):
+    def __init__(self, world: World, sensor: ForceTorqueSensor, capacity: int = 4096) -> None:
         self.world = world
         self.sensor = sensor
         self.capacity = capacity
@@ -89,8 +100,8 @@ class Monitor:
         self.count = 0                       # samples taken since the start
         self.last = np.zeros(6)
         self.base = np.zeros(6)
-        self._discrete: dict = {}
-        self.listeners: list = []            # called with the monitor after every sample
+        self._discrete: Readings = {}
+        self.listeners: list[Callable[[Monitor], object]] = []      # called with the monitor after every sample
         self._poll_discrete()
 
     # ------------------------------------------------------------ sampling
@@ -110,9 +121,9 @@ class Monitor:
             listener(self)
         return counts
 
-    def _poll_discrete(self):
+    def _poll_discrete(self) -> None:
         w = self.world
-        d = {f"presence:{r}": w.presence(r) for r in w.layout.presence_sensors}
+        d: Readings = {f"presence:{r}": w.presence(r) for r in w.layout.presence_sensors}
         d["tool_id"] = w.tool.name if w.tool else None
         d["jaw"] = round(w.jaw * 1000, 1) if w.tool else None
         d["held"] = w.held.name if w.held else None
@@ -123,25 +134,26 @@ class Monitor:
                 d[f"fixture:{r.name}"] = w.fixture_product.get(r.name)
         self._discrete = d
 
-    def discrete(self, name: str):
+    def discrete(self, name: str) -> Reading:
+        """A discrete sensor's reading (polled at most DISCRETE_EVERY samples ago)."""
         if name not in self._discrete:
             self._poll_discrete()
         if name not in self._discrete:
             raise ConditionError(f"unknown discrete sensor '{name}'")
         return self._discrete[name]
 
-    def query(self, name: str):
+    def query(self, name: str) -> Reading:
         """Answer a question about a sensor now (diagnosis): polls the discrete sensors afresh."""
         self._poll_discrete()
         if name in CHANNELS:
             return int(self.last[CHANNELS.index(name)])
         return self.discrete(name)
 
-    def snapshot(self) -> dict:
+    def snapshot(self) -> Readings:
         self._poll_discrete()
         return dict(self._discrete)
 
-    def set_baseline(self, samples: int = 5):
+    def set_baseline(self, samples: int = 5) -> None:
         """The reference for the d-conditions: the mean of the most recent samples."""
         n = min(samples, self.count, self.capacity)
         if n:

@@ -15,9 +15,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import Enum, StrEnum
+from typing import TypeGuard
+
+from .errors import OperationError
 
 POSITION, NAME, TRAJECTORY = "position", "name", "trajectory"
+
+Position = tuple[float, ...]            # X, Y, Z (mm), Roll (degrees)
+Trajectory = tuple[Position, ...]       # positions one sensor period apart
+Argument = str | float | Position | Trajectory
 
 # resource kind -> operation -> the kinds of its arguments
 OPERATIONS: dict[str, dict[str, tuple[str, ...]]] = {
@@ -33,15 +40,27 @@ OPERATIONS: dict[str, dict[str, tuple[str, ...]]] = {
 MOTIONS = tuple(op for op, kinds in OPERATIONS["robot"].items() if kinds in ((POSITION,), (TRAJECTORY,)))
 
 
-def goal_of(op: "ElementaryOperation") -> tuple | None:
+def goal_of(op: ElementaryOperation) -> Position | None:
     """Where a motion ends: its position, or its trajectory's last; None for a named target."""
-    if op.operation not in MOTIONS or not op.arguments or not isinstance(op.arguments[0], tuple):
+    if op.operation not in MOTIONS or not op.arguments:
         return None
     target = op.arguments[0]
-    return target[-1] if target and isinstance(target[0], tuple) else target
+    if is_trajectory(target):
+        return target[-1]
+    return target if is_position(target) else None
 
 
-def is_number(value) -> bool:
+def is_trajectory(value: object) -> TypeGuard[Trajectory]:
+    """Whether an argument is a trajectory (a non-empty tuple of positions)."""
+    return isinstance(value, tuple) and bool(value) and isinstance(value[0], tuple)
+
+
+def is_position(value: object) -> TypeGuard[Position]:
+    """Whether an argument is a position (a tuple of numbers, not a trajectory)."""
+    return isinstance(value, tuple) and not is_trajectory(value)
+
+
+def is_number(value: object) -> bool:
     """A finite int or float (not a bool): what a position's coordinates and numeric data are."""
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
@@ -51,14 +70,40 @@ class ElementaryOperation:
     """One call to a resource's skill: `operation(resource, arguments...)`."""
     operation: str
     resource: str
-    arguments: tuple = ()
+    arguments: tuple[Argument, ...] = ()
 
     def __str__(self) -> str:
         return f"{self.operation}({', '.join([self.resource, *map(_text, self.arguments)])})"
 
+    def _argument(self, index: int) -> Argument:
+        if index >= len(self.arguments):
+            raise OperationError(f"{self}: no argument {index + 1}")
+        return self.arguments[index]
 
-def _text(argument) -> str:
-    if isinstance(argument, tuple) and argument and isinstance(argument[0], tuple):
+    def name_argument(self, index: int = 0) -> str:
+        """The argument at `index`, a name (OperationError if it is none)."""
+        value = self._argument(index)
+        if not isinstance(value, str):
+            raise OperationError(f"{self}: {_text(value)} is not a name")
+        return value
+
+    def position_argument(self, index: int = 0) -> Position:
+        """The argument at `index`, a position (OperationError if it is none)."""
+        value = self._argument(index)
+        if not is_position(value):
+            raise OperationError(f"{self}: {_text(value)} is not a position [X, Y, Z, Roll]")
+        return value
+
+    def trajectory_argument(self, index: int = 0) -> Trajectory:
+        """The argument at `index`, a trajectory (OperationError if it is none)."""
+        value = self._argument(index)
+        if not is_trajectory(value):
+            raise OperationError(f"{self}: {_text(value)} is not a trajectory")
+        return value
+
+
+def _text(argument: Argument) -> str:
+    if is_trajectory(argument):
         return f"<trajectory of {len(argument)} points to {_text(argument[-1])}>"
     if isinstance(argument, tuple):
         return "[" + ", ".join(f"{v:g}" for v in argument) + "]"
@@ -95,6 +140,12 @@ class Outcome(Enum):
     @property
     def ok(self) -> bool:
         return self in SUCCESSES
+
+
+class OperationStatus(StrEnum):
+    """Whether an elementary operation got done (its outcome a success) or stopped."""
+    DONE = "done"
+    STOPPED = "stopped"
 
 
 SUCCESSES = frozenset({Outcome.COMPLETED, Outcome.SEATED, Outcome.HOLDING, Outcome.RELEASED, Outcome.LOCKED,

@@ -3,8 +3,11 @@ matplotlib), and a force/torque trace against the nominal envelope (SVG or PNG).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -15,6 +18,14 @@ from skil.data import DataFormatError, read_examples
 from skil.envelope import Envelope
 
 from .errors import RenderError
+from .layout import Layout, ResourceSpec
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .monitor import Monitor
+    from .world import World
 
 UCI_SAMPLE_MS = 21  # the UCI sets' 15 samples cover 315 ms, as do the cell's datasets
 PICTURE_SUFFIXES = (".svg", ".png")
@@ -29,20 +40,22 @@ COLOURS = {"resource": "#d9d9d9", "fixture": "#9ecae1", "feeder": "#a1d99b", "pa
 @dataclass
 class Item:
     shape: str               # rect, circle, line, text
-    xy: tuple                # centre (rect, circle, text) or list of points (line)
-    size: tuple = ()         # rect (w, h); circle (r,)
+    xy: tuple[float, float]  # centre (rect, circle, text) or first point (line)
+    size: tuple[float, ...] = ()     # rect (w, h); circle (r,)
     angle: float = 0.0
     colour: str = "#000000"
     label: str = ""
     width: float = 0.0       # line width (m)
-    label_xy: tuple | None = None   # where the label goes (default: the centre)
+    label_xy: tuple[float, float] | None = None   # where the label goes (default: the centre)
+    points: tuple[tuple[float, float], ...] = ()   # a line's points
 
 
-def scene(world) -> list[Item]:
+def scene(world: World) -> list[Item]:
     """What the cell looks like from above, lowest things first."""
     items = []
     lay = world.layout
-    def above(c, size):
+
+    def above(c: Sequence[float], size: Sequence[float]) -> tuple[float, float]:
         return (c[0], c[1] + size[1] / 2 + 0.006)
 
     for magazine, places in _magazines(lay).items():
@@ -61,7 +74,7 @@ def scene(world) -> list[Item]:
         items.append(Item("rect", sys.center, size, 0.0, COLOURS["pallet"], world.pallet,
                           label_xy=(sys.center[0], sys.center[1] - size[1] / 2 + 0.008)))
     for place, shape in world.stored_tool_shapes.items():
-        items.append(Item("circle", tuple(shape.offset), (shape.radius,), 0.0, COLOURS["stored_tool"],
+        items.append(Item("circle", (shape.offset.x, shape.offset.y), (shape.radius,), 0.0, COLOURS["stored_tool"],
                           world.tool_at[place] or "", label_xy=(shape.offset.x, shape.offset.y - 0.004)))
     bodies = sorted(list(world.parts.values()) + list(world.obstacles.values()), key=lambda p: p.entity.zhi)
     for p in bodies:
@@ -74,8 +87,8 @@ def scene(world) -> list[Item]:
     base = lay.robot.base
     elbow = world.kin.elbow(q1)
     tip = world.kin.forward(q1, q2)
-    items.append(Item("line", [base, elbow, tip], (), 0.0, COLOURS["arm"], lay.robot.name, 0.03,
-                      label_xy=(base[0], base[1] - 0.06)))
+    items.append(Item("line", base, (), 0.0, COLOURS["arm"], lay.robot.name, 0.03,
+                      label_xy=(base[0], base[1] - 0.06), points=(base, elbow, tip)))
     items.append(Item("circle", base, (0.04,), 0.0, COLOURS["arm"]))
     if world.tool:
         for s in world.tool_shapes:
@@ -85,30 +98,31 @@ def scene(world) -> list[Item]:
                               world.tool.name if s.entity.kind == "tool" else ""))
         if world.held:
             p = world.held
+            colour = COLOURS["obstacle"] if p.entity.kind == "obstacle" else COLOURS.get(p.type.name, "#888888")
             if p.type.shape == "box":
-                items.append(Item("rect", p.position, p.type.size, float(p.body.angle), COLOURS.get(p.type.name)))
+                items.append(Item("rect", p.position, p.type.size, float(p.body.angle), colour))
             else:
-                items.append(Item("circle", p.position, (p.type.size[0] / 2,), 0.0, COLOURS.get(p.type.name)))
+                items.append(Item("circle", p.position, (p.type.size[0] / 2,), 0.0, colour))
     return items
 
 
-def _magazines(layout) -> dict:
+def _magazines(layout: Layout) -> dict[str, list[ResourceSpec]]:
     """The tool places of each magazine (a magazine is drawn round its places)."""
-    out: dict = {}
+    out: dict[str, list[ResourceSpec]] = {}
     for r in layout.resources.values():
         if r.kind == "tool_place" and r.inside:
             out.setdefault(r.inside, []).append(r)
     return out
 
 
-def _svg_scene(items, layout, scale=800.0) -> str:
+def _svg_scene(items: list[Item], layout: Layout, scale: float = 800.0) -> str:
     (x0, x1), (y0, y1) = _view(layout)
     w, h = (x1 - x0) * scale, (y1 - y0) * scale
 
-    def X(x):
+    def X(x: float) -> float:
         return (x - x0) * scale
 
-    def Y(y):
+    def Y(y: float) -> float:
         return (y1 - y) * scale
 
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}" '
@@ -126,12 +140,12 @@ def _svg_scene(items, layout, scale=800.0) -> str:
             out.append(f'<circle cx="{X(it.xy[0]):.1f}" cy="{Y(it.xy[1]):.1f}" r="{it.size[0] * scale:.1f}" '
                        f'fill="{it.colour}" stroke="#333" stroke-width="0.6" fill-opacity="0.9"/>')
         elif it.shape == "line":
-            pts = " ".join(f"{X(x):.1f},{Y(y):.1f}" for x, y in it.xy)
+            pts = " ".join(f"{X(x):.1f},{Y(y):.1f}" for x, y in it.points)
             out.append(f'<polyline points="{pts}" fill="none" stroke="{it.colour}" '
                        f'stroke-width="{it.width * scale:.1f}" stroke-linecap="round" stroke-linejoin="round" '
                        f'stroke-opacity="0.75"/>')
         if it.label:
-            xy = it.label_xy or (it.xy[1] if it.shape == "line" else it.xy)
+            xy = it.label_xy or (it.points[1] if it.shape == "line" else it.xy)
             labels.append(f'<text x="{X(xy[0]):.1f}" y="{Y(xy[1]) - 4:.1f}" text-anchor="middle">'
                           f'{escape(it.label)}</text>')
     out += labels
@@ -139,7 +153,8 @@ def _svg_scene(items, layout, scale=800.0) -> str:
     return "\n".join(out)
 
 
-def _matplotlib():
+def _matplotlib() -> ModuleType:
+    """matplotlib.pyplot, on the Agg backend (RenderError where matplotlib is not installed)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -150,7 +165,7 @@ def _matplotlib():
     return plt
 
 
-def _draw(ax, items, layout):
+def _draw(ax: Axes, items: list[Item], layout: Layout) -> None:
     from matplotlib import patches, transforms
     (x0, x1), (y0, y1) = layout.table
     ax.add_patch(patches.Rectangle((x0, y0), x1 - x0, y1 - y0, fc="#fbfbf8", ec="#555"))
@@ -163,10 +178,10 @@ def _draw(ax, items, layout):
         elif it.shape == "circle":
             ax.add_patch(patches.Circle(it.xy, it.size[0], fc=it.colour, ec="#333", lw=0.5))
         elif it.shape == "line":
-            xs, ys = zip(*it.xy)
+            xs, ys = zip(*it.points)
             ax.plot(xs, ys, color=it.colour, lw=6, alpha=0.75, solid_capstyle="round")
         if it.label:
-            xy = it.label_xy or (it.xy[1] if it.shape == "line" else it.xy)
+            xy = it.label_xy or (it.points[1] if it.shape == "line" else it.xy)
             ax.text(xy[0], xy[1], it.label, ha="center", va="bottom", fontsize=6)
     (vx0, vx1), (vy0, vy1) = _view(layout)
     ax.set_xlim(vx0, vx1)
@@ -175,7 +190,7 @@ def _draw(ax, items, layout):
     ax.axis("off")
 
 
-def _view(layout, margin: float = 0.06):
+def _view(layout: Layout, margin: float = 0.06) -> tuple[tuple[float, float], tuple[float, float]]:
     """The part of the table worth drawing: the stations and the robot's base, with a margin."""
     xs = [layout.robot.base[0]] + [r.center[0] + s * r.size[0] / 2 for r in layout.resources.values() for s in (-1, 1)]
     ys = [layout.robot.base[1]] + [r.center[1] + s * r.size[1] / 2 for r in layout.resources.values() for s in (-1, 1)]
@@ -183,7 +198,7 @@ def _view(layout, margin: float = 0.06):
     return (max(x0, min(xs) - margin), min(x1, max(xs) + margin)), (max(y0, min(ys) - margin), min(y1, max(ys) + margin))
 
 
-def render_cell(out: str | Path, world=None) -> dict:
+def render_cell(out: str | Path, world: World | None = None) -> dict[str, object]:
     """Draw the cell as it is (by default as the dataset scenes start: pal_2 in, a part at each
     feeder) to an .svg or .png file."""
     from .dataset import SCENE_FEED, SCENE_PALLET
@@ -207,17 +222,17 @@ def render_cell(out: str | Path, world=None) -> dict:
     return {"file": str(out), "items": len(items)}
 
 
-def _write(out: Path, text: str):
+def _write(out: Path, text: str) -> None:
     try:
         write_atomically(out, text)
     except OSError as exc:
         raise RenderError(f"cannot write {out}: {exc.strerror}") from None
 
 
-def _save_figure(fig, out: Path, **kw):
+def _save_figure(fig: Figure, out: Path) -> None:
     import io
     buf = io.BytesIO()
-    fig.savefig(buf, format=out.suffix.lstrip(".").lower(), bbox_inches="tight", **kw)
+    fig.savefig(buf, format=out.suffix.lstrip(".").lower(), bbox_inches="tight")
     try:
         write_atomically(out, buf.getvalue())
     except OSError as exc:
@@ -227,7 +242,7 @@ def _save_figure(fig, out: Path, **kw):
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 
 
-def write_animation(frames: list[tuple[str, list[Item]]], layout, out: str | Path, fps: float) -> dict:
+def write_animation(frames: list[tuple[str, list[Item]]], layout: Layout, out: str | Path, fps: float) -> dict[str, object]:
     """Animate scenes (a title and the items of each frame) into a GIF, or an MP4 where matplotlib
     finds ffmpeg; written atomically."""
     out = Path(out)
@@ -238,16 +253,19 @@ def write_animation(frames: list[tuple[str, list[Item]]], layout, out: str | Pat
         raise RenderError(f"{out}: nothing to animate")
     plt = _matplotlib()
     from matplotlib import animation
+    # matplotlib annotates the writers' fps as int; they take any frame rate (PillowWriter makes each
+    # frame last 1000 / fps ms), and the cell's animations run at fractional ones (1.59 frames a second)
+    writer: animation.AbstractMovieWriter
     if suffix == ".mp4":
         if not animation.writers.is_available("ffmpeg"):
             raise RenderError(f"{out}: an MP4 needs ffmpeg, which matplotlib does not find; write a .gif instead")
-        writer = animation.FFMpegWriter(fps=fps)
+        writer = animation.FFMpegWriter(fps=fps)  # type: ignore[arg-type]  # a fractional frame rate: see above
     else:
-        writer = animation.PillowWriter(fps=fps)
+        writer = animation.PillowWriter(fps=fps)  # type: ignore[arg-type]  # a fractional frame rate: see above
     fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=100)
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.92)
 
-    def draw(i):
+    def draw(i: int) -> None:
         ax.clear()
         _draw(ax, frames[i][1], layout)
         ax.set_title(frames[i][0], fontsize=8)
@@ -274,9 +292,10 @@ def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = 
         raise RenderError(f"unknown problem '{problem}'")
     if label not in PROBLEMS[problem].classes:
         raise RenderError(f"problem '{problem}' has no class '{label}' (classes: {', '.join(PROBLEMS[problem].classes)})")
-    frames, layout = [], []
+    frames: list[tuple[str, list[Item]]] = []
+    layout: list[Layout] = []
 
-    def grab(monitor):
+    def grab(monitor: Monitor) -> None:
         if monitor.count % every == 0:
             frames.append((f"{problem}: {label}  t = {monitor.world.t:.2f} s", scene(monitor.world)))
             layout[:] = [monitor.world.layout]
@@ -286,7 +305,8 @@ def render_animation(out: str | Path, problem: str, seed: int = 0, label: str = 
     return {**info, "detected": example.detected}
 
 
-def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label: str | None = None) -> dict:
+def render_trace(file: str | Path, out: str | Path, index: int = 0, nominal: str | Path | None = None, k: float = 1.0,
+                 label: str | None = None) -> dict[str, object]:
     """Plot example `index` of a UCI file (or the index-th one labelled `label`) against the envelope
     of the 'normal' examples of `nominal` (default: the same file)."""
     if index < 0:
@@ -317,7 +337,8 @@ def render_trace(file, out, index: int = 0, nominal=None, k: float = 1.0, label:
     return {**info, "index": index, "label": labels[index], "nominal_runs": len(normal), "k": k}
 
 
-def draw_trace(out, trace, mean, low, high, title: str, band: str, label: str) -> dict:
+def draw_trace(out: str | Path, trace: np.ndarray, mean: np.ndarray, low: np.ndarray, high: np.ndarray, title: str,
+               band: str, label: str) -> dict[str, object]:
     """Draw a 15-sample force/torque trace (6 channels) against a band (low, high, mean: 15 x 6
     arrays) to an .svg or .png file; says how many of its values lie outside the band."""
     trace, mean, low, high = (np.asarray(a, dtype=float) for a in (trace, mean, low, high))
@@ -353,7 +374,7 @@ def draw_trace(out, trace, mean, low, high, title: str, band: str, label: str) -
     return {"file": str(out), "outside": outside}
 
 
-def _read(file):
+def _read(file: str | Path) -> tuple[list[str], np.ndarray]:
     try:
         traces, labels = read_examples(file)
     except DataFormatError as exc:
@@ -361,7 +382,7 @@ def _read(file):
     return labels, traces
 
 
-def _svg_trace(trace, mean, lo, hi, title: str, legend: str) -> str:
+def _svg_trace(trace: np.ndarray, mean: np.ndarray, lo: np.ndarray, hi: np.ndarray, title: str, legend: str) -> str:
     pw, ph, m = 230, 130, 34
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{3 * pw + 20}" height="{2 * ph + 64}" '
            'font-family="sans-serif" font-size="10">',
@@ -373,7 +394,8 @@ def _svg_trace(trace, mean, lo, hi, title: str, legend: str) -> str:
         if vmax - vmin < 4:
             vmin, vmax = vmin - 2, vmax + 2
 
-        def P(i, v, ox=ox, oy=oy, vmin=vmin, vmax=vmax):
+        def P(i: int, v: float, ox: float = ox, oy: float = oy, vmin: float = vmin,
+              vmax: float = vmax) -> tuple[float, float]:
             return ox + m + i * (pw - m - 10) / 14, oy + ph - 20 - (v - vmin) / (vmax - vmin) * (ph - 34)
 
         band = [P(i, hi[i, c]) for i in range(15)] + [P(i, lo[i, c]) for i in reversed(range(15))]
@@ -403,7 +425,8 @@ def _svg_trace(trace, mean, lo, hi, title: str, legend: str) -> str:
 SERIES_COLOURS = ("#de2d26", "#3182bd", "#31a354", "#756bb1", "#e6550d", "#636363")
 
 
-def draw_series(out, panels: list[tuple[str, dict[str, list[float]]]], xlabel: str, title: str) -> dict:
+def draw_series(out: str | Path, panels: list[tuple[str, dict[str, list[float]]]], xlabel: str,
+                title: str) -> dict[str, object]:
     """Line charts of series against their index (1, 2, ...), one panel per (y label, {name:
     values}), to an .svg or .png file (a campaign's tutor calls and recoveries against the run)."""
     out = Path(out)
@@ -430,7 +453,7 @@ def draw_series(out, panels: list[tuple[str, dict[str, list[float]]]], xlabel: s
     return {"file": str(out)}
 
 
-def _svg_series(panels, xlabel: str, title: str) -> str:
+def _svg_series(panels: list[tuple[str, dict[str, list[float]]]], xlabel: str, title: str) -> str:
     pw, ph, left = 560, 150, 50
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{pw + left + 200}" height="{len(panels) * (ph + 30) + 50}" '
            'font-family="sans-serif" font-size="10">', f'<text x="10" y="16" font-size="12">{escape(title)}</text>']
@@ -440,7 +463,7 @@ def _svg_series(panels, xlabel: str, title: str) -> str:
         n = max((len(vs) for vs in series.values()), default=1)
         vmax = max(max(values), 1.0) * 1.05        # at least 0..1 (a share, or a count that stayed 0)
 
-        def P(i, v, oy=oy, vmax=vmax, n=n):
+        def P(i: int, v: float, oy: float = oy, vmax: float = vmax, n: int = n) -> tuple[float, float]:
             return left + (i / max(n - 1, 1)) * pw, oy + ph - v / vmax * ph
 
         out.append(f'<rect x="{left}" y="{oy}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>')

@@ -2,10 +2,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
 from .layout import CameraSpec, SensorSpec
+
+if TYPE_CHECKING:
+    from .world import World
 
 NOISE_BLOCK = 512
 
@@ -17,7 +22,7 @@ class ForceTorqueSensor:
     One count is `force_resolution` newtons or `torque_resolution` newton metres.
     """
 
-    def __init__(self, spec: SensorSpec, rng: np.random.Generator, drift: float = 0.6):
+    def __init__(self, spec: SensorSpec, rng: np.random.Generator, drift: float = 0.6) -> None:
         self.spec = spec
         self.rng = rng
         scale = np.array([spec.force_resolution] * 3 + [spec.torque_resolution] * 3)
@@ -47,23 +52,29 @@ class ForceTorqueSensor:
         return (np.asarray(counts, float) - self.offsets) / self.inv_scale
 
 
+class CameraView(TypedDict):
+    """What a camera sees: the loose parts [name, X, Y, Z, Roll] by name, and how many foreign objects."""
+    loose_parts: list[list[str | float]]
+    foreign_objects: int
+
+
 class Camera:
     """A camera over the table that recognises the loose parts of the product (neither held, nor in
     a pocket, nor mated) in its view and tells where each lies: [name, X, Y, Z, Roll] with the
     position of the part's bottom centre in mm and the roll in degrees, to its noise. Foreign
     objects in its view are counted, not recognised."""
 
-    def __init__(self, spec: CameraSpec, rng: np.random.Generator):
+    def __init__(self, spec: CameraSpec, rng: np.random.Generator) -> None:
         self.spec = spec
         self.rng = rng
 
-    def _in_view(self, position) -> bool:
+    def _in_view(self, position: Sequence[float]) -> bool:
         (x0, x1), (y0, y1) = self.spec.view
         return x0 <= position[0] <= x1 and y0 <= position[1] <= y1
 
-    def look(self, world) -> dict:
+    def look(self, world: World) -> CameraView:
         """{"loose_parts": [[name, X, Y, Z, Roll], ...] by name, "foreign_objects": count}."""
-        seen = []
+        seen: list[list[str | float]] = []
         for name in sorted(world.parts):
             part = world.parts[name]
             if part.state not in ("free", "fallen") or not self._in_view(part.position):

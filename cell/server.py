@@ -9,17 +9,45 @@ which the dataset generator uses to stage its scenes.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any, TypedDict
 
 import numpy as np
 
 from .errors import OperationError, WorkspaceError
 from .kinematics import Pose
-from .layout import Layout, load_layout
-from .monitor import TRACE_LENGTH, Condition, Monitor, compile_condition
-from .operation import NAME, OPERATIONS, POSITION, TRAJECTORY, ElementaryOperation, Outcome, is_number
+from .layout import Fit, Layout, PartType, ResourceSpec, ToolSpec, load_layout
+from .monitor import TRACE_LENGTH, Condition, Monitor, Readings, compile_condition
+from .operation import (
+    NAME,
+    OPERATIONS,
+    POSITION,
+    TRAJECTORY,
+    Argument,
+    ElementaryOperation,
+    OperationStatus,
+    Outcome,
+    is_number,
+    is_position,
+    is_trajectory,
+)
 from .sensors import Camera, ForceTorqueSensor
-from .world import MATE_SEARCH, RESTING, JointReference, Mating, World, _filter
+from .world import MATE_SEARCH, RESTING, JointReference, Mating, Part, PartState, World, _filter
+
+# where a motion goes: a pose; a position [X, Y, Z, Roll] (mm, degrees); {"x", "y"[, "z", "theta"]} in mm; a name
+Target = Pose | str | Sequence[float] | Mapping[str, float]
+# what stops a guarded motion: a compiled condition, or one as data ({"sensor": "dFz", "op": ">", "value": 50}, ...)
+Guard = Condition | dict[str, Any]
+
+
+class BodyRecord(TypedDict):
+    """A part's body as the simulation has it (`OperationalServer.inspect`)."""
+    type: str                   # its part type
+    state: PartState
+    place: str
+    bottom: list[float]         # the pose of its bottom centre [X, Y, Z, Roll] (mm, degrees)
+
 
 SPEED = {"approach": (0.15, 0.8), "depart": (0.15, 0.8), "transfer": (0.30, 1.2), "insert": (0.02, 0.2)}
 DEFAULT_GUARD = {"any": [{"sensor": "dFxy", "op": ">", "value": 50},
@@ -44,7 +72,7 @@ class OperationResult:
     """What an elementary operation did."""
     operation: str
     resource: str
-    args: dict
+    args: dict[str, object]
     outcome: Outcome
     reason: str                  # the outcome in words, with the condition that stopped a move
     pose: Pose
@@ -52,7 +80,7 @@ class OperationResult:
     end_sample: int
     event_sample: int | None
     trace: np.ndarray
-    sensors: dict = field(default_factory=dict)
+    sensors: Readings = field(default_factory=dict)
     request: ElementaryOperation | None = None    # the operation as asked, when run from the vocabulary
 
     @property
@@ -60,8 +88,8 @@ class OperationResult:
         return self.outcome.ok
 
     @property
-    def status(self) -> str:
-        return "done" if self.ok else "stopped"
+    def status(self) -> OperationStatus:
+        return OperationStatus.DONE if self.ok else OperationStatus.STOPPED
 
     def event_trace(self) -> np.ndarray:
         """The TRACE_LENGTH samples after the detection; without one, the last TRACE_LENGTH samples."""
@@ -70,7 +98,7 @@ class OperationResult:
         i = self.event_sample + 1 - self.start_sample
         return self.trace[i:i + TRACE_LENGTH]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"operation": self.operation, "resource": self.resource, "args": self.args,
                 "outcome": self.outcome.value, "reason": self.reason, "pose": self.pose.as_dict(),
                 "samples": [self.start_sample, self.end_sample], "event_sample": self.event_sample,
@@ -83,7 +111,7 @@ class Leg:
     one sensor period apart, x y z theta in SI) ending at `goal`."""
     goal: Pose
     speed: tuple[float, float]
-    guard: object
+    guard: Condition
     joint: bool = False
     path: np.ndarray | None = None
 
@@ -91,7 +119,7 @@ class Leg:
 class OperationalServer:
     """Runs elementary operations on the simulated cell, one at a time."""
 
-    def __init__(self, layout: Layout | None = None, seed: int = 0):
+    def __init__(self, layout: Layout | None = None, seed: int = 0) -> None:
         self.layout = layout or load_layout()
         self.world = World(self.layout)
         self.rng = np.random.default_rng(seed)
@@ -108,7 +136,7 @@ class OperationalServer:
             self.monitor.sample()
 
     def stage(self, tool: str | None = None, hold: str | None = None, pose: Pose | None = None,
-              settle: int = 5, pallet: str | None = None, feed: tuple[tuple[str, str], ...] = ()):
+              settle: int = 5, pallet: str | None = None, feed: tuple[tuple[str, str], ...] = ()) -> None:
         """Set up a scenario directly: bring `pallet` in, let feeders present the named parts
         (`feed`: (feeder, name) pairs), attach `tool`, grasp the part `hold` where it lies, move to `pose`."""
         w = self.world
@@ -163,7 +191,7 @@ class OperationalServer:
             raise OperationError(f"{op}: {op.operation} takes {len(kinds)} argument(s), not {len(op.arguments)}")
         for kind, value in zip(kinds, op.arguments):
             if kind == POSITION:
-                if not (isinstance(value, tuple) and len(value) == 4 and all(is_number(v) for v in value)):
+                if not (is_position(value) and len(value) == 4 and all(is_number(v) for v in value)):
                     raise OperationError(f"{op}: {value!r} is not a position [X, Y, Z, Roll]")
                 try:
                     self.world.kin.check(Pose.from_position(value), what=f"{op}: target")
@@ -182,8 +210,8 @@ class OperationalServer:
                 (self.world.tool is None or self.world.tool.name != op.resource):
             raise OperationError(f"{op}: gripper '{op.resource}' is not attached to {self.robot}")
 
-    def _check_trajectory(self, op: ElementaryOperation, value) -> None:
-        if not (isinstance(value, tuple) and len(value) >= 2 and
+    def _check_trajectory(self, op: ElementaryOperation, value: Argument) -> None:
+        if not (is_trajectory(value) and len(value) >= 2 and
                 all(isinstance(p, tuple) and len(p) == 4 and all(is_number(v) for v in p) for p in value)):
             raise OperationError(f"{op.operation}: a trajectory is two or more positions [X, Y, Z, Roll]")
         for i, point in enumerate(value):
@@ -192,30 +220,30 @@ class OperationalServer:
             except WorkspaceError as exc:
                 raise WorkspaceError(str(exc)) from None
 
-    def run(self, op: ElementaryOperation, guard=None, timeout=None) -> OperationResult:
+    def run(self, op: ElementaryOperation, guard: Guard | None = None, timeout: float | None = None) -> OperationResult:
         """Execute one elementary operation (checked first; OperationError if it cannot be asked)."""
         self.check(op)
-        arg = op.arguments[0] if op.arguments else None
+        result: OperationResult
         if op.operation in ("transfer", "approach", "depart", "insert"):
-            result = getattr(self, op.operation)(Pose.from_position(arg), guard=guard, timeout=timeout)
+            result = getattr(self, op.operation)(Pose.from_position(op.position_argument()), guard=guard, timeout=timeout)
         elif op.operation in ("grasp", "ungrasp", "attach_tool", "detach_tool"):
-            result = getattr(self, op.operation)(arg)
+            result = getattr(self, op.operation)(op.name_argument())
         elif op.operation == "dwell":
             result = self.dwell()
         elif op.operation == "follow":
-            result = self.follow(arg, guard=guard, timeout=timeout)
+            result = self.follow(op.trajectory_argument(), guard=guard, timeout=timeout)
         else:
-            result = getattr(self, op.operation)(op.resource, arg)
+            result = getattr(self, op.operation)(op.resource, op.name_argument())
         result.request = op
         return result
 
-    def execute(self, resource: str, operation: str, *arguments) -> OperationResult:
+    def execute(self, resource: str, operation: str, *arguments: Argument | list[float]) -> OperationResult:
         """`run` of ElementaryOperation(operation, resource, arguments), positions given as lists."""
         args = tuple(tuple(a) if isinstance(a, list) else a for a in arguments)
         return self.run(ElementaryOperation(operation, resource, args))
 
     # ------------------------------------------------------------ locations
-    def location(self, target) -> Pose:
+    def location(self, target: object) -> Pose:
         """The pose where the current tool (and held part) would work at `target`: a Pose, a
         position [X, Y, Z, Roll] (mm, degrees), {"x", "y"[, "z", "theta"]} in mm, or a name."""
         w = self.world
@@ -252,7 +280,7 @@ class OperationalServer:
             return Pose(r.center[0], r.center[1], r.height + tcp, 0.0)
         part = w.parts.get(name)
         if part is None and name in self.layout.resources and not held:
-            present = [p for p in w.parts.values() if p.state != "held" and p.place == name]
+            present = [p for p in w.parts.values() if p.state != PartState.HELD and p.place == name]
             part = present[0] if present else None
         if part is not None and not held:
             x, y = part.position
@@ -261,9 +289,9 @@ class OperationalServer:
             return self._surface_pose(self.layout.resources[name].center, name)
         raise OperationError(f"unknown location '{name}'")
 
-    def _surface_pose(self, xy, name) -> Pose:
+    def _surface_pose(self, xy: Sequence[float], name: str | None) -> Pose:
         w = self.world
-        r = self.layout.resources.get(name)
+        r = self.layout.resources.get(name) if name is not None else None
         if r is not None and r.kind == "pallet_system" or name in self.layout.pallets:
             top = w.entities[w.pallet].zhi if w.pallet else (r.height if r is not None else 0.0)
         else:
@@ -272,11 +300,13 @@ class OperationalServer:
             return Pose(xy[0], xy[1], top + w.hang + APPROACH_CLEARANCE, w.wrist.angle)
         return Pose(xy[0], xy[1], top + 0.02, w.wrist.angle)
 
-    def path(self, operation: str, target=None, height: float | None = None) -> list[Pose]:
+    def path(self, operation: str, target: object = None, height: float | None = None) -> list[Pose]:
         """The poses a motion operation will go through (checked against the workspace); a transfer,
         which moves in joint space, is given as points along its way, a trajectory as its points."""
         w = self.world
         if operation == "follow":
+            if not is_trajectory(target):
+                raise OperationError(f"follow: {target!r} is not a trajectory")
             return [Pose.from_position(p) for p in target[1:]]
         now = w.pose()
         what = f"{operation} target '{target}'" if target is not None else operation
@@ -308,18 +338,20 @@ class OperationalServer:
         return goals
 
     # ------------------------------------------------------------ guarded moves
-    def _guard(self, guard, default: str):
+    def _guard(self, guard: Guard | None, default: str) -> Condition:
         if guard is None:
             return self._guards[default]
-        return compile_condition(guard) if isinstance(guard, dict) else guard
+        return guard if isinstance(guard, Condition) else compile_condition(guard)
 
-    def _guarded(self, operation, args, legs: list[Leg], timeout, rebase: bool = True) -> OperationResult:
+    def _guarded(self, operation: str, args: dict[str, object], legs: list[Leg], timeout: float | None,
+                 rebase: bool = True) -> OperationResult:
         w, m = self.world, self.monitor
         w.seated = False
         if rebase:
             m.set_baseline()
         start = m.count
-        outcome, reason, event = Outcome.COMPLETED, "completed", None
+        outcome, reason = Outcome.COMPLETED, "completed"
+        event: int | None = None
         t_end = w.t + (timeout if timeout is not None else 1e9)
         for leg in legs:
             if leg.path is not None:
@@ -355,12 +387,14 @@ class OperationalServer:
                 m.sample()
         return self._result(operation, self.robot, args, outcome, reason, start, event)
 
-    def _result(self, operation, resource, args, outcome: Outcome, reason, start, event=None) -> OperationResult:
+    def _result(self, operation: str, resource: str, args: dict[str, object], outcome: Outcome, reason: str, start: int,
+                event: int | None = None) -> OperationResult:
         m = self.monitor
         return OperationResult(operation, resource, args, outcome, reason, self.world.pose(), start, m.count,
                                event, m.window(start, m.count), m.snapshot())
 
-    def _idle(self, operation, resource, args, outcome: Outcome, reason: str, samples: int = IDLE_SAMPLES):
+    def _idle(self, operation: str, resource: str, args: dict[str, object], outcome: Outcome, reason: str,
+              samples: int = IDLE_SAMPLES) -> OperationResult:
         """A resource operation during which the arm holds still and the sensors keep sampling."""
         start = self.monitor.count
         self.monitor.set_baseline()
@@ -368,7 +402,7 @@ class OperationalServer:
             self.monitor.sample()
         return self._result(operation, resource, args, outcome, reason, start)
 
-    def approach(self, target, guard=None, timeout=None) -> OperationResult:
+    def approach(self, target: Target, guard: Guard | None = None, timeout: float | None = None) -> OperationResult:
         """Fine motion to a grasp or release position: across at the current height, then down
         (with the jaws opened wide if they hold nothing, ready to grasp)."""
         w = self.world
@@ -378,7 +412,8 @@ class OperationalServer:
         legs = [Leg(g, SPEED["approach"], self._guard(guard, "default")) for g in self.path("approach", target)]
         return self._guarded("approach", {"target": _target_text(target)}, legs, timeout)
 
-    def transfer(self, target, height=None, guard=None, timeout=None) -> OperationResult:
+    def transfer(self, target: Target, height: float | None = None, guard: Guard | None = None,
+                 timeout: float | None = None) -> OperationResult:
         """Gross motion to a station, interpolated in joint space (a position keeps its own height;
         a named target is reached at the current height, or at `height`)."""
         self.world.clear_matings()
@@ -386,7 +421,8 @@ class OperationalServer:
         leg = Leg(goal, SPEED["transfer"], self._guard(guard, "default"), joint=True)
         return self._guarded("transfer", {"target": _target_text(target)}, [leg], timeout)
 
-    def depart(self, target=None, height=None, guard=None, timeout=None) -> OperationResult:
+    def depart(self, target: Target | None = None, height: float | None = None, guard: Guard | None = None,
+               timeout: float | None = None) -> OperationResult:
         """Motion back up: straight to `target` (up at the current roll first, when its roll is
         another), or up to the travel height (or by `height`)."""
         goals = self.path("depart", target, height)
@@ -394,13 +430,15 @@ class OperationalServer:
         legs = [Leg(g, SPEED["depart"], self._guard(guard, "default"), joint=i > 0) for i, g in enumerate(goals)]
         return self._guarded("depart", {"target": _target_text(target)} if target is not None else {}, legs, timeout)
 
-    def move(self, goal: Pose, guard=None, timeout=None, operation="transfer") -> OperationResult:
+    def move(self, goal: Pose, guard: Guard | None = None, timeout: float | None = None,
+             operation: str = "transfer") -> OperationResult:
         """A guarded straight-line move to an explicit pose (used by the motion-with-part problem)."""
         self.world.kin.check(goal, what=f"{operation} target")
         return self._guarded(operation, {"target": goal.as_dict()},
                              [Leg(goal, SPEED["transfer"], self._guard(guard, "default"))], timeout)
 
-    def follow(self, trajectory, guard=None, timeout=None, rebase: bool = True) -> OperationResult:
+    def follow(self, trajectory: Sequence[Sequence[float]], guard: Guard | None = None, timeout: float | None = None,
+               rebase: bool = True) -> OperationResult:
         """A guarded motion along a path (a learned motion's rollout): positions [X, Y, Z, Roll]
         one sensor period apart, the first where the arm is now, as the controller measures it
         (OperationError if not). Without `rebase` the guards compare the load with the baseline of
@@ -423,7 +461,7 @@ class OperationalServer:
         return self._guarded("follow", {"target": _target_text(goal), "samples": len(path)}, [leg], timeout,
                              rebase)
 
-    def _releasing(self, guard) -> Condition:
+    def _releasing(self, guard: Condition) -> Condition:
         """`guard` for a motion that starts in a contact, judged against the baseline from before
         it: armed once the contact has let go (the guard holds no longer), and until then tripping
         only if the load moves further from the baseline than it was at the start (the contact
@@ -432,7 +470,7 @@ class OperationalServer:
         start = float(np.linalg.norm(m.last - m.base))
         armed = [not guard(m)]
 
-        def test(monitor) -> bool:
+        def test(monitor: Monitor) -> bool:
             if armed[0]:
                 return guard(monitor)
             if not guard(monitor):
@@ -457,7 +495,7 @@ class OperationalServer:
         """Hold still for a number of sensor samples."""
         return self._idle("dwell", self.robot, {"samples": samples}, Outcome.COMPLETED, "completed", samples)
 
-    def insert(self, target, guard=None, timeout=None) -> OperationResult:
+    def insert(self, target: Target, guard: Guard | None = None, timeout: float | None = None) -> OperationResult:
         """Compliant motion that mates the held part at `target` (the tool centre point when the
         part is in place): down at approach speed to just above the features it meets there (the
         holes it goes into, the parts that go into its holes), then slowly to the target, the holes
@@ -478,11 +516,12 @@ class OperationalServer:
         legs.append(Leg(goal, SPEED["insert"], self._guard(guard, "insert")))
         w.set_matings(matings)
         res = self._guarded("insert", {"target": _target_text(target)}, legs, timeout)
-        if res.ok and w.held is None:
+        held = w.held
+        if res.ok and held is None:
             res.outcome, res.reason = Outcome.DROPPED, "the part left the jaws on the way down"
-        elif res.ok:
+        elif res.ok and held is not None:
             support, _ = w.held_support(SEAT_TOLERANCE)
-            gap = w.held.entity.zlo - support
+            gap = held.entity.zlo - support
             if gap > SEAT_TOLERANCE:
                 res.outcome, res.reason = Outcome.NOT_SEATED, (f"the target was reached, but nothing holds the part "
                                                                f"there: {gap * 1000:.1f} mm above what is under it")
@@ -493,15 +532,18 @@ class OperationalServer:
 
     def matings_at(self, goal: Pose) -> list[Mating]:
         """The features the held part meets when the tool centre point is at `goal`: its axis in
-        holes of other parts, or other parts' axes in its holes, where a fit says they go."""
+        holes of other parts, or other parts' axes in its holes, where a fit says they go (none when
+        the jaws hold nothing)."""
         w, held = self.world, self.world.held
+        out: list[Mating] = []
+        if held is None:
+            return out
         c, s = math.cos(goal.theta), math.sin(goal.theta)
         gx, gy = w.grasp_offset
         cx, cy = goal.x + c * gx - s * gy, goal.y + s * gx + c * gy
         angle = goal.theta + w.grasp_angle
         bottom = goal.z - w.hang + w.slip      # where the held part's bottom ends
-        others = [p for p in w.parts.values() if p is not held and p.state != "held"]
-        out = []
+        others = [p for p in w.parts.values() if p is not held and p.state != PartState.HELD]
         if held.type.shape == "cylinder":
             for p in others:
                 fit = self.layout.fits.get((held.type.name, p.type.name))
@@ -524,12 +566,12 @@ class OperationalServer:
                     out.append(Mating(p, local, (0.0, 0.0), fit.clearance, floor))
         return out
 
-    def _clearance(self, held, host, xy, others, fit) -> float:
+    def _clearance(self, held: Part, host: Part, xy: tuple[float, float], others: list[Part], fit: Fit) -> float:
         """The held part's diametral clearance in the host's hole at xy: the fit's, unless the hole is
         made for another part that stands in it or ends in it (a peg under a plate resting on it),
         and so is as wide as that part and its own fit."""
         for p in others:
-            if p is not host and p.type.shape == "cylinder" and p.state == "mated" and \
+            if p is not host and p.type.shape == "cylinder" and p.state == PartState.MATED and \
                     math.hypot(p.position[0] - xy[0], p.position[1] - xy[1]) <= MATE_SEARCH and \
                     p.entity.zhi > host.entity.zlo - ENGAGE and p.entity.zlo < host.entity.zhi:
                 own = self.layout.fits.get((p.type.name, host.type.name))
@@ -537,7 +579,7 @@ class OperationalServer:
         return fit.clearance
 
     # ------------------------------------------------------------ gripper
-    def _attached(self, operation: str):
+    def _attached(self, operation: str) -> ToolSpec:
         if self.world.tool is None:
             raise OperationError(f"{operation}: no gripper attached to {self.robot}")
         return self.world.tool
@@ -551,7 +593,7 @@ class OperationalServer:
             raise OperationError(f"grasp: {tool.name} already holds '{w.held.name}'")
         start = m.count
         m.set_baseline()
-        part = self._part_between_fingers()
+        part = self._part_between_fingers(tool)
         for _ in range(5):
             m.sample()
         if part is not None and tool.jaw[0] <= part.type.grasp_width + part.oversize <= tool.jaw[1]:
@@ -567,11 +609,11 @@ class OperationalServer:
             m.sample()
         return self._result("grasp", tool.name, {"object": obj} if obj else {}, outcome, reason, start)
 
-    def _part_between_fingers(self):
+    def _part_between_fingers(self, tool: ToolSpec) -> Part | None:
         w = self.world
         z, jaw = w.z, w.jaw
         for part in list(w.parts.values()) + list(w.obstacles.values()):
-            if part.state == "held":
+            if part.state == PartState.HELD:
                 continue
             local = w.wrist.world_to_local(part.body.position)
             half_along = part.type.size[0] / 2
@@ -580,7 +622,7 @@ class OperationalServer:
             if part.type.shape == "box" and abs(math.sin(rel)) > 0.5:
                 continue        # the part lies across the jaws
             if abs(local.y) + half_across <= jaw / 2 + 1e-4 and abs(local.x) <= half_along and \
-                    part.entity.zlo < z + w.tool.finger_length and part.entity.zhi > z:
+                    part.entity.zlo < z + tool.finger_length and part.entity.zhi > z:
                 return part
         return None
 
@@ -593,7 +635,7 @@ class OperationalServer:
         start = m.count
         m.set_baseline()
         part = w.held
-        args = {"object": obj} if obj else {}
+        args: dict[str, object] = {"object": obj} if obj else {}
         if part is not None and obj is not None and part.name != obj:
             return self._idle("ungrasp", tool.name, args, Outcome.WRONG_OBJECT,
                               f"{tool.name} holds {part.name}, not {obj}")
@@ -603,7 +645,7 @@ class OperationalServer:
         elif w.seated:
             place = w.resting_on(part)
             w.release(on_support=part.entity.zlo)
-            part.state, part.place = "mated", place
+            part.state, part.place = PartState.MATED, place
             part.body.body_type = part.body.KINEMATIC
             part.shape.filter = _filter(RESTING)
             w._drop_friction(part)
@@ -612,7 +654,7 @@ class OperationalServer:
             drop = part.entity.zlo
             w.release()
             if drop - part.entity.zlo > 0.005:
-                part.state = "fallen"
+                part.state = PartState.FALLEN
                 outcome, reason = Outcome.DROPPED, f"{part.name} fell {1000 * (drop - part.entity.zlo):.0f} mm"
                 w.landed(part)
             else:
@@ -624,7 +666,7 @@ class OperationalServer:
             m.sample()
         return self._result("ungrasp", tool.name, args, outcome, reason, start)
 
-    def _settle(self, part) -> None:
+    def _settle(self, part: Part) -> None:
         """A released part: in a pallet or on a feeder it is held in its pocket, elsewhere it is free
         (over the discard bin it falls in)."""
         w = self.world
@@ -633,13 +675,13 @@ class OperationalServer:
             return
         top = w.entities[part.place].zhi if part.place in w.entities else r.height
         if abs(part.entity.zlo - top) < 0.003:
-            part.state = "pocket"
+            part.state = PartState.POCKET
             part.body.body_type = part.body.KINEMATIC
             part.shape.filter = _filter(RESTING)
             w._drop_friction(part)
 
     # ------------------------------------------------------------ tools
-    def _tool_place_here(self, operation):
+    def _tool_place_here(self, operation: str) -> ResourceSpec:
         p = self.world.pose()
         best = min((r for r in self.layout.resources.values() if r.kind == "tool_place"),
                    key=lambda r: math.hypot(p.x - r.center[0], p.y - r.center[1]))
@@ -656,7 +698,7 @@ class OperationalServer:
             raise OperationError(f"attach_tool: {self.robot} already carries '{w.tool.name}'")
         place = self._tool_place_here("attach_tool")
         name = w.tool_at.get(place.name)
-        args = {"place": place.name, **({"tool": tool} if tool else {})}
+        args: dict[str, object] = {"place": place.name, **({"tool": tool} if tool else {})}
         if name is None:
             return self._idle("attach_tool", self.robot, args, Outcome.NO_TOOL, f"no tool in {place.name}")
         if tool is not None and name != tool:
@@ -698,14 +740,16 @@ class OperationalServer:
                           f"left {spec.name} in {place.name}")
 
     # ------------------------------------------------------------ feeders, pallets, fixture
-    def _present(self, feeder: str, name: str):
+    def _present(self, feeder: str, name: str) -> None:
         """Put a part of the feeder's type, called `name`, at the feeder (no checks, no time)."""
         w = self.world
         r = self.layout.resources[feeder]
+        if r.part_type is None:
+            raise OperationError(f"feed({feeder}, {name}): '{feeder}' feeds no part type")
         if name in w.entities:
             raise OperationError(f"feed({feeder}, {name}): there is already something called '{name}' in the cell")
         w.feeder_stock[feeder] -= 1
-        w.add_part(name, self.layout.part_types[r.part_type], r.center, r.height, state="pocket", place=feeder)
+        w.add_part(name, self.layout.part_types[r.part_type], r.center, r.height, state=PartState.POCKET, place=feeder)
 
     def feed(self, feeder: str, obj: str) -> OperationResult:
         """The feeder presents its next part, which is given the name `obj`."""
@@ -714,7 +758,7 @@ class OperationalServer:
             raise OperationError(f"feed: '{feeder}' is not a feeder")
         if obj in w.entities:
             raise OperationError(f"feed({feeder}, {obj}): there is already something called '{obj}' in the cell")
-        args = {"object": obj}
+        args: dict[str, object] = {"object": obj}
         if w.presence(feeder):
             return self._idle("feed", feeder, args, Outcome.OCCUPIED, f"a part is already at {feeder}")
         if feeder in w.jammed:
@@ -764,7 +808,8 @@ class OperationalServer:
         if bin_name is None:
             return []
         loose = sorted(n for n, p in self.world.parts.items()
-                       if p.state == "fallen" or p.state == "free" and p.place in ("table",) + tuple(self.layout.tools))
+                       if p.state == PartState.FALLEN or p.state == PartState.FREE and
+                       p.place in ("table",) + tuple(self.layout.tools))
         for name in loose:
             self.world.remove_part(name)
             self.world.discarded[name] = bin_name
@@ -779,7 +824,7 @@ class OperationalServer:
         return names
 
     # ------------------------------------------------------------ what the cell knows
-    def observe(self) -> dict:
+    def observe(self) -> Readings:
         """The sensors now: presence at the stations, the tool identity and jaw width, the held
         object, the pallet and fixture readers, the arm's pose (mm, degrees), the wrench (counts)
         and what each camera sees (loose_parts:<camera>, foreign_objects:<camera>)."""
@@ -792,22 +837,22 @@ class OperationalServer:
             reading[f"foreign_objects:{camera.spec.name}"] = seen["foreign_objects"]
         return reading
 
-    def where(self, obj: str) -> tuple[str, str] | None:
+    def where(self, obj: str) -> tuple[PartState, str] | None:
         """(state, place) of an object in the cell: pocket at a feeder or pallet, held by a tool,
         mated with a part, free or fallen at a place, discarded in a bin; None if the cell has no
         such object."""
         part = self.world.parts.get(obj)
         if part is None:
             if obj in self.world.discarded:
-                return "discarded", self.world.discarded[obj]
+                return PartState.DISCARDED, self.world.discarded[obj]
             stored = next((p for p, items in self.world.pallet_store.items() if any(n == obj for n, *_ in items)), None)
-            return ("pocket", stored) if stored else None
+            return (PartState.POCKET, stored) if stored else None
         return part.state, part.place
 
-    def inspect(self) -> dict:
+    def inspect(self) -> dict[str, BodyRecord]:
         """The bodies as the simulation has them (not a sensor): every part's state, place and the
         pose of its bottom centre [X, Y, Z, Roll] (mm, degrees)."""
-        out = {}
+        out: dict[str, BodyRecord] = {}
         for name, part in self.world.parts.items():
             x, y = part.position
             out[name] = {"type": part.type.name, "state": part.state, "place": part.place,
@@ -816,24 +861,24 @@ class OperationalServer:
         return out
 
 
-def _positional(target) -> bool:
+def _positional(target: object) -> bool:
     return isinstance(target, (Pose, tuple, list)) or isinstance(target, dict) and "z" in target
 
 
-def _target_text(target) -> str:
+def _target_text(target: object) -> str:
     if isinstance(target, Pose):
         return "[" + ", ".join(f"{v:g}" for v in target.position()) + "]"
     return str(target)
 
 
-def _feature(ptype, name):
+def _feature(ptype: PartType, name: str) -> tuple[float, float]:
     h = ptype.holes[name]
     return (h.x, h.y)
 
 
-def _holes(ptype):
+def _holes(ptype: PartType) -> list[tuple[tuple[float, float], float]]:
     """(local position, depth) of a part type's holes, its axial hole included."""
-    out = [((h.x, h.y), h.depth) for h in ptype.holes.values()]
+    out: list[tuple[tuple[float, float], float]] = [((h.x, h.y), h.depth) for h in ptype.holes.values()]
     if ptype.axial_hole_depth:
         out.append(((0.0, 0.0), ptype.axial_hole_depth))
     return out

@@ -10,13 +10,17 @@ through a stiff penalty contact, so pressing down or meeting an obstruction prod
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any, Protocol
 
 import numpy as np
 import pymunk
 
+from .errors import OperationError
 from .kinematics import Pose, Scara
-from .layout import Layout, LayoutError, PartType, ToolSpec
+from .layout import Layout, LayoutError, PartType, ResourceSpec, ToolSpec
 
 G = 9.81
 SUBSTEPS = 2                 # physics steps per sensor sample
@@ -45,6 +49,23 @@ PROPRIOCEPTION = ("q1", "q2", "z", "roll", "dq1", "dq2", "dz", "droll", "jaw")
 
 FIXED, RESTING, MOVING = 1, 2, 4     # collision categories: only moving things touch anything
 
+Point = tuple[float, float] | pymunk.Vec2d
+Velocity = tuple[float, float, float]
+# what the controller follows at a time: joint angles, joint rates, z, vertical rate, tool angle
+Setpoint = tuple[float, float, float, float, float, float, float]
+StoredPart = tuple[str, PartType, tuple[float, float], float]    # a pallet's part outside the cell: name, type, offset, angle
+MatingState = tuple[tuple[float, float], float, float, bool]     # offset, radial clearance, engagement, captured
+
+
+class PartState(StrEnum):
+    """Where a part is in its life in the cell (`OperationalServer.where` adds DISCARDED)."""
+    POCKET = "pocket"          # held in a pallet's or a feeder's pocket
+    FREE = "free"              # resting loose on what is under it
+    HELD = "held"              # between the jaws
+    MATED = "mated"            # seated in (or over) another part
+    FALLEN = "fallen"          # dropped
+    DISCARDED = "discarded"    # in a discard bin, out of the simulation
+
 
 def _filter(category: int, group: int = 0) -> pymunk.ShapeFilter:
     mask = pymunk.ShapeFilter.ALL_MASKS() if category == MOVING else MOVING
@@ -68,10 +89,10 @@ class Part:
     body: pymunk.Body
     shape: pymunk.Shape
     entity: Entity
-    state: str                # pocket, free, held, mated, fallen
+    state: PartState
     place: str                # resource, pallet slot or host part where it rests
     oversize: float = 0.0     # m; a defective part is larger than its type
-    friction: list = field(default_factory=list)
+    friction: list[pymunk.Constraint] = field(default_factory=list)
 
     @property
     def position(self) -> tuple[float, float]:
@@ -98,7 +119,23 @@ class Push:
     force: tuple[float, float]
 
 
-def _cartesian_setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]):
+class _Cartesian(Protocol):
+    def at(self, t: float) -> tuple[Pose, Velocity]: ...
+
+
+class MotionReference(Protocol):
+    """What the controller follows: a pose and velocity at each time, ending at `goal`."""
+    goal: Pose
+    duration: float
+
+    def at(self, t: float) -> tuple[Pose, Velocity]: ...
+
+    def done(self, t: float) -> bool: ...
+
+    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]) -> Setpoint: ...
+
+
+def _cartesian_setpoint(self: _Cartesian, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]) -> Setpoint:
     """Joint angles, joint rates, z, vertical rate and tool angle the controller follows at t, for
     a reference given in Cartesian space (its `at(t)`: pose and velocity)."""
     pose, vel = self.at(t)
@@ -116,7 +153,7 @@ class Reference:
     vmax: float
     amax: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         d = [self.goal.x - self.start.x, self.goal.y - self.start.y, self.goal.z - self.start.z]
         self.length = math.sqrt(sum(c * c for c in d))
         self.dir = [c / self.length for c in d] if self.length > 0 else [0.0, 0.0, 0.0]
@@ -129,7 +166,7 @@ class Reference:
         self.ta = ta
         self.duration = 2 * ta + (self.length - self.amax * ta * ta) / self.v if self.v > 0 else 0.0
 
-    def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
+    def at(self, t: float) -> tuple[Pose, Velocity]:
         tau = min(max(t - self.t0, 0.0), self.duration)
         a, ta, T = self.amax, self.ta, self.duration
         if tau < ta:
@@ -155,13 +192,13 @@ class TrajectoryReference:
     """A path given as poses every `dt` seconds from t0 (a learned motion's rollout), followed
     in Cartesian space, linear between its samples."""
 
-    def __init__(self, poses: np.ndarray, t0: float, dt: float):
+    def __init__(self, poses: np.ndarray, t0: float, dt: float) -> None:
         self.poses, self.t0, self.dt = np.asarray(poses, dtype=float), t0, dt
         self.duration = (len(self.poses) - 1) * dt
         self.goal = Pose(*self.poses[-1])
         self.velocities = np.vstack([np.diff(self.poses, axis=0) / dt, np.zeros((1, 4))])
 
-    def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
+    def at(self, t: float) -> tuple[Pose, Velocity]:
         tau = min(max(t - self.t0, 0.0), self.duration) / self.dt
         i = min(int(tau), len(self.poses) - 2)      # the last stretch takes its end (and float round-off)
         f = min(tau - i, 1.0)
@@ -182,7 +219,7 @@ class JointReference:
     ROLL_RADIUS from its axis, for the roll), so that vmax bounds their speeds."""
 
     def __init__(self, kin: Scara, start: Pose, goal: Pose, q_start: tuple[float, float], t0: float,
-                 vmax: float, amax: float):
+                 vmax: float, amax: float) -> None:
         self.kin, self.start, self.goal, self.t0 = kin, start, goal, t0
         q_goal = kin.inverse(goal.x, goal.y, near=q_start)
         self.q0 = q_start
@@ -199,7 +236,7 @@ class JointReference:
         pose, vel = self.profile.at(t)
         return pose.x / self.length, vel[0] / self.length
 
-    def at(self, t: float) -> tuple[Pose, tuple[float, float, float]]:
+    def at(self, t: float) -> tuple[Pose, Velocity]:
         f, _ = self._fraction(t)
         x, y = self.kin.forward(self.q0[0] + f * self.dq[0], self.q0[1] + f * self.dq[1])
         return Pose(x, y, self.start.z + f * self.dz, self.start.theta + f * self.dth), (0.0, 0.0, 0.0)
@@ -207,7 +244,7 @@ class JointReference:
     def done(self, t: float) -> bool:
         return self.profile.done(t)
 
-    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]):
+    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]) -> Setpoint:
         f, df = self._fraction(t)
         return (self.q0[0] + f * self.dq[0], self.q0[1] + f * self.dq[1], df * self.dq[0], df * self.dq[1],
                 self.start.z + f * self.dz, df * self.dz, self.start.theta + f * self.dth)
@@ -225,7 +262,7 @@ class JointReference:
 class World:
     """The simulated cell; advance it with `sample()` one sensor period at a time."""
 
-    def __init__(self, layout: Layout):
+    def __init__(self, layout: Layout) -> None:
         self.layout = layout
         self.kin = Scara(layout.robot)
         self.dt_sample = 1.0 / layout.sensor.rate_hz
@@ -247,26 +284,27 @@ class World:
         self.stored_tool_shapes: dict[str, pymunk.Shape] = {}
         self.pallet: str | None = None      # the pallet in the pallet system
         self.pushes: list[Push] = []
-        self.events: list[tuple[float, object]] = []
+        self.events: list[tuple[float, Callable[[World], object]]] = []     # (time, what happens then)
         self.matings: list[Mating] = []     # the features meeting in the insertion under way
         self.seated = False                 # the last insertion reached its goal
         self.feeder_stock = {r.name: r.stock for r in layout.resources.values() if r.kind == "feeder"}
         self.jammed: set[str] = set()
         self.fixture_product: dict[str, str] = {}
         # the parts of each pallet while it is outside the cell: name, type, offset, angle
-        self.pallet_store: dict[str, list] = {p: [] for p in layout.pallets}
+        self.pallet_store: dict[str, list[StoredPart]] = {p: [] for p in layout.pallets}
         self.low_zone = 0.15          # below this height the vertical contacts are looked for
         self.z_contacts: set[str] = set()   # what the fingers or the held part press on
         self._found: set[str] = set()
         self._robot_mask = -1
-        self._tops: dict = {}
+        self._tops: dict[int, tuple[tuple[object, ...], float]] = {}
         self.n_part = 0.0             # vertical load on the held part's bottom (for its drag)
         self._build_static()
         self._build_arm()
         self._place_objects()
 
     # ----------------------------------------------------------------- building
-    def _static_box(self, name, kind, center, size, zlo, zhi, angle=0.0):
+    def _static_box(self, name: str, kind: str, center: Point, size: tuple[float, float], zlo: float, zhi: float,
+                    angle: float = 0.0) -> pymunk.Poly:
         ent = Entity(name, kind, zlo, zhi)
         w, h = size
         pts = [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]
@@ -279,7 +317,7 @@ class World:
         self.entities[name] = ent
         return shape
 
-    def _build_static(self):
+    def _build_static(self) -> None:
         (x0, x1), (y0, y1) = self.layout.table
         for a, b in [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))]:
             seg = pymunk.Segment(self.space.static_body, a, b, 0.01)
@@ -287,7 +325,7 @@ class World:
             seg.friction = 0.5
             seg.filter = _filter(FIXED)
             self.space.add(seg)
-        self.resource_shapes = {}
+        self.resource_shapes: dict[str, pymunk.Poly] = {}
         for r in self.layout.resources.values():
             if r.kind in ("buffer", "discard_bin"):
                 continue       # an area of the table itself
@@ -296,7 +334,7 @@ class World:
             self.tool_at[tool.place] = tool.name
             self._store_tool_shape(tool.name, tool.place)
 
-    def _store_tool_shape(self, tool_name, place):
+    def _store_tool_shape(self, tool_name: str, place: str) -> None:
         tool = self.layout.tools[tool_name]
         res = self.layout.resources[place]
         body = self.space.static_body
@@ -306,7 +344,7 @@ class World:
         self.space.add(shape)
         self.stored_tool_shapes[place] = shape
 
-    def load_pallet(self, name: str):
+    def load_pallet(self, name: str) -> None:
         """The pallet system brings pallet `name` (with the parts it holds) to its working position."""
         spec = self.layout.pallets[name]
         system = self.layout.resources[spec.system]
@@ -315,15 +353,17 @@ class World:
                                              system.height + spec.height)
         top = system.height + spec.height
         for pname, ptype, (dx, dy), angle in self.pallet_store[name]:
-            self.add_part(pname, ptype, (system.center[0] + dx, system.center[1] + dy), top, state="pocket",
+            self.add_part(pname, ptype, (system.center[0] + dx, system.center[1] + dy), top, state=PartState.POCKET,
                           place=name, angle=angle)
         self.pallet_store[name] = []
 
-    def unload_pallet(self):
+    def unload_pallet(self) -> None:
         """The pallet system takes its pallet, and the parts lying in it, out of the cell."""
         name = self.pallet
+        if name is None:
+            raise OperationError("unload_pallet: the pallet system holds no pallet")
         system = self.layout.resources[self.layout.pallets[name].system]
-        leaving = [p for p in self.parts.values() if p.place == name and p.state in ("pocket", "free")]
+        leaving = [p for p in self.parts.values() if p.place == name and p.state in (PartState.POCKET, PartState.FREE)]
         self.pallet_store[name] = [(p.name, p.type, (p.position[0] - system.center[0], p.position[1] - system.center[1]),
                                     p.body.angle) for p in leaving]
         for p in leaving:
@@ -332,7 +372,7 @@ class World:
         self.entities.pop(name, None)
         self.pallet = None
 
-    def _build_arm(self):
+    def _build_arm(self) -> None:
         rs = self.layout.robot
         l1, l2 = rs.links
         self.base = pymunk.Body(body_type=pymunk.Body.STATIC)
@@ -353,11 +393,13 @@ class World:
         self.grip_scale = 1.0        # < 1 while a slip fault weakens the grip (until the part is let go)
         self.slip = 0.0              # m the held part has slid down in the jaws
         self.hang = 0.0              # m from the held part's bottom to the tool centre point
+        self.grasp_offset = pymunk.Vec2d(0.0, 0.0)    # where the held part was in the jaws when grasped
+        self.grasp_angle = 0.0                         # and its angle to them
         hx, hy, hz, htheta = rs.home
         q1, q2 = self.kin.inverse(hx, hy)
         self.z, self.vz, self.az = hz, 0.0, 0.0
         self._set_joints(q1, q2, htheta)
-        self.ref = Reference(self.pose(), self.pose(), 0.0, 0.1, 1.0)
+        self.ref: MotionReference = Reference(self.pose(), self.pose(), 0.0, 0.1, 1.0)
         self.pivots = [pymunk.PivotJoint(self.base, self.link1, rs.base),
                        pymunk.PivotJoint(self.link1, self.link2, self.kin.elbow(q1))]
         self.space.add(self.m1, self.m2, *self.pivots)
@@ -366,7 +408,7 @@ class World:
         self._acc = np.zeros(6)
         self._last_wrist_v = (0.0, 0.0)
 
-    def _set_joints(self, q1, q2, theta):
+    def _set_joints(self, q1: float, q2: float, theta: float) -> None:
         l1, l2 = self.layout.robot.links
         ex, ey = self.kin.elbow(q1)
         bx, by = self.layout.robot.base
@@ -380,13 +422,13 @@ class World:
         for b in (self.link1, self.link2, self.wrist):
             b.velocity, b.angular_velocity = (0, 0), 0.0
 
-    def _place_objects(self):
+    def _place_objects(self) -> None:
         """The pallets' objects wait, in their pallets, outside the cell until a pallet is loaded."""
         for o in self.layout.objects.values():
             self.pallet_store[o.at].append((o.name, self.layout.part_types[o.type],
                                             self.layout.pallets[o.at].slots[o.name], 0.0))
 
-    def _query_all(self, shape):
+    def _query_all(self, shape: pymunk.Shape) -> list[pymunk.ShapeQueryInfo]:
         """Shapes overlapping `shape`, whatever the collision categories."""
         keep = shape.filter
         shape.filter = pymunk.ShapeFilter()
@@ -395,18 +437,20 @@ class World:
         finally:
             shape.filter = keep
 
-    def add_part(self, name, ptype: PartType, center, zlo, state="free", place="table", angle=0.0,
-                 kind="part", oversize=0.0) -> Part:
+    def add_part(self, name: str, ptype: PartType, center: Point, zlo: float, state: PartState = PartState.FREE,
+                 place: str = "table", angle: float = 0.0, kind: str = "part", oversize: float = 0.0) -> Part:
         """Put a body on the table (or on a resource at height zlo)."""
         if name in self.entities:
             raise LayoutError(f"{self.layout.source}: there is already something called '{name}' in the cell")
         body = pymunk.Body(ptype.mass, 1.0)
+        shape: pymunk.Shape
         if ptype.shape == "box":
-            shape = pymunk.Poly.create_box(body, ptype.size)
+            box = pymunk.Poly.create_box(body, ptype.size)
+            body.moment = pymunk.moment_for_poly(ptype.mass, box.get_vertices())
+            shape = box
         else:
             shape = pymunk.Circle(body, ptype.size[0] / 2 + oversize / 2)
-        body.moment = pymunk.moment_for_poly(ptype.mass, shape.get_vertices()) if ptype.shape == "box" \
-            else pymunk.moment_for_circle(ptype.mass, 0, ptype.size[0] / 2)
+            body.moment = pymunk.moment_for_circle(ptype.mass, 0, ptype.size[0] / 2)
         body.position, body.angle = center, angle
         shape.friction = 0.4
         shape.elasticity = 0.1
@@ -415,7 +459,7 @@ class World:
         part = Part(name, ptype, body, shape, ent, state, place, oversize)
         self.space.add(body, shape)
         self.low_zone = max(self.low_zone, ent.zhi + 0.05)
-        if state == "pocket":
+        if state == PartState.POCKET:
             body.body_type = pymunk.Body.KINEMATIC
             shape.filter = _filter(RESTING)
         else:
@@ -425,13 +469,13 @@ class World:
         self.entities[name] = ent
         return part
 
-    def remove_part(self, name):
+    def remove_part(self, name: str) -> None:
         part = self.parts.pop(name, None) or self.obstacles.pop(name)
         self._drop_friction(part)
         self.space.remove(part.body, part.shape)
         self.entities.pop(name, None)
 
-    def _add_table_friction(self, part: Part):
+    def _add_table_friction(self, part: Part) -> None:
         self._drop_friction(part)
         f = TABLE_FRICTION * part.type.mass * G
         lin = pymunk.PivotJoint(self.space.static_body, part.body, (0, 0), (0, 0))
@@ -441,29 +485,35 @@ class World:
         part.friction = [lin, rot]
         self.space.add(lin, rot)
 
-    def _drop_friction(self, part: Part):
+    def _drop_friction(self, part: Part) -> None:
         for c in part.friction:
             self.space.remove(c)
         part.friction = []
 
     # ----------------------------------------------------------------- the tool
-    def attach_tool(self, tool_name: str):
+    def attach_tool(self, tool_name: str) -> None:
         tool = self.layout.tools[tool_name]
         self.tool = tool
         self._make_tool_shapes(tool.jaw[1])
         self._update_wrist_mass()
 
-    def detach_tool(self):
+    def detach_tool(self) -> None:
         for s in self.tool_shapes:
             self.space.remove(s)
         self.tool_shapes = []
         self.tool = None
         self._update_wrist_mass()
 
-    def _make_tool_shapes(self, jaw: float):
+    def _attached(self, what: str) -> ToolSpec:
+        """The tool on the flange (OperationError naming `what` needs it, if there is none)."""
+        if self.tool is None:
+            raise OperationError(f"{what}: no tool on the flange")
+        return self.tool
+
+    def _make_tool_shapes(self, jaw: float) -> None:
+        tool = self._attached("the jaws")
         for s in self.tool_shapes:
             self.space.remove(s)
-        tool = self.tool
         self.jaw = jaw
         palm = pymunk.Circle(self.wrist, tool.radius)
         palm.entity = Entity(tool.name, "tool", 0.0, 0.0)
@@ -481,10 +531,10 @@ class World:
             self.space.add(s)
         self._update_tool_heights()
 
-    def set_jaw(self, width: float):
+    def set_jaw(self, width: float) -> None:
         self._make_tool_shapes(width)
 
-    def _update_wrist_mass(self):
+    def _update_wrist_mass(self) -> None:
         m = self.layout.robot.flange_mass + (self.tool.mass if self.tool else 0.0)
         r = self.tool.radius if self.tool else 0.03
         self.wrist.mass = m
@@ -494,7 +544,7 @@ class World:
         self.wrist_kt = self.wrist.moment * WRIST_WT ** 2
         self.wrist_ct = 2 * WRIST_ZETA_T * self.wrist.moment * WRIST_WT
 
-    def _update_tool_heights(self):
+    def _update_tool_heights(self) -> None:
         if not self.tool:
             return
         z = self.z
@@ -508,10 +558,10 @@ class World:
             self.held.entity.zhi = self.held.entity.zlo + self.held.type.height
 
     # ----------------------------------------------------------------- grasping
-    def hold(self, part: Part):
+    def hold(self, part: Part) -> None:
         """Close the jaws on `part` and hold it by friction."""
-        tool = self.tool
-        part.state, part.place = "held", tool.name
+        tool = self._attached(f"hold {part.name}")
+        part.state, part.place = PartState.HELD, tool.name
         part.body.body_type = pymunk.Body.DYNAMIC
         part.body.mass = part.type.mass
         part.body.moment = pymunk.moment_for_circle(part.type.mass, 0, part.type.radius)
@@ -545,7 +595,7 @@ class World:
         self.grasp_offset = self.wrist.world_to_local(part.body.position)
         self.grasp_angle = part.body.angle - self.wrist.angle
 
-    def _set_grip_limits(self):
+    def _set_grip_limits(self) -> None:
         if self.held:
             cap = self.grip_capacity * self.grip_scale
             lin, rot, _ = self.held.friction
@@ -563,11 +613,11 @@ class World:
         self.held = None
         self.grip_capacity = 0.0
         self.grip_scale = 1.0        # a weakened grip is that grasp's: the next one holds as it should
-        self.set_jaw(min(self.tool.jaw[1], self.jaw + RELEASE_STROKE))
+        self.set_jaw(min(self._attached(f"release {part.name}").jaw[1], self.jaw + RELEASE_STROKE))
         h = self._support(part.shape, part.entity.zlo + 0.004, exclude=(part.entity,)) \
             if on_support is None else on_support
         part.entity.zlo, part.entity.zhi = h, h + part.type.height
-        part.state = "free"
+        part.state = PartState.FREE
         part.body.velocity, part.body.angular_velocity = (0, 0), 0.0
         self._add_table_friction(part)
         return part
@@ -602,7 +652,7 @@ class World:
         p = self.wrist.position
         return Pose(float(p.x), float(p.y), self.z, float(self.wrist.angle))
 
-    def command(self, goal: Pose, vmax: float, amax: float, what: str = "target", joint: bool = False):
+    def command(self, goal: Pose, vmax: float, amax: float, what: str = "target", joint: bool = False) -> None:
         """Start a move from the current reference to `goal`: a straight line, or (joint) a
         joint-space point-to-point move."""
         self.kin.check(goal, what)
@@ -613,14 +663,14 @@ class World:
         else:
             self.ref = Reference(start, goal, self.t, vmax, amax)
 
-    def follow(self, poses: np.ndarray):
+    def follow(self, poses: np.ndarray) -> None:
         """Start following a path: poses (x, y, z, theta) one sensor period apart, from the current
         reference on (its first pose is where the reference is now; each is checked for reach)."""
         for x, y, z, theta in poses:
             self.kin.check(Pose(x, y, z, theta), "trajectory point")
         self.ref = TrajectoryReference(poses, self.t, self.dt_sample)
 
-    def teleport(self, pose: Pose):
+    def teleport(self, pose: Pose) -> None:
         """Put the arm (and what it holds) at `pose` at rest, without simulating the way there."""
         self.kin.check(pose, what="teleport target")
         q1, q2 = self.kin.inverse(pose.x, pose.y)
@@ -636,24 +686,24 @@ class World:
         self._update_tool_heights()
         self.space.reindex_shapes_for_body(self.wrist)
 
-    def take_tool(self, tool_name: str):
+    def take_tool(self, tool_name: str) -> None:
         """Attach a tool straight from its place in the magazine (staging a scenario)."""
         place = next(p for p, t in self.tool_at.items() if t == tool_name)
         self.space.remove(self.stored_tool_shapes.pop(place))
         self.tool_at[place] = None
         self.attach_tool(tool_name)
 
-    def hold_still(self):
+    def hold_still(self) -> None:
         """Make the current pose the reference (after the pose's meaning changed: a tool put on or off)."""
         self.ref = Reference(self.pose(), self.pose(), self.t, 0.1, 1.0)
 
-    def stop(self):
+    def stop(self) -> None:
         """Freeze the reference where it is now (the controller's stop)."""
         pose, _ = self.ref.at(self.t)
         self.ref = Reference(pose, pose, self.t, 0.1, 1.0)
 
     # ----------------------------------------------------------------- stepping
-    def _begin(self, arbiter, space, data):
+    def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         a, b = arbiter.shapes
         if a.collision_type == ROBOT or b.collision_type == ROBOT:
             return
@@ -661,7 +711,7 @@ class World:
         if min(ea.zhi, eb.zhi) - max(ea.zlo, eb.zlo) < LATERAL_OVERLAP:
             arbiter.process_collision = False
 
-    def _pre_solve(self, arbiter, space, data):
+    def _pre_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         a, b = arbiter.shapes
         ea, eb = a.entity, b.entity
         overlap = min(ea.zhi, eb.zhi) - max(ea.zlo, eb.zlo)
@@ -671,13 +721,14 @@ class World:
                 any(m.host.entity is ea or m.host.entity is eb for m in self.matings):
             arbiter.process_collision = False
 
-    def _support(self, shape, bottom, exclude=()) -> float:
+    def _support(self, shape: pymunk.Shape, bottom: float, exclude: Iterable[Entity] = ()) -> float:
         """Height of the highest surface under `shape` that lies below `bottom` (the table is 0)."""
         return self._support_k(shape, bottom, exclude)[0]
 
-    def _support_k(self, shape, bottom, exclude=()) -> tuple[float, float]:
+    def _support_k(self, shape: pymunk.Shape, bottom: float, exclude: Iterable[Entity] = ()) -> tuple[float, float]:
         """(height, stiffness) of the highest surface under `shape` below `bottom`, leaving out the
         entities in `exclude`."""
+        exclude = tuple(exclude)
         h, k, name = 0.0, CONTACT_K, None
         for hit in self.space.shape_query(shape):
             e = getattr(hit.shape, "entity", None)
@@ -705,7 +756,7 @@ class World:
             self._step()
         return self._acc / SUBSTEPS
 
-    def _step(self):
+    def _step(self) -> None:
         dt, t = self.dt, self.t
         while self.events and self.events[0][0] <= t:
             _, fn = self.events.pop(0)
@@ -823,7 +874,7 @@ class World:
         n_t, n_p = n_t_sum / Z_SUBSTEPS, n_p_sum / Z_SUBSTEPS
         self.n_part = n_p
         self.z_contacts = self._found if (n_t > 0 or n_p > 0) else set()
-        if held is not None and (slip > hang or self._past_fingertips()):
+        if held is not None and (slip > hang or self._past_fingertips(held)):
             self._drop_held()
         # moments of the vertical contact loads about the sensor (world axes): r x (0, 0, N)
         mx = my = 0.0
@@ -838,7 +889,7 @@ class World:
             my -= d.x * load
         return fz_sum / Z_SUBSTEPS, mx, my
 
-    def _update_robot_mask(self):
+    def _update_robot_mask(self) -> None:
         """Let the tool and the held part skip the broad phase against fixed and resting things while
         they are well above all of them (a pure speed-up: such pairs could not touch anyway)."""
         bottom = self.z if self.held is None else min(self.z, self.held.entity.zlo)
@@ -854,7 +905,7 @@ class World:
             for sh in shapes:
                 sh.filter = pymunk.ShapeFilter(group=1, categories=MOVING, mask=mask)
 
-    def _top(self, category) -> float:
+    def _top(self, category: int) -> float:
         """Highest top among the shapes of a collision category (recomputed when they change)."""
         key = (category, len(self.space.shapes), self.pallet, tuple(self.tool_at.values()))
         if self._tops.get(category, (None,))[0] != key:
@@ -863,7 +914,7 @@ class World:
             self._tops[category] = (key, top)
         return self._tops[category][1]
 
-    def _find_supports(self):
+    def _find_supports(self) -> tuple[float, float, float, float]:
         """What lies under the fingers and under the held part, looked up once per sensor sample.
 
         A surface counts as lying under when its top is below the bottom of what moves over it, with the
@@ -889,6 +940,8 @@ class World:
         it (within `tol` above its bottom), the parts whose features have captured it letting it
         pass, or the floor of a blind hole it is in."""
         held = self.held
+        if held is None:
+            raise OperationError("held_support: the jaws hold no part")
         bottom = held.entity.zlo + tol
         captured = [m for m, (_, _, _, ok) in zip(self.matings, self._mating_states()) if ok]
         h, k = self._support_k(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
@@ -897,7 +950,7 @@ class World:
                 h, k = m.floor, CONTACT_K
         return h, k
 
-    def _finger_load_point(self):
+    def _finger_load_point(self) -> tuple[float, float]:
         """Offset (world) from the axis to where the fingers bear, weighted to the lower support."""
         f1, f2 = self.tool_shapes[1], self.tool_shapes[2]
         h1 = self._support(f1, self.z + 0.004)
@@ -908,7 +961,7 @@ class World:
         p = self.wrist.local_to_world(f.offset) - self.wrist.position
         return (p.x, p.y)
 
-    def _lateral_moments(self, ax, ay) -> tuple[float, float]:
+    def _lateral_moments(self, ax: float, ay: float) -> tuple[float, float]:
         """Moments about the sensor (world x, y) of the sideways loads on tool and part: contact forces
         at the height where they touch, and the inertia of the tool and the part."""
         z_sensor = self.z + self._tool_length()
@@ -939,18 +992,18 @@ class World:
             my += rz * (-self.held.type.mass * ax)
         return mx, my
 
-    def _past_fingertips(self) -> bool:
+    def _past_fingertips(self, held: Part) -> bool:
         """Whether the held part has been pushed along the jaws until only its end is between them."""
-        local = self.wrist.world_to_local(self.held.body.position)
-        return abs(local.x) >= (1.0 - FINGERTIP_HOLD) * self.held.type.size[0] / 2
+        local = self.wrist.world_to_local(held.body.position)
+        return abs(local.x) >= (1.0 - FINGERTIP_HOLD) * held.type.size[0] / 2
 
-    def _drop_held(self):
-        part = self.held
-        self.release()
-        part.state = "fallen"
-        self.landed(part)
+    def _drop_held(self) -> None:
+        part = self.release()
+        if part is not None:
+            part.state = PartState.FALLEN
+            self.landed(part)
 
-    def landed(self, part: Part):
+    def landed(self, part: Part) -> ResourceSpec | None:
         """A part let go has come to rest: over the discard bin it falls in (out of the work area);
         elsewhere its place is the resource under its centre (the pallet in the pallet system), or
         the table. The resource, or None."""
@@ -967,19 +1020,21 @@ class World:
         return None
 
     # ----------------------------------------------------------------- insertion
-    def set_matings(self, matings: list[Mating]):
+    def set_matings(self, matings: Sequence[Mating]) -> None:
         """The features that meet in the insertion about to start (empty: a plain placement)."""
         self.matings = list(matings)
         self.seated = False
 
-    def clear_matings(self):
+    def clear_matings(self) -> None:
         self.matings = []
 
-    def _mating_states(self):
+    def _mating_states(self) -> list[MatingState]:
         """Per mating: (offset vector host feature - held feature, radial clearance, engagement
-        depth so far, captured)."""
+        depth so far, captured); none while the jaws hold nothing."""
         held = self.held
-        out = []
+        out: list[MatingState] = []
+        if held is None:
+            return out
         for m in self.matings:
             a = held.body.local_to_world(m.held_local)
             b = m.host.body.local_to_world(m.host_local)
@@ -989,13 +1044,15 @@ class World:
             out.append(((ex, ey), clear, m.host.entity.zhi - held.entity.zlo, captured))
         return out
 
-    def _mating_lateral(self):
+    def _mating_lateral(self) -> None:
         """The walls of the holes keep a captured, engaged part within its clearance of their axes:
         the part, and the tool that holds it, are moved back to the wall and lose the speed that took
         them through it (a contact far stiffer than the wrist's compliance, which then gives way and
         the sensor feels it)."""
         held = self.held
-        for m, ((ex, ey), clear, depth_in, captured) in zip(self.matings, self._mating_states()):
+        if held is None:
+            return
+        for (ex, ey), clear, depth_in, captured in self._mating_states():
             if not captured or depth_in < -HOLE_CHAMFER:
                 continue
             e = math.hypot(ex, ey)
@@ -1011,7 +1068,7 @@ class World:
                     body.velocity = (v.x + outward * ux, v.y + outward * uy)
                 self.space.reindex_shapes_for_body(body)
 
-    def _mating_resistance(self, engaged, bottom) -> float:
+    def _mating_resistance(self, engaged: list[MatingState], bottom: float) -> float:
         """Vertical resistance of the engaged holes: wall friction of a misaligned part, interference
         of an oversize one."""
         n = 0.0
@@ -1053,7 +1110,7 @@ class World:
         top = self.entities[self.pallet].zhi if r.kind == "pallet_system" and self.pallet else r.height
         (cx, cy), (w, hgt) = r.center, r.size
         for part in list(self.parts.values()) + list(self.obstacles.values()):
-            if part.state == "held":
+            if part.state == PartState.HELD:
                 continue
             x, y = part.position
             if abs(x - cx) <= w / 2 and abs(y - cy) <= hgt / 2 and abs(part.entity.zlo - top) < 0.003:
@@ -1062,7 +1119,7 @@ class World:
 
     def overlaps(self) -> list[tuple[str, str, float]]:
         """Pairs of bodies that interpenetrate by more than 1 mm while sharing heights (tunnelling)."""
-        out = []
+        out: list[tuple[str, str, float]] = []
         items = list(self.parts.values()) + list(self.obstacles.values())
         for part in items:
             for hit in self._query_all(part.shape):
@@ -1074,7 +1131,7 @@ class World:
                 if self.held and {e.name, part.name} & self.z_contacts and self.held.name in (e.name, part.name):
                     continue         # the held part presses down on it: a vertical contact
                 other = self.parts.get(e.name)
-                if part.state == "mated" and other is not None and other.state == "mated":
+                if part.state == PartState.MATED and other is not None and other.state == PartState.MATED:
                     continue         # mated parts stand in each other's holes
                 hosts = {m.host.name for m in self.matings}
                 if self.held and self.held.name in (e.name, part.name) and {e.name, part.name} & hosts:
@@ -1089,7 +1146,7 @@ class World:
                 if not self.layout.on_table(*p.position)]
 
 
-def _penetration(hit, shape) -> float:
+def _penetration(hit: pymunk.ShapeQueryInfo, shape: pymunk.Shape) -> float:
     """How deep two overlapping shapes interpenetrate; coincident shapes (no contact normal) count
     by the overlap of their bounding boxes."""
     pts = hit.contact_point_set.points
@@ -1101,7 +1158,7 @@ def _penetration(hit, shape) -> float:
     return depth
 
 
-def _arbiters(body):
-    out = []
+def _arbiters(body: pymunk.Body) -> list[pymunk.Arbiter]:
+    out: list[pymunk.Arbiter] = []
     body.each_arbiter(out.append)
     return out

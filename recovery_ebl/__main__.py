@@ -17,7 +17,9 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cell.arguments import number
 from cell.errors import CellError
@@ -28,6 +30,9 @@ from planner.errors import PlannerError
 from .errors import SupervisorError
 from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH
 
+if TYPE_CHECKING:
+    from cell.server import OperationalServer
+
 ROOT = Path(__file__).resolve().parents[1]
 KB = ROOT / "examples" / "cranfield" / "cranfield.golog"
 LAYOUT = ROOT / "cell" / "layouts" / "cranfield.json"
@@ -35,7 +40,7 @@ PROFILES = ROOT / "examples" / "cranfield" / "monitoring.golog"
 ADAPTIVE = ROOT / "examples" / "cranfield" / "adaptive"
 
 
-def _layout(args) -> int:
+def _layout(args: argparse.Namespace) -> int:
     from golog.kb import KnowledgeBase
 
     from .world_model import cell_layout, layout_text
@@ -55,11 +60,11 @@ def _layout(args) -> int:
     return 0
 
 
-def _train(args) -> int:
+def _train(args: argparse.Namespace) -> int:
     from .training import train_profiles, write_profiles
     start = time.perf_counter()
 
-    def progress(seed, cell):
+    def progress(seed: int, cell: OperationalServer) -> None:
         if not args.json:
             print(f"  run with seed {seed}: {cell.world.t:.1f} s simulated", flush=True)
 
@@ -75,7 +80,7 @@ def _train(args) -> int:
     return 0
 
 
-def _train_diagnosis(args) -> int:
+def _train_diagnosis(args: argparse.Namespace) -> int:
     from golog.kb import KnowledgeBase
 
     from .classification import accuracy_table
@@ -83,7 +88,7 @@ def _train_diagnosis(args) -> int:
     from .world_model import cell_digest
     start = time.perf_counter()
 
-    def progress(seed, provoked, total):
+    def progress(seed: int, provoked: int, total: int) -> None:
         if not args.json:
             print(f"  run with seed {seed}: {provoked} faults provoked, {total} examples so far", flush=True)
 
@@ -106,11 +111,11 @@ def _train_diagnosis(args) -> int:
     return 0
 
 
-def _train_adaptive(args) -> int:
+def _train_adaptive(args: argparse.Namespace) -> int:
     from .adaptive import leave_one_out_accuracy, training_windows, write_training
     start = time.perf_counter()
 
-    def progress(anomaly, made):
+    def progress(anomaly: str, made: int) -> None:
         if not args.json and made and made % 10 == 0:
             print(f"  {anomaly}: {made} windows", flush=True)
 
@@ -130,12 +135,12 @@ def _train_adaptive(args) -> int:
     return 0
 
 
-def _train_detectors(args) -> int:
+def _train_detectors(args: argparse.Namespace) -> int:
     from .adaptive import NodeDetectors
     from .training import collect_node_signals
     start = time.perf_counter()
 
-    def progress(seed, executions):
+    def progress(seed: int, executions: int) -> None:
         if not args.json:
             print(f"  nominal run with seed {seed}: {executions} motion executions so far", flush=True)
 
@@ -152,7 +157,7 @@ def _train_detectors(args) -> int:
     return 0
 
 
-def _episodes(args) -> int:
+def _episodes(args: argparse.Namespace) -> int:
     from .store import EpisodeStore
     if not Path(args.store).exists():
         print(f"error: {args.store}: no such episode store", file=sys.stderr)
@@ -197,7 +202,7 @@ def _in_source_tree(parser: argparse.ArgumentParser, default: Path, option: str)
     return default
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     first, _, rest = __doc__.partition("\n")
     parser = argparse.ArgumentParser(prog="python -m recovery_ebl", description=first,
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=rest)
@@ -228,8 +233,7 @@ def main(argv=None) -> int:
     adapt.add_argument("--per-class", type=number(int, 2), default=40,
                        help="detected windows of each anomaly type (default 40)")
     adapt.add_argument("--seed", type=number(int, 0), default=1, help="seed of the scenes (default 1)")
-    adapt.add_argument("--out", help="the directory of the training files "
-                                                           "(default: examples/cranfield/adaptive)")
+    adapt.add_argument("--out", help="the directory of the training files (default: examples/cranfield/adaptive)")
     adapt.add_argument("--json", action="store_true", help="print one JSON object")
     detect = sub.add_parser("train-detectors", help="learn each motion node's HMM anomaly detector from nominal runs")
     detect.add_argument("--kb", help="the knowledge base (default: the Cranfield one, in the source tree)")
@@ -238,8 +242,7 @@ def main(argv=None) -> int:
     detect.add_argument("--states", type=number(int, 1), default=5, help="HMM states (default 5)")
     detect.add_argument("--margin", type=number(float, 0), default=2.0,
                         help="the threshold below the held-out runs' lowest score, in spreads (default 2)")
-    detect.add_argument("--out", help="the detectors file "
-                                                                                "(default: examples/cranfield/adaptive/detectors.json)")
+    detect.add_argument("--out", help="the detectors file (default: examples/cranfield/adaptive/detectors.json)")
     detect.add_argument("--json", action="store_true", help="print one JSON object")
     episodes = sub.add_parser("episodes", help="inspect the episode store")
     episodes.add_argument("action", choices=("list", "show", "forget"))

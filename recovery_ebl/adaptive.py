@@ -18,16 +18,20 @@ from __future__ import annotations
 import json
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cell.errors import CellError
-from cell.monitor import SIGNALS, Condition
-from cell.operation import ElementaryOperation, Outcome, goal_of
+from cell.monitor import SIGNALS, Condition, Monitor
+from cell.operation import ElementaryOperation, Outcome, Position, goal_of
 from cell.server import OperationalServer, OperationResult
 from golog.files import write_atomically
+from planner.operation import TaskOperation
 from skil.anomaly import HMMAnomalyDetector
 from skil.diagnoser import TraceClassifier
 from skil.errors import SkilError
@@ -49,7 +53,7 @@ POSITIONS = [SIGNALS.index(name) for name in ("q1", "q2", "z", "roll")]
 DETECTORS_FORMAT = "node detectors 1"
 
 
-def node_features(rows) -> np.ndarray:
+def node_features(rows: ArrayLike) -> np.ndarray:
     """An operation's multimodal samples (Monitor.signals rows) as anomaly identification reads
     them: the forces, the joints' displacement since its first sample and their rates, the jaws."""
     x = np.array(rows, dtype=float)
@@ -57,7 +61,7 @@ def node_features(rows) -> np.ndarray:
     return x
 
 
-class NodeDetectors(dict):
+class NodeDetectors(dict[int, HMMAnomalyDetector]):
     """An HMM anomaly detector per motion node (node id -> skil.anomaly.HMMAnomalyDetector), learned
     from the node's nominal executions (in the order of the runs that made them): those of the first
     two thirds of the runs train the HMM, the rest set its threshold, with a margin of two spreads
@@ -65,8 +69,8 @@ class NodeDetectors(dict):
     false alarm stops a nominal assembly)."""
 
     @classmethod
-    def fit(cls, runs_by_node: dict[int, list], n_states: int = 5, least: int = 9, seed: int = 0,
-            margin: float = 2.0) -> "NodeDetectors":
+    def fit(cls, runs_by_node: dict[int, list[np.ndarray]], n_states: int = 5, least: int = 9, seed: int = 0,
+            margin: float = 2.0) -> NodeDetectors:
         out = cls()
         for node_id, runs in sorted(runs_by_node.items()):
             if len(runs) < least:
@@ -79,12 +83,12 @@ class NodeDetectors(dict):
                 runs[:cut], runs[cut:])
         return out
 
-    def save(self, path) -> None:
+    def save(self, path: str | Path) -> None:
         write_atomically(path, json.dumps({"format": DETECTORS_FORMAT,
                                            "detectors": {str(k): d.to_dict() for k, d in self.items()}}))
 
     @classmethod
-    def load(cls, path) -> "NodeDetectors":
+    def load(cls, path: str | Path) -> NodeDetectors:
         path = Path(path)
         data = read_json(path, DETECTORS_FORMAT, "detectors", dict, "node detectors")
         out = cls()
@@ -113,7 +117,7 @@ class Situation:
     """What the tutor is shown: the anomaly, where it struck and what the arm was doing."""
     key: tuple[int, str, str]
     operation: ElementaryOperation       # the operation it struck in (a nominal one, or a recovery's follow)
-    failed_goal: tuple                   # where that operation was going
+    failed_goal: Position                # where that operation was going
     part: str | None                     # the part held, or about to be grasped
     depth: int                           # 1: in a nominal node; 2: in a recovery; ...
     group: str = "move"                  # pick or move (motion_group)
@@ -129,7 +133,7 @@ class Demonstrator(ABC):
     calls: int = 0
 
     @abstractmethod
-    def waypoints(self, cell: OperationalServer, situation: Situation) -> list[tuple] | None:
+    def waypoints(self, cell: OperationalServer, situation: Situation) -> list[Position] | None:
         """Positions [X, Y, Z, Roll] to move through from where the arm is, ending where the failed
         operation should have ended (or wherever its successor can start); None: no motion recovers it."""
 
@@ -141,7 +145,7 @@ class ScriptedDemonstrator(Demonstrator):
     other way round; for an elongated part, a slip, a missing part or an adapted motion that does not
     fit it has no motion to show."""
 
-    def waypoints(self, cell, situation):
+    def waypoints(self, cell: OperationalServer, situation: Situation) -> list[Position] | None:
         self.calls += 1
         now = cell.world.pose().position()
         goal = situation.failed_goal
@@ -155,11 +159,11 @@ class ScriptedDemonstrator(Demonstrator):
         return None
 
     @staticmethod
-    def _on_its_way(op: ElementaryOperation, now, goal) -> list[tuple]:
+    def _on_its_way(op: ElementaryOperation, now: Position, goal: Position) -> list[Position]:
         """The way the interrupted motion was going, from where the push left the arm: the rest of a
         path it was following, an approach's across-then-down, else straight on."""
         if op.operation == "follow":
-            path = np.asarray(op.arguments[0], dtype=float)
+            path = np.asarray(op.trajectory_argument(), dtype=float)
             nearest = int(np.argmin(np.linalg.norm(path[:, :3] - np.asarray(now[:3]), axis=1)))
             rest = path[nearest + 1:]
             return [tuple(p) for p in rest[::5]] + [tuple(path[-1])] if len(rest) else [tuple(path[-1])]
@@ -172,16 +176,16 @@ class PromptDemonstrator(Demonstrator):
     """A person at the prompt: shown the anomaly and the arm's pose, types waypoints as four numbers
     (X Y Z Roll, mm and degrees) a line, an empty line to end; `none` when no motion recovers it."""
 
-    def __init__(self, read=input, write=print):
+    def __init__(self, read: Callable[[str], str] = input, write: Callable[[str], object] = print) -> None:
         self.read, self.write = read, write
 
-    def waypoints(self, cell, situation):
+    def waypoints(self, cell: OperationalServer, situation: Situation) -> list[Position] | None:
         self.calls += 1
         now = cell.world.pose().position()
         self.write(f"anomaly {situation.anomaly} in {situation.operation} (node {situation.key[0]}, "
                    f"part shape {situation.key[2]}); the arm is at {list(now)}, the operation was going to "
                    f"{list(situation.failed_goal)}. Waypoints X Y Z Roll, one a line, empty to end, 'none': no motion")
-        points = []
+        points: list[Position] = []
         while True:
             line = self.read("waypoint> ").strip()
             if not line:
@@ -198,9 +202,9 @@ class PromptDemonstrator(Demonstrator):
             points.append(values)
 
 
-def demonstration_path(start, waypoints, dt: float) -> list[tuple]:
+def demonstration_path(start: Sequence[float], waypoints: Sequence[Sequence[float]], dt: float) -> list[Position]:
     """The path through the waypoints, minimum-jerk on each stretch, one position per sensor period."""
-    path = [tuple(float(v) for v in start)]
+    path: list[Position] = [tuple(float(v) for v in start)]
     for target in waypoints:
         a, b = np.asarray(path[-1]), np.asarray(target, dtype=float)
         seconds = max(math.dist(a[:3], b[:3]) / DEMONSTRATION_SPEED, abs(b[3] - a[3]) / DEMONSTRATION_TURN, 0.2)
@@ -223,20 +227,19 @@ class AnomalyClassifier:
     problem: a pick tells a tool collision from a person's push, a move a wall collision from it).
     A tool collision in a recovery motion is the adapted motion not fitting: a wall collision."""
 
-    def __init__(self, algorithm: str = "forest"):
+    def __init__(self, algorithm: str = "forest") -> None:
         self.algorithm = algorithm
 
-    def fit(self, windows, labels, groups) -> "AnomalyClassifier":
-        windows, labels, groups = np.asarray(windows, dtype=float), np.asarray(labels), np.asarray(groups)
-        unknown = sorted(set(labels) - set(ANOMALIES))
+    def fit(self, windows: ArrayLike, labels: Sequence[str], groups: Sequence[str]) -> AnomalyClassifier:
+        x, y, g = np.asarray(windows, dtype=float), np.asarray(labels), np.asarray(groups)
+        unknown = sorted(set(y) - set(ANOMALIES))
         if unknown:
             raise NodeError(f"unknown anomaly types {', '.join(unknown)} (types: {', '.join(ANOMALIES)})")
-        self.models_ = {}
-        for group in sorted(set(groups)):
-            mine = groups == group
-            classes = sorted(set(labels[mine]))
-            self.models_[group] = classes[0] if len(classes) == 1 else \
-                TraceClassifier(self.algorithm).fit(windows[mine], labels[mine])
+        self.models_: dict[str, str | TraceClassifier] = {}      # by motion group: its one type, or a classifier
+        for group in sorted(set(g)):
+            mine = g == group
+            classes = sorted(set(y[mine]))
+            self.models_[group] = classes[0] if len(classes) == 1 else TraceClassifier(self.algorithm).fit(x[mine], y[mine])
         return self
 
     def classify(self, result: OperationResult, held_before: str | None, in_recovery: bool, group: str) -> str:
@@ -247,6 +250,8 @@ class AnomalyClassifier:
         if not hasattr(self, "models_"):
             raise NodeError("the anomaly classifier has not been fitted yet")
         model = self.models_.get(group) or self.models_.get("move")
+        if model is None:
+            raise NodeError(f"the anomaly classifier has learned no motion group '{group}' (nor 'move')")
         anomaly = model if isinstance(model, str) else str(model.predict_one(result.event_trace()))
         return "wall_collision" if in_recovery and anomaly == "tool_collision" else anomaly
 
@@ -263,13 +268,16 @@ TRAINING_SCENES = {
 }
 
 
-def training_windows(per_class: int, seed: int, magnitude=(0.3, 1.0), on_example=None):
+def training_windows(per_class: int, seed: int, magnitude: tuple[float, float] = (0.3, 1.0),
+                     on_example: Callable[[str, int], object] | None = None) -> tuple[np.ndarray, list[str], list[str]]:
     """Force/torque windows (15 x 6 after the detection) of each anomaly type the classifier learns,
     provoked in the seed's scenes at graded magnitudes, and the motion group of each; only those the
     guards detected (the loop classifies no other). Returns (windows, labels, groups)."""
     from cell.dataset import run_example
     rng = np.random.default_rng(seed)
-    windows, labels, groups = [], [], []
+    windows: list[np.ndarray] = []
+    labels: list[str] = []
+    groups: list[str] = []
     for anomaly, scenes in TRAINING_SCENES.items():
         made, attempt = 0, 0
         while made < per_class and attempt < 4 * per_class:
@@ -291,7 +299,8 @@ TRAINING_FILE = "anomalies.data.txt"      # the windows and their anomaly types 
 GROUP_FILE = "anomalies.group.data.txt"   # the same windows, labelled by motion group
 
 
-def write_training(directory, windows, labels, groups) -> list:
+def write_training(directory: str | Path, windows: np.ndarray, labels: Sequence[str],
+                   groups: Sequence[str]) -> list[Path]:
     """The classifier's training examples as two UCI-format files in `directory`."""
     from skil.data import write_examples
     directory = Path(directory)
@@ -300,7 +309,7 @@ def write_training(directory, windows, labels, groups) -> list:
     return [directory / TRAINING_FILE, directory / GROUP_FILE]
 
 
-def read_training(directory):
+def read_training(directory: str | Path) -> tuple[np.ndarray, list[str], list[str]]:
     """(windows, labels, groups) from the files write_training wrote (NodeError naming a bad file)."""
     from skil.data import read_examples
     from skil.errors import SkilError
@@ -315,23 +324,32 @@ def read_training(directory):
     return windows, list(labels), list(groups)
 
 
-def leave_one_out_accuracy(windows, labels, groups, algorithms=("skil", "qstar", "1nn", "forest")) -> dict:
+def leave_one_out_accuracy(windows: ArrayLike, labels: Sequence[str], groups: Sequence[str],
+                           algorithms: Sequence[str] = ("skil", "qstar", "1nn", "forest")) -> dict[str, dict[str, float]]:
     """Percent of the training windows each learner classifies right when left out, per group
     (the classifier's own protocol: one learner a group)."""
-    windows, labels, groups = np.asarray(windows, dtype=float), np.asarray(labels), np.asarray(groups)
-    table = {}
-    for group in sorted(set(groups)):
-        mine = np.flatnonzero(groups == group)
-        row = {}
+    x, y, g = np.asarray(windows, dtype=float), np.asarray(labels), np.asarray(groups)
+    table: dict[str, dict[str, float]] = {}
+    for group in sorted(set(g)):
+        mine = np.flatnonzero(g == group)
+        row: dict[str, float] = {}
         for algorithm in algorithms:
             right = 0
             for i in mine:
                 rest = mine[mine != i]
-                model = TraceClassifier(algorithm).fit(windows[rest], labels[rest])
-                right += model.predict_one(windows[i]) == labels[i]
+                model = TraceClassifier(algorithm).fit(x[rest], y[rest])
+                right += model.predict_one(x[i]) == y[i]
             row[algorithm] = round(100.0 * right / len(mine), 1)
         table[group] = {"examples": len(mine), **row}
     return table
+
+
+class MotionRecoveredBy(StrEnum):
+    """What recovered an anomaly met at the motion level (the values are what the campaigns' JSON says)."""
+    ADAPTIVE_NODE = "adaptive_node"          # the key's adaptive node
+    DEMONSTRATION = "demonstration"          # the tutor's demonstration (which became the key's adaptive node)
+    NESTED_RECOVERY = "nested_recovery"      # a recovery of an anomaly in the recovery motion
+    TASK_LEVEL = "task_level"                # nothing at the motion level: the task-level recovery takes it
 
 
 @dataclass
@@ -340,13 +358,13 @@ class MotionEvent:
     key: tuple[int, str, str]
     operation: str
     depth: int
-    recovered_by: str            # adaptive_node, demonstration, nested_recovery, or task_level
+    recovered_by: MotionRecoveredBy
     adaptive_node: int | None = None
     truth: str | None = None     # the anomaly provoked, where the campaign knows it
     again: bool = False          # met again where the key's adaptive node had not recovered it (not run)
 
 
-MOTION_RECOVERIES = ("adaptive_node", "demonstration", "nested_recovery", "task_level")
+MOTION_RECOVERIES = tuple(MotionRecoveredBy)
 
 
 @dataclass
@@ -360,15 +378,15 @@ class AdaptiveSetup:
     detectors: NodeDetectors | None = None
 
     @classmethod
-    def from_files(cls, training_directory, adaptations_file=None, demonstrator=None,
-                   detectors_file=None) -> "AdaptiveSetup":
+    def from_files(cls, training_directory: str | Path, adaptations_file: str | Path | None = None,
+                   demonstrator: Demonstrator | None = None, detectors_file: str | Path | None = None) -> AdaptiveSetup:
         classifier = AnomalyClassifier().fit(*read_training(training_directory))
         adaptations = Adaptations.load(adaptations_file) if adaptations_file and Path(adaptations_file).exists() \
             else Adaptations()
         detectors = NodeDetectors.load(detectors_file) if detectors_file else None
         return cls(adaptations, classifier, demonstrator, detectors=detectors)
 
-    def recovery(self, graph: TaskGraph) -> "MotionRecovery":
+    def recovery(self, graph: TaskGraph) -> MotionRecovery:
         return MotionRecovery(graph, self.adaptations, self.classifier, self.demonstrator, self.max_depth,
                               detectors=self.detectors)
 
@@ -381,14 +399,15 @@ class MotionRecovery:
     classifier: AnomalyClassifier
     demonstrator: Demonstrator | None = None
     max_depth: int = MAX_DEPTH
-    before_operation: object = None       # called with each recovery motion before it runs (faults)
-    on_event: object = None               # called with each MotionEvent when it is met
+    before_operation: Callable[[ElementaryOperation], object] | None = None   # sees each recovery motion first (faults)
+    on_event: Callable[[MotionEvent], object] | None = None      # sees each MotionEvent when it is met
     events: list[MotionEvent] = field(default_factory=list)
-    failed_here: set = field(default_factory=set)   # (adaptive node, goal) where it did not recover, this run
+    # (adaptive node, goal) where it did not recover, this run
+    failed_here: set[tuple[int, tuple[float, ...]]] = field(default_factory=set)
     detectors: NodeDetectors | None = None   # watch each motion node's signals online (else the guards alone)
-    recording: dict | None = None            # node id -> the features of its nominal executions (training)
+    recording: dict[int, list[np.ndarray]] | None = None     # node id -> the features of its nominal executions (training)
 
-    def run(self, cell: OperationalServer, step, position: int, op: ElementaryOperation,
+    def run(self, cell: OperationalServer, step: TaskOperation, position: int, op: ElementaryOperation,
             following: ElementaryOperation | None, watch: bool = True) -> OperationResult:
         """Run `op` (the step's elementary operation at `position`); on an anomaly in a motion node,
         recover at the motion level if it can. Returns the result of what ended the node: the
@@ -405,20 +424,21 @@ class MotionRecovery:
         if self.recording is not None and result.ok and node is not None and node.moves:
             self.recording.setdefault(node.node_id, []).append(
                 node_features(cell.monitor.signals(start, cell.monitor.count)))
-        if result.ok or node is None or not node.moves or goal_of(op) is None:
+        goal = goal_of(op)
+        if result.ok or node is None or not node.moves or goal is None:
             return result
-        part = held or (following.arguments[0] if following is not None and following.operation == "grasp"
+        part = held or (following.name_argument() if following is not None and following.operation == "grasp"
                         and following.arguments else None)
-        return self._recover(cell, node.node_id, op, goal_of(op), result, held, part, 1, motion_group(op, following))
+        return self._recover(cell, node.node_id, op, goal, result, held, part, 1, motion_group(op, following))
 
-    def _recover(self, cell, failed_id: int, op: ElementaryOperation, failed_goal, result: OperationResult,
-                 held: str | None, part: str | None, depth: int, group: str) -> OperationResult:
+    def _recover(self, cell: OperationalServer, failed_id: int, op: ElementaryOperation, failed_goal: Sequence[float],
+                 result: OperationResult, held: str | None, part: str | None, depth: int, group: str) -> OperationResult:
         # a recovery motion lifts, turns and comes down again: what stops it is a push or something
         # fixed it meets, as in a move (a pick's classes, a finger on a neighbour, are the first approach's)
         anomaly = self.classifier.classify(result, held, depth > 1, group if depth == 1 else "move")
         context = part_shape(cell, part) if anomaly in SHAPE_MATTERS else "any"
         key = (failed_id, anomaly, context)
-        event = MotionEvent(key, str(op), depth, "task_level")
+        event = MotionEvent(key, str(op), depth, MotionRecoveredBy.TASK_LEVEL)
         self.events.append(event)
         if self.on_event is not None:
             self.on_event(event)
@@ -447,7 +467,7 @@ class MotionRecovery:
         outcome = self._follow(cell, follow)
         if outcome.ok:
             node.successes += 1
-            event.recovered_by = "adaptive_node"
+            event.recovered_by = MotionRecoveredBy.ADAPTIVE_NODE
             self.failed_here.discard(here)
             return outcome
         nested = self._nested(cell, event, node.node_id, follow, node.goal_for(failed_goal), outcome, held, part,
@@ -456,20 +476,23 @@ class MotionRecovery:
             self.failed_here.discard(here)
         return nested
 
-    def _nested(self, cell, event, failed_id, follow, goal, outcome, held, part, depth, group) -> OperationResult:
+    def _nested(self, cell: OperationalServer, event: MotionEvent, failed_id: int, follow: ElementaryOperation,
+                goal: Sequence[float], outcome: OperationResult, held: str | None, part: str | None, depth: int,
+                group: str) -> OperationResult:
         """An anomaly in a recovery motion: recovered the same way, one level deeper."""
         result = self._recover(cell, failed_id, follow, goal, outcome, held, part, depth + 1, group)
         if result.ok:
-            event.recovered_by = "nested_recovery"
+            event.recovered_by = MotionRecoveredBy.NESTED_RECOVERY
         return result
 
     @staticmethod
-    def _watched(cell, op: ElementaryOperation, detector: HMMAnomalyDetector) -> OperationResult:
+    def _watched(cell: OperationalServer, op: ElementaryOperation, detector: HMMAnomalyDetector) -> OperationResult:
         """Run `op` with the node's HMM watching its signals sample by sample: the motion also stops
         (a guard outcome) at the first sample the detector flags."""
-        online, first = detector.online(), []
+        online = detector.online()
+        first: list[np.ndarray] = []
 
-        def feed(monitor):
+        def feed(monitor: Monitor) -> None:
             row = monitor.signals(monitor.count - 1, monitor.count)[0]
             if not first:
                 first.append(row[POSITIONS].copy())
@@ -485,7 +508,8 @@ class MotionRecovery:
             cell.monitor.listeners.remove(feed)
             cell.watchers.remove(flagged)
 
-    def _demonstrated(self, cell, situation: Situation, event: MotionEvent, result, held) -> OperationResult:
+    def _demonstrated(self, cell: OperationalServer, situation: Situation, event: MotionEvent, result: OperationResult,
+                      held: str | None) -> OperationResult:
         """Ask the tutor; a demonstration that gets there becomes the key's adaptive node."""
         if self.demonstrator is None:
             return result
@@ -500,9 +524,9 @@ class MotionRecovery:
             cell.check(follow)
         except CellError:
             return result           # a waypoint out of reach: nothing moved, nothing learned
-        recorded: list[tuple] = []
+        recorded: list[Position] = []
 
-        def record(monitor):
+        def record(monitor: Monitor) -> None:
             recorded.append(monitor.world.pose().position())
         cell.monitor.listeners.append(record)
         try:
@@ -519,12 +543,12 @@ class MotionRecovery:
         except NodeError:
             return outcome          # the motion recovered the node, but there is nothing to learn from it
         self.adaptations.add(node)
-        event.recovered_by, event.adaptive_node = "demonstration", node.node_id
+        event.recovered_by, event.adaptive_node = MotionRecoveredBy.DEMONSTRATION, node.node_id
         return outcome
 
-    def _follow(self, cell, follow: ElementaryOperation) -> OperationResult:
+    def _follow(self, cell: OperationalServer, follow: ElementaryOperation) -> OperationResult:
         if self.before_operation is not None:
             self.before_operation(follow)
-        result = cell.follow(follow.arguments[0], rebase=False)
+        result = cell.follow(follow.trajectory_argument(), rebase=False)
         result.request = follow
         return result

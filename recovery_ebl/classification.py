@@ -13,10 +13,12 @@ The classifiers are induced again from the files when a supervisor starts (SKIL 
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cell.dataset import ATTRIBUTES, attribute_path
 from golog.kb import KnowledgeBase
@@ -24,6 +26,7 @@ from golog.terms import list_items
 from skil.data import Problem, read_examples
 from skil.diagnoser import TraceClassifier
 from skil.evaluation import leave_one_out
+from skil.induction import SKIL
 from skil.spec import EnablingTriple, ProblemSpec
 
 from .errors import SupervisorError
@@ -47,7 +50,7 @@ class ProblemExamples:
         status from the start where a part is carried."""
         values = {a: tuple(sorted({v for v in self.labels[a] if v != NOT_APPLICABLE})) for a in self.labels}
         attributes = {a: v for a, v in values.items() if v}
-        roots = [a for a in ("behaviour", "failure_type") if a in attributes]
+        roots: list[str] = [a for a in ("behaviour", "failure_type") if a in attributes]
         if self.problem in CARRYING and "part_status" in attributes:
             roots.append("part_status")
         enabling = []
@@ -98,7 +101,7 @@ class LearnedDiagnosis:
     classifiers_: dict[str, TraceClassifier] = field(default_factory=dict)
     examples_: dict[str, ProblemExamples] = field(default_factory=dict)
 
-    def fit(self, examples: dict[str, ProblemExamples]) -> "LearnedDiagnosis":
+    def fit(self, examples: dict[str, ProblemExamples]) -> LearnedDiagnosis:
         for problem, data in examples.items():
             if len(set(data.labels["behaviour"])) < 2:
                 continue              # one class: nothing to tell apart
@@ -114,7 +117,7 @@ class LearnedDiagnosis:
     def __contains__(self, problem: str) -> bool:
         return problem in self.classifiers_
 
-    def classify(self, problem: str, trace) -> dict[str, str] | None:
+    def classify(self, problem: str, trace: ArrayLike) -> dict[str, str] | None:
         """The attribute values of one trace (None: no classifier for the problem)."""
         classifier = self.classifiers_.get(problem)
         if classifier is None:
@@ -126,7 +129,7 @@ class LearnedDiagnosis:
         return {a: v for a, v in zip(names, str(predicted).split("|")) if v != "None"}
 
     @classmethod
-    def from_kb(cls, kb: KnowledgeBase, kb_path: str | Path, algorithm: str = "skil") -> "LearnedDiagnosis":
+    def from_kb(cls, kb: KnowledgeBase, kb_path: str | Path, algorithm: str = "skil") -> LearnedDiagnosis:
         """Induce the classifiers from the training files the knowledge base names (none: empty)."""
         if not kb.frames.exists(TRAINING_FRAME):
             return cls(algorithm)
@@ -145,15 +148,16 @@ def _joint(target: dict[str, np.ndarray]) -> np.ndarray:
     return np.array(["|".join(str(target[a][i]) for a in names) for i in range(len(target[names[0]]))], dtype=object)
 
 
-def accuracy_table(examples: dict[str, ProblemExamples], learners=LEARNERS) -> dict[str, dict[str, float]]:
+def accuracy_table(examples: dict[str, ProblemExamples],
+                   learners: Sequence[str] = LEARNERS) -> dict[str, dict[str, float]]:
     """Leave-one-out accuracy (percent, behaviour and all attributes right) per problem and learner."""
-    table = {}
+    table: dict[str, dict[str, float]] = {}
     for problem, data in examples.items():
         if len(set(data.labels["behaviour"])) < 2 or len(data.traces) < 3:
             continue
         spec = data.spec()
         target = data.target(spec)
-        row = {}
+        row: dict[str, float] = {}
         for learner in learners:
             evaluation = leave_one_out(Problem(data.traces, target), learner, STRATEGY, TRACES, spec=spec,
                                        hierarchical=learner == "skil")
@@ -168,23 +172,24 @@ def accuracy_table(examples: dict[str, ProblemExamples], learners=LEARNERS) -> d
 def concept_frames(diagnosis: LearnedDiagnosis) -> str:
     """The learned SKIL taxonomies as frames: one learned_concept frame per node, a child isa its
     parent, with the test that leads to it, what it fixes and how many training examples it holds."""
-    lines = []
+    lines: list[str] = []
     for problem, classifier in diagnosis.classifiers_.items():
         model = classifier.model_
         if not hasattr(model, "nodes_"):
             continue
-        base = "concept_" + problem.replace("-", "_")
-
-        def visit(index: int, parent: str | None, condition: str, name: str) -> None:
-            node = model.nodes_[index]
-            known = ", ".join(f"{a}={v}" for a, v in node.known.items())
-            lines.append(f"Frame: {name} {{\nisa: {parent or 'learned_concept'}\n"
-                         f"concept_problem: '{problem}'\n"
-                         + (f"concept_test: '{condition}'\n" if condition else "")
-                         + (f"concept_known: '{known}'\n" if known else "")
-                         + f"concept_examples: {node.size}\n}}\n")
-            for branch, child in enumerate(node.children):
-                visit(child, name, model._condition(node, branch), f"{name}_{branch + 1}")
-
-        visit(0, None, "", base)
+        _concept_frames(model, problem, 0, None, "", "concept_" + problem.replace("-", "_"), lines)
     return "\n".join(lines)
+
+
+def _concept_frames(model: SKIL, problem: str, index: int, parent: str | None, condition: str, name: str,
+                    lines: list[str]) -> None:
+    """The frames of node `index` of a SKIL taxonomy and of the nodes under it, appended to `lines`."""
+    node = model.nodes_[index]
+    known = ", ".join(f"{a}={v}" for a, v in node.known.items())
+    lines.append(f"Frame: {name} {{\nisa: {parent or 'learned_concept'}\n"
+                 f"concept_problem: '{problem}'\n"
+                 + (f"concept_test: '{condition}'\n" if condition else "")
+                 + (f"concept_known: '{known}'\n" if known else "")
+                 + f"concept_examples: {node.size}\n}}\n")
+    for branch, child in enumerate(node.children):
+        _concept_frames(model, problem, child, name, model._condition(node, branch), f"{name}_{branch + 1}", lines)

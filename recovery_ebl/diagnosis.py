@@ -21,10 +21,12 @@ identification of a deviation the dispatcher reported.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import networkx as nx
 
 from cell.dataset import PROBLEMS
+from cell.monitor import Readings
 from cell.operation import MOTIONS
 from golog.kb import KnowledgeBase
 from golog.terms import Struct, Var, list_items, make_list, resolve
@@ -36,6 +38,9 @@ from .errors import SupervisorError
 from .faults import situation
 from .monitoring import Context
 from .world_model import HOLDING, held_in
+
+if TYPE_CHECKING:
+    from .classification import LearnedDiagnosis
 
 ROOT_CLASSES = ("external_exception", "system_fault")
 
@@ -165,8 +170,9 @@ def explain(kb: KnowledgeBase, model: ErrorModel, failure: str, held: str | None
     return causes
 
 
-def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot: str, observation: dict | None = None,
-             over_stations=frozenset()) -> tuple[set[tuple], list[str]]:
+def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot: str,
+             observation: Readings | None = None,
+             over_stations: frozenset[str] = frozenset()) -> tuple[set[tuple], list[str]]:
     """The state the cell is in after the failed task operation, from the state before it, the
     operations it completed and the sensors (`observation`, by default the report's; the loose
     parts in `over_stations` in the way), not yet any cause's facts; with notes on what was
@@ -183,7 +189,7 @@ def identify(step: TaskOperation, report: StepReport, before: set[tuple], robot:
     return state, notes + sensed
 
 
-def loose_parts(observation: dict) -> dict[str, list]:
+def loose_parts(observation: Readings) -> dict[str, list[float]]:
     """The loose parts the cameras see: name -> [X, Y, Z, Roll] of its bottom."""
     return {p[0]: p[1:] for key, parts in observation.items() if key.startswith("loose_parts:") for p in parts}
 
@@ -205,12 +211,13 @@ def sensed_facts(kb: KnowledgeBase, state: set[tuple]) -> set[tuple]:
     return out
 
 
-def in_the_way(kb: KnowledgeBase) -> frozenset:
+def in_the_way(kb: KnowledgeBase) -> frozenset[str]:
     """The loose parts the camera (as the cell frame last read it) sees lying over a station."""
     return frozenset(str(a["O"]) for a in kb.query("loose_part_over_station(O, _)"))
 
 
-def _loose_as_seen(state: set[tuple], observation: dict, over_stations=frozenset()) -> tuple[set[tuple], list[str]]:
+def _loose_as_seen(state: set[tuple], observation: Readings,
+                   over_stations: frozenset[str] = frozenset()) -> tuple[set[tuple], list[str]]:
     """The parts a camera sees lying loose are on the table, or in the way where they lie over a
     station (`over_stations`), wherever the state had them (a part knocked off its feeder or out of
     its pallet, one lost on the way); one the state has loose that no camera sees is lost."""
@@ -231,8 +238,8 @@ def _loose_as_seen(state: set[tuple], observation: dict, over_stations=frozenset
     return state, notes
 
 
-def as_sensed(state: set[tuple], observation: dict, robot: str,
-              over_stations=frozenset()) -> tuple[set[tuple], list[str]]:
+def as_sensed(state: set[tuple], observation: Readings, robot: str,
+              over_stations: frozenset[str] = frozenset()) -> tuple[set[tuple], list[str]]:
     """The state with what the jaws hold as their sensor reads it, and the loose parts where the
     cameras see them (in the way, those in `over_stations`): a part no longer in the jaws lies loose
     where a camera sees it, else it is lost; a part in them is no longer where the state had it.
@@ -261,8 +268,8 @@ def as_sensed(state: set[tuple], observation: dict, robot: str,
     return state, notes
 
 
-def learned_failure(kb: KnowledgeBase, learned, step: TaskOperation, deviation: Deviation,
-                    context) -> tuple[str | None, dict[str, str], str | None]:
+def learned_failure(kb: KnowledgeBase, learned: LearnedDiagnosis | None, step: TaskOperation, deviation: Deviation,
+                    context: Context) -> tuple[str | None, dict[str, str], str | None]:
     """(problem, the classifier's attribute values, the failure class its behaviour label names) for
     a deviation of an operation that belongs to one of the learned problems; Nones where none does
     or the classifier calls the trace normal."""
@@ -276,6 +283,8 @@ def learned_failure(kb: KnowledgeBase, learned, step: TaskOperation, deviation: 
         return None, {}, None
     problem = problems[0]
     labels = learned.classify(problem, deviation.result.event_trace())
+    if labels is None:
+        return problem, {}, None
     label = labels.get("behaviour")
     failure = Var("F")
     for _ in kb.engine.solve(Struct("learned_failure", (problem, label, failure))):
@@ -283,20 +292,24 @@ def learned_failure(kb: KnowledgeBase, learned, step: TaskOperation, deviation: 
     return problem, labels, None
 
 
-def confirmed(kb: KnowledgeBase, learned, step: TaskOperation, deviation: Deviation, context) -> bool:
+def confirmed(kb: KnowledgeBase, learned: LearnedDiagnosis | None, step: TaskOperation, deviation: Deviation,
+              context: Context | None) -> bool:
     """Whether a deviation is an execution failure (seed 001: diagnosis first verifies that one
     occurred). An operation that failed, was refused or whose goals the sensors contradict is one.
     An operation that did what it should (its outcome a success) but whose trace left its
-    monitoring profile is one when the part it carried is gone from the jaws, or when the learned classifier of its situation (one of seed 000's
-    problems) calls the trace a failure, or when its situation is one of those problems and no
-    classifier was learned for it; an operation of no such situation, having done what it should,
-    is one when its trace left the band by more than the band is wide, else it only met something
-    the nominal runs never did (parts placed by a recovery lie a little otherwise)."""
+    monitoring profile is one when the part it carried is gone from the jaws, or when the learned
+    classifier of its situation (one of seed 000's problems) calls the trace a failure, or when its
+    situation is one of those problems and no classifier was learned for it; an operation of no
+    such situation, having done what it should, is one when its trace left the band by more than
+    the band is wide, else it only met something the nominal runs never did (parts placed by a
+    recovery lie a little otherwise)."""
     if deviation.kind is not DeviationKind.ENVELOPE or deviation.result is None or not deviation.result.ok:
         return True
     if context is not None and context.held is not None and not deviation.observation.get("held"):
         return True               # it did what it should, but the part it carried is gone from the jaws
     op = deviation.elementary
+    if op is None:
+        return True               # no operation to judge the trace of
     position = next((i for i, o in enumerate(step.elementary) if o is op), None)
     following = step.elementary[position + 1] if position is not None and position + 1 < len(step.elementary) else None
     problems = situation(op, context or Context(), following) & set(PROBLEMS)
@@ -309,8 +322,8 @@ def confirmed(kb: KnowledgeBase, learned, step: TaskOperation, deviation: Deviat
 
 
 def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: StepReport,
-             before: set[tuple], robot: str, learned=None, context=None, refuted=frozenset(),
-             observation: dict | None = None) -> Diagnosis | None:
+             before: set[tuple], robot: str, learned: LearnedDiagnosis | None = None, context: Context | None = None,
+             refuted: frozenset[str] = frozenset(), observation: Readings | None = None) -> Diagnosis | None:
     """Classify, explain and identify a deviation (None when it shows no known failure), from the
     report and what the sensors read now (`observation`, the cell frame's readings; by default
     the report's).
@@ -322,6 +335,8 @@ def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: 
     sensors narrow the causes further (verify)."""
     observation = report.observation if observation is None else observation
     deviation = report.deviation
+    if deviation is None:
+        raise SupervisorError(f"{step.text()}: the report shows no deviation to diagnose")
     believed_held = held_in(before)
     op = deviation.elementary
     carrying = believed_held is not None or _grasped_in(step, report)
@@ -329,10 +344,9 @@ def diagnose(kb: KnowledgeBase, model: ErrorModel, step: TaskOperation, report: 
     observed = classify(kb, deviation, carrying, lost)
     problem, labels, finer = learned_failure(kb, learned, step, deviation, context or Context())
     failure = observed if lost and observed else finer or observed
-    if failure is None:
+    if failure is None or op is None:       # (with no operation, neither the outcome nor a classifier shows one)
         return None
-    held = observation.get("held") or believed_held or \
-        (op.arguments[0] if op is not None and op.operation == "grasp" else None)
+    held = observation.get("held") or believed_held or (op.name_argument() if op.operation == "grasp" else None)
     host = _host(kb, step, before)
     causes = [c for c in explain(kb, model, failure, held, host, tuple(step.parameters)) if c.name not in refuted]
     notes = [f"ruled out by the failed recovery: {', '.join(sorted(refuted))}"] if refuted else []
@@ -360,7 +374,7 @@ def verify(kb: KnowledgeBase, causes: list[Cause]) -> tuple[list[Cause], list[st
     the sensors confirm, if any; else those they do not rule out, in the order of the knowledge
     base's cause_preference list; with notes. When the sensors would rule out every cause, they are
     kept (the sensors cannot explain the failure)."""
-    verdicts = {}
+    verdicts: dict[str, str] = {}
     for cause in causes:
         verdict = Var("V")
         for _ in kb.engine.solve(Struct("cause_verdict", (cause.name, verdict))):

@@ -19,26 +19,41 @@ report says what was observed, for diagnosis.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Protocol
 
 from cell.errors import CellError
+from cell.monitor import Readings
 from cell.operation import ElementaryOperation
 from cell.server import OperationalServer, OperationResult
+from cell.world import PartState
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, Var, make_list
+from golog.terms import Struct, Term, Var, make_list
 from golog.writer import term_to_text
-from planner.frames import fact_of, fact_term
 from planner.errors import PlannerError
+from planner.frames import fact_of, fact_term
 from planner.operation import TaskOperation
 from skil.envelope import Excursion
 
 from .errors import DispatchError
-from .monitoring import Profiles, initial_context, profile_key, profile_name
+from .monitoring import Context, Profiles, initial_context, profile_key, profile_name
 from .world_model import HOLDING, cell_frame, part_types
 
-
 START_TOLERANCE = 2.0      # mm: an operation starts where a nominal one does
+
+# called before the cell runs an elementary operation: (the operation, the context it starts in, the
+# operation after it in the step or None, how many the cell has executed so far)
+BeforeOperation = Callable[[ElementaryOperation, Context, ElementaryOperation | None, int], object]
+
+
+class OperationRunner(Protocol):
+    """What runs the elementary operations of a step in the cell instead of the cell itself
+    (adaptive.MotionRecovery: recovering from anomalies inside motions)."""
+
+    def run(self, cell: OperationalServer, step: TaskOperation, position: int, op: ElementaryOperation,
+            following: ElementaryOperation | None, watch: bool = True) -> OperationResult: ...
 
 
 class Verdict(Enum):
@@ -77,7 +92,7 @@ class Deviation:
     profile: str | None = None
     excursions: list[Excursion] = field(default_factory=list)
     contradicted: list[str] = field(default_factory=list)
-    observation: dict = field(default_factory=dict)
+    observation: Readings = field(default_factory=dict)
 
 
 @dataclass
@@ -88,7 +103,7 @@ class StepReport:
     status: StepStatus
     results: list[OperationResult]
     goals: list[GoalCheck]
-    observation: dict
+    observation: Readings
     deviation: Deviation | None = None
     unprofiled: int = 0          # elementary operations that had no monitoring profile
 
@@ -96,8 +111,10 @@ class StepReport:
 class Dispatcher:
     """Executes task operations in the cell and keeps the knowledge base's picture of it in step."""
 
-    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state, profiles: Profiles | None = None,
-                 before_operation=None, expand=None, starts: dict | None = None, motion=None):
+    def __init__(self, kb: KnowledgeBase, cell: OperationalServer, initial_state: Iterable[tuple],
+                 profiles: Profiles | None = None, before_operation: BeforeOperation | None = None,
+                 expand: Callable[[Term], list[ElementaryOperation]] | None = None,
+                 starts: dict[str, set[tuple[int, int]]] | None = None, motion: OperationRunner | None = None) -> None:
         """`before_operation(op, context, following, executed)`, if given, is called before the cell runs
         each elementary operation (with the operation after it in the step, or None, and how many the
         cell has executed so far): where faults are provoked. `expand(head)`, if given, gives a task
@@ -155,11 +172,11 @@ class Dispatcher:
                 raise DispatchError(step.name, str(op), f"gripper '{op.resource}' will not be on the flange "
                                                         f"(it will carry {tool or 'no tool'})")
             if op.operation == "attach_tool":
-                tool = op.arguments[0]
+                tool = op.name_argument()
             elif op.operation == "detach_tool":
                 tool = None
             if op.operation in ("grasp", "ungrasp", "feed"):
-                self._check_object(step, op, op.arguments[0])
+                self._check_object(step, op, op.name_argument())
 
     def check_static(self, step: TaskOperation) -> None:
         """The checks that do not depend on when the step runs: each elementary operation's resource,
@@ -273,13 +290,14 @@ class Dispatcher:
         return any(abs(x - sx) <= START_TOLERANCE and abs(y - sy) <= START_TOLERANCE
                    for sx, sy in self.starts.get(profile, ()))
 
-    def _deviation(self, step, index, results, unprofiled: int, deviation: Deviation) -> StepReport:
+    def _deviation(self, step: TaskOperation, index: int, results: list[OperationResult], unprofiled: int,
+                   deviation: Deviation) -> StepReport:
         deviation.observation = self._observe(results)
         return StepReport(index, step.name, step.text(), StepStatus.DEVIATION, results, [], deviation.observation,
                           deviation, unprofiled)
 
     # ------------------------------------------------------------ sensing
-    def _observe(self, results: list[OperationResult]) -> dict:
+    def _observe(self, results: list[OperationResult]) -> Readings:
         """Read the sensors into the cell's frame, with what each elementary operation reported."""
         observation = self.look()
         reported = [Struct("result", (r.operation, r.resource, make_list(_arguments(r)), r.outcome.value,
@@ -288,14 +306,14 @@ class Dispatcher:
         self.kb.frames.new_values(self.cell_frame, "operation_results", [make_list(reported)])
         return observation
 
-    def look(self) -> dict:
+    def look(self) -> Readings:
         """Read the sensors into the cell's frame (what the operations reported stays as it was)."""
         observation = self.cell.observe()
         readings = [Struct("reading", (_sensor(k), _term(v))) for k, v in observation.items() if k != "wrench"]
         self.kb.frames.new_values(self.cell_frame, "sensor_readings", [make_list(readings)])
         return observation
 
-    def _verify(self, goal) -> Verdict:
+    def _verify(self, goal: Term) -> Verdict:
         check = Var("Check")
         rule = Struct("fact_evidence", (goal, check))
         if not self.kb.ask(rule):
@@ -307,10 +325,10 @@ class _Refused(Exception):
     """The frames' op_implementation failed: undo the transaction."""
 
 
-def _agrees(believed: tuple, actual: tuple) -> bool:
+def _agrees(believed: tuple[str, str | None], actual: tuple[PartState, str]) -> bool:
     state, place = believed
     if state == "on the table":
-        return actual[0] in ("free", "fallen", "pocket")
+        return actual[0] in (PartState.FREE, PartState.FALLEN, PartState.POCKET)
     return actual[0] == state and (place is None or actual[1] == place)
 
 
@@ -318,7 +336,7 @@ def _without_prefix(text: str, prefix: str) -> str:
     return text[len(prefix):] if text.startswith(prefix) else text
 
 
-def _term(value):
+def _term(value: object) -> Term:
     """A Python value (a reading, an argument) as a golog term."""
     if value is None:
         return "none"
@@ -333,12 +351,12 @@ def _term(value):
     return value
 
 
-def _sensor(key: str):
+def _sensor(key: str) -> Term:
     """presence:feeder_sp -> presence(feeder_sp); tool_id -> tool_id."""
     kind, _, resource = key.partition(":")
     return Struct(kind, (resource,)) if resource else kind
 
 
-def _arguments(result: OperationResult) -> list:
+def _arguments(result: OperationResult) -> list[Term]:
     """The arguments the elementary operation was asked with (its ElementaryOperation's), as terms."""
     return [_term(a) for a in result.request.arguments] if result.request is not None else []

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 from golog.errors import PrologError
 from golog.kb import KnowledgeBase
 from golog.reader import read_term
-from golog.terms import Struct, Var, bind_unify, list_items, make_list, rename, resolve, term_variables, undo
+from golog.terms import Struct, Term, Var, bind_unify, list_items, make_list, rename, resolve, term_variables, undo
 from golog.writer import term_to_text
-from planner.frames import FrameTask, _is_negative, _is_quantified, conjunction, fact_of, fact_term
+from planner.frames import FrameOperator, FrameTask, _is_negative, _is_quantified, conjunction, fact_of, fact_term
 from planner.operation import TaskOperation
 
 from .errors import SupervisorError
@@ -35,17 +35,17 @@ HANDLING = ("get_tool", "store_tool", "feed_pallet", "putaway_pallet")
 @dataclass
 class Schema:
     """A generalised recovery episode."""
-    failed: object                # the failed operator's head, with variables
+    failed: Term                  # the failed operator's head, with variables
     failure: str                  # the execution failure class
-    facts: list                   # what the diagnosis identified (defective(Obj), ...), with variables
-    conditions: list              # what must hold when the schema is reused
-    steps: list                   # the recovery's operator heads, with variables
+    facts: list[Term]             # what the diagnosis identified (defective(Obj), ...), with variables
+    conditions: list[Term]        # what must hold when the schema is reused
+    steps: list[Term]             # the recovery's operator heads, with variables
 
     @property
     def operator(self) -> str:
         return _functor(self.failed)
 
-    def term(self):
+    def term(self) -> Struct:
         return Struct("episode", (self.failed, self.failure, make_list(self.facts), make_list(self.conditions),
                                   make_list(self.steps)))
 
@@ -53,17 +53,17 @@ class Schema:
         return term_to_text(self.term(), quoted=True)
 
     @classmethod
-    def from_text(cls, text: str) -> "Schema":
+    def from_text(cls, text: str) -> Schema:
         term = read_term(text)
         if not (isinstance(term, Struct) and term.name == "episode" and len(term.args) == 5):
             raise SupervisorError(f"not an episode schema: {text[:80]}")
         failed, failure, facts, conditions, steps = term.args
-        parts = [list_items(p) for p in (facts, conditions, steps)]
-        if any(p is None for p in parts) or not isinstance(failure, str):
+        fact_items, condition_items, step_items = (list_items(p) for p in (facts, conditions, steps))
+        if fact_items is None or condition_items is None or step_items is None or not isinstance(failure, str):
             raise SupervisorError(f"not an episode schema: {text[:80]}")
-        return cls(failed, failure, *parts)
+        return cls(failed, failure, fact_items, condition_items, step_items)
 
-    def fresh(self) -> "Schema":
+    def fresh(self) -> Schema:
         return Schema(*_fresh_parts(self))
 
     def skeleton(self, kb: KnowledgeBase | None = None) -> list[str]:
@@ -84,12 +84,24 @@ class Schema:
         return out
 
 
-def _fresh_parts(schema: Schema):
-    failed, failure, facts, conditions, steps = rename(schema.term()).args   # one term: the sharing stays
-    return failed, failure, list_items(facts), list_items(conditions), list_items(steps)
+# a schema's parts: the failed head, the failure class, the facts, the conditions, the steps
+SchemaParts = tuple[Term, str, list[Term], list[Term], list[Term]]
 
 
-def _functor(term) -> str:
+def _fresh_parts(schema: Schema) -> SchemaParts:
+    failed, _, facts, conditions, steps = rename(schema.term()).args   # one term: the sharing stays
+    return failed, schema.failure, _items(facts), _items(conditions), _items(steps)
+
+
+def _items(term: Term) -> list[Term]:
+    """The items of a golog list (one of those a schema is made of)."""
+    items = list_items(term)
+    if items is None:
+        raise SupervisorError(f"{term_to_text(term)} is not a list")
+    return items
+
+
+def _functor(term: Term) -> str:
     return term.name if isinstance(term, Struct) else str(term)
 
 
@@ -141,12 +153,12 @@ def generalise(frame_task: FrameTask, failed: TaskOperation, failure: str, facts
                                                  make_list(_unique(conditions)), make_list(steps))))
     finally:
         undo(trail, 0)
-    failed_head, failure_name, facts_term, conditions_term, steps_term = schema_term.args
-    return Schema(failed_head, failure_name, list_items(facts_term), list_items(conditions_term),
-                  list_items(steps_term))
+    failed_head, _, facts_term, conditions_term, steps_term = schema_term.args
+    return Schema(failed_head, failure, _items(facts_term), _items(conditions_term), _items(steps_term))
 
 
-def bind_operator(kb: KnowledgeBase, operator, head, trail: list, state: set[tuple] | None = None) -> bool:
+def bind_operator(kb: KnowledgeBase, operator: FrameOperator, head: Term, trail: list,
+                  state: set[tuple] | None = None) -> bool:
     """Bind a fresh operator copy to a ground head, then its other parameters: from the facts of
     `state` that match its state literals, and by its Info conditions in the knowledge base (the
     next object name of feed_part). False if some parameter stays unbound."""
@@ -156,7 +168,7 @@ def bind_operator(kb: KnowledgeBase, operator, head, trail: list, state: set[tup
     for literal in operator.keep + operator.delete if state else []:
         if not _is_state_fact(literal) or not term_variables(literal):
             continue
-        for fact in sorted(state):
+        for fact in sorted(state or ()):
             mark = len(trail)
             if fact[0] == _functor(resolve(literal)) and bind_unify(literal, fact_term(fact), trail):
                 break
@@ -171,7 +183,7 @@ def bind_operator(kb: KnowledgeBase, operator, head, trail: list, state: set[tup
     return all(bind_unify(v, value, trail) for v, value in zip(parameters, values))
 
 
-def _on_state(literal):
+def _on_state(literal: Term) -> Term:
     """A negative or quantified state literal with its facts read from the state: F as holds(F),
     not(F) as not(holds(F)), all(C, List, G) as all(C, List, G') with G's facts read so too, and
     so for the lists and implications (A -> B) inside it (a quantified precondition, all(C, Prec,
@@ -180,9 +192,9 @@ def _on_state(literal):
     items = list_items(literal) if not isinstance(literal, str) or literal == "[]" else None
     if items is not None:
         return make_list([_on_state(item) for item in items])
-    if _is_negative(literal):
+    if isinstance(literal, Struct) and _is_negative(literal):
         return Struct("not", (_on_state(literal.args[0]),))
-    if _is_quantified(literal):
+    if isinstance(literal, Struct) and _is_quantified(literal):
         variable, listed, goal = literal.args
         return Struct("all", (variable, listed, _on_state(goal)))
     if isinstance(literal, Struct) and literal.name == "->" and len(literal.args) == 2:
@@ -190,11 +202,11 @@ def _on_state(literal):
     return Struct("holds", (literal,))
 
 
-def _is_state_fact(term) -> bool:
+def _is_state_fact(term: Term) -> bool:
     return not _is_negative(term) and not _is_quantified(term)
 
 
-def _variablise(fact: tuple, concrete_head, variable_head):
+def _variablise(fact: tuple, concrete_head: Term, variable_head: Term) -> Term:
     """A diagnosis fact with each constant that is an argument of the failed operation replaced by
     that argument's variable (other constants stay: they are not linked to the plan)."""
     values = list(concrete_head.args) if isinstance(concrete_head, Struct) else []
@@ -205,8 +217,9 @@ def _variablise(fact: tuple, concrete_head, variable_head):
     return Struct(fact[0], tuple(args)) if args else fact[0]
 
 
-def _unique(terms: list) -> list:
-    seen, out = set(), []
+def _unique(terms: list[Term]) -> list[Term]:
+    seen: set[str] = set()
+    out: list[Term] = []
     for t in terms:
         key = term_to_text(resolve(t))
         if key not in seen:
@@ -216,7 +229,7 @@ def _unique(terms: list) -> list:
 
 
 def instantiate(kb: KnowledgeBase, schema: Schema, failed: TaskOperation, failure: str,
-                state: set[tuple], on_state: bool = True) -> tuple[list, list[tuple]] | None:
+                state: set[tuple], on_state: bool = True) -> tuple[list[Term], list[tuple]] | None:
     """The schema applied to a failure: (the recovery's ground operator heads, the facts it assumes),
     or None when it does not apply (another failure, a head that does not unify, a condition that
     does not hold). A condition holds(F) is a fact of `state`, the others are asked of the
@@ -236,18 +249,18 @@ def instantiate(kb: KnowledgeBase, schema: Schema, failed: TaskOperation, failur
     goals.append(Struct("=", (answer, make_list([make_list(fresh.steps), make_list(fresh.facts)]))))
     try:
         for _ in kb.engine.solve(conjunction(goals)):
-            steps_term, facts_term = list_items(resolve(answer))
-            steps = list_items(steps_term)
+            steps_term, facts_term = _items(resolve(answer))
+            steps = _items(steps_term)
             if on_state and any(_has_variables(s) for s in steps):
                 continue
-            return steps, [fact_of(f) for f in list_items(facts_term)]
+            return steps, [fact_of(f) for f in _items(facts_term)]
     except PrologError as error:
         raise SupervisorError(f"the episode's conditions cannot be evaluated in this knowledge base: {error}") \
             from None
     return None
 
 
-def _condition_goal(condition, facts_list):
+def _condition_goal(condition: Term, facts_list: Term) -> Term:
     """A condition as a goal: holds(F) a member of the state's facts, not(holds(F)) not one,
     all(C, List, G) with G read so, a list the conjunction of its items, A -> B as not (A and not B)."""
     condition = resolve(condition)
@@ -256,9 +269,9 @@ def _condition_goal(condition, facts_list):
         return conjunction([_condition_goal(item, facts_list) for item in items]) if items else "true"
     if isinstance(condition, Struct) and condition.name == "holds" and len(condition.args) == 1:
         return Struct("member", (condition.args[0], facts_list))
-    if _is_negative(condition):
+    if isinstance(condition, Struct) and _is_negative(condition):
         return Struct("\\+", (_condition_goal(condition.args[0], facts_list),))
-    if _is_quantified(condition):
+    if isinstance(condition, Struct) and _is_quantified(condition):
         variable, listed, goal = condition.args
         return Struct("all", (variable, listed, _condition_goal(goal, facts_list)))
     if isinstance(condition, Struct) and condition.name == "->" and len(condition.args) == 2:
@@ -268,15 +281,15 @@ def _condition_goal(condition, facts_list):
     return condition
 
 
-def _on_state_condition(condition) -> bool:
+def _on_state_condition(condition: Term) -> bool:
     """Whether a schema condition is about the state (holds(F), not(holds(F)), all/3 over them)."""
     condition = resolve(condition)
-    if _is_negative(condition):
+    if isinstance(condition, Struct) and _is_negative(condition):
         return _on_state_condition(condition.args[0])
-    if _is_quantified(condition):
+    if isinstance(condition, Struct) and _is_quantified(condition):
         return _on_state_condition(condition.args[2])
     return isinstance(condition, Struct) and condition.name == "holds" and len(condition.args) == 1
 
 
-def _has_variables(term) -> bool:
+def _has_variables(term: Term) -> bool:
     return bool(term_variables(term))

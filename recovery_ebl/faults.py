@@ -9,6 +9,7 @@ nominal plan, and several can meet the same step.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -89,7 +90,7 @@ class Provocation:
     label: str
     magnitude: float = 1.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         classes = PART_PROBLEMS.get(self.problem) or (tuple(PROBLEMS[self.problem].classes) + ("slip", "bump")
                                                       if self.problem in PROBLEMS else None)
         if classes is None:
@@ -108,7 +109,7 @@ class Injected:
     executed: int                 # how many elementary operations the cell had executed before it
     operation: ElementaryOperation
     fault: Fault
-    info: dict
+    info: dict[str, object]
     step: str | None = None       # the task operation it met (set by the supervisor)
     detected: bool = False
     diagnosis: str | None = None
@@ -128,8 +129,9 @@ class FaultSchedule:
     injected: list[Injected] = field(default_factory=list)
 
     @classmethod
-    def random(cls, n: int, operations: int, seed, faults=RECOVERABLE, magnitude=(0.6, 1.0),
-               recoverable: bool | None = None) -> "FaultSchedule":
+    def random(cls, n: int, operations: int, seed: int | Sequence[int],
+               faults: Sequence[tuple[str, str]] = RECOVERABLE, magnitude: tuple[float, float] = (0.6, 1.0),
+               recoverable: bool | None = None) -> FaultSchedule:
         """n faults drawn from `faults` ((problem, label) pairs), each waiting from a random point
         among the first `operations` elementary operations (`recoverable`: by default when `faults`
         is RECOVERABLE)."""
@@ -137,7 +139,7 @@ class FaultSchedule:
         picks = rng.integers(len(faults), size=n)
         afters = np.sort(rng.integers(operations, size=n))
         mags = rng.uniform(*magnitude, size=n)
-        return cls([Provocation(int(a), *faults[i], magnitude=float(m)) for a, i, m in zip(afters, picks, mags)], rng,
+        return cls([Provocation(int(a), *faults[int(i)], magnitude=float(m)) for a, i, m in zip(afters, picks, mags)], rng,
                    faults is RECOVERABLE if recoverable is None else recoverable)
 
     def before(self, cell: OperationalServer, op: ElementaryOperation, context: Context,
@@ -159,21 +161,25 @@ class FaultSchedule:
             return injected
         return None
 
-    def _fault(self, provocation: Provocation, cell, op, context) -> Fault | None:
+    def _fault(self, provocation: Provocation, cell: OperationalServer, op: ElementaryOperation,
+               context: Context) -> Fault | None:
         m = provocation.magnitude
         if provocation.problem == "insertion":
             if self.recoverable and not (_has_spare(cell, context.held) and
-                                         cell.matings_at(Pose.from_position(op.arguments[0]))):
+                                         cell.matings_at(Pose.from_position(op.position_argument()))):
                 return None        # no spare, or nothing it fits into here to show the defect
             return Fault("defective_part", m, target=context.held)
         if provocation.problem == "grasp":
             target = op.arguments[0] if op.arguments else None
-            return Fault("missing_part", m, target=target) if target in cell.world.parts else None
+            return Fault("missing_part", m, target=target) \
+                if isinstance(target, str) and target in cell.world.parts else None
         if provocation.problem == "recovery_motion":
             return Fault("bump", m, at=float(self.rng.uniform(0.2, 0.6)))
         if cell.world.tool is None:
             return None            # seed 000's problems are all met with a gripper on the flange
         fault = fault_for(provocation.problem, provocation.label, m, self.rng)
+        if fault is None:
+            return None            # a normal run (no provocation is one)
         if fault.kind == "slip" and cell.world.held is None:
             return None
         if fault.kind == "collision" and fault.where != "tool" and cell.world.held is None:

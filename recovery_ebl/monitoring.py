@@ -12,9 +12,12 @@ every executed operation against its profile.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, overload
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cell.operation import ElementaryOperation, goal_of, is_number
 from golog.kb import KnowledgeBase
@@ -25,6 +28,13 @@ from skil.features import FeatureSpace
 
 from .errors import ProfileError
 from .world_model import held_in, part_types, plain
+
+if TYPE_CHECKING:
+    from cell.layout import Layout
+    from cell.server import OperationalServer
+    from planner.operation import TaskOperation
+
+ProfileKey = tuple[str, str, str]      # operation, tool (or bare), part type (or empty)
 
 TRAINING_FRAME = "monitoring_training"
 FEATURES = FeatureSpace(("F2",), 6)
@@ -40,27 +50,27 @@ class Context:
     tool: str | None = None
     held: str | None = None          # the held object
 
-    def advance(self, op: ElementaryOperation) -> "Context":
+    def advance(self, op: ElementaryOperation) -> Context:
         """The context after `op` (assuming it did what it was asked)."""
         if op.operation == "attach_tool":
-            return Context(op.arguments[0], self.held)
+            return Context(op.name_argument(), self.held)
         if op.operation == "detach_tool":
             return Context(None, self.held)
         if op.operation == "grasp":
-            return Context(self.tool, op.arguments[0])
+            return Context(self.tool, op.name_argument())
         if op.operation == "ungrasp":
             return Context(self.tool, None)
         return self
 
 
-def profile_key(op: ElementaryOperation, context: Context, part_of) -> tuple[str, str, str]:
+def profile_key(op: ElementaryOperation, context: Context, part_of: Callable[[str], str]) -> ProfileKey:
     """The kind of `op` in `context`: (operation, tool or bare, type of the part held or grasped, or empty)."""
-    held = op.arguments[0] if op.operation == "grasp" else context.held
-    tool = context.tool or (op.arguments[0] if op.operation == "attach_tool" else "bare")
+    held = op.name_argument() if op.operation == "grasp" else context.held
+    tool = context.tool or (op.name_argument() if op.operation == "attach_tool" else "bare")
     return op.operation, tool, part_of(held) if held else "empty"
 
 
-def profile_name(key: tuple[str, str, str]) -> str:
+def profile_name(key: ProfileKey) -> str:
     return "profile_" + "_".join(key)
 
 
@@ -71,7 +81,7 @@ def min_widths(min_width: float) -> np.ndarray:
                      for name in FEATURE_NAMES])
 
 
-def features(trace) -> np.ndarray:
+def features(trace: ArrayLike) -> np.ndarray:
     """The F2 features of one 15-sample trace."""
     return FEATURES.transform(np.asarray(trace, dtype=float)[None])[0]
 
@@ -79,8 +89,8 @@ def features(trace) -> np.ndarray:
 class Profiles:
     """Envelopes by profile name; `check` says which features of an operation's trace left it."""
 
-    def __init__(self, envelopes: dict[str, Envelope] | None = None, keys: dict[str, tuple] | None = None,
-                 layout: str | None = None):
+    def __init__(self, envelopes: dict[str, Envelope] | None = None, keys: dict[str, ProfileKey] | None = None,
+                 layout: str | None = None) -> None:
         """`layout`: the digest of the cell layout the profiles were learned in (cell_digest)."""
         self.envelopes = envelopes or {}
         self.keys = keys or {}
@@ -93,10 +103,12 @@ class Profiles:
         return len(self.envelopes)
 
     @classmethod
-    def fit(cls, samples: dict[tuple, list], k: float = DEFAULT_K, min_width: float = DEFAULT_MIN_WIDTH) -> "Profiles":
+    def fit(cls, samples: dict[ProfileKey, list[np.ndarray]], k: float = DEFAULT_K,
+            min_width: float = DEFAULT_MIN_WIDTH) -> Profiles:
         """One envelope per kind of operation from its nominal feature vectors (kinds seen fewer than
         twice are left out: no spread to learn)."""
-        envelopes, keys = {}, {}
+        envelopes: dict[str, Envelope] = {}
+        keys: dict[str, ProfileKey] = {}
         for key in sorted(samples):
             if len(samples[key]) >= 2:
                 name = profile_name(key)
@@ -104,7 +116,7 @@ class Profiles:
                 keys[name] = key
         return cls(envelopes, keys)
 
-    def check(self, name: str, trace) -> list[Excursion] | None:
+    def check(self, name: str, trace: np.ndarray) -> list[Excursion] | None:
         """The excursions of the trace's features from profile `name` (None: no such profile, or a
         trace too short to judge: an operation shorter than the 15 samples the profiles are of)."""
         envelope = self.envelopes.get(name)
@@ -131,36 +143,54 @@ class Profiles:
         return "\n".join(lines)
 
     @classmethod
-    def from_kb(cls, kb: KnowledgeBase) -> "Profiles":
+    def from_kb(cls, kb: KnowledgeBase) -> Profiles:
         """The profiles stored in the knowledge base (the frames that are a monitoring_profile);
         ProfileError naming the frame and slot for one that is not a profile."""
-        envelopes, keys = {}, {}
+        envelopes: dict[str, Envelope] = {}
+        keys: dict[str, ProfileKey] = {}
         for name in kb.frames.get_values("monitoring_profile", "subtypes") or []:
-            def slot(s, kind, name=name):
-                value = plain(kb.get_value(name, s))
-                ok = isinstance(value, str) if kind == "name" else is_number(value) if kind == "number" else \
-                    isinstance(value, list) and len(value) == len(FEATURE_NAMES) and all(is_number(v) for v in value)
-                if not ok:
-                    what = {"name": "a name", "number": "a number",
-                            "envelope": f"a list of {len(FEATURE_NAMES)} numbers (the F2 features)"}[kind]
-                    raise ProfileError(f"monitoring profile {name}: slot {s} holds {value!r}, not {what}")
-                return value
-            env = Envelope(float(slot("profile_k", "number")), np.array(slot("profile_min_width", "envelope"), dtype=float),
-                           FEATURE_NAMES)
-            env.mean_, env.low_, env.high_ = (np.array(slot(s, "envelope"), dtype=float)
+            env = Envelope(float(_slot(kb, name, "profile_k", "number")),
+                           np.array(_slot(kb, name, "profile_min_width", "envelope"), dtype=float), FEATURE_NAMES)
+            env.mean_, env.low_, env.high_ = (np.array(_slot(kb, name, s, "envelope"), dtype=float)
                                               for s in ("envelope_mean", "envelope_low", "envelope_high"))
-            env.n_runs_ = int(slot("profile_samples", "number"))
+            env.n_runs_ = int(_slot(kb, name, "profile_samples", "number"))
             envelopes[name] = env
-            keys[name] = tuple(slot(s, "name") for s in ("profile_operation", "profile_tool", "profile_part"))
+            keys[name] = (_slot(kb, name, "profile_operation", "name"), _slot(kb, name, "profile_tool", "name"),
+                          _slot(kb, name, "profile_part", "name"))
         layout = kb.get_value(TRAINING_FRAME, "trained_layout") if kb.frames.exists(TRAINING_FRAME) else None
         return cls(envelopes, keys, str(layout) if layout not in (None, "nil") else None)
 
 
-def _numbers(values) -> str:
+@overload
+def _slot(kb: KnowledgeBase, name: str, s: str, kind: Literal["name"]) -> str: ...
+
+
+@overload
+def _slot(kb: KnowledgeBase, name: str, s: str, kind: Literal["number"]) -> float: ...
+
+
+@overload
+def _slot(kb: KnowledgeBase, name: str, s: str, kind: Literal["envelope"]) -> list[float]: ...
+
+
+def _slot(kb: KnowledgeBase, name: str, s: str, kind: Literal["name", "number", "envelope"]) -> object:
+    """Slot `s` of monitoring profile `name`, checked to be of `kind` (ProfileError if it is not)."""
+    value = plain(kb.get_value(name, s))
+    ok = isinstance(value, str) if kind == "name" else is_number(value) if kind == "number" else \
+        isinstance(value, list) and len(value) == len(FEATURE_NAMES) and all(is_number(v) for v in value)
+    if not ok:
+        what = {"name": "a name", "number": "a number",
+                "envelope": f"a list of {len(FEATURE_NAMES)} numbers (the F2 features)"}[kind]
+        raise ProfileError(f"monitoring profile {name}: slot {s} holds {value!r}, not {what}")
+    return value
+
+
+def _numbers(values: ArrayLike) -> str:
     return "[" + ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in np.ravel(values)) + "]"   # no -0
 
 
-def step_profiles(steps, initial_state, part_of) -> list[list[str]]:
+def step_profiles(steps: Iterable[TaskOperation], initial_state: Collection[tuple],
+                  part_of: Callable[[str], str]) -> list[list[str]]:
     """For each task operation, the profile names of its elementary operations, following the
     robot's context (tool, held object) from the initial state through the plan."""
     context = initial_context(initial_state)
@@ -174,7 +204,8 @@ def step_profiles(steps, initial_state, part_of) -> list[list[str]]:
     return out
 
 
-def profile_starts(steps, initial_state, part_of, home) -> dict[str, set[tuple[int, int]]]:
+def profile_starts(steps: Iterable[TaskOperation], initial_state: Collection[tuple], part_of: Callable[[str], str],
+                   home: Sequence[float]) -> dict[str, set[tuple[int, int]]]:
     """Where the robot stands (x, y in whole mm) when the plan starts each profile's operations, from
     `home` (mm) on: the profiles are learned on motions from there, and judge no other."""
     context = initial_context(initial_state)
@@ -190,18 +221,20 @@ def profile_starts(steps, initial_state, part_of, home) -> dict[str, set[tuple[i
     return starts
 
 
-def initial_context(state) -> Context:
+def initial_context(state: Collection[tuple]) -> Context:
     """The robot's context in a planning state (its current_tool, the object it holds)."""
     tool = next((f[2] for f in state if f[0] == "current_tool"), None)
     return Context(tool, held_in(state))
 
 
-def collect(layout, steps, initial_state, part_of, seeds, on_run=None) -> dict[tuple, list]:
+def collect(layout: Layout, steps: Sequence[TaskOperation], initial_state: Collection[tuple],
+            part_of: Callable[[str], str], seeds: Iterable[int],
+            on_run: Callable[[int, OperationalServer], object] | None = None) -> dict[ProfileKey, list[np.ndarray]]:
     """Run the plan's elementary operations nominally in a fresh cell per seed and gather the F2
     features of each operation's trace by kind (a run where an operation fails is an error: the
     nominal plan must run)."""
     from cell.server import OperationalServer
-    samples: dict[tuple, list] = {}
+    samples: dict[ProfileKey, list[np.ndarray]] = {}
     for seed in seeds:
         cell = OperationalServer(layout, seed=int(seed))
         context = initial_context(initial_state)
@@ -219,7 +252,8 @@ def collect(layout, steps, initial_state, part_of, seeds, on_run=None) -> dict[t
     return samples
 
 
-def name_profiles(kb: KnowledgeBase, steps, initial_state, profiles: "Profiles") -> list[list[str]]:
+def name_profiles(kb: KnowledgeBase, steps: Sequence[TaskOperation], initial_state: Collection[tuple],
+                  profiles: Profiles) -> list[list[str]]:
     """Fill each task operation frame's monitoring_profile slot with the profiles (of those the
     knowledge base has) of its elementary operations; returns them per step."""
     named = [[p for p in dict.fromkeys(names) if p in profiles]

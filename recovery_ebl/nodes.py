@@ -29,16 +29,20 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cell.dmp import DMP, DMPError
 from cell.operation import MOTIONS
 from golog.files import write_atomically
+from golog.frames import FrameStore
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, make_list
+from golog.terms import Struct, Term, make_list
 from planner.operation import TaskOperation
 
 from .errors import NodeError
@@ -71,7 +75,7 @@ class NominalNode:
 class TaskGraph:
     """The nominal nodes of a plan's operators, and which node each planned operation is."""
 
-    def __init__(self, steps: list[TaskOperation]):
+    def __init__(self, steps: list[TaskOperation]) -> None:
         self.nodes: dict[int, NominalNode] = {}
         self._by_place: dict[tuple[str, int], int] = {}
         for step in steps:
@@ -108,7 +112,7 @@ class TaskGraph:
 
 
 # ------------------------------------------------------------------ poses and transforms
-def pose_matrix(position) -> np.ndarray:
+def pose_matrix(position: Sequence[float]) -> np.ndarray:
     """A position [X, Y, Z, Roll] (mm, degrees) as a homogeneous 4x4 matrix (rotation about z)."""
     x, y, z, roll = (float(v) for v in position)
     c, s = math.cos(math.radians(roll)), math.sin(math.radians(roll))
@@ -122,7 +126,7 @@ def matrix_position(matrix: np.ndarray, near_roll: float = 0.0) -> tuple[float, 
     return float(matrix[0, 3]), float(matrix[1, 3]), float(matrix[2, 3]), roll
 
 
-def check_transform(matrix) -> np.ndarray:
+def check_transform(matrix: ArrayLike) -> np.ndarray:
     """A transform an adaptive node may hold: a finite rigid motion about z (NodeError if not)."""
     m = np.asarray(matrix, dtype=float)
     if m.shape != (4, 4) or not np.isfinite(m).all():
@@ -146,7 +150,7 @@ class AdaptiveNode:
     context: str                  # what else the key holds (the shape of the part handled, or "any")
     dmp: DMP
     transform: np.ndarray         # from the failed node's goal to the demonstration's last pose
-    demonstrated_goal: tuple      # the failed node's goal when it was demonstrated
+    demonstrated_goal: tuple[float, ...]     # the failed node's goal when it was demonstrated
     uses: int = 0
     successes: int = 0
 
@@ -159,8 +163,8 @@ class AdaptiveNode:
         return self.repairs, self.anomaly, self.context
 
     @classmethod
-    def from_demonstration(cls, node_id: int, key: tuple[int, str, str], demonstration, dt: float,
-                           failed_goal, n_basis: int = 30) -> "AdaptiveNode":
+    def from_demonstration(cls, node_id: int, key: tuple[int, str, str], demonstration: ArrayLike, dt: float,
+                           failed_goal: Sequence[float], n_basis: int = 30) -> AdaptiveNode:
         """Fit the DMP to a demonstration (positions, samples x 4, one sensor period apart) made
         where the failed node's goal was `failed_goal`."""
         demo = np.asarray(demonstration, dtype=float)
@@ -173,17 +177,17 @@ class AdaptiveNode:
         transform = check_transform(np.linalg.inv(pose_matrix(failed_goal)) @ pose_matrix(demo[-1]))
         return cls(node_id, *key, dmp, transform, tuple(float(v) for v in failed_goal))
 
-    def goal_for(self, failed_goal) -> tuple[float, float, float, float]:
+    def goal_for(self, failed_goal: Sequence[float]) -> tuple[float, float, float, float]:
         """Where the recovery ends when the failed node's goal is `failed_goal`."""
         return matrix_position(pose_matrix(failed_goal) @ self.transform, near_roll=float(failed_goal[3]))
 
-    def trajectory(self, start, failed_goal, dt: float) -> tuple[tuple[float, ...], ...]:
+    def trajectory(self, start: Sequence[float], failed_goal: Sequence[float], dt: float) -> tuple[tuple[float, ...], ...]:
         """The recovery motion from `start` (where the arm is) as positions every `dt` seconds."""
         path = self.dmp.rollout(start=np.asarray(start, dtype=float), goal=np.asarray(self.goal_for(failed_goal)),
                                 dt=dt)
         return tuple(tuple(round(float(v), 3) for v in p) for p in path)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = self.dmp
         return {"node_id": self.node_id, "repairs": self.repairs, "anomaly": self.anomaly, "context": self.context,
                 "transform": self.transform.tolist(), "demonstrated_goal": list(self.demonstrated_goal),
@@ -193,7 +197,7 @@ class AdaptiveNode:
                         "duration": d.duration_, "dt": d.dt_, "start_velocity": d.start_velocity_.tolist()}}
 
     @classmethod
-    def from_dict(cls, data: dict, where: str) -> "AdaptiveNode":
+    def from_dict(cls, data: dict[str, Any], where: str) -> AdaptiveNode:
         try:
             p = data["dmp"]
             dmp = DMP(n_basis=int(p["n_basis"]), stiffness=float(p["stiffness"]), damping=float(p["damping"]),
@@ -257,7 +261,7 @@ class Adaptations:
                                            "declined": [list(k) for k in sorted(self.declined)]}))
 
     @classmethod
-    def load(cls, path: str | Path) -> "Adaptations":
+    def load(cls, path: str | Path) -> Adaptations:
         path = Path(path)
         data = read_json(path, FORMAT, "nodes", list, "adaptations")
         out = cls()
@@ -267,11 +271,11 @@ class Adaptations:
             if not (isinstance(key, list) and len(key) == 3 and isinstance(key[0], int) and
                     all(isinstance(k, str) for k in key[1:])):
                 raise NodeError(f"{path}: declined key {i + 1} is not [node id, anomaly, context]")
-            out.declined.add(tuple(key))
+            out.declined.add((key[0], key[1], key[2]))
         return out
 
 
-def read_json(path: Path, file_format: str, key: str, kind: type, what: str) -> dict:
+def read_json(path: Path, file_format: str, key: str, kind: type, what: str) -> dict[str, Any]:
     """A JSON file of ours: its data, whose "format" is `file_format` and whose `key` holds a `kind`
     (NodeError naming the file, with line and column for a syntax error)."""
     try:
@@ -285,7 +289,7 @@ def read_json(path: Path, file_format: str, key: str, kind: type, what: str) -> 
     return data
 
 
-def _write_frame(frames, name: str, isa: str, slots: dict) -> None:
+def _write_frame(frames: FrameStore, name: str, isa: str, slots: dict[str, Term]) -> None:
     """A frame `name` (isa `isa`) with these local slots, made or overwritten."""
     if not frames.exists(name):
         frames.new_frame(name)

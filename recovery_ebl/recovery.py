@@ -16,26 +16,36 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from enum import Enum, StrEnum
+from functools import partial
+from typing import TYPE_CHECKING, TypeVar
 
 from cell.operation import ElementaryOperation
 from golog.errors import GologError
 from golog.reader import read_term
-from golog.terms import Struct, bind_unify, make_list, resolve, term_variables, undo
+from golog.terms import Struct, Term, bind_unify, make_list, resolve, term_variables, undo
 from golog.writer import term_to_text
 from planner.errors import PlannerError
 from planner.frame_plan import plan_problem
-from planner.frames import FrameOperator, _is_negative, fact_of, fact_term, task_operators
+from planner.frames import FrameOperator, FrameTask, _is_negative, fact_of, fact_term, task_operators
 from planner.ground import GroundOperator
 from planner.operation import TaskOperation, expand, ground_conditions, task_operations
 
-from .diagnosis import (PLACES, Diagnosis, ErrorModel, as_sensed, confirmed, diagnose, fact_text, in_the_way,
-                        sensed_facts)
-from .dispatch import StepReport, StepStatus
-from .ebl import HANDLING, Schema, bind_operator, generalise, instantiate
+from .diagnosis import PLACES, Diagnosis, ErrorModel, as_sensed, confirmed, diagnose, fact_text, in_the_way, sensed_facts
+from .dispatch import Dispatcher, StepReport, StepStatus
+from .ebl import HANDLING, Schema, SchemaParts, bind_operator, generalise, instantiate
 from .errors import DispatchError, SupervisorError
 from .monitoring import Context
 from .store import EpisodeStore
+
+if TYPE_CHECKING:
+    from .faults import FaultSchedule, Injected
+    from .supervisor import Supervisor
+
+T = TypeVar("T")
+OnReport = Callable[[StepReport], object]      # sees every step a recovery executes
 
 RECOVERY_PROBLEM = "recovery_problem"
 RECOVERY_OPERATORS = "recovery_operator"     # the class of the operators recovery problems add
@@ -49,6 +59,23 @@ RETRACT_GUARD = {"any": [{"sensor": "dFz", "op": ">", "value": 850}, {"sensor": 
                          {"sensor": "dFxy", "op": ">", "value": 600}]}
 
 
+class RecoveredBy(StrEnum):
+    """How a deviation was recovered (the values are what the campaigns' JSON says)."""
+    EPISODE = "episode"           # by a stored episode
+    REPLAN = "replan"             # by replanning from the identified state
+    TUTOR = "tutor"               # by the tutor's plan
+    UNCONFIRMED = "unconfirmed"   # no failure: the step went on
+    NONE = "none"                 # not recovered: a safe stop followed
+
+
+class _Progress(Enum):
+    """How executing a recovery's steps went (Recoverer._execute_steps)."""
+    DONE = "done"                 # every step was done
+    REFUSED = "refused"           # the cell refused the first before anything moved
+    RECOVERED = "recovered"       # a deviation of one was recovered, with the rest of the assembly planned
+    FAILED = "failed"             # one could not be recovered, or was refused later
+
+
 @dataclass
 class Recovery:
     """One recovery: what failed, how it was diagnosed, how it was recovered."""
@@ -56,7 +83,7 @@ class Recovery:
     operation: str                # its head
     failure: str | None
     causes: list[str]
-    by: str                       # episode, replan, tutor; unconfirmed (no failure: the step went on); none (a safe stop followed)
+    by: RecoveredBy
     plan: list[str] = field(default_factory=list)
     episode: int | None = None    # the episode used
     learned: int | None = None    # the episode stored from it
@@ -70,7 +97,7 @@ class TutorAnswer:
     """What the tutor gives: the recovery plan as ground operator heads (golog terms), the facts it
     knows to be true, and what it did with its own hands (nothing to learn from: the next time the
     cell cannot do it)."""
-    steps: list
+    steps: list[Term]
     facts: list[tuple] = field(default_factory=list)
     intervened: str = ""
     stop: bool = False            # no recovery: the facts are told, then the cell stops safely
@@ -80,10 +107,10 @@ class Tutor(ABC):
     """Who is asked when neither an episode nor replanning recovers (None: stop)."""
 
     @abstractmethod
-    def recovery(self, recoverer: "Recoverer", diagnosis: Diagnosis) -> TutorAnswer | None:
+    def recovery(self, recoverer: Recoverer, diagnosis: Diagnosis) -> TutorAnswer | None:
         """The recovery for a diagnosed failure, or None."""
 
-    def clear(self, recoverer: "Recoverer") -> str:
+    def clear(self, recoverer: Recoverer) -> str:
         """The request of a safe stop that could not get the robot safe: clear the way by hand
         (what was done; nothing by default)."""
         return ""
@@ -93,13 +120,14 @@ class ScriptedTutor(Tutor):
     """A tutor who saw the fault happen (tests, campaigns): it knows the root cause, states its
     facts, and gives the recovery part of a plan from there."""
 
-    def __init__(self, schedule=None):
+    def __init__(self, schedule: FaultSchedule | None = None) -> None:
         self.schedule = schedule
         self.calls = 0
 
-    def recovery(self, recoverer, diagnosis):
+    def recovery(self, recoverer: Recoverer, diagnosis: Diagnosis) -> TutorAnswer | None:
         self.calls += 1
-        truth, intervened = set(), ""
+        truth: set[tuple] = set()
+        intervened = ""
         fault = self.cause(diagnosis)
         if fault is not None:
             kind = fault.fault.kind
@@ -119,13 +147,13 @@ class ScriptedTutor(Tutor):
             return TutorAnswer([], sorted(truth), intervened, stop=True)
         return TutorAnswer([s.head for s in recovery_part(plan, diagnosis.step)], sorted(truth), intervened)
 
-    def clear(self, recoverer):
+    def clear(self, recoverer: Recoverer) -> str:
         cell = recoverer.supervisor.cell
         removed, binned = cell.remove_unexpected_objects(), cell.bin_loose_parts()
         return "; ".join(filter(None, [f"took {', '.join(removed)} out of the cell" if removed else "",
                                        f"put {', '.join(binned)} into the bin" if binned else ""]))
 
-    def cause(self, diagnosis: Diagnosis):
+    def cause(self, diagnosis: Diagnosis) -> Injected | None:
         """The provoked fault behind a failure, as the person who saw them all would tell: a
         defective or missing part among the objects of the failure (the held one or the one it
         mates with), else the latest fault."""
@@ -143,22 +171,23 @@ class PromptTutor(Tutor):
     the state with the facts given so far, `fact F` states a fact, `operators` lists the operators,
     an empty line ends the plan, `stop` gives up)."""
 
-    def __init__(self, read=input, write=print):
+    def __init__(self, read: Callable[[str], str] = input, write: Callable[[str], object] = print) -> None:
         self.read, self.write = read, write
         self.calls = 0
 
-    def clear(self, recoverer):
+    def clear(self, recoverer: Recoverer) -> str:
         try:
             return self.read("the robot cannot get to a safe place: clear its way, then press enter> ") or "cleared"
         except EOFError:
             return ""
 
-    def recovery(self, recoverer, diagnosis):
+    def recovery(self, recoverer: Recoverer, diagnosis: Diagnosis) -> TutorAnswer | None:
         self.calls += 1
         self.write(f"failure: {diagnosis.text()}")
         self.write("state: " + ", ".join(fact_text(f) for f in sorted(diagnosis.state)
                                          if f[0] not in ("object_type", "pallet_in_system", "next_object_name")))
-        steps, facts = [], []
+        steps: list[Term] = []
+        facts: list[tuple] = []
         while True:
             try:
                 line = self.read("recovery> ").strip()
@@ -200,8 +229,9 @@ def _same_target(step: TaskOperation, failed: TaskOperation) -> bool:
 
 
 class Recoverer:
-    def __init__(self, supervisor, store: EpisodeStore | None = None, tutor: Tutor | None = None,
-                 planning_limit: float = PLANNING_LIMIT, on_diagnosis=None, assume: bool = True):
+    def __init__(self, supervisor: Supervisor, store: EpisodeStore | None = None, tutor: Tutor | None = None,
+                 planning_limit: float = PLANNING_LIMIT, on_diagnosis: Callable[[Diagnosis | None], object] | None = None,
+                 assume: bool = True) -> None:
         """`planning_limit`: seconds a recovery plan may take (a state the planner cannot recover
         from may not be proved hopeless quickly); `on_diagnosis(diagnosis)` sees every diagnosis
         (None when a deviation showed no known failure); `assume`: replan on the likeliest cause
@@ -217,7 +247,7 @@ class Recoverer:
         self.tutor = tutor
         self.model = ErrorModel(self.kb)
         self.records: list[Recovery] = []
-        nominal = supervisor.plan.frame_task
+        nominal = supervisor.planned()[0].frame_task
         self.task = replace(nominal, operators={name: FrameOperator.read(self.kb, name) for name in
                                                 task_operators(self.kb, nominal.problem) +
                                                 [str(n) for n in self.kb.get_values(RECOVERY_OPERATORS, "subtypes") or []]})
@@ -228,6 +258,11 @@ class Recoverer:
         self.refuted: dict[str, set[str]] = {}
         self.assumed: dict[str, set[str]] = {}    # by failed operation: the causes its recovery assumed
         self.plans = 0
+
+    @property
+    def dispatcher(self) -> Dispatcher:
+        """The supervisor's dispatcher (of the plan it made)."""
+        return self.supervisor.planned()[1]
 
     # ------------------------------------------------------------ planning
     def plan_from(self, state: set[tuple], goal: list[tuple] | None = None, clear: bool = True) -> list[TaskOperation] | None:
@@ -265,11 +300,11 @@ class Recoverer:
         except PlannerError:
             return None          # an operation of the plan cannot be expanded here (no room on the buffer)
 
-    def operations(self, heads: list, name: str, state: set[tuple] | None = None) -> list[TaskOperation]:
+    def operations(self, heads: list[Term], name: str, state: set[tuple] | None = None) -> list[TaskOperation]:
         """Task operations of ground operator heads, from `state` (by default the one the dispatcher
         is in); a SupervisorError naming the head that is not one."""
         task = self.task
-        state = set(self.supervisor.dispatcher.state if state is None else state)
+        state = set(self.dispatcher.state if state is None else state)
         steps = []
         for i, head in enumerate(heads, 1):
             head = resolve(head)
@@ -295,22 +330,25 @@ class Recoverer:
 
     # ------------------------------------------------------------ recovering
     def recover(self, step: TaskOperation, report: StepReport, before: set[tuple], depth: int = 0,
-                on_report=None) -> list[TaskOperation] | None:
+                on_report: OnReport | None = None) -> list[TaskOperation] | None:
         """Recover from a deviation of `step` (started in state `before`): the steps to go on with,
         or None for a safe stop. `on_report(report)` sees every step the recovery executes. A
         recovery counts (and is learned) only when the failed operation, done again after it, is
         done: that is what verifies it."""
         start = time.perf_counter()
+        deviation = report.deviation
+        if deviation is None:
+            raise SupervisorError(f"{step.text()}: the report shows no deviation to recover from")
         key = step.text()
         self.attempts[key] = self.attempts.get(key, 0) + 1
-        if not confirmed(self.kb, self.supervisor.diagnoser, step, report.deviation, self.supervisor.dispatcher.context) \
+        if not confirmed(self.kb, self.supervisor.diagnoser, step, deviation, self.dispatcher.context) \
                 and self.attempts[key] <= MAX_ATTEMPTS:
             return self._go_on(step, report, before, depth, on_report, start)
         if not self.retract():
-            self._record(step, None, [], "none", start, depth, note="the robot could not be retracted")
+            self._record(step, None, [], RecoveredBy.NONE, start, depth, note="the robot could not be retracted")
             return None
-        context = self.supervisor.dispatcher.context
-        observation = self.supervisor.dispatcher.look()       # what the sensors read now that the cell has settled
+        context = self.dispatcher.context
+        observation = self.dispatcher.look()       # what the sensors read now that the cell has settled
         # the operation failed again after a recovery: the transient causes and the causes it
         # assumed are refuted
         previous = self.last_diagnosis.get(key)
@@ -325,17 +363,16 @@ class Recoverer:
         if self.on_diagnosis is not None:
             self.on_diagnosis(diagnosis)
         if diagnosis is None:
-            self._record(step, None, [], "none", start, depth, note=f"no known failure: {report.deviation.reason}")
+            self._record(step, None, [], RecoveredBy.NONE, start, depth, note=f"no known failure: {deviation.reason}")
             return None
         self._set_state(diagnosis.state)
         causes = [c.name for c in diagnosis.causes]
         if self.attempts[key] > MAX_ATTEMPTS or depth > MAX_DEPTH:
             self._give_up(diagnosis)
-            self._record(step, diagnosis.failure, causes, "none", start, depth,
+            self._record(step, diagnosis.failure, causes, RecoveredBy.NONE, start, depth,
                          note="failed too often" if depth <= MAX_DEPTH else "recovery nested too deep")
             return None
-        attempt = dict(step=step, diagnosis=diagnosis, causes=causes, start=start, depth=depth, on_report=on_report)
-        identified = set(self.supervisor.dispatcher.state)
+        identified = set(self.dispatcher.state)
         # (a) an episode (none can take away what needs a person's hands)
         for episode in [] if self._needs_hands(identified) else self.store.candidates(step.operator, diagnosis.failure):
             match_start = time.perf_counter()
@@ -352,19 +389,19 @@ class Recoverer:
                 heads, facts = found
                 try:
                     steps = self._along(heads, facts, f"episode_{episode.id}") if adapted else \
-                        self._with_facts(facts, lambda: self.operations(heads, f"episode_{episode.id}"))
+                        self._with_facts(facts, partial(self.operations, heads, f"episode_{episode.id}"))
                 except SupervisorError:
                     steps = None
             match = time.perf_counter() - match_start
             if steps is None:
                 self._set_state(identified)
                 continue
-            outcome = self._attempt(steps, facts, None, **attempt)
+            outcome = self._attempt(steps, facts, None, step, depth, on_report)
             self.store.record_use(episode.id, outcome is not None and outcome[0], match)
             if outcome is not None:
                 done, rest = outcome
-                self._record(step, diagnosis.failure, causes, "episode" if done else "none", start, depth,
-                             [s.text() for s in steps], episode=episode.id,
+                self._record(step, diagnosis.failure, causes, RecoveredBy.EPISODE if done else RecoveredBy.NONE,
+                             start, depth, [s.text() for s in steps], episode=episode.id,
                              note=_after_redo("adapted along its skeleton" if adapted else "", done, rest))
                 return rest
             self._set_state(identified)
@@ -372,25 +409,25 @@ class Recoverer:
         # the likeliest in turn: the redone operation verifies the assumption (if it fails again,
         # the assumed causes are ruled out)
         hypotheses = diagnosis.hypotheses() or [(frozenset(), [])]
-        for facts, assumed in hypotheses if self.assume or diagnosis.unique else []:
-            if self._needs_hands(identified | facts):
+        for assumed_facts, assumed in hypotheses if self.assume or diagnosis.unique else []:
+            if self._needs_hands(identified | assumed_facts):
                 continue
             plan_start = time.perf_counter()
-            plan = self.plan_from(identified | facts)
+            plan = self.plan_from(identified | assumed_facts)
             planning = time.perf_counter() - plan_start
             if plan is None:
                 continue
             prefix = recovery_part(plan, step)
             if not diagnosis.unique:
                 self.assumed[key] = set(assumed)
-            outcome = self._attempt(prefix, sorted(facts), plan[len(prefix):], **attempt)
+            outcome = self._attempt(prefix, sorted(assumed_facts), plan[len(prefix):], step, depth, on_report)
             if outcome is None:
                 self._set_state(identified)
                 continue
             done, rest = outcome
-            learned = self._learn(step, diagnosis, sorted(facts) if not diagnosis.unique else [], prefix, planning) \
-                if done else None
-            self._record(step, diagnosis.failure, causes, "replan" if done else "none", start, depth,
+            learned = self._learn(step, diagnosis, sorted(assumed_facts) if not diagnosis.unique else [], prefix,
+                                  planning) if done else None
+            self._record(step, diagnosis.failure, causes, RecoveredBy.REPLAN if done else RecoveredBy.NONE, start, depth,
                          [s.text() for s in prefix], learned=learned,
                          note=_after_redo("" if diagnosis.unique else f"assumed {', '.join(assumed)}", done, rest))
             return rest
@@ -401,27 +438,27 @@ class Recoverer:
             answer = self.tutor.recovery(self, diagnosis)
             planning = time.perf_counter() - plan_start
             if answer is not None and answer.stop:
-                self._set_state(set(self.supervisor.dispatcher.state) | set(answer.facts))
+                self._set_state(set(self.dispatcher.state) | set(answer.facts))
             elif answer is not None:
                 try:
-                    steps = self._with_facts(answer.facts, lambda: self.operations(
-                        answer.steps, f"tutor_{len(self.records) + 1}"))
+                    steps = self._with_facts(answer.facts, partial(self.operations, answer.steps,
+                                                                   f"tutor_{len(self.records) + 1}"))
                 except SupervisorError as error:
                     self._give_up(diagnosis)
-                    self._record(step, diagnosis.failure, causes, "none", start, depth, note=f"tutor: {error}")
+                    self._record(step, diagnosis.failure, causes, RecoveredBy.NONE, start, depth, note=f"tutor: {error}")
                     return None
-                outcome = self._attempt(steps, answer.facts, None, **attempt)
+                outcome = self._attempt(steps, answer.facts, None, step, depth, on_report)
                 if outcome is not None:
                     done, rest = outcome
                     learned = self._learn(step, diagnosis, answer.facts, steps, planning) \
                         if done and not answer.intervened else None
-                    self._record(step, diagnosis.failure, causes, "tutor" if done else "none", start, depth,
-                                 [s.text() for s in steps], learned=learned,
+                    self._record(step, diagnosis.failure, causes, RecoveredBy.TUTOR if done else RecoveredBy.NONE,
+                                 start, depth, [s.text() for s in steps], learned=learned,
                                  note=_after_redo(answer.intervened, done, rest))
                     return rest
         if answer is None or not answer.stop:
             self._give_up(diagnosis)
-        self._record(step, diagnosis.failure, causes, "none", start, depth, note="no recovery")
+        self._record(step, diagnosis.failure, causes, RecoveredBy.NONE, start, depth, note="no recovery")
         return None
 
     def _give_up(self, diagnosis: Diagnosis) -> None:
@@ -431,14 +468,16 @@ class Recoverer:
         than left at its place)."""
         hypotheses = diagnosis.hypotheses()
         if self.assume and hypotheses and not diagnosis.unique:
-            self._set_state(set(self.supervisor.dispatcher.state) | hypotheses[0][0])
+            self._set_state(set(self.dispatcher.state) | hypotheses[0][0])
 
-    def _go_on(self, step, report, before, depth, on_report, start) -> list[TaskOperation] | None:
+    def _go_on(self, step: TaskOperation, report: StepReport, before: set[tuple], depth: int,
+               on_report: OnReport | None, start: float) -> list[TaskOperation] | None:
         """Finish a step whose deviation is not an execution failure (`confirmed`), then plan the rest
         of the assembly from the state reached (None: a safe stop)."""
-        self._record(step, None, [], "unconfirmed", start, depth, note=f"not a failure: {report.deviation.reason}")
+        reason = report.deviation.reason if report.deviation is not None else ""
+        self._record(step, None, [], RecoveredBy.UNCONFIRMED, start, depth, note=f"not a failure: {reason}")
         try:
-            finished = self.supervisor.dispatcher.execute(step, 0, envelopes=False, done=report.results)
+            finished = self.dispatcher.execute(step, 0, envelopes=False, done=report.results)
         except DispatchError:
             return None
         if on_report is not None:
@@ -447,16 +486,18 @@ class Recoverer:
             return self.recover(step, finished, before, depth, on_report)
         return self._resume()
 
-    def _attempt(self, steps, facts, rest, step, diagnosis, causes, start, depth, on_report):
+    def _attempt(self, steps: list[TaskOperation], facts: Iterable[tuple], rest: list[TaskOperation] | None,
+                 step: TaskOperation, depth: int,
+                 on_report: OnReport | None) -> tuple[bool, list[TaskOperation] | None] | None:
         """Execute a recovery plan, then the failed operation again (from `rest`, else from a plan
         from the state reached: its steps up to the failed operation's, or its first). None when the
         cell refused the plan's first step (nothing moved: another way may be tried); else (whether
         the redone operation was done, the steps to go on with: those after it, what a recovery met
         on the way left, or None to stop)."""
         status, nested = self._execute_steps(steps, facts, depth, on_report)
-        if status == "refused":
+        if status is _Progress.REFUSED:
             return None
-        if status != "done":
+        if status is not _Progress.DONE:
             return False, nested
         rest = rest if rest is not None else self._resume()
         if not rest:
@@ -464,11 +505,11 @@ class Recoverer:
         # up to the failed operation done again (what the recovery plan left out comes first)
         redo = min(len(recovery_part(rest, step)), len(rest) - 1) + 1
         status, nested = self._execute_steps(rest[:redo], [], depth, on_report)
-        if status == "done":
+        if status is _Progress.DONE:
             return True, rest[redo:]
         return False, nested
 
-    def _along(self, heads: list, facts: list[tuple], name: str) -> list[TaskOperation] | None:
+    def _along(self, heads: list[Term], facts: list[tuple], name: str) -> list[TaskOperation] | None:
         """An episode's recovery adapted to a state its conditions do not hold in (seed 001: the
         schema's abstract plan guides the planner): of its skeleton (no tool or pallet handling),
         the steps its failure determines (what to do with the failed operation's objects: discard
@@ -476,7 +517,7 @@ class Recoverer:
         where they do not hold, one whose effects hold already left out; the rest, which the state
         decides (where a spare comes from), the planner finds when the assembly resumes. None when
         no such step is left or one cannot be reached."""
-        state = set(self.supervisor.dispatcher.state) | set(facts)
+        state = set(self.dispatcher.state) | set(facts)
         out: list[TaskOperation] = []
         for i, head in enumerate(heads, 1):
             head = resolve(head)
@@ -504,8 +545,8 @@ class Recoverer:
         """Whether the state holds a fact only a person can make false (needs_hands)."""
         return any(self.kb.ask(Struct("needs_hands", (fact_term(f),))) for f in state)
 
-    def _with_facts(self, facts, build):
-        self._set_state(set(self.supervisor.dispatcher.state) | set(facts))
+    def _with_facts(self, facts: Iterable[tuple], build: Callable[[], T]) -> T:
+        self._set_state(set(self.dispatcher.state) | set(facts))
         return build()
 
     @staticmethod
@@ -518,36 +559,40 @@ class Recoverer:
                    if f[0] == "part_available_in_feeder" and f[1] in gone}      # a feeder that presented it has none now
         return {f for f in state if not (f[0] in PLACES and f[1] in gone)} | emptied
 
-    def _execute_steps(self, steps: list[TaskOperation], facts, depth: int, on_report) -> tuple[str, list | None]:
-        """Execute steps, recovering from their own deviations: "done"; "refused" if the cell refused
-        the first before anything moved; "recovered" with the rest of the assembly a recovery of a
-        deviation planned; "failed" when one could not be recovered or was refused later."""
-        dispatcher = self.supervisor.dispatcher
+    def _execute_steps(self, steps: list[TaskOperation], facts: Iterable[tuple], depth: int,
+                       on_report: OnReport | None) -> tuple[_Progress, list[TaskOperation] | None]:
+        """Execute steps, recovering from their own deviations: DONE; REFUSED if the cell refused
+        the first before anything moved; RECOVERED with the rest of the assembly a recovery of a
+        deviation planned; FAILED when one could not be recovered or was refused later."""
+        dispatcher = self.dispatcher
         self._set_state(set(dispatcher.state) | set(facts))
         for i, current in enumerate(steps):
             before = set(dispatcher.state)
             try:
                 report = dispatcher.execute(current, 0, envelopes=False)
             except DispatchError:
-                return ("refused" if i == 0 else "failed"), None
+                return (_Progress.REFUSED if i == 0 else _Progress.FAILED), None
             if on_report is not None:
                 on_report(report)
             if report.status is not StepStatus.DONE:
                 rest = self.recover(current, report, before, depth + 1, on_report)
-                return ("recovered", rest) if rest is not None else ("failed", None)
-        return "done", None
+                return (_Progress.RECOVERED, rest) if rest is not None else (_Progress.FAILED, None)
+        return _Progress.DONE, None
 
     def _resume(self) -> list[TaskOperation] | None:
         """The rest of the assembly from the state reached."""
-        return self.plan_from(set(self.supervisor.dispatcher.state))
+        return self.plan_from(set(self.dispatcher.state))
 
-    def _learn(self, step, diagnosis: Diagnosis, facts, recovery: list[TaskOperation], planning: float) -> int | None:
+    def _learn(self, step: TaskOperation, diagnosis: Diagnosis, facts: Iterable[tuple], recovery: list[TaskOperation],
+               planning: float) -> int:
         """Generalise a recovery and store it (the store's id); its frame goes into the knowledge base."""
         if not recovery:
             schema = Schema(*_redo_schema(self.task, step, diagnosis.failure))
         else:
             schema = generalise(self.task, step, diagnosis.failure, sorted(set(facts)), recovery)
         episode = self.store.get(self.store.add(schema, schema.skeleton(self.kb), planning))
+        if episode is None:
+            raise SupervisorError(f"{self.store.path}: the episode learned from {step.text()} was not stored")
         if self.kb.frames.exists(episode.frame):
             self.kb.frames.delete_frame(episode.frame)
         self.kb.load_text(episode.frame_text(), "the episode store")
@@ -556,7 +601,7 @@ class Recoverer:
     def _set_state(self, state: set[tuple]) -> None:
         """The identified state becomes the knowledge base's; the gripper's frame is told what its
         jaws hold (a part lost on the way is no longer in it)."""
-        dispatcher = self.supervisor.dispatcher
+        dispatcher = self.dispatcher
         dispatcher.state = self._told(set(state))
         dispatcher._write_state()
         seen = self.supervisor.cell.observe()
@@ -581,15 +626,15 @@ class Recoverer:
                                                              float(travel), round(float(pose[3]), 3)),))
             result = cell.run(op, guard=RETRACT_GUARD)
             if result.ok:
-                self.supervisor.dispatcher.record(op)
+                self.dispatcher.record(op)
         return cell.observe()["pose"][2] >= cell.layout.robot.safe_z * 1000 - 1.0
 
-    def safe_stop(self, on_report=None) -> bool:
+    def safe_stop(self, on_report: OnReport | None = None) -> bool:
         """Put down what the robot holds, store its tool and park it (by a plan to that goal);
         whether it got there. When that fails, the tutor is asked to clear the way (Tutor.clear) and
         the part, which may sit askew in the jaws, is taken for unusable: the next tries put it into
         the discard bin."""
-        dispatcher = self.supervisor.dispatcher
+        dispatcher = self.dispatcher
         robot = self.supervisor.cell.robot
         for attempt in range(SAFE_STOP_ATTEMPTS):
             if not self.retract():
@@ -615,16 +660,16 @@ class Recoverer:
         on the table where the camera sees it, else lost) and the parts a person put into the bin
         discarded."""
         cell = self.supervisor.cell
-        state, _ = as_sensed(state, self.supervisor.dispatcher.look(), cell.robot, in_the_way(self.kb))
+        state, _ = as_sensed(state, self.dispatcher.look(), cell.robot, in_the_way(self.kb))
         state = sensed_facts(self.kb, state)
         state |= {("object_discarded", name) for name in cell.world.discarded}
         return self._told(state)
 
-    def _run_plainly(self, plan, on_report) -> bool:
+    def _run_plainly(self, plan: list[TaskOperation], on_report: OnReport | None) -> bool:
         """Execute steps without recovering from their deviations; whether all were done."""
         for step in plan:
             try:
-                report = self.supervisor.dispatcher.execute(step, 0, envelopes=False)
+                report = self.dispatcher.execute(step, 0, envelopes=False)
             except DispatchError:
                 return False
             if on_report is not None:
@@ -633,12 +678,14 @@ class Recoverer:
                 return False
         return True
 
-    def _record(self, step, failure, causes, by, start, depth, plan=None, episode=None, learned=None, note=""):
+    def _record(self, step: TaskOperation, failure: str | None, causes: list[str], by: RecoveredBy, start: float,
+                depth: int, plan: list[str] | None = None, episode: int | None = None, learned: int | None = None,
+                note: str = "") -> None:
         self.records.append(Recovery(step.name, step.text(), failure, causes, by, plan or [], episode, learned,
                                      time.perf_counter() - start, depth, note))
 
 
-def _after_redo(note: str, done: bool, rest) -> str:
+def _after_redo(note: str, done: bool, rest: list[TaskOperation] | None) -> str:
     """A recovery record's note, with what became of the failed operation done again."""
     if done:
         return note
@@ -646,14 +693,14 @@ def _after_redo(note: str, done: bool, rest) -> str:
     return "; ".join(filter(None, [note, said]))
 
 
-def _redo_schema(task, step: TaskOperation, failure: str):
+def _redo_schema(task: FrameTask, step: TaskOperation, failure: str) -> SchemaParts:
     """The schema of a recovery that only does the failed operation again: its failed operator with
     variables and no steps (the operation itself is the rest of the assembly)."""
     operator = task.operators[step.operator].fresh()
     return operator.head, failure, [], [], []
 
 
-def _all_parameters(task, operator: str, head, state: set[tuple]) -> tuple | None:
+def _all_parameters(task: FrameTask, operator: str, head: Term, state: set[tuple]) -> tuple | None:
     """All the operator's parameters for a head (bind_operator), or None."""
     schema = task.operators[operator].fresh()
     parameters = schema.parameters()        # before any binding: they are the unbound variables
@@ -666,12 +713,12 @@ def _all_parameters(task, operator: str, head, state: set[tuple]) -> tuple | Non
         undo(trail, 0)
 
 
-def _functor(term) -> str:
+def _functor(term: Term) -> str:
     term = resolve(term)
     return term.name if isinstance(term, Struct) else str(term)
 
 
-def _deletes(task, operator: str, args: tuple) -> list:
+def _deletes(task: FrameTask, operator: str, args: tuple) -> list[Term]:
     schema = task.operators[operator].fresh()
     trail: list = []
     for variable, value in zip(schema.parameters(), args):
@@ -682,13 +729,13 @@ def _deletes(task, operator: str, args: tuple) -> list:
         undo(trail, 0)
 
 
-def _hold(literals, state: set[tuple]) -> bool:
+def _hold(literals: Iterable[Term], state: set[tuple]) -> bool:
     """Whether ground precondition literals hold in a state (not(F): F is not in it)."""
     return all(fact_of(resolve(p).args[0]) not in state if _is_negative(resolve(p)) else fact_of(p) in state
                for p in literals)
 
 
-def _name(term) -> str:
+def _name(term: Term) -> str:
     term = resolve(term)
     if isinstance(term, Struct) and term.name in ("not", "\\+") and len(term.args) == 1:
         return _name(term.args[0])

@@ -12,6 +12,8 @@ import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import TracebackType
+from typing import Any, Literal
 
 from .ebl import Schema
 from .errors import SupervisorError
@@ -55,7 +57,7 @@ class Episode:
                 f"skeleton: [{', '.join(self.skeleton.split())}]\nuses: {self.uses}\nsuccesses: {self.successes}\n"
                 f"savings: {round(self.payoff, 4)}\n}}\n")
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, object]:
         return {"id": self.id, "failed_operator": self.operator, "failure": self.failure,
                 "skeleton": self.skeleton, "uses": self.uses, "successes": self.successes,
                 "savings": round(self.payoff, 4), "schema": self.schema.text()}
@@ -64,7 +66,7 @@ class Episode:
 class EpisodeStore:
     """Episodes in an SQLite file (`":memory:"` for none)."""
 
-    def __init__(self, path: str | Path = ":memory:"):
+    def __init__(self, path: str | Path = ":memory:") -> None:
         self.path = str(path)
         try:
             self.db = sqlite3.connect(self.path, timeout=10.0, isolation_level=None)
@@ -89,7 +91,7 @@ class EpisodeStore:
             raise StoreError(f"{self.path}: not an episode store ({error})") from None
         self._schemas: dict[tuple[int, str], Schema] = {}     # read once: parsing costs more than the query
 
-    def _transaction(self):
+    def _transaction(self) -> _Transaction:
         return _Transaction(self.db)
 
     def close(self) -> None:
@@ -107,6 +109,8 @@ class EpisodeStore:
             cursor = self.db.execute("INSERT INTO episodes (failed_operator, failure, schema, skeleton, saved, created) "
                                      "VALUES (?, ?, ?, ?, 0, ?)",
                                      (schema.operator, schema.failure, text, " ".join(skeleton), time.time()))
+            if cursor.lastrowid is None:
+                raise StoreError(f"{self.path}: the episode was not stored")
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (f"planning:{cursor.lastrowid}",
                                                                            repr(planning_seconds)))
             return cursor.lastrowid
@@ -151,7 +155,7 @@ class EpisodeStore:
     def __len__(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
 
-    def _episode(self, row) -> Episode:
+    def _episode(self, row: tuple[Any, ...]) -> Episode:
         episode_id, _, failure, text, skeleton, uses, successes, saved, match, created = row
         schema = self._schemas.get((episode_id, text))
         if schema is None:
@@ -163,13 +167,14 @@ class EpisodeStore:
 
 
 class _Transaction:
-    def __init__(self, db):
+    def __init__(self, db: sqlite3.Connection) -> None:
         self.db = db
 
-    def __enter__(self):
+    def __enter__(self) -> sqlite3.Connection:
         self.db.execute("BEGIN IMMEDIATE")
         return self.db
 
-    def __exit__(self, kind, value, traceback):
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         self.db.execute("COMMIT" if kind is None else "ROLLBACK")
         return False

@@ -10,9 +10,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from cell.server import OperationalServer
+from cell.world import PartState
 from golog.kb import KnowledgeBase
 from golog.terms import list_items
 from golog.writer import term_to_text
@@ -20,11 +25,15 @@ from planner.frame_plan import FramePlan, plan_problem
 from planner.frames import fact_of
 from planner.operation import TaskOperation, expand, store_plan, task_operations
 
-from .dispatch import Dispatcher, StepReport, StepStatus
-from .errors import ProfileError, SupervisorError
 from .classification import LearnedDiagnosis
+from .dispatch import Deviation, Dispatcher, StepReport, StepStatus
+from .errors import ProfileError, SupervisorError
 from .monitoring import Profiles, name_profiles, profile_starts
 from .world_model import HOLDING, build_cell, cell_digest, part_types, plain
+
+if TYPE_CHECKING:
+    from .faults import FaultSchedule
+    from .recovery import Recoverer
 
 PLACE_TOLERANCE_MM = 1.0
 ANGLE_TOLERANCE_DEG = 1.0
@@ -34,9 +43,9 @@ ANGLE_TOLERANCE_DEG = 1.0
 class ComponentCheck:
     component: str
     object: str | None
-    expected: list                # the bottom centre [X, Y, Z, Roll] the knowledge base gives
-    found: list | None            # where the simulation has the object's bottom
-    state: str | None
+    expected: list[float]         # the bottom centre [X, Y, Z, Roll] the knowledge base gives
+    found: list[float] | None     # where the simulation has the object's bottom
+    state: PartState | None
     ok: bool
 
 
@@ -80,7 +89,8 @@ class RunReport:
         return sum(len(s.results) for s in self.steps)
 
     @property
-    def deviation(self):
+    def deviation(self) -> Deviation | None:
+        """The first deviation of the run (None: there was none)."""
         return next((s.deviation for s in self.steps if s.deviation is not None), None)
 
 
@@ -89,7 +99,7 @@ class Supervisor:
 
     def __init__(self, kb: KnowledgeBase, seed: int = 0, problem: str = "cranfield_problem",
                  plan_name: str = "cranfield_plan", monitoring: bool = True, source: str = "knowledge base",
-                 kb_path: str | Path | None = None, diagnosis: bool = True):
+                 kb_path: str | Path | None = None, diagnosis: bool = True) -> None:
         """`monitoring`: check every operation against the knowledge base's monitoring profiles
         (training runs without them); `source` names the knowledge base in messages; `kb_path`, the
         file it was loaded from, finds the learned diagnosis's training files (none, or `diagnosis`
@@ -114,11 +124,13 @@ class Supervisor:
         self.loading_seconds = 0.0      # reading the knowledge base and building the cell (from_file)
 
     @classmethod
-    def from_file(cls, path: str | Path, seed: int = 0, **kw) -> "Supervisor":
+    def from_file(cls, path: str | Path, seed: int = 0, problem: str = "cranfield_problem",
+                  plan_name: str = "cranfield_plan", monitoring: bool = True, diagnosis: bool = True) -> Supervisor:
+        """A supervisor of the knowledge base in the file `path` (the other arguments: the constructor's)."""
         start = time.perf_counter()
         kb = KnowledgeBase()
         kb.load(path)
-        supervisor = cls(kb, seed, source=str(path), kb_path=path, **kw)
+        supervisor = cls(kb, seed, problem, plan_name, monitoring, source=str(path), kb_path=path, diagnosis=diagnosis)
         supervisor.loading_seconds = time.perf_counter() - start
         return supervisor
 
@@ -128,23 +140,31 @@ class Supervisor:
         make sure the cell can execute every elementary operation of it (DispatchError naming the
         first that it cannot, before anything moves)."""
         start = time.perf_counter()
-        self.plan = plan_problem(self.kb, self.problem)
-        if not self.plan.result.solved:
-            raise SupervisorError(f"no plan for {self.problem}: {self.plan.result.status}: {self.plan.result.reason}")
-        self.steps = task_operations(self.plan.frame_task, self.plan.result.plan, self.plan_name)
-        store_plan(self.plan.frame_task, self.steps, self.plan_name)
-        name_profiles(self.kb, self.steps, self.plan.frame_task.initial, self.profiles)
+        self.plan = plan = plan_problem(self.kb, self.problem)
+        if not plan.result.solved:
+            raise SupervisorError(f"no plan for {self.problem}: {plan.result.status}: {plan.result.reason}")
+        self.steps = task_operations(plan.frame_task, plan.result.plan, self.plan_name)
+        store_plan(plan.frame_task, self.steps, self.plan_name)
+        name_profiles(self.kb, self.steps, plan.frame_task.initial, self.profiles)
         home = self.cell.layout.robot.home
-        self.dispatcher = Dispatcher(self.kb, self.cell, self.plan.frame_task.initial, self.profiles,
-                                     expand=lambda head: expand(self.plan.frame_task, head),
-                                     starts=profile_starts(self.steps, self.plan.frame_task.initial, self.part_of,
+        self.dispatcher = Dispatcher(self.kb, self.cell, plan.frame_task.initial, self.profiles,
+                                     expand=partial(expand, plan.frame_task),
+                                     starts=profile_starts(self.steps, plan.frame_task.initial, self.part_of,
                                                            (home[0] * 1000, home[1] * 1000)))
         for step in self.steps:
             self.dispatcher.check_static(step)
         self.planning_seconds = time.perf_counter() - start
         return self.steps
 
-    def run(self, on_step=None, faults=None, recoverer=None, on_report=None) -> RunReport:
+    def planned(self) -> tuple[FramePlan, Dispatcher]:
+        """The plan made and the dispatcher executing it (SupervisorError before make_plan)."""
+        if self.plan is None or self.dispatcher is None:
+            raise SupervisorError(f"{self.problem}: no plan has been made yet (make_plan)")
+        return self.plan, self.dispatcher
+
+    def run(self, on_step: Callable[[int, TaskOperation], object] | None = None, faults: FaultSchedule | None = None,
+            recoverer: Recoverer | None = None,
+            on_report: Callable[[StepReport], object] | None = None) -> RunReport:
         """Execute the plan. Without a `recoverer` (recovery.Recoverer) it stops at the first
         deviation; with one, it recovers and goes on with the steps the recovery leaves, or ends in
         a safe stop. `faults` (faults.FaultSchedule) provokes faults before the operations it chooses;
@@ -152,11 +172,12 @@ class Supervisor:
         if not self.steps:
             self.make_plan()
         start = time.perf_counter()
-        dispatcher = self.dispatcher
+        _, dispatcher = self.planned()
         if faults is not None:
-            dispatcher.before_operation = lambda op, context, following, executed: \
-                faults.before(self.cell, op, context, following, executed)
-        reports, agenda, index, safe_stop, stopped = [], list(self.steps), 0, None, False
+            dispatcher.before_operation = partial(faults.before, self.cell)
+        reports: list[StepReport] = []
+        agenda, index, stopped = list(self.steps), 0, False
+        safe_stop: bool | None = None
         while agenda:
             step = agenda.pop(0)
             index += 1
@@ -196,7 +217,7 @@ class Supervisor:
         against the plan's goal, the frames against the sensors."""
         kb = self.kb
         state = {fact_of(t) for t in list_items(kb.get_value(dispatcher.cell_frame, "world_state")) or []}
-        goal = set(self.plan.frame_task.goal)
+        goal = set(self.planned()[0].frame_task.goal)
         bodies = self.cell.inspect()
         components = []
         for fact in sorted(goal):
@@ -206,10 +227,12 @@ class Supervisor:
             obj = next((f[2] for f in state if f[0] == "represented_by" and f[1] == component), None)
             answer = next(kb.query(f"component_base({product}, {component}, B)"))
             expected = plain(answer["B"])
+            if not isinstance(expected, list):
+                raise SupervisorError(f"component_base({product}, {component}, B): {expected!r} is not a position")
             body = bodies.get(obj) if obj else None
             found = body["bottom"] if body else None
             round_part = body is not None and self.cell.layout.part_types[body["type"]].shape == "cylinder"
-            ok = body is not None and body["state"] == "mated" and \
+            ok = body is not None and found is not None and body["state"] == PartState.MATED and \
                 math.dist(found[:3], expected[:3]) <= PLACE_TOLERANCE_MM and \
                 (round_part or abs((found[3] - expected[3] + 180) % 360 - 180) <= ANGLE_TOLERANCE_DEG)
             components.append(ComponentCheck(component, obj, expected, found, body["state"] if body else None, ok))
@@ -221,7 +244,7 @@ class Supervisor:
         where the camera sees it) or in the discard bin, in the cell and in the knowledge base's
         state, the two agreeing; what is not."""
         cell, state = self.cell, self.dispatcher.state if self.dispatcher else set()
-        believed = {}
+        believed: dict[str, tuple[str, str | None]] = {}
         for fact in state:
             kind, args = fact[0], fact[1:]
             if kind == "part_in_pallet":
@@ -262,7 +285,7 @@ class Supervisor:
         robot = self.cell.robot
         out = []
 
-        def value(frame, slot):
+        def value(frame: str, slot: str) -> str | None:
             v = kb.get_value(frame, slot)
             return None if v in (None, "nil") else term_to_text(v)
 
@@ -280,24 +303,24 @@ class Supervisor:
         return out
 
 
-def _place_kind(cell, where) -> tuple[str, str | None] | None:
+def _place_kind(cell: OperationalServer, where: tuple[PartState, str] | None) -> tuple[str, str | None] | None:
     """What kind of place (pallet, feeder, gripper, fixture, table, bin) a part's (state, place) is."""
     if where is None:
         return None
     state, place = where
-    if state == "held":
+    if state == PartState.HELD:
         return "gripper", None
-    if state == "mated":
+    if state == PartState.MATED:
         return "fixture", None
     resource = cell.layout.resources.get(place)
-    if state == "pocket":
+    if state == PartState.POCKET:
         if place in cell.layout.pallets:
             return "pallet", place
         if resource is not None and resource.kind == "feeder":
             return "feeder", place
-    if state == "discarded" or resource is not None and resource.kind == "discard_bin":
+    if state == PartState.DISCARDED or resource is not None and resource.kind == "discard_bin":
         return "bin", None
-    if state in ("free", "fallen"):
+    if state in (PartState.FREE, PartState.FALLEN):
         return "table", None          # lying loose, where the camera sees it
     return None
 

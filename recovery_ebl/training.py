@@ -8,35 +8,47 @@ errors, in order to collect raw data in error situations").
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from cell.dataset import ATTRIBUTES, PROBLEMS, labels_of, part_status
+from cell.operation import ElementaryOperation
+from cell.server import OperationalServer
 from golog.files import write_atomically
 from skil.data import SAMPLES_PER_TRACE
 
-from .classification import (CARRYING, NOT_APPLICABLE, TRAINING_FRAME, LearnedDiagnosis, ProblemExamples,
-                             concept_frames, write_examples_files)
-from .dispatch import StepStatus
+from .classification import (
+    CARRYING,
+    NOT_APPLICABLE,
+    TRAINING_FRAME,
+    LearnedDiagnosis,
+    ProblemExamples,
+    concept_frames,
+    write_examples_files,
+)
+from .dispatch import StepReport, StepStatus
 from .errors import SupervisorError
 from .faults import FaultSchedule, situation
-from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH, Profiles, collect
+from .monitoring import DEFAULT_K, DEFAULT_MIN_WIDTH, Context, Profiles, collect
 from .recovery import Recoverer, ScriptedTutor
 from .supervisor import Supervisor
 from .world_model import cell_digest, cell_layout
 
-def collect_node_signals(kb_path: str | Path, runs: int = 6, seed: int = 1000, on_run=None) -> dict[int, list]:
+
+def collect_node_signals(kb_path: str | Path, runs: int = 6, seed: int = 1000,
+                         on_run: Callable[[int, int], object] | None = None) -> dict[int, list[np.ndarray]]:
     """Each motion node's multimodal features (adaptive.node_features) over `runs` nominal
     assemblies (seeds seed, seed+1, ...): what the nodes' anomaly detectors learn nominal from."""
     from .adaptive import AnomalyClassifier, MotionRecovery
     from .nodes import Adaptations, TaskGraph
-    recording: dict[int, list] = {}
+    recording: dict[int, list[np.ndarray]] = {}
     for run_seed in range(seed, seed + runs):
         supervisor = Supervisor.from_file(kb_path, run_seed)
         steps = supervisor.make_plan()
-        supervisor.dispatcher.motion = MotionRecovery(TaskGraph(steps), Adaptations(), AnomalyClassifier(),
-                                                      recording=recording)
+        supervisor.planned()[1].motion = MotionRecovery(TaskGraph(steps), Adaptations(), AnomalyClassifier(),
+                                                        recording=recording)
         report = supervisor.run()
         if not report.completed:
             raise SupervisorError(f"the nominal run with seed {run_seed} did not complete: "
@@ -51,12 +63,13 @@ DIAGNOSIS_FILE = "diagnosis_training.golog"
 
 
 def train_profiles(kb_path: str | Path, runs: int = 20, seed: int = 1000, k: float = DEFAULT_K,
-                   min_width: float = DEFAULT_MIN_WIDTH, on_run=None) -> Profiles:
+                   min_width: float = DEFAULT_MIN_WIDTH,
+                   on_run: Callable[[int, OperationalServer], object] | None = None) -> Profiles:
     """Plan the knowledge base's problem, run the plan nominally `runs` times (seeds seed, seed+1, ...)
     and fit one profile per kind of elementary operation."""
     supervisor = Supervisor.from_file(kb_path, seed, monitoring=False, diagnosis=False)
     steps = supervisor.make_plan()
-    samples = collect(cell_layout(supervisor.kb), steps, supervisor.plan.frame_task.initial,
+    samples = collect(cell_layout(supervisor.kb), steps, supervisor.planned()[0].frame_task.initial,
                       supervisor.part_of, range(seed, seed + runs), on_run)
     profiles = Profiles.fit(samples, k, min_width)
     profiles.layout = cell_digest(supervisor.kb)
@@ -80,14 +93,15 @@ DIAGNOSIS_FAULTS = tuple((problem, label) for problem, spec in PROBLEMS.items()
 
 
 def collect_failures(kb_path: str | Path, runs: int = 30, seed: int = 2000, faults_per_run: int = 6,
-                     magnitude=(0.3, 1.0), on_run=None) -> tuple[dict[str, ProblemExamples], dict]:
+                     magnitude: tuple[float, float] = (0.3, 1.0), on_run: Callable[[int, int, int], object] | None = None
+                     ) -> tuple[dict[str, ProblemExamples], dict[str, int]]:
     """Provoke the four problems' faults at their places in the plan, `faults_per_run` a run, each
     run supervised and recovered with the scripted tutor so that one assembly meets several; keep
     the 15-sample window of every fault the monitor detected at the operation it was provoked in,
     labelled with its class and attributes, and nominal windows of the same situations in the share
     the problem's UCI file has. Returns the examples by problem and counts (provoked, detected)."""
-    failures: dict[str, list] = {p: [] for p in PROBLEMS}
-    nominal: dict[str, list] = {p: [] for p in PROBLEMS}
+    failures: dict[str, list[tuple[np.ndarray, dict[str, str]]]] = {p: [] for p in PROBLEMS}
+    nominal: dict[str, list[np.ndarray]] = {p: [] for p in PROBLEMS}
     provoked = 0
     for run in range(runs):
         # what is being learned is not used: the failures met on the way are classified by their outcome
@@ -98,11 +112,14 @@ def collect_failures(kb_path: str | Path, runs: int = 30, seed: int = 2000, faul
         recoverer = Recoverer(supervisor, tutor=ScriptedTutor(schedule))
         situations: list[set[str]] = []
 
-        def before(op, context, following, executed, schedule=schedule, supervisor=supervisor):
+        def before(op: ElementaryOperation, context: Context, following: ElementaryOperation | None, executed: int,
+                   schedule: FaultSchedule = schedule, supervisor: Supervisor = supervisor,
+                   situations: list[set[str]] = situations) -> None:
             situations.append(situation(op, context, following))
             schedule.before(supervisor.cell, op, context, following, executed)
 
-        def seen(report, supervisor=supervisor, schedule=schedule):
+        def seen(report: StepReport, supervisor: Supervisor = supervisor, schedule: FaultSchedule = schedule,
+                 situations: list[set[str]] = situations) -> None:
             if report.status is StepStatus.DONE:
                 for result, here in zip(report.results, situations[-len(report.results):]):
                     for problem in here & set(PROBLEMS):
@@ -113,14 +130,14 @@ def collect_failures(kb_path: str | Path, runs: int = 30, seed: int = 2000, faul
             fault = schedule.injected[-1] if schedule.injected else None
             if deviation is None or deviation.result is None or fault is None or \
                     len(deviation.result.event_trace()) != SAMPLES_PER_TRACE or \
-                    fault.executed != supervisor.dispatcher.executed - 1 or fault.provocation.problem not in PROBLEMS:
+                    fault.executed != supervisor.planned()[1].executed - 1 or fault.provocation.problem not in PROBLEMS:
                 return
             problem = fault.provocation.problem
             status = part_status(supervisor.cell) if problem in CARRYING else NOT_APPLICABLE
             labels = {"behaviour": fault.truth, **labels_of(problem, fault.fault, status)}
             failures[problem].append((deviation.result.event_trace(), labels))
 
-        supervisor.dispatcher.before_operation = before
+        supervisor.planned()[1].before_operation = before
         supervisor.run(recoverer=recoverer, on_report=seen)
         provoked += len(schedule.injected)
         if on_run is not None:
@@ -132,7 +149,7 @@ def collect_failures(kb_path: str | Path, runs: int = 30, seed: int = 2000, faul
             continue
         share = PROBLEMS[problem].classes["normal"]
         wanted = min(len(nominal[problem]), int(round(share / (1 - share) * len(found))))
-        picked = rng.choice(len(nominal[problem]), size=wanted, replace=False) if wanted else []
+        picked: np.ndarray | list[int] = rng.choice(len(nominal[problem]), size=wanted, replace=False) if wanted else []
         rows = found + [(nominal[problem][i], {"behaviour": "normal", **labels_of(problem, None, "ok" if problem in
                                                CARRYING else NOT_APPLICABLE)}) for i in picked]
         order = rng.permutation(len(rows))

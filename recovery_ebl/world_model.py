@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable, Iterable
+from typing import Literal, NotRequired, TypedDict, overload
 
 from cell.layout import STATION_KINDS, Layout, layout_from_dict
 from cell.operation import is_number
 from cell.server import OperationalServer
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, deref, list_items
+from golog.terms import Struct, Term, deref, list_items
 from golog.writer import atom_text, term_to_text
 
 from .errors import WorldModelError
@@ -28,11 +30,12 @@ from .errors import WorldModelError
 HOLDING = ("object_in_robot", "object_displaced_in_robot")     # the state facts that say the robot holds an object
 
 
-def held_in(state) -> str | None:
+def held_in(state: Iterable[tuple]) -> str | None:
     """The object the robot holds in a planning state."""
     return next((f[1] for f in state if f[0] in HOLDING), None)
 
-def plain(term):
+
+def plain(term: Term) -> object:
     """A golog term as Python data: lists as lists, atoms as str, numbers as numbers, compound
     terms as tuples (name, arguments...)."""
     term = deref(term)
@@ -44,13 +47,51 @@ def plain(term):
     return term
 
 
+Kind = Literal["any", "number", "pair", "position", "numbers", "atom", "limits"]
+
+
+class CellDescription(TypedDict):
+    """The cell as plain data, in the layout files' schema (cell.layout.layout_from_dict builds it):
+    millimetres, kilograms, newtons; angles in degrees."""
+    name: str
+    units: str
+    table: dict[str, list[float]]
+    robot: dict[str, object]
+    sensor: dict[str, object]
+    tools: list[dict[str, object]]
+    resources: list[dict[str, object]]
+    pallets: list[dict[str, object]]
+    part_types: dict[str, dict[str, object]]
+    fits: list[dict[str, object]]
+    objects: list[dict[str, object]]
+    presence_sensors: list[object]
+    cameras: NotRequired[list[dict[str, object]]]
+
+
 class _Frames:
     """Reads slots of the knowledge base's frames, naming the frame and slot when one is wrong."""
 
-    def __init__(self, kb: KnowledgeBase, source: str):
+    def __init__(self, kb: KnowledgeBase, source: str) -> None:
         self.kb, self.source = kb, source
 
-    def value(self, frame: str, slot: str, kind: str = "any", default=None):
+    @overload
+    def value(self, frame: str, slot: str, kind: Literal["number"], default: float | None = None) -> float: ...
+
+    @overload
+    def value(self, frame: str, slot: str, kind: Literal["atom"], default: str | None = None) -> str: ...
+
+    @overload
+    def value(self, frame: str, slot: str, kind: Literal["pair", "position", "numbers"]) -> list[float]: ...
+
+    @overload
+    def value(self, frame: str, slot: str, kind: Literal["limits"]) -> list[list[float]]: ...
+
+    @overload
+    def value(self, frame: str, slot: str, kind: Literal["any"] = "any", default: object = None) -> object: ...
+
+    def value(self, frame: str, slot: str, kind: Kind = "any", default: object = None) -> object:
+        """The slot's value as plain data, checked to be of `kind` (WorldModelError if it is not, or
+        if the frame has none and there is no `default`)."""
         term = self.kb.get_value(frame, slot)
         if term in (None, "nil"):
             if default is not None:
@@ -62,8 +103,17 @@ class _Frames:
                                   f"is not {_KIND_TEXT[kind]}")
         return value
 
-    def values(self, frame: str, slot: str) -> list:
+    def values(self, frame: str, slot: str) -> list[object]:
         return [plain(v) for v in self.kb.get_values(frame, slot) or []]
+
+    def names(self, frame: str, slot: str) -> list[str]:
+        """The slot's values, each a name (WorldModelError naming the first that is not)."""
+        out = []
+        for value in self.values(frame, slot):
+            if not isinstance(value, str):
+                raise WorldModelError(f"{self.source}: frame '{frame}', slot {slot}: {value!r} is not a name")
+            out.append(value)
+        return out
 
     def members(self, cls: str) -> list[str]:
         """The cell's resources of a class, in the order the cell lists them."""
@@ -75,7 +125,7 @@ _KIND_TEXT = {"any": "a value", "number": "a number", "pair": "a list of two num
               "atom": "a name", "limits": "a list of two [low, high] pairs"}
 
 
-def _is_kind(value, kind: str) -> bool:
+def _is_kind(value: object, kind: Kind) -> bool:
     number = is_number
     if kind == "number":
         return number(value)
@@ -92,8 +142,9 @@ def _is_kind(value, kind: str) -> bool:
     return True
 
 
-def _answers(kb: KnowledgeBase, query: str) -> list[dict]:
-    seen, out = set(), []
+def _answers(kb: KnowledgeBase, query: str) -> list[dict[str, str]]:
+    seen: set[tuple[tuple[str, str], ...]] = set()
+    out: list[dict[str, str]] = []
     for answer in kb.query(query):
         row = {k: term_to_text(v) for k, v in answer.items()}
         key = tuple(sorted(row.items()))
@@ -111,7 +162,7 @@ def cell_frame(kb: KnowledgeBase, source: str = "knowledge base") -> str:
     return cells[0]
 
 
-def part_types(kb: KnowledgeBase):
+def part_types(kb: KnowledgeBase) -> Callable[[str], str]:
     """A function from an object's name to its part type (object_type/2), remembering the answers;
     'unknown' for an object of no type."""
     known: dict[str, str] = {}
@@ -124,7 +175,7 @@ def part_types(kb: KnowledgeBase):
     return part_of
 
 
-def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
+def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> CellDescription:
     """The cell of the knowledge base as plain data (the layout schema, millimetres)."""
     f = _Frames(kb, source)
     cell = cell_frame(kb, source)
@@ -132,12 +183,12 @@ def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
     if len(robots) != 1:
         raise WorldModelError(f"{source}: the cell '{cell}' has {len(robots)} robots; the simulation has one")
     robot = robots[0]
-    sensors = [s for s in f.values(robot, "sensors") if kb.ask(f"is_a({s}, force_torque_sensor)")]
+    sensors = [s for s in f.names(robot, "sensors") if kb.ask(f"is_a({s}, force_torque_sensor)")]
     if not sensors:
         raise WorldModelError(f"{source}: robot '{robot}' has no force_torque_sensor among its sensors")
     ft = sensors[0]
     table = f.value(cell, "table_area", "limits")
-    description = {
+    description: CellDescription = {
         "name": cell,
         "units": "mm, kg, N; angles in degrees; heights are z of a surface above the table",
         "table": {"x": table[0], "y": table[1]},
@@ -159,7 +210,7 @@ def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
         "tools": [], "resources": [], "pallets": [], "part_types": {}, "fits": [], "objects": [],
         "presence_sensors": []}
     for tool in f.members("gripper"):
-        places = f.values(tool, "in_tool_place")
+        places = f.names(tool, "in_tool_place")
         if len(places) != 1:
             raise WorldModelError(f"{source}: gripper '{tool}' has {len(places)} tool places (in_tool_place); it needs one")
         tcp = f.value(tool, "tcp_location", "position")
@@ -171,23 +222,23 @@ def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
             "finger_radius": f.value(tool, "finger_radius", "number"), "place": places[0]})
     for cls in STATION_KINDS:     # the station kinds are the knowledge base's class names
         for name in f.members(cls):
-            entry = {"name": name, "kind": cls, "center": f.value(name, "resource_location", "pair"),
+            entry: dict[str, object] = {"name": name, "kind": cls, "center": f.value(name, "resource_location", "pair"),
                      "size": f.value(name, "footprint", "pair"), "height": f.value(name, "resource_height", "number")}
             if cls == "tool_place":
                 entry["in"] = f.value(name, "in_magazine", "atom")
             elif cls == "feeder":
-                parts = f.values(name, "feeder_part")
+                parts = f.names(name, "feeder_part")
                 if len(parts) != 1:
                     raise WorldModelError(f"{source}: feeder '{name}' feeds {len(parts)} part types "
                                           "(part_source of the part types); it needs one")
                 entry["part_type"] = parts[0]
                 entry["stock"] = f.value(name, "feeder_stock", "number")
             elif cls == "pallet_system":
-                entry["pallets"] = f.values(name, "pallets")
+                entry["pallets"] = f.names(name, "pallets")
             description["resources"].append(entry)
     for pallet in f.members("pallet"):
-        slots = {}
-        for obj in f.values(pallet, "pallet_objects"):
+        slots: dict[str, list[float]] = {}
+        for obj in f.names(pallet, "pallet_objects"):
             slots[obj] = f.value(obj, "location_in_pallet", "pair")
             types = [a["P"] for a in _answers(kb, f"object_type({obj}, P)")]
             if len(types) != 1:
@@ -204,8 +255,12 @@ def cell_description(kb: KnowledgeBase, source: str = "knowledge base") -> dict:
             entry.update(shape="box", size=f.value(part, "part_footprint", "pair"))
         else:
             entry.update(shape="cylinder", diameter=f.value(part, "part_diameter", "number"))
-        holes = {}
-        for hole in f.value(part, "part_holes", default=[]):
+        holes: dict[str, list[object]] = {}
+        part_holes = f.value(part, "part_holes", default=[])
+        if not isinstance(part_holes, list):
+            raise WorldModelError(f"{source}: frame '{part}', slot part_holes: {part_holes!r} is not a list of "
+                                  "hole(Name, X, Y, Depth)")
+        for hole in part_holes:
             if not (isinstance(hole, tuple) and len(hole) == 5 and hole[0] == "hole" and isinstance(hole[1], str)
                     and all(_is_kind(v, "number") for v in hole[2:])):
                 raise WorldModelError(f"{source}: frame '{part}', slot part_holes: {hole!r} is not "
@@ -251,7 +306,7 @@ def layout_text(kb: KnowledgeBase) -> str:
     """The layout file of the knowledge base's cell (what cell/layouts/cranfield.json holds):
     JSON with one line per entry of a section."""
     description = cell_description(kb)
-    lines = []
+    lines: list[str] = []
     for key, value in description.items():
         if isinstance(value, list) and value and isinstance(value[0], dict):
             body = ",\n".join("  " + json.dumps(entry) for entry in value)

@@ -38,10 +38,10 @@ from planner.errors import PlannerError
 from recovery_ebl.campaign import campaign_summary, supervised_run
 from recovery_ebl.errors import SupervisorError
 from recovery_ebl.faults import EVERY_FAULT, RECOVERABLE
-from recovery_ebl.store import EpisodeStore
-from skil.data import MEASURED_TRACES
 from recovery_ebl.monitoring import FEATURE_NAMES, step_profiles
+from recovery_ebl.store import EpisodeStore
 from recovery_ebl.supervisor import RunReport, Supervisor
+from skil.data import MEASURED_TRACES
 
 KB_FILE = Path(__file__).resolve().parent / "cranfield.golog"
 
@@ -176,7 +176,7 @@ def _progress(number: int, total: int, run) -> None:
 
 def print_campaign(runs, summary: dict) -> None:
     rows = summary.get("runs", [summary])
-    for run, row in zip(runs, rows):
+    for _, row in zip(runs, rows):
         print(f"seed {row['seed']}: {'completed' if row['completed'] else 'NOT completed (safe stop)'} in "
               f"{row['seconds']:.2f} s; {row['faults_injected']} faults provoked, {row['detected']} detected, "
               f"{row['diagnosed_correctly']} diagnosed correctly")
@@ -198,7 +198,8 @@ def print_campaign(runs, summary: dict) -> None:
         if row.get("safe_stop"):
             print(f"  safe stop: the robot {'parked, its tool stored' if row['robot_safe'] else 'could NOT be made safe'}")
         print("  parts: " + ("; ".join(row["parts_unaccounted"]) if row["parts_unaccounted"] else
-                             "every one in a feeder, a pallet, the fixture, on the table or in the bin, as the knowledge base has it"))
+                             "every one in a feeder, a pallet, the fixture, on the table or in the bin, as the "
+                             "knowledge base has it"))
     if len(rows) > 1:
         by = summary["recovered_by"]
         print(f"{summary['runs_completed']} of {len(rows)} runs completed; {summary['faults_injected']} faults, "

@@ -272,7 +272,8 @@ def test_bad_conditions_name_the_problem(spec, needle):
 
 
 def test_conditions_evaluate_like_python():
-    from hypothesis import given, strategies as st
+    from hypothesis import given
+    from hypothesis import strategies as st
 
     class Fake:
         def __init__(self, last, base):

@@ -47,7 +47,7 @@ def test_trace_errors_name_the_file(tmp_path, capsys):
     bad = tmp_path / "bad.txt"
     bad.write_text("normal\n\t1\t2\n")
     assert main(["trace", str(bad), "--out", str(tmp_path / "t.svg")]) == 1
-    assert "bad.txt:2:1: expected 6 values" in capsys.readouterr().err
+    assert "bad.txt:2:2: expected 6 values, found 2" in capsys.readouterr().err
     assert main(["trace", str(tmp_path / "nope.txt"), "--out", str(tmp_path / "t.svg")]) == 1
     assert "nope.txt: cannot read" in capsys.readouterr().err
     assert main(["render", "--out", str(tmp_path / "cell.bmp")]) == 1

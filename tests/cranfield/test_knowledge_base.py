@@ -323,7 +323,7 @@ def test_component_contacts_is_the_undirected_contact_graph(kb):
 def test_objects_and_their_types(kb):
     for pallet, objects in PALLET_OBJECTS.items():
         assert set(atoms(next(kb.query(f"get_values({pallet}, pallet_objects, L)"))["L"])) == set(objects)
-        for obj, part in objects.items():
+        for part in objects.values():
             assert PART_SOURCE[part] == pallet
     assert {(a["O"], a["P"]) for a in answers(kb, "object_type(O, P)")} == set(OBJECT_TYPE.items())
     assert {(a["O"], a["T"]) for a in answers(kb, "object_tool(O, T)")} == \

@@ -12,8 +12,15 @@ from cell.operation import ElementaryOperation
 from golog.kb import KnowledgeBase
 from golog.show import show_frame
 from planner.operation import TaskOperation
-from recovery_ebl.adaptive import (AnomalyClassifier, MotionRecovery, PromptDemonstrator, ScriptedDemonstrator,
-                                   demonstration_path, part_shape, training_windows)
+from recovery_ebl.adaptive import (
+    AnomalyClassifier,
+    MotionRecovery,
+    PromptDemonstrator,
+    ScriptedDemonstrator,
+    demonstration_path,
+    part_shape,
+    training_windows,
+)
 from recovery_ebl.errors import NodeError
 from recovery_ebl.nodes import Adaptations, AdaptiveNode, TaskGraph, check_transform, matrix_position, pose_matrix
 
@@ -234,6 +241,7 @@ def test_a_supervised_assembly_recovers_at_the_motion_level_and_keeps_every_part
     from recovery_ebl.adaptive import AdaptiveSetup
     from recovery_ebl.campaign import supervised_run
     from recovery_ebl.faults import ADAPTIVE_FAULTS
+
     from .conftest import KB_FILE
     setup = AdaptiveSetup(Adaptations(), classifier, ScriptedDemonstrator())
     run = supervised_run(KB_FILE, 2, 5, None, ADAPTIVE_FAULTS, adaptive=setup)

@@ -298,7 +298,8 @@ def test_a_person_at_the_prompt_gives_the_recovery_and_it_is_learned():
                         f"discard_displaced_object(sony_scara, gp_1, {diagnosis.held})", ""])
     recoverer.on_diagnosis = script
     report = supervisor.run(faults=schedule, recoverer=recoverer)
-    assert tutor.calls == 1 and [r.by for r in recoverer.records] == ["tutor"], [(r.operation, r.failure, r.by, r.plan, r.note) for r in recoverer.records]
+    assert tutor.calls == 1 and [r.by for r in recoverer.records] == ["tutor"], \
+        [(r.operation, r.failure, r.by, r.plan, r.note) for r in recoverer.records]
     assert any(line.startswith("failure: mating_failure") for line in shown)
     assert any("discard_displaced_object" in line for line in shown if isinstance(line, str) and "," in line)
     assert any(str(line).startswith("not understood") for line in shown)

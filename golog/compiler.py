@@ -11,6 +11,7 @@ base is ever evaluated.
 from __future__ import annotations
 
 import functools
+import textwrap
 
 from golog.terms import Struct, Var, bind_unify, deref, is_ground
 
@@ -122,9 +123,14 @@ def flatten_conjunction(body) -> list:
 
 
 @functools.lru_cache(maxsize=4096)
-def _compiled(source: str):
-    """Clauses of the same shape (a table of facts) share one code object."""
-    return compile(source, "<golog clause>", "exec")
+def _clause_maker(source: str):
+    """Clauses of the same shape (a table of facts) share one code object: the function returned
+    makes a clause's function from its constants ``K`` and procedures ``P``. They reach it as a
+    closure's cells, cheaper than a namespace dictionary for each clause."""
+    namespace = {"Var": Var, "Struct": Struct, "unify": bind_unify}
+    maker = "def make(K, P):\n" + textwrap.indent(source, "    ") + "\n    return try_clause\n"
+    exec(compile(maker, "<golog clause>", "exec"), namespace)  # noqa: S102 - generated code
+    return namespace["make"]
 
 
 def compile_clause(head, body, resolve_procedure, call_procedure):
@@ -160,10 +166,4 @@ def compile_clause(head, body, resolve_procedure, call_procedure):
     for proc, built in reversed(frames):
         expression = f"({proc}, {built}, cb, {expression})"
     em.emit(1, f"return {expression}")
-    namespace = {"Var": Var, "Struct": Struct, "unify": bind_unify,
-                 "K": tuple(em.constants), "P": tuple(em.procedures)}
-    source = "\n".join(em.lines)
-    exec(_compiled(source), namespace)  # noqa: S102 - generated code, constants by reference
-    function = namespace["try_clause"]
-    function.source = source
-    return function
+    return _clause_maker("\n".join(em.lines))(tuple(em.constants), tuple(em.procedures))

@@ -45,8 +45,10 @@ def representation_error(what: str) -> PrologError:
     return _error(Struct("representation_error", (what,)))
 
 
-def permission_error(action: str, kind: str, what) -> PrologError:
-    return _error(Struct("permission_error", (action, kind, what)))
+def permission_error(action: str, kind: str, what, context=None) -> PrologError:
+    """ISO's ``permission_error(Action, Type, Culprit)``; ``context``, when given, is the error's
+    second argument, ``context(Name/Arity, Message)``."""
+    return _error(Struct("permission_error", (action, kind, what)), context)
 
 
 def system_error(name: str, arity: int, error: Exception) -> PrologError:
@@ -65,32 +67,45 @@ def golog_error(message: str, *culprits) -> PrologError:
 
 
 def describe(ball) -> str:
-    """A readable sentence for an error term."""
+    """A readable sentence for an error term; a message in its context, ``context(_, Message)``,
+    follows after a colon."""
     from golog.terms import String, deref
     from golog.writer import term_to_text
 
     ball = deref(ball)
-    if isinstance(ball, Struct) and ball.name == "error" and len(ball.args) == 2:
-        formal = deref(ball.args[0])
-        if formal == "instantiation_error":
-            return "instantiation error: an argument is unbound where a value is needed"
-        if isinstance(formal, Struct):
-            args = [deref(a) for a in formal.args]
-            text = [term_to_text(a) for a in args]
-            if formal.name == "type_error":
-                return f"type error: expected {text[0]}, found {text[1]}"
-            if formal.name == "domain_error":
-                return f"domain error: {text[1]} is not in the domain {text[0]}"
-            if formal.name == "existence_error":
-                return f"existence error: unknown {text[0]} {text[1]}"
-            if formal.name == "evaluation_error":
-                return f"evaluation error: {text[0]}"
-            if formal.name == "permission_error":
-                return f"permission error: cannot {text[0]} {text[1]} {text[2]}"
-            if formal.name == "system_error":
-                return args[0].value if isinstance(args[0], String) else text[0]
-            if formal.name == "golog_error":
-                message = args[0].value if isinstance(args[0], String) else text[0]
-                return message
-        return "error: " + term_to_text(formal)
-    return "unhandled exception: " + term_to_text(ball)
+    if not (isinstance(ball, Struct) and ball.name == "error" and len(ball.args) == 2):
+        return "unhandled exception: " + term_to_text(ball)
+    text = _formal_text(deref(ball.args[0]))
+    context = deref(ball.args[1])
+    if isinstance(context, Struct) and context.name == "context" and len(context.args) == 2:
+        message = deref(context.args[1])
+        if isinstance(message, (str, String)):
+            return f"{text}: {message if isinstance(message, str) else message.value}"
+    return text
+
+
+def _formal_text(formal) -> str:
+    """A sentence for the formal part of an error term, ``error(Formal, Context)``."""
+    from golog.terms import String, deref
+    from golog.writer import term_to_text
+
+    if formal == "instantiation_error":
+        return "instantiation error: an argument is unbound where a value is needed"
+    if isinstance(formal, Struct):
+        args = [deref(a) for a in formal.args]
+        text = [term_to_text(a) for a in args]
+        if formal.name == "type_error":
+            return f"type error: expected {text[0]}, found {text[1]}"
+        if formal.name == "domain_error":
+            return f"domain error: {text[1]} is not in the domain {text[0]}"
+        if formal.name == "existence_error":
+            return f"existence error: unknown {text[0]} {text[1]}"
+        if formal.name == "evaluation_error":
+            return f"evaluation error: {text[0]}"
+        if formal.name == "permission_error":
+            return f"permission error: cannot {text[0]} {text[1]} {text[2]}"
+        if formal.name == "system_error":
+            return args[0].value if isinstance(args[0], String) else text[0]
+        if formal.name == "golog_error":
+            return args[0].value if isinstance(args[0], String) else text[0]
+    return "error: " + term_to_text(formal)

@@ -4,6 +4,7 @@ directives in the original style and changed from the frame browser."""
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 from golog.errors import golog_error, instantiation_error
 from golog.frames import FrameError
@@ -125,26 +126,34 @@ def install(kb) -> None:
         return True
 
     det("show_frame", 1, show_frame)
-    def load(e, path):
-        from golog.kb import LoadError
-        from golog.reader import GologSyntaxError
 
-        try:
-            kb.load(_path(path))
-        except (LoadError, GologSyntaxError) as error:
-            raise golog_error(str(error)) from None
-        return True
+    # The only built-ins with effects outside the knowledge base: kb.check_file_access decides
+    # whether the load whose directives call them may.
+    def consulting(builtin):
+        def consult(e, path):
+            from golog.kb import LoadError
+            from golog.reader import GologSyntaxError
+
+            try:
+                kb.consult(_path(path), builtin)
+            except (LoadError, GologSyntaxError) as error:
+                raise golog_error(str(error)) from None
+            return True
+
+        return consult
 
     def save(e, path):
+        target = Path(_path(path))
+        kb.check_file_access("save_knowledge_base/1", "write", target)
         try:
-            kb.save(_path(path))
+            kb.save(target)
         except OSError as error:
-            raise golog_error(f"cannot save {_path(path)}: {error.strerror}") from None
+            raise golog_error(f"cannot save {target}: {error.strerror}") from None
         return True
 
     det("save_knowledge_base", 1, save)
-    det("load_knowledge_base", 1, load)
-    det("consult", 1, load)
+    det("load_knowledge_base", 1, consulting("load_knowledge_base/1"))
+    det("consult", 1, consulting("consult/1"))
 
 
 def _path(term) -> str:

@@ -4,17 +4,22 @@ from __future__ import annotations
 
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
 
 from golog.engine import Engine
-from golog.errors import GologError, PrologError, describe
+from golog.errors import GologError, PrologError, describe, permission_error
 from golog.files import write_atomically
 from golog.frames import Demon, FrameError, FrameStore
 from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, default_reader
 from golog.show import frame_text
-from golog.terms import Struct, Var, deref, list_items, make_list, resolve, term_variables
+from golog.terms import String, Struct, Var, deref, list_items, make_list, resolve, term_variables
 from golog.writer import Writer, atom_text, term_to_text
+
+#: What an untrusted load may consult: knowledge-base files, below the directory of its first file.
+CONSULTABLE_SUFFIXES = (".golog", ".pl")
+_HOW_TO_TRUST = "load it with trusted=True (python -m golog --trusted) to allow"
 
 
 class LoadError(GologError):
@@ -23,6 +28,16 @@ class LoadError(GologError):
     def __init__(self, filename: str, line: int, message: str):
         self.filename, self.line, self.message = filename, line, message
         super().__init__(f"{filename}:{line}: {message}" if line else f"{filename}: {message}")
+
+
+@dataclass(frozen=True)
+class _Load:
+    """A load in progress: its file (None for text), whether its directives may touch files, and
+    for an untrusted file, the directory below which it may consult files."""
+
+    path: Path | None
+    trusted: bool
+    root: Path | None = None
 
 
 class KnowledgeBase:
@@ -38,7 +53,7 @@ class KnowledgeBase:
         self.reader = default_reader()
         self.procedures: dict[str, Callable] = {}
         self.warnings: list[str] = []
-        self._loading: list[Path] = []    # files being loaded, innermost last
+        self._loads: list[_Load] = []    # innermost last
         self._system = set(self.engine.procedures)
         self.engine.fallback = self._slot_facts
         from golog import frame_builtins
@@ -122,11 +137,52 @@ class KnowledgeBase:
         return frame_text(self.frames.frame(name))
 
     # loading
-    def load(self, path: str | os.PathLike) -> None:
-        """Load a file of clauses, ``:-`` directives and frame definitions."""
+    def load(self, path: str | os.PathLike, trusted: bool = False) -> None:
+        """Load a file of clauses, ``:-`` directives and frame definitions; on any error nothing
+        of it stays loaded. Unless ``trusted``, its directives may write no file and read only
+        knowledge-base files in its directory or below (see :meth:`check_file_access`)."""
         path = Path(path)
-        if not path.is_absolute() and self._loading:   # relative to the file that loads it
-            path = self._loading[-1].parent / path
+        self._load_file(path, _Load(path, trusted, None if trusted else path.parent.resolve()))
+
+    def load_text(self, text: str, filename: str = "<text>", trusted: bool = False) -> None:
+        """Load knowledge-base text; on any error nothing of it stays loaded. Unless ``trusted``,
+        its directives may neither write nor read files."""
+        self._load_text(text, filename, _Load(None, trusted))
+
+    def consult(self, path: str | os.PathLike, builtin: str = "consult/1") -> None:
+        """What ``consult/1`` (or ``builtin``) does: load ``path`` (relative to the file being
+        loaded) as trusted as the load that asks; outside any load (a query), as :meth:`load`."""
+        path = Path(path)
+        outer = self._loads[-1] if self._loads else None
+        if outer is None:
+            self.load(path)
+            return
+        directory = next((load.path.parent for load in reversed(self._loads) if load.path), None)
+        if not path.is_absolute() and directory is not None:
+            path = directory / path
+        self.check_file_access(builtin, "read", path)
+        self._load_file(path, _Load(path, outer.trusted, outer.root))
+
+    def check_file_access(self, indicator: str, action: str, path: Path) -> None:
+        """Raise ISO's ``permission_error(Action, file, Path)`` when the directives of an
+        untrusted load ask for what they may not do: ``write`` any file, or ``read`` a file
+        that is not a knowledge-base file below the directory of the load's first file.
+        ``indicator`` names the built-in that asks."""
+        load = self._loads[-1] if self._loads else None
+        if load is None or load.trusted:
+            return
+        if action == "read" and load.root is not None:
+            if path.suffix in CONSULTABLE_SUFFIXES and path.resolve().is_relative_to(load.root):
+                return
+            may = f"may read only {' and '.join(CONSULTABLE_SUFFIXES)} files under {load.root}"
+        else:
+            may = f"may not {action} files"
+        name, _, arity = indicator.rpartition("/")
+        message = f"{indicator} in {'text' if load.path is None else 'a file'} loaded untrusted {may}; {_HOW_TO_TRUST}"
+        context = Struct("context", (Struct("/", (name, int(arity))), String(message)))
+        raise permission_error(action, "file", str(path), context)
+
+    def _load_file(self, path: Path, load: _Load) -> None:
         try:
             text = path.read_text()
         except OSError as error:
@@ -135,22 +191,20 @@ class KnowledgeBase:
             data = path.read_bytes()
             line = data.count(b"\n", 0, error.start) + 1
             raise LoadError(str(path), line, f"not UTF-8 text (byte {error.start})") from None
-        self._loading.append(path)
-        try:
-            self.load_text(text, str(path))
-        finally:
-            self._loading.pop()
+        self._load_text(text, str(path), load)
 
-    def load_text(self, text: str, filename: str = "<text>") -> None:
-        """Load knowledge-base text; on any error nothing of it stays loaded."""
+    def _load_text(self, text: str, filename: str, load: _Load) -> None:
         items = self.reader.parse(text, filename)
         saved = self._clause_snapshot()
+        self._loads.append(load)
         try:
             with self.frames.transaction():
                 self._load_items(items, filename)
         except BaseException:
             self._restore_clauses(saved)
             raise
+        finally:
+            self._loads.pop()
 
     def _load_items(self, items: list, filename: str) -> None:
         defined: dict[str, int] = {}

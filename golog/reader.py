@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -61,39 +63,52 @@ _ESCAPES = {"n": "\n", "t": "\t", "r": "\r", "a": "\a", "b": "\b", "f": "\f", "v
             "0": "\0", "\\": "\\", "'": "'", '"': '"', "`": "`", "e": "\x1b", "s": " "}
 
 
+# Per quote: an escape sequence (``\\x`` first, so that a malformed one is not read as ``x``), or
+# the quote doubled.
+_ESCAPE_SEQUENCES = {quote: re.compile(r"\\x([0-9a-fA-F]*)(\\?)|\\(.)|" + quote * 2, re.S) for quote in "'\""}
+
+
 def _unescape(body: str, quote: str) -> str:
-    out, i = [], 0
-    while i < len(body):
-        char = body[i]
-        if char == "\\" and i + 1 < len(body):
-            nxt = body[i + 1]
-            if nxt == "x":
-                end = body.index("\\", i + 2)
-                out.append(chr(int(body[i + 2:end], 16)))
-                i = end + 1
-                continue
-            if nxt == "\n":
-                i += 2
-                continue
-            out.append(_ESCAPES.get(nxt, nxt))
-            i += 2
-        elif char == quote and body[i + 1:i + 2] == quote:
-            out.append(quote)
-            i += 2
-        else:
-            out.append(char)
-            i += 1
-    return "".join(out)
+    """The text the body of a quoted token stands for; ValueError for a ``\\x`` escape that is
+    not hexadecimal digits closed by a backslash."""
+    return _ESCAPE_SEQUENCES[quote].sub(_unescaped, body)
 
 
-def _atom_text(token: str) -> str:
-    return _unescape(token[1:-1], "'") if token.startswith("'") else token
+def _unescaped(match: re.Match) -> str:
+    digits, closed, char = match.groups()
+    if char is not None:
+        return "" if char == "\n" else _ESCAPES.get(char, char)
+    if digits is None:                      # the quote doubled
+        return match.group()[0]
+    code = int(digits, 16) if digits and closed else sys.maxunicode + 1
+    if code > sys.maxunicode:
+        raise ValueError(f"bad escape {match.group()}: \\x takes a character code in hexadecimal "
+                         f"and a closing backslash, as in \\x41\\")
+    return chr(code)
+
+
+class _BadToken(Exception):
+    """A token that matched its terminal but stands for no term (a bad escape in it)."""
+
+    def __init__(self, token: Token, message: str):
+        super().__init__(message)
+        self.token, self.message = token, message
+
+
+def _text_of(token: Token, text: str, quote: str = "'") -> str:
+    """``text`` (from ``token``) unescaped when it is quoted with ``quote``."""
+    if not text.startswith(quote):
+        return text
+    try:
+        return _unescape(text[1:-1], quote)
+    except ValueError as error:
+        raise _BadToken(token, str(error)) from None
 
 
 class _OperatorTokens:
     """Post-lexer: gives operator names their token types (see operators.py)."""
 
-    always_accept = ("NAME", "SYMBOL", "FUNCTOR_WS")
+    always_accept = ("NAME", "SYMBOL", "FUNCTOR_WS", "UNCLOSED_COMMENT")
 
     def __init__(self):
         self.item_lines: list[int] = []   # the line where each item starts, in order
@@ -162,11 +177,11 @@ class _Builder(Transformer):
         return FrameDef(name, list(slots), keyword.line)
 
     def frame_name(self, token):
-        return _atom_text(str(token))
+        return _text_of(token, str(token))
 
     def slot_entry(self, key, *values):
         name = str(key).rstrip()[:-1].rstrip()
-        return SlotDef(_atom_text(name), list(values), key.line)
+        return SlotDef(_text_of(key, name), list(values), key.line)
 
     def value(self, term):
         self._close_scope()
@@ -189,7 +204,7 @@ class _Builder(Transformer):
         return str(token)
 
     def quoted_atom(self, token):
-        return _atom_text(str(token))
+        return _text_of(token, str(token))
 
     def operator_atom(self, token):
         return str(token)
@@ -211,7 +226,7 @@ class _Builder(Transformer):
         text = token.value
         if text.startswith("0'"):
             char = text[2:]
-            return ord(_unescape(char, "'")) if char != "''" else ord("'")
+            return ord(_text_of(token, f"'{char}'")) if char != "''" else ord("'")
         if text[:2] in ("0x", "0o", "0b"):
             return int(text, 0)
         return int(text)
@@ -221,7 +236,7 @@ class _Builder(Transformer):
         return float(token.value)
 
     def string(self, token):
-        return String(_unescape(token.value[1:-1], '"'))
+        return String(_text_of(token, token.value, '"'))
 
     def nil(self):
         return NIL
@@ -242,7 +257,7 @@ class _Builder(Transformer):
         return term
 
     def compound(self, functor, *args):
-        return Struct(_atom_text(str(functor)[:-1]), args)
+        return Struct(_text_of(functor, str(functor)[:-1]), args)
 
 
 _GRAMMAR = Path(__file__).with_name("grammar.lark").read_text()
@@ -257,7 +272,7 @@ class Reader:
         self._builder = _Builder(postlex.item_lines)
         self._postlex = postlex
         self._parser = Lark(_GRAMMAR, parser="lalr", lexer="basic", postlex=postlex,
-                            transformer=self._builder, maybe_placeholders=False, propagate_positions=True)
+                            transformer=self._builder, maybe_placeholders=False)
 
     def parse(self, text: str, filename: str = "<text>") -> list:
         """All items of ``text``: Clause, Directive, Query and FrameDef objects."""
@@ -267,6 +282,10 @@ class Reader:
             return self._parser.parse(text)
         except UnexpectedInput as error:
             raise _syntax_error(error, text, filename) from None
+        except _BadToken as error:
+            token = error.token
+            raise GologSyntaxError(error.message, filename, token.line, token.column,
+                                   _line_around(text, token.start_pos)) from None
 
     def read_term(self, text: str, filename: str = "<text>"):
         """One term; a final full stop is optional."""
@@ -297,26 +316,36 @@ def _with_full_stop(text: str) -> str:
 
 
 def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> GologSyntaxError:
-    lines = text.splitlines() or [""]
-    if isinstance(error, UnexpectedEOF) or getattr(error, "line", -1) in (None, -1):
-        line = len(lines)
+    if isinstance(error, UnexpectedEOF) or getattr(error, "line", -1) in (None, -1) \
+            or isinstance(error, UnexpectedToken) and error.token.type == "$END":
+        line, source = _last_line(text)
         return GologSyntaxError("unexpected end of text (a missing '.' or closing bracket?)",
-                                filename, line, len(lines[-1]) + 1, lines[-1])
-    line, column = error.line, error.column
-    source = lines[line - 1] if 0 < line <= len(lines) else ""
+                                filename, line, len(source) + 1, source)
+    pos = getattr(error, "pos_in_stream", None)
+    source = _line_around(text, pos) if pos is not None and pos >= 0 else ""
     if isinstance(error, UnexpectedCharacters):
-        message = f"unexpected character {text[error.pos_in_stream]!r}"
+        message = f"unexpected character {text[pos]!r}"
+    elif isinstance(error, UnexpectedToken) and error.token.type == "UNCLOSED_COMMENT":
+        message = "a comment that is never closed: no */ after this /*"
     elif isinstance(error, UnexpectedToken):
-        token = error.token
-        if token.type == "$END":
-            line = len(lines)
-            return GologSyntaxError("unexpected end of text (a missing '.' or closing bracket?)",
-                                    filename, line, len(lines[-1]) + 1, lines[-1])
         expected = _describe_expected(error.expected)
-        message = f"unexpected {token.value!r}" + (f", expected {expected}" if expected else "")
+        message = f"unexpected {error.token.value!r}" + (f", expected {expected}" if expected else "")
     else:
         message = str(error).splitlines()[0]
-    return GologSyntaxError(message, filename, line, column, source)
+    return GologSyntaxError(message, filename, error.line, error.column, source)
+
+
+# Lines are found from positions, never by splitting the text: a file may be large.
+def _line_around(text: str, pos: int) -> str:
+    """The line that holds position ``pos``, without its line break."""
+    end = text.find("\n", pos)
+    return text[text.rfind("\n", 0, pos) + 1:end if end >= 0 else len(text)].rstrip("\r")
+
+
+def _last_line(text: str) -> tuple[int, str]:
+    """The number and text of the last line (a final line break ends it, it does not start one)."""
+    end = len(text) - 1 if text.endswith("\n") else len(text)
+    return text.count("\n", 0, end) + 1, _line_around(text, end)
 
 
 _NICE = {"END": "'.'", "RPAR": "')'", "RSQB": "']'", "RBRACE": "'}'", "COMMA": "','",

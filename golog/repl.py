@@ -47,7 +47,9 @@ Commands
                       each; its subtree is shown once and marked (see above) elsewhere
   :slots FRAME        every slot FRAME has, the frame it is inherited from, and its values
   :frames [PATTERN]   the frame names matching a shell pattern (e.g. *gripper*)
-  :load FILE...       load knowledge-base files
+  :load FILE...       load knowledge-base files; unless the browser runs --trusted, their
+                      directives may write no file and consult only .golog and .pl files in
+                      the file's directory or below
   :save FILE          save the whole knowledge base to FILE (atomically)
   :help               this text
   :quit               leave (as do end of input and halt.)"""
@@ -60,8 +62,9 @@ class Browser:
 
     def __init__(self, kb: KnowledgeBase, stdin: TextIO, stdout: TextIO, stderr: TextIO,
                  interactive: bool = False, use_readline: bool = False,
-                 answer_limit: int = ANSWER_LIMIT, source: str = "<stdin>"):
+                 answer_limit: int = ANSWER_LIMIT, source: str = "<stdin>", trusted: bool = False):
         self.kb, self.stdin, self.err = kb, stdin, stderr
+        self.trusted = trusted      # how :load loads (what the user types is the user's own)
         self.out = _LineTracker(stdout)
         self.interactive, self.answer_limit, self.source = interactive, answer_limit, source
         self.readline = _load_readline() if use_readline else None
@@ -295,7 +298,7 @@ class Browser:
         paths = self._paths(argument, ":load FILE...")
         for path in paths:
             try:
-                self.kb.load(path)
+                self.kb.load(path, trusted=self.trusted)
             except GologSyntaxError as error:  # file:line:column: syntax error, as for queries
                 self._error(str(error))
                 return
@@ -511,6 +514,10 @@ def main(argv: list[str] | None = None, stdin: TextIO | None = None, stdout: Tex
     parser.add_argument("files", nargs="*", metavar="FILE", help="knowledge-base files to load")
     parser.add_argument("--max-answers", type=int, default=ANSWER_LIMIT, metavar="N",
                         help=f"answers printed per query when not at a terminal (default {ANSWER_LIMIT})")
+    parser.add_argument("--trusted", action="store_true",
+                        help="let the directives of the files loaded (here and by :load) write and read any "
+                             "file; without it they may only consult .golog and .pl files in the file's "
+                             "directory or below")
     options = parser.parse_args(argv)
     stdin, stdout, stderr = stdin or sys.stdin, stdout or sys.stdout, stderr or sys.stderr
     if options.max_answers < 1:
@@ -518,11 +525,11 @@ def main(argv: list[str] | None = None, stdin: TextIO | None = None, stdout: Tex
     kb = KnowledgeBase(output=stdout)
     for path in options.files:
         try:
-            kb.load(path)
+            kb.load(path, trusted=options.trusted)
         except (LoadError, GologSyntaxError) as error:
             stderr.write(f"{error}\n")
             return 1
     interactive = stdin.isatty()
     browser = Browser(kb, stdin, stdout, stderr, interactive=interactive, use_readline=interactive,
-                      answer_limit=options.max_answers)
+                      answer_limit=options.max_answers, trusted=options.trusted)
     return browser.run()

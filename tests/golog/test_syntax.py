@@ -85,6 +85,34 @@ def test_syntax_errors_name_line_and_column_and_show_the_line(text, line, column
     assert fragment in str(error) and f"kb.golog:{line}:{column}" in str(error)
 
 
+@pytest.mark.parametrize("text, expected", [
+    (r"'\x41\b'", "Ab"), (r"'it''s'", "it's"), (r"'a\nb'", "a\nb"), (r"'\\'", "\\"), (r"'\'\"'", "'\""),
+    (r'"say ""hi"""', String('say "hi"')), (r'"a\x263a\ b"', String("a\u263a b")), (r"0'\\", 92), ("0'''", 39),
+])
+def test_escapes_and_doubled_quotes(text, expected):
+    assert read_term(text) == expected
+
+
+@pytest.mark.parametrize("text, column, escape", [
+    (r"p :- X = '\x41'.", 10, r"\x41"),
+    (r'p(ok, f("\xZZ\\")).', 9, r"\x"),
+    (r"p(0'\x).", 3, r"\x"),
+    (r"'\x110000\ '(a) :- true.", 1, "\\x110000\\"),
+])
+def test_a_bad_escape_is_a_syntax_error_at_its_token(text, column, escape):
+    with pytest.raises(GologSyntaxError) as caught:
+        parse("ok.\n" + text + "\n", "kb.golog")
+    assert (caught.value.line, caught.value.column) == (2, column)
+    assert str(caught.value).startswith(f"kb.golog:2:{column}: syntax error: bad escape {escape}:")
+    assert caught.value.source_line == text
+
+
+def test_a_comment_never_closed_is_an_error_where_it_opens():
+    with pytest.raises(GologSyntaxError, match=r"^kb.golog:2:4: syntax error: a comment that is never closed"):
+        parse("p.\nq. /* a comment\nr.\n", "kb.golog")
+    assert len(parse("p. /**/ q. /***/ r. /* * / */ s. % /* not a comment here\nt.")) == 5
+
+
 SAMPLES = [
     "p(X, Y) :- q(X, [a, b|T]), \\+ r(Y), X is Y * 2 + 1, !.\n",
     ":- new_relation(isa, transitive, exclusion([subtypes]), subtypes).\n",

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeAlias
 
 from golog.errors import evaluation_error, instantiation_error, type_error
-from golog.terms import Struct, Var, deref
+from golog.terms import Struct, Term, Var, deref
+
+#: The value of an arithmetic expression.
+Number: TypeAlias = int | float
 
 
-def _int_div(a, b):
+def _int_div(a: Number, b: Number) -> int:
     if not isinstance(a, int) or not isinstance(b, int):
         raise type_error("integer", a if not isinstance(a, int) else b)
     if b == 0:
@@ -17,7 +22,7 @@ def _int_div(a, b):
     return quotient if (a >= 0) == (b >= 0) else -quotient
 
 
-def _divide(a, b):
+def _divide(a: Number, b: Number) -> Number:
     if b == 0:
         raise evaluation_error("zero_divisor")
     if isinstance(a, int) and isinstance(b, int) and a % b == 0:
@@ -25,7 +30,7 @@ def _divide(a, b):
     return a / b
 
 
-def _mod(a, b):
+def _mod(a: Number, b: Number) -> int:
     if not isinstance(a, int) or not isinstance(b, int):
         raise type_error("integer", a if not isinstance(a, int) else b)
     if b == 0:
@@ -33,11 +38,11 @@ def _mod(a, b):
     return a % b
 
 
-def _rem(a, b):
+def _rem(a: Number, b: Number) -> Number:
     return a - _int_div(a, b) * b
 
 
-def _floor_div(a, b):
+def _floor_div(a: Number, b: Number) -> int:
     if not isinstance(a, int) or not isinstance(b, int):
         raise type_error("integer", a if not isinstance(a, int) else b)
     if b == 0:
@@ -45,14 +50,14 @@ def _floor_div(a, b):
     return a // b
 
 
-def _power(a, b):
+def _power(a: Number, b: Number) -> Number:
     if isinstance(a, int) and isinstance(b, int) and b >= 0:
         return a ** b
     return float(a) ** b
 
 
-def _integer_only(function):
-    def checked(*values):
+def _integer_only(function: Callable[..., int]) -> Callable[..., int]:
+    def checked(*values: Number) -> int:
         for value in values:
             if not isinstance(value, int):
                 raise type_error("integer", value)
@@ -61,19 +66,19 @@ def _integer_only(function):
     return checked
 
 
-def _sqrt(a):
+def _sqrt(a: Number) -> float:
     if a < 0:
         raise evaluation_error("undefined")
     return math.sqrt(a)
 
 
-def _log(a):
+def _log(a: Number) -> float:
     if a <= 0:
         raise evaluation_error("undefined")
     return math.log(a)
 
 
-BINARY = {
+BINARY: dict[str, Callable[[Number, Number], Number]] = {
     "+": lambda a, b: a + b,
     "-": lambda a, b: a - b,
     "*": lambda a, b: a * b,
@@ -97,7 +102,7 @@ BINARY = {
     "copysign": math.copysign,
 }
 
-UNARY = {
+UNARY: dict[str, Callable[[Number], Number]] = {
     "-": lambda a: -a,
     "+": lambda a: a,
     "abs": abs,
@@ -123,11 +128,12 @@ UNARY = {
     "msb": _integer_only(lambda a: a.bit_length() - 1),
 }
 
-CONSTANTS = {"pi": math.pi, "e": math.e, "inf": math.inf, "nan": math.nan, "max_tagged_integer": (1 << 60) - 1,
-             "epsilon": 2.220446049250313e-16, "random": None}
+CONSTANTS: dict[str, Number | None] = {
+    "pi": math.pi, "e": math.e, "inf": math.inf, "nan": math.nan, "max_tagged_integer": (1 << 60) - 1,
+    "epsilon": 2.220446049250313e-16, "random": None}
 
 
-def evaluate(term):
+def evaluate(term: Term) -> Number:
     """The value of an arithmetic expression."""
     term = deref(term)
     if type(term) is int or type(term) is float:
@@ -141,20 +147,21 @@ def evaluate(term):
             if function is not None:
                 return _checked(function, evaluate(args[0]), evaluate(args[1]))
         elif len(args) == 1:
-            function = UNARY.get(term.name)
-            if function is not None:
-                return _checked(function, evaluate(args[0]))
+            unary = UNARY.get(term.name)
+            if unary is not None:
+                return _checked(unary, evaluate(args[0]))
         raise type_error("evaluable", Struct("/", (term.name, len(args))))
     if isinstance(term, str):
-        if term in CONSTANTS and CONSTANTS[term] is not None:
-            return CONSTANTS[term]
+        constant = CONSTANTS.get(term)
+        if constant is not None:
+            return constant
         if term == "[]":
             raise type_error("evaluable", term)
         raise type_error("evaluable", Struct("/", (term, 0)))
     raise type_error("evaluable", term)
 
 
-def _checked(function, *values):
+def _checked(function: Callable[..., Number], *values: Number) -> Number:
     try:
         return function(*values)
     except ZeroDivisionError:
@@ -163,7 +170,7 @@ def _checked(function, *values):
         raise evaluation_error("undefined") from None
 
 
-def compare_numbers(op: str, a, b) -> bool:
+def compare_numbers(op: str, a: Term, b: Term) -> bool:
     x, y = evaluate(a), evaluate(b)
     if op == "<":
         return x < y

@@ -4,18 +4,36 @@ all-solutions, the database, output). List utilities written in Prolog are in li
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal, overload
 
 from golog.arithmetic import compare_numbers, evaluate
 from golog.errors import PrologError, domain_error, instantiation_error, permission_error, type_error
-from golog.terms import (NIL, String, Struct, Var, deref, is_ground, list_items, make_list, rename,
-                         resolve, same_term, term_variables)
+from golog.terms import (
+    NIL,
+    String,
+    Struct,
+    Term,
+    Var,
+    deref,
+    is_ground,
+    list_items,
+    make_list,
+    rename,
+    resolve,
+    same_term,
+    term_variables,
+)
 from golog.writer import term_to_text
+
+if TYPE_CHECKING:
+    from golog.engine import Engine, Procedure
 
 # standard order of terms
 
 
-def _order_class(term) -> int:
+def _order_class(term: Term) -> int:
     if isinstance(term, Var):
         return 0
     if isinstance(term, (int, float)):
@@ -27,7 +45,7 @@ def _order_class(term) -> int:
     return 5
 
 
-def compare_terms(a, b) -> int:
+def compare_terms(a: Term, b: Term) -> int:
     """-1, 0 or 1 by the standard order of terms."""
     stack = [(a, b)]
     while stack:
@@ -38,22 +56,25 @@ def compare_terms(a, b) -> int:
         cx, cy = _order_class(x), _order_class(y)
         if cx != cy:
             return -1 if cx < cy else 1
-        if cx == 0:
+        # x and y are of one class: the checks of both only tell the type checker so
+        if isinstance(x, Var) and isinstance(y, Var):
             return -1 if x.id < y.id else 1
-        if cx == 1:
+        if isinstance(x, (int, float)) and isinstance(y, (int, float)):
             if x != y:
                 return -1 if x < y else 1
             if type(x) is not type(y):
                 return -1 if isinstance(x, float) else 1
             continue
-        if cx == 3:
+        if isinstance(x, str) and isinstance(y, str):
             if x != y:
                 return -1 if x < y else 1
             continue
-        if cx == 4:
+        if isinstance(x, String) and isinstance(y, String):
             if x.value != y.value:
                 return -1 if x.value < y.value else 1
             continue
+        if not (isinstance(x, Struct) and isinstance(y, Struct)):   # the last class: compounds
+            raise TypeError(f"not Prolog terms: {x!r}, {y!r}")
         if len(x.args) != len(y.args):
             return -1 if len(x.args) < len(y.args) else 1
         if x.name != y.name:
@@ -65,7 +86,7 @@ def compare_terms(a, b) -> int:
 sort_key = functools.cmp_to_key(compare_terms)
 
 
-def _text_of(term, what: str = "atom") -> str:
+def _text_of(term: Term, what: str = "atom") -> str:
     term = deref(term)
     if isinstance(term, Var):
         raise instantiation_error()
@@ -78,7 +99,7 @@ def _text_of(term, what: str = "atom") -> str:
     raise type_error(what, term)
 
 
-def _proper_list(term) -> list:
+def _proper_list(term: Term) -> list[Term]:
     items = list_items(term)
     if items is None:
         if isinstance(deref(term), Var):
@@ -87,7 +108,7 @@ def _proper_list(term) -> list:
     return items
 
 
-def _callable(term):
+def _callable(term: Term) -> str | Struct:
     term = deref(term)
     if isinstance(term, Var):
         raise instantiation_error()
@@ -96,7 +117,7 @@ def _callable(term):
     return term
 
 
-def _integer(term):
+def _integer(term: Term) -> int:
     term = deref(term)
     if isinstance(term, Var):
         raise instantiation_error()
@@ -105,7 +126,15 @@ def _integer(term):
     return term
 
 
-def _parse_number(text: str):
+def _integer_value(expression: Term) -> int:
+    """The value of an arithmetic expression that must be an integer (``tab/1``)."""
+    value = evaluate(expression)
+    if not isinstance(value, int):
+        raise type_error("integer", value)
+    return value
+
+
+def _parse_number(text: str) -> int | float | None:
     from golog.reader import GologSyntaxError, read_term
 
     try:
@@ -115,7 +144,7 @@ def _parse_number(text: str):
     return value if isinstance(value, (int, float)) else None
 
 
-def install(engine) -> None:
+def install(engine: Engine) -> None:
     from golog.engine import install_controls
 
     install_controls(engine)
@@ -219,7 +248,7 @@ def install(engine) -> None:
     d("write_canonical", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
     d("writeln", 1, lambda e, t: _out(e, term_to_text(t, quoted=False) + "\n"))
     d("nl", 0, lambda e: _out(e, "\n"))
-    d("tab", 1, lambda e, n: _out(e, " " * evaluate(n)))
+    d("tab", 1, lambda e, n: _out(e, " " * _integer_value(n)))
     d("format", 1, lambda e, f: _out(e, _format(_text_of(f), [])))
     d("format", 2, lambda e, f, a: _out(e, _format(_text_of(f), _format_args(a))))
     d("format", 3, _format_to)
@@ -231,13 +260,14 @@ def install(engine) -> None:
 @functools.lru_cache(maxsize=1)
 def _library() -> tuple:
     """The clauses of library.pl, read once per process."""
-    from golog.reader import parse
+    from golog.reader import Clause, parse
 
     text = Path(__file__).with_name("library.pl").read_text()
-    return tuple(Struct(":-", (item.head, item.body)) for item in parse(text, "golog/library.pl"))
+    return tuple(Struct(":-", (item.head, item.body)) for item in parse(text, "golog/library.pl")
+                 if isinstance(item, Clause))   # it holds only clauses
 
 
-def _unifiable(engine, a, b) -> bool:
+def _unifiable(engine: Engine, a: Term, b: Term) -> bool:
     from golog.terms import bind_unify, undo
 
     mark = len(engine.trail)
@@ -247,7 +277,7 @@ def _unifiable(engine, a, b) -> bool:
         undo(engine.trail, mark)
 
 
-def _unify_occurs(engine, a, b) -> bool:
+def _unify_occurs(engine: Engine, a: Term, b: Term) -> bool:
     from golog.terms import bind_unify, undo
 
     mark = len(engine.trail)
@@ -257,7 +287,7 @@ def _unify_occurs(engine, a, b) -> bool:
     return False
 
 
-def _succ(engine, a, b):
+def _succ(engine: Engine, a: Term, b: Term) -> bool:
     a, b = deref(a), deref(b)
     if isinstance(a, int):
         if a < 0:
@@ -271,7 +301,7 @@ def _succ(engine, a, b):
     return engine.unify(a, n - 1)
 
 
-def _plus(engine, a, b, c):
+def _plus(engine: Engine, a: Term, b: Term, c: Term) -> bool:
     a, b, c = deref(a), deref(b), deref(c)
     if isinstance(c, Var):
         return engine.unify(c, evaluate(a) + evaluate(b))
@@ -280,22 +310,19 @@ def _plus(engine, a, b, c):
     return engine.unify(a, evaluate(c) - evaluate(b))
 
 
-def _between(engine, low, high, x):
+def _between(engine: Engine, low: Term, high: Term, x: Term) -> Iterator[bool]:
     low = _integer(low)
     high = deref(high)
-    if high in ("inf", "infinite"):
-        high = None
-    else:
-        high = _integer(high)
+    limit = None if high in ("inf", "infinite") else _integer(high)
     x = deref(x)
     if isinstance(x, int):
-        if low <= x and (high is None or x <= high):
+        if low <= x and (limit is None or x <= limit):
             yield True
         return
     if not isinstance(x, Var):
         raise type_error("integer", x)
     value = low
-    while high is None or value <= high:
+    while limit is None or value <= limit:
         mark = len(engine.trail)
         if engine.unify(x, value):
             yield True
@@ -303,7 +330,7 @@ def _between(engine, low, high, x):
         value += 1
 
 
-def _functor(engine, term, name, arity):
+def _functor(engine: Engine, term: Term, name: Term, arity: Term) -> bool:
     term = deref(term)
     if isinstance(term, Var):
         name, arity = deref(name), _integer(arity)
@@ -319,7 +346,7 @@ def _functor(engine, term, name, arity):
     return engine.unify(name, term) and engine.unify(arity, 0)
 
 
-def _arg(engine, n, term, value):
+def _arg(engine: Engine, n: Term, term: Term, value: Term) -> Iterator[bool]:
     term = deref(term)
     if not isinstance(term, Struct):
         raise type_error("compound", term)
@@ -335,7 +362,7 @@ def _arg(engine, n, term, value):
         engine.undo(mark)
 
 
-def _univ(engine, term, parts):
+def _univ(engine: Engine, term: Term, parts: Term) -> bool:
     term = deref(term)
     if isinstance(term, Struct):
         return engine.unify(parts, make_list([term.name, *term.args]))
@@ -352,14 +379,15 @@ def _univ(engine, term, parts):
     return engine.unify(term, Struct(head, tuple(items[1:])))
 
 
-def _text_convert(engine, atom, listed, to_items, from_items):
+def _text_convert(engine: Engine, atom: Term, listed: Term, to_items: Callable[[str], list[Term]],
+                  from_items: Callable[[list[Term]], Term]) -> bool:
     atom = deref(atom)
     if not isinstance(atom, Var):
         return engine.unify(listed, make_list(to_items(_text_of(atom))))
     return engine.unify(atom, from_items(_proper_list(listed)))
 
 
-def _char_code(engine, char, code):
+def _char_code(engine: Engine, char: Term, code: Term) -> bool:
     char = deref(char)
     if isinstance(char, str):
         if len(char) != 1:
@@ -368,7 +396,7 @@ def _char_code(engine, char, code):
     return engine.unify(char, chr(_integer(code)))
 
 
-def _atom_concat(engine, a, b, c):
+def _atom_concat(engine: Engine, a: Term, b: Term, c: Term) -> Iterator[bool]:
     a, b = deref(a), deref(b)
     if not isinstance(a, Var) and not isinstance(b, Var):
         if engine.unify(c, _text_of(a) + _text_of(b)):
@@ -382,7 +410,7 @@ def _atom_concat(engine, a, b, c):
         engine.undo(mark)
 
 
-def _atom_number(engine, atom, number):
+def _atom_number(engine: Engine, atom: Term, number: Term) -> bool:
     atom = deref(atom)
     if isinstance(atom, Var):
         number = deref(number)
@@ -393,7 +421,7 @@ def _atom_number(engine, atom, number):
     return value is not None and engine.unify(number, value)
 
 
-def _number_codes(engine, number, codes):
+def _number_codes(engine: Engine, number: Term, codes: Term) -> bool:
     number = deref(number)
     if not isinstance(number, Var):
         return engine.unify(codes, make_list([ord(c) for c in term_to_text(number)]))
@@ -404,14 +432,14 @@ def _number_codes(engine, number, codes):
     return engine.unify(number, value)
 
 
-def _atom_string(engine, atom, string):
+def _atom_string(engine: Engine, atom: Term, string: Term) -> bool:
     atom = deref(atom)
     if not isinstance(atom, Var):
         return engine.unify(string, String(_text_of(atom)))
     return engine.unify(atom, _text_of(string, "string"))
 
 
-def _term_to_atom(engine, term, atom):
+def _term_to_atom(engine: Engine, term: Term, atom: Term) -> bool:
     term = deref(term)
     if not isinstance(term, Var):
         return engine.unify(atom, term_to_text(term))
@@ -420,7 +448,7 @@ def _term_to_atom(engine, term, atom):
     return engine.unify(term, read_term(_text_of(atom)))
 
 
-def _atomic_list_concat(engine, items, separator, atom):
+def _atomic_list_concat(engine: Engine, items: Term, separator: Term, atom: Term) -> bool:
     separator = _text_of(separator)
     listed = list_items(items)
     if listed is not None and all(not isinstance(deref(x), Var) for x in listed):
@@ -430,7 +458,7 @@ def _atomic_list_concat(engine, items, separator, atom):
     return engine.unify(items, make_list(_text_of(atom).split(separator)))
 
 
-def _length(engine, listed, n):
+def _length(engine: Engine, listed: Term, n: Term) -> Iterator[bool]:
     items, tail = [], deref(listed)
     while isinstance(tail, Struct) and tail.name == "." and len(tail.args) == 2:
         items.append(tail.args[0])
@@ -455,31 +483,34 @@ def _length(engine, listed, n):
         extra += 1
 
 
-def _dedup(items: list) -> list:
-    result = []
+def _dedup(items: list[Term]) -> list[Term]:
+    result: list[Term] = []
     for item in items:
         if not result or compare_terms(result[-1], item) != 0:
             result.append(item)
     return result
 
 
-def _predsort(engine, pred, listed, sorted_):
-    def order(a, b):
+_ORDERS: dict[Term, int] = {"<": -1, "=": 0, ">": 1}
+
+
+def _predsort(engine: Engine, pred: Term, listed: Term, sorted_: Term) -> bool:
+    def order(a: Term, b: Term) -> int:
         o = Var()
         for _ in engine.sub_solutions(Struct("call", (pred, o, a, b))):
             value = deref(o)
-            return {"<": -1, "=": 0, ">": 1}[value]
+            return _ORDERS[value]
         raise PrologError(Struct("error", (Struct("failed", (pred,)), Var())))
 
     items = sorted(_proper_list(listed), key=functools.cmp_to_key(order))
-    result = []
+    result: list[Term] = []
     for item in items:
         if not result or order(result[-1], item) != 0:
             result.append(item)
     return engine.unify(sorted_, make_list(result))
 
 
-def _keysort(engine, listed, sorted_):
+def _keysort(engine: Engine, listed: Term, sorted_: Term) -> bool:
     pairs = []
     for item in _proper_list(listed):
         item = deref(item)
@@ -490,12 +521,12 @@ def _keysort(engine, listed, sorted_):
     return engine.unify(sorted_, make_list(pairs))
 
 
-def _findall(engine, template, goal) -> list:
+def _findall(engine: Engine, template: Term, goal: Term) -> list[Term]:
     goal = _callable(goal)
     return [rename(resolve(template)) for _ in engine.sub_solutions(goal)]
 
 
-def _forall(engine, condition, action) -> bool:
+def _forall(engine: Engine, condition: Term, action: Term) -> bool:
     _callable(action)
     for _ in engine.sub_solutions(condition):
         if not _succeeds(engine, action):
@@ -503,24 +534,24 @@ def _forall(engine, condition, action) -> bool:
     return True
 
 
-def _succeeds(engine, goal) -> bool:
+def _succeeds(engine: Engine, goal: Term) -> bool:
     for _ in engine.sub_solutions(goal):
         return True
     return False
 
 
-def _conjunction_of(goals):
+def _conjunction_of(goals: Term) -> Term:
     """A list of goals as their conjunction (seed 001 writes conditions as lists)."""
     items = list_items(goals)
     if items is None:
         return goals
-    result = "true"
+    result: Term = "true"
     for goal in reversed(items):
         result = goal if result == "true" else Struct(",", (goal, result))
     return result
 
 
-def universal_goal(goal):
+def universal_goal(goal: Term) -> Term:
     """The goal that ``all/3`` proves for one element: an implication ``[Conds] -> [Concls]``
     holds when every solution of the conditions satisfies the conclusions."""
     goal = deref(goal)
@@ -530,7 +561,7 @@ def universal_goal(goal):
     return _conjunction_of(goal)
 
 
-def _all(engine, variable, listed, goal) -> bool:
+def _all(engine: Engine, variable: Term, listed: Term, goal: Term) -> bool:
     """``all(X, List, Goal)``: Goal holds for every element X of List (seed 001, Figure 6)."""
     checked = universal_goal(goal)
     for item in _proper_list(listed):
@@ -543,7 +574,7 @@ def _all(engine, variable, listed, goal) -> bool:
     return True
 
 
-def _aggregate_all(engine, spec, goal, result) -> bool:
+def _aggregate_all(engine: Engine, spec: Term, goal: Term, result: Term) -> bool:
     spec = deref(spec)
     if spec == "count":
         return engine.unify(result, sum(1 for _ in engine.sub_solutions(goal)))
@@ -566,7 +597,7 @@ def _aggregate_all(engine, spec, goal, result) -> bool:
     raise domain_error("aggregate_spec", spec)
 
 
-def _bagof(engine, template, goal, result, as_set: bool):
+def _bagof(engine: Engine, template: Term, goal: Term, result: Term, as_set: bool) -> Iterator[bool]:
     goal = deref(goal)
     existential = {id(v) for v in term_variables(template)}
     while isinstance(goal, Struct) and goal.name == "^" and len(goal.args) == 2:
@@ -574,10 +605,12 @@ def _bagof(engine, template, goal, result, as_set: bool):
         goal = deref(goal.args[1])
     witness_vars = [v for v in term_variables(goal) if id(v) not in existential]
     witness = make_list(witness_vars)
-    pairs = _findall(engine, Struct("-", (witness, template)), goal)
+    pair_template = Struct("-", (witness, template))
+    _callable(goal)
+    pairs = [rename(resolve(pair_template)) for _ in engine.sub_solutions(goal)]   # _findall's, as compounds
     if not pairs:
         return
-    groups: list[tuple] = []
+    groups: list[tuple[Term, list[Term]]] = []
     for pair in pairs:
         key, value = pair.args
         for group in groups:
@@ -597,20 +630,24 @@ def _bagof(engine, template, goal, result, as_set: bool):
         engine.undo(mark)
 
 
-def _variant_key(a, b) -> bool:
+def _variant_key(a: Term, b: Term) -> bool:
     from golog.terms import variant
 
     return variant(a, b)
 
 
-def _clause_parts(clause):
+def _clause_parts(clause: Term) -> tuple[Term, Term]:
     clause = deref(clause)
     if isinstance(clause, Struct) and clause.name == ":-" and len(clause.args) == 2:
         return deref(clause.args[0]), clause.args[1]
     return clause, "true"
 
 
-def _user_procedure(engine, head, create: bool):
+@overload
+def _user_procedure(engine: Engine, head: Term, create: Literal[True]) -> Procedure: ...
+@overload
+def _user_procedure(engine: Engine, head: Term, create: bool) -> Procedure | None: ...
+def _user_procedure(engine: Engine, head: Term, create: bool) -> Procedure | None:
     head = _callable(head)
     name, arity = (head, 0) if isinstance(head, str) else (head.name, len(head.args))
     proc = engine.procedures.get((name, arity))
@@ -625,7 +662,7 @@ def _user_procedure(engine, head, create: bool):
     return proc
 
 
-def _assert(engine, clause, at_end: bool) -> bool:
+def _assert(engine: Engine, clause: Term, at_end: bool) -> bool:
     head, _ = _clause_parts(clause)
     proc = _user_procedure(engine, head, create=True)
     proc.dynamic = True
@@ -634,7 +671,7 @@ def _assert(engine, clause, at_end: bool) -> bool:
     return True
 
 
-def _retract(engine, clause):
+def _retract(engine: Engine, clause: Term) -> Iterator[bool]:
     head, body = _clause_parts(clause)
     proc = _user_procedure(engine, head, create=False)
     if proc is None:
@@ -647,7 +684,7 @@ def _retract(engine, clause):
             return
 
 
-def _retractall(engine, head) -> bool:
+def _retractall(engine: Engine, head: Term) -> bool:
     proc = _user_procedure(engine, head, create=True)
     proc.dynamic = True
     from golog.terms import bind_unify, undo
@@ -663,7 +700,7 @@ def _retractall(engine, head) -> bool:
     return True
 
 
-def _clause(engine, head, body):
+def _clause(engine: Engine, head: Term, body: Term) -> Iterator[bool]:
     proc = _user_procedure(engine, head, create=False)
     if proc is None:
         return
@@ -675,7 +712,7 @@ def _clause(engine, head, body):
         engine.undo(mark)
 
 
-def _indicators(spec):
+def _indicators(spec: Term) -> Iterator[tuple[str, int]]:
     spec = deref(spec)
     if isinstance(spec, Struct) and spec.name in (",", ".") and len(spec.args) == 2:
         if spec.name == ".":
@@ -693,7 +730,7 @@ def _indicators(spec):
     raise type_error("predicate_indicator", spec)
 
 
-def _dynamic(engine, spec) -> bool:
+def _dynamic(engine: Engine, spec: Term) -> bool:
     from golog.engine import USER
 
     for name, arity in _indicators(spec):
@@ -705,7 +742,7 @@ def _dynamic(engine, spec) -> bool:
     return True
 
 
-def _abolish(engine, spec) -> bool:
+def _abolish(engine: Engine, spec: Term) -> bool:
     for name, arity in _indicators(spec):
         proc = _user_procedure(engine, Struct(name, tuple(Var() for _ in range(arity))) if arity else name, True)
         proc.clauses = []
@@ -713,7 +750,7 @@ def _abolish(engine, spec) -> bool:
     return True
 
 
-def _current_predicate(engine, spec):
+def _current_predicate(engine: Engine, spec: Term) -> Iterator[bool]:
     spec = deref(spec)
     name, arity = (spec.args if isinstance(spec, Struct) and spec.name == "/" else (Var(), Var()))
     from golog.engine import USER
@@ -726,20 +763,20 @@ def _current_predicate(engine, spec):
             engine.undo(mark)
 
 
-def _out(engine, text: str) -> bool:
+def _out(engine: Engine, text: str) -> bool:
     engine.write(text)
     return True
 
 
-def _format_args(args) -> list:
+def _format_args(args: Term) -> list[Term]:
     items = list_items(args)
     return items if items is not None else [args]
 
 
-def _format(fmt: str, args: list) -> str:
+def _format(fmt: str, args: list[Term]) -> str:
     out, i, args = [], 0, list(args)
 
-    def take():
+    def take() -> Term:
         if not args:
             raise PrologError(Struct("error", (Struct("format", (String("not enough arguments"),)), Var())))
         return args.pop(0)
@@ -785,11 +822,12 @@ def _format(fmt: str, args: list) -> str:
     return "".join(out)
 
 
-def _format_to(engine, sink, fmt, args) -> bool:
+def _format_to(engine: Engine, sink: Term, fmt: Term, args: Term) -> bool:
     sink = deref(sink)
     text = _format(_text_of(fmt), _format_args(args))
     if isinstance(sink, Struct) and len(sink.args) == 1 and sink.name in ("atom", "string", "codes"):
-        value = {"atom": text, "string": String(text), "codes": make_list([ord(c) for c in text])}[sink.name]
+        values: dict[str, Term] = {"atom": text, "string": String(text), "codes": make_list([ord(c) for c in text])}
+        value = values[sink.name]
         return engine.unify(sink.args[0], value)
     raise domain_error("output_sink", sink)
 

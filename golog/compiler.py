@@ -12,26 +12,31 @@ from __future__ import annotations
 
 import functools
 import textwrap
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
-from golog.terms import Struct, Var, bind_unify, deref, is_ground
+from golog.terms import Struct, Term, Var, bind_unify, deref, is_ground
+
+if TYPE_CHECKING:
+    from golog.engine import ClauseFunction, Procedure
 
 
 class _Emitter:
-    def __init__(self):
+    def __init__(self) -> None:
         self.lines: list[str] = []
-        self.constants: list = []
-        self.procedures: list = []
+        self.constants: list[Term] = []
+        self.procedures: list[Procedure] = []
         self.names: dict[int, str] = {}   # id(Var) -> local name
         self.counter = 0
 
     def emit(self, depth: int, line: str) -> None:
         self.lines.append("    " * depth + line)
 
-    def const(self, value) -> str:
+    def const(self, value: Term) -> str:
         self.constants.append(value)
         return f"K[{len(self.constants) - 1}]"
 
-    def proc(self, procedure) -> str:
+    def proc(self, procedure: Procedure) -> str:
         self.procedures.append(procedure)
         return f"P[{len(self.procedures) - 1}]"
 
@@ -47,7 +52,7 @@ def _deref_lines(em: _Emitter, depth: int, x: str) -> None:
     em.emit(depth + 1, f"{x} = _r")
 
 
-def _build(em: _Emitter, term, depth: int) -> str:
+def _build(em: _Emitter, term: Term, depth: int) -> str:
     """An expression that builds ``term``, creating first-occurrence variables beforehand."""
     term = deref(term)
     if isinstance(term, Var):
@@ -64,11 +69,11 @@ def _build(em: _Emitter, term, depth: int) -> str:
     return em.const(term)
 
 
-def _plain_name(name) -> bool:
+def _plain_name(name: str | None) -> bool:
     return isinstance(name, str) and name.isidentifier()
 
 
-def _head_arg(em: _Emitter, term, x: str, depth: int) -> None:
+def _head_arg(em: _Emitter, term: Term, x: str, depth: int) -> None:
     """Code that unifies the clause term ``term`` with the runtime term held in local ``x``."""
     term = deref(term)
     if isinstance(term, Var):
@@ -109,9 +114,10 @@ def _head_arg(em: _Emitter, term, x: str, depth: int) -> None:
     em.emit(depth, "else: return None")
 
 
-def flatten_conjunction(body) -> list:
+def flatten_conjunction(body: Term) -> list[Term]:
     """The goals of a body ``A, (B, C)`` as ``[A, B, C]``; ``true`` is dropped."""
-    goals, stack = [], [body]
+    goals: list[Term] = []
+    stack = [body]
     while stack:
         goal = deref(stack.pop())
         if isinstance(goal, Struct) and goal.name == "," and len(goal.args) == 2:
@@ -123,17 +129,18 @@ def flatten_conjunction(body) -> list:
 
 
 @functools.lru_cache(maxsize=4096)
-def _clause_maker(source: str):
+def _clause_maker(source: str) -> Callable[[tuple[Term, ...], tuple[Procedure, ...]], ClauseFunction]:
     """Clauses of the same shape (a table of facts) share one code object: the function returned
     makes a clause's function from its constants ``K`` and procedures ``P``. They reach it as a
     closure's cells, cheaper than a namespace dictionary for each clause."""
-    namespace = {"Var": Var, "Struct": Struct, "unify": bind_unify}
+    namespace: dict[str, Any] = {"Var": Var, "Struct": Struct, "unify": bind_unify}
     maker = "def make(K, P):\n" + textwrap.indent(source, "    ") + "\n    return try_clause\n"
     exec(compile(maker, "<golog clause>", "exec"), namespace)  # noqa: S102 - generated code
     return namespace["make"]
 
 
-def compile_clause(head, body, resolve_procedure, call_procedure):
+def compile_clause(head: Term, body: Term, resolve_procedure: Callable[[str, int], Procedure],
+                   call_procedure: Procedure) -> ClauseFunction:
     """The Python function for clause ``head :- body``.
 
     ``resolve_procedure(name, arity)`` gives the procedure object for a body goal;
@@ -149,21 +156,21 @@ def compile_clause(head, body, resolve_procedure, call_procedure):
         for local, arg in zip(locals_, args):
             _head_arg(em, arg, local, 1)
     goals = flatten_conjunction(body)
-    frames = []
+    frames: list[tuple[str, str]] = []
     for goal in goals:
         if isinstance(goal, Var):
             frames.append((em.proc(call_procedure), f"({_build(em, goal, 1)},)"))
             continue
-        name, goal_args = (goal, ()) if isinstance(goal, str) else (goal.name, goal.args)
-        if not isinstance(goal, (str, Struct)):
+        if not isinstance(goal, (str, Struct)):   # checked first: a number has no name
             from golog.errors import type_error
 
             raise type_error("callable", goal)
+        name, goal_args = (goal, ()) if isinstance(goal, str) else (goal.name, goal.args)
         proc = em.proc(resolve_procedure(name, len(goal_args)))
         built = [_build(em, a, 1) for a in goal_args]
         frames.append((proc, "(" + "".join(f"{b}, " for b in built) + ")"))
     expression = "cont"
-    for proc, built in reversed(frames):
-        expression = f"({proc}, {built}, cb, {expression})"
+    for proc, built_args in reversed(frames):
+        expression = f"({proc}, {built_args}, cb, {expression})"
     em.emit(1, f"return {expression}")
     return _clause_maker("\n".join(em.lines))(tuple(em.constants), tuple(em.procedures))

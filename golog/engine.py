@@ -8,11 +8,40 @@ stack, and answers come one at a time from a generator.
 from __future__ import annotations
 
 import sys
-from typing import Callable, Iterator
+from collections.abc import Callable, Generator, Iterable, Iterator
+from typing import Any, NoReturn, Protocol, TypeAlias, cast
 
 from golog.compiler import compile_clause
 from golog.errors import PrologError, existence_error, instantiation_error, permission_error, type_error
-from golog.terms import NIL, String, Struct, Var, bind_unify, deref, rename, resolve, undo
+from golog.terms import NIL, String, Struct, Term, Var, bind_unify, deref, rename, resolve, undo
+
+#: A continuation: the frame ``(procedure, arguments, cut barrier, next continuation)``, ended by
+#: the empty continuation ``_END``. The arguments are the goal's (terms), except in the machine's
+#: own control frames, where they are a choicepoint height or a choicepoint: hence ``Any``.
+Continuation: TypeAlias = "tuple[Procedure, tuple[Any, ...], int, Continuation]"
+#: A choicepoint: a mutable record whose first item is its kind (``_CLAUSES``, ...) and second
+#: the trail mark; the rest depends on the kind (see ``_backtrack``).
+Choicepoint: TypeAlias = "list[Any]"
+#: A compiled clause: ``try_clause(args, trail, cont, cut_barrier)`` gives the continuation with
+#: the body pushed, or None when the head does not match.
+ClauseFunction: TypeAlias = "Callable[[tuple[Term, ...], list[Var], Continuation, int], Continuation | None]"
+#: A Python built-in, called as ``function(engine, *args)``: it returns a bool when it is
+#: deterministic, else an iterable that yields once per solution.
+BuiltIn: TypeAlias = Callable[..., Any]
+#: A control construct: ``control(engine, args, cut_barrier, cont, choicepoints)`` gives the new
+#: continuation (``_FAILED`` to backtrack).
+Control: TypeAlias = "Callable[[Engine, tuple[Any, ...], int, Continuation, list[Choicepoint]], Continuation]"
+#: The first-argument key of a clause: an atom, a name and arity, or a number's type and value.
+ClauseKey: TypeAlias = "str | tuple[str, int] | tuple[type, Term | None]"
+#: The goals the engine falls back on for an undefined procedure (see ``Engine.fallback``).
+Fallback: TypeAlias = "Callable[[str, tuple[Term, ...]], Iterable[object] | None]"
+
+class TextOutput(Protocol):
+    """Where ``write/1`` and the other output built-ins write: a text stream, or anything with
+    its ``write``."""
+
+    def write(self, text: str, /) -> object: ...
+
 
 # Procedure kinds
 USER, DETERMINISTIC, NONDETERMINISTIC, CONTROL = range(4)
@@ -25,12 +54,14 @@ class Procedure:
 
     __slots__ = ("name", "arity", "kind", "clauses", "function", "dynamic", "_index", "_all", "order")
 
-    def __init__(self, name: str, arity: int, kind: int = USER, function: Callable | None = None):
-        self.name, self.arity, self.kind, self.function = name, arity, kind, function
+    def __init__(self, name: str, arity: int, kind: int = USER, function: BuiltIn | None = None) -> None:
+        self.name, self.arity, self.kind = name, arity, kind
+        #: The Python function of a built-in (a procedure of another kind never calls it).
+        self.function: BuiltIn = function if function is not None else _no_function
         self.clauses: list[ClauseEntry] = []
         self.dynamic = False
-        self._index: dict | None = None
-        self._all: list = []
+        self._index: dict[ClauseKey | None, list[ClauseFunction]] | None = None
+        self._all: list[ClauseFunction] = []
         #: When the procedure got its first clause or was declared dynamic (for listing in
         #: definition order; a body goal creates its procedure earlier, on first reference).
         self.order: int | None = None
@@ -46,34 +77,34 @@ class Procedure:
     def changed(self) -> None:
         self._index = None
 
-    def candidates(self, first) -> list:
+    def candidates(self, first: Term | None) -> list[ClauseFunction]:
         """The compiled clauses whose first argument can match ``first`` (dereferenced)."""
         index = self._index
         if index is None:
             index = self._build_index()
         if type(first) is Var:
             return self._all
-        key = first if type(first) is str else \
+        key: ClauseKey | None = first if type(first) is str else \
             (first.name, len(first.args)) if type(first) is Struct else (type(first), first)
         found = index.get(key)
         return found if found is not None else index[None]
 
-    def _build_index(self) -> dict:
+    def _build_index(self) -> dict[ClauseKey | None, list[ClauseFunction]]:
         # One pass (a comprehension per key would be quadratic in a large fact table): each
         # key's list holds, in clause order, its own clauses and those with no key.
         self._all = [c.function for c in self.clauses]
-        index: dict = {}
-        unkeyed: list = []
+        index: dict[ClauseKey | None, list[ClauseFunction]] = {}
+        unkeyed: list[ClauseFunction] = []
         for clause in self.clauses:
             if clause.key is None:
                 unkeyed.append(clause.function)
                 for functions in index.values():
                     functions.append(clause.function)
             else:
-                functions = index.get(clause.key)
-                if functions is None:
-                    functions = index[clause.key] = list(unkeyed)
-                functions.append(clause.function)
+                keyed = index.get(clause.key)
+                if keyed is None:
+                    keyed = index[clause.key] = list(unkeyed)
+                keyed.append(clause.function)
         index[None] = unkeyed
         self._index = index
         return index
@@ -84,11 +115,11 @@ class ClauseEntry:
 
     __slots__ = ("head", "body", "function", "key")
 
-    def __init__(self, head, body, function, key):
+    def __init__(self, head: Term, body: Term, function: ClauseFunction, key: ClauseKey | None) -> None:
         self.head, self.body, self.function, self.key = head, body, function, key
 
 
-def first_argument_key(head):
+def first_argument_key(head: Term) -> ClauseKey | None:
     head = deref(head)
     if not isinstance(head, Struct):
         return None
@@ -102,7 +133,7 @@ def first_argument_key(head):
     return (type(first), first)
 
 
-def goal_parts(goal) -> tuple[str, tuple]:
+def goal_parts(goal: Term) -> tuple[str, tuple[Term, ...]]:
     goal = deref(goal)
     if isinstance(goal, str):
         return goal, ()
@@ -116,13 +147,13 @@ def goal_parts(goal) -> tuple[str, tuple]:
 class Engine:
     """A Prolog database and the machine that proves goals against it."""
 
-    def __init__(self, output=None):
+    def __init__(self, output: TextOutput | None = None) -> None:
         self.procedures: dict[tuple[str, int], Procedure] = {}
         self.trail: list[Var] = []
-        self.output = output if output is not None else sys.stdout
+        self.output: TextOutput = output if output is not None else sys.stdout
         #: Called as ``fallback(name, args)`` for a goal with no definition; returns a
         #: generator of solutions, or None to raise the usual existence error.
-        self.fallback: Callable | None = None
+        self.fallback: Fallback | None = None
         self.inferences = 0
         self._definitions = 0
         from golog import builtins
@@ -137,7 +168,7 @@ class Engine:
             proc = self.procedures[key] = Procedure(name, arity)
         return proc
 
-    def define(self, name: str, arity: int, function: Callable, deterministic: bool = True) -> None:
+    def define(self, name: str, arity: int, function: BuiltIn, deterministic: bool = True) -> None:
         """Register a Python built-in: ``function(engine, *args)`` returns a bool when
         deterministic, else an iterator that yields once per solution."""
         proc = self.procedure(name, arity)
@@ -149,13 +180,14 @@ class Engine:
         proc.kind = CONTROL
         return proc
 
-    def _compile(self, head, body):
+    def _compile(self, head: Term, body: Term) -> ClauseFunction:
         return compile_clause(head, body, self.procedure, self.procedure("call", 1))
 
-    def add_clause(self, clause, at_end: bool = True) -> None:
+    def add_clause(self, clause: Term, at_end: bool = True) -> None:
         """Add ``Head :- Body`` (or a fact) to the database."""
         clause = rename(resolve(clause))
-        head, body = clause, "true"
+        head: Term = clause
+        body: Term = "true"
         if isinstance(clause, Struct) and clause.name == ":-" and len(clause.args) == 2:
             head, body = clause.args
         head = deref(head)
@@ -181,7 +213,7 @@ class Engine:
         proc.changed()
 
     # solving
-    def solve(self, goal, depth_limit: int | None = None) -> Iterator[bool]:
+    def solve(self, goal: Term, depth_limit: int | None = None) -> Generator[bool, None, None]:
         """Prove ``goal``; yields once per solution with the bindings in place, and undoes
         them when the generator is exhausted or closed."""
         mark = len(self.trail)
@@ -191,7 +223,7 @@ class Engine:
         finally:
             undo(self.trail, mark)
 
-    def once(self, goal) -> bool:
+    def once(self, goal: Term) -> bool:
         """True when ``goal`` has a solution; its bindings stay in place (on failure, none do)."""
         mark = len(self.trail)
         for _ in self._run(*self._resolved(goal)):
@@ -199,14 +231,14 @@ class Engine:
         undo(self.trail, mark)
         return False
 
-    def _resolved(self, goal):
+    def _resolved(self, goal: Term) -> tuple[Procedure, tuple[Term, ...]]:
         name, args = goal_parts(goal)
         return self.procedure(name, len(args)), args
 
-    def _run(self, proc: Procedure, args: tuple) -> Iterator[bool]:
+    def _run(self, proc: Procedure, args: tuple[Any, ...]) -> Iterator[bool]:
         trail = self.trail
-        chps: list[list] = []
-        cont = (proc, args, 0, _END)
+        chps: list[Choicepoint] = []
+        cont: Continuation = (proc, args, 0, _END)
         while True:
             try:
                 while cont is not _END:
@@ -277,7 +309,8 @@ class Engine:
 
                 cont = self._handle(system_error(proc.name, proc.arity, error), chps)
 
-    def _undefined(self, proc, args, chps, cont):
+    def _undefined(self, proc: Procedure, args: tuple[Term, ...], chps: list[Choicepoint],
+                   cont: Continuation) -> Continuation:
         if self.fallback is not None:
             solutions = self.fallback(proc.name, args)
             if solutions is not None:
@@ -285,7 +318,7 @@ class Engine:
                 return self._next_from_generator(chps)
         raise existence_error("procedure", proc.indicator)
 
-    def _next_from_generator(self, chps):
+    def _next_from_generator(self, chps: list[Choicepoint]) -> Continuation:
         """Resume the generator on top of the choicepoint stack; it undoes its own bindings
         between solutions, the machine only what the continuation bound after a solution."""
         entry = chps[-1]
@@ -295,7 +328,7 @@ class Engine:
         chps.pop()
         return self._backtrack(chps)
 
-    def _backtrack(self, chps):
+    def _backtrack(self, chps: list[Choicepoint]) -> Continuation:
         trail = self.trail
         while chps:
             entry = chps[-1]
@@ -322,7 +355,8 @@ class Engine:
             elif kind == _ALTERNATIVE:
                 chps.pop()
                 _, _, proc, args, cb, cont = entry
-                return (proc, args, cb, cont)
+                alternative: Continuation = (proc, args, cb, cont)
+                return alternative
             elif kind == _REACTIVATE:
                 entry[2][6] = True
                 chps.pop()
@@ -330,7 +364,7 @@ class Engine:
                 chps.pop()
         return _FAILED
 
-    def _handle(self, error: PrologError, chps):
+    def _handle(self, error: PrologError, chps: list[Choicepoint]) -> Continuation:
         ball = error.term
         while chps:
             entry = chps.pop()
@@ -349,7 +383,7 @@ class Engine:
         raise error
 
     # helpers for built-ins
-    def sub_solutions(self, goal) -> Iterator[bool]:
+    def sub_solutions(self, goal: Term) -> Generator[bool, None, None]:
         """Solutions of ``goal`` in a sub-machine (findall, forall, ...); bindings are undone."""
         mark = len(self.trail)
         try:
@@ -360,7 +394,7 @@ class Engine:
     def undo(self, mark: int) -> None:
         undo(self.trail, mark)
 
-    def unify(self, a, b) -> bool:
+    def unify(self, a: Term, b: Term) -> bool:
         """Unify, keeping the bindings on success and undoing partial ones on failure."""
         mark = len(self.trail)
         if bind_unify(a, b, self.trail):
@@ -372,26 +406,34 @@ class Engine:
         self.output.write(text)
 
 
-_FAILED = object()
+def _no_function(engine: Engine, *args: Term) -> NoReturn:
+    raise TypeError("a user procedure or control construct has no Python function")
+
+
+# The two sentinels are only ever compared by identity, never unpacked: typed as continuations so
+# that the machine's loops need no check (the casts run once, at import).
+_FAILED = cast(Continuation, object())
 #: The empty continuation: reaching it is a solution.
-_END = ("$end",)
+_END = cast(Continuation, ("$end",))
 
 
 # control constructs: each takes (engine, args, cb, cont, chps) and returns the new continuation
 
-def _call_goal(engine: Engine, goal, cont, barrier):
+def _call_goal(engine: Engine, goal: Term, cont: Continuation, barrier: int) -> Continuation:
     proc, args = engine._resolved(goal)
     return (proc, args, barrier, cont)
 
 
-def _conjunction(engine, args, cb, cont, chps):
+def _conjunction(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     first, second = args
     proc2, args2 = engine._resolved(second)
     proc1, args1 = engine._resolved(first)
     return (proc1, args1, cb, (proc2, args2, cb, cont))
 
 
-def _disjunction(engine, args, cb, cont, chps):
+def _disjunction(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     left, right = deref(args[0]), args[1]
     proc_r, args_r = engine._resolved(right)
     height = len(chps)
@@ -400,6 +442,7 @@ def _disjunction(engine, args, cb, cont, chps):
         entry = [_ALTERNATIVE, len(engine.trail), proc_r, args_r, cb, cont]
         chps.append(entry)
         proc_t, args_t = engine._resolved(then)
+        after: Continuation
         if left.name == "->":
             after = (_CUT_TO, (height,), cb, (proc_t, args_t, cb, cont))
         else:
@@ -409,37 +452,44 @@ def _disjunction(engine, args, cb, cont, chps):
     return _call_goal(engine, left, cont, cb)
 
 
-def _if_then(engine, args, cb, cont, chps):
+def _if_then(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     return _disjunction(engine, (Struct("->", args), "fail"), cb, cont, chps)
 
 
-def _soft_if_then(engine, args, cb, cont, chps):
+def _soft_if_then(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     return _disjunction(engine, (Struct("*->", args), "fail"), cb, cont, chps)
 
 
-def _negation(engine, args, cb, cont, chps):
+def _negation(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     height = len(chps)
     chps.append([_ALTERNATIVE, len(engine.trail), engine.procedure("true", 0), (), cb, cont])
     after = (_CUT_TO, (height,), cb, (engine.procedure("fail", 0), (), cb, _END))
     return _call_goal(engine, args[0], after, len(chps))
 
 
-def _cut(engine, args, cb, cont, chps):
+def _cut(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     del chps[cb:]
     return cont
 
 
-def _cut_to(engine, args, cb, cont, chps):
+def _cut_to(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     del chps[args[0]:]
     return cont
 
 
-def _soft_cut(engine, args, cb, cont, chps):
+def _soft_cut(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     args[0][0] = _DEAD
     return cont
 
 
-def _call(engine, args, cb, cont, chps):
+def _call(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     goal = deref(args[0])
     if len(args) > 1:
         name, goal_args = goal_parts(goal)
@@ -447,21 +497,24 @@ def _call(engine, args, cb, cont, chps):
     return _call_goal(engine, goal, cont, len(chps))
 
 
-def _catch(engine, args, cb, cont, chps):
+def _catch(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     goal, catcher, recovery = args
     entry = [_CATCH, len(engine.trail), catcher, recovery, cb, cont, True]
     chps.append(entry)
     return _call_goal(engine, goal, (_EXIT_CATCH, (entry,), cb, cont), len(chps))
 
 
-def _exit_catch(engine, args, cb, cont, chps):
+def _exit_catch(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     entry = args[0]
     entry[6] = False
     chps.append([_REACTIVATE, len(engine.trail), entry])
     return cont
 
 
-def _throw(engine, args, cb, cont, chps):
+def _throw(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,
+        chps: list[Choicepoint]) -> Continuation:
     ball = deref(args[0])
     if isinstance(ball, Var):
         raise instantiation_error()
@@ -472,7 +525,7 @@ _CUT_TO = Procedure("$cut_to", 1, CONTROL)
 _SOFT_CUT = Procedure("$soft_cut", 1, CONTROL)
 _EXIT_CATCH = Procedure("$exit_catch", 1, CONTROL)
 
-_CONTROLS = {
+_CONTROLS: dict[tuple[str, int], Control] = {
     (",", 2): _conjunction,
     (";", 2): _disjunction,
     ("|", 2): _disjunction,

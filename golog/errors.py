@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from golog.terms import Struct, Var, resolve
+from golog.terms import Struct, Term, Var, resolve
 
 
 class GologError(Exception):
@@ -12,12 +12,12 @@ class GologError(Exception):
 class PrologError(GologError):
     """A Prolog exception; ``term`` is the thrown ball."""
 
-    def __init__(self, term):
+    def __init__(self, term: Term) -> None:
         self.term = resolve(term)
         super().__init__(describe(self.term))
 
 
-def _error(formal, context=None) -> PrologError:
+def _error(formal: Term, context: Term | None = None) -> PrologError:
     return PrologError(Struct("error", (formal, context if context is not None else Var())))
 
 
@@ -25,15 +25,15 @@ def instantiation_error() -> PrologError:
     return _error("instantiation_error")
 
 
-def type_error(expected: str, culprit) -> PrologError:
+def type_error(expected: str, culprit: Term) -> PrologError:
     return _error(Struct("type_error", (expected, culprit)))
 
 
-def domain_error(domain: str, culprit) -> PrologError:
+def domain_error(domain: str, culprit: Term) -> PrologError:
     return _error(Struct("domain_error", (domain, culprit)))
 
 
-def existence_error(kind: str, what) -> PrologError:
+def existence_error(kind: str, what: Term) -> PrologError:
     return _error(Struct("existence_error", (kind, what)))
 
 
@@ -45,7 +45,7 @@ def representation_error(what: str) -> PrologError:
     return _error(Struct("representation_error", (what,)))
 
 
-def permission_error(action: str, kind: str, what, context=None) -> PrologError:
+def permission_error(action: str, kind: str, what: Term, context: Term | None = None) -> PrologError:
     """ISO's ``permission_error(Action, Type, Culprit)``; ``context``, when given, is the error's
     second argument, ``context(Name/Arity, Message)``."""
     return _error(Struct("permission_error", (action, kind, what)), context)
@@ -59,14 +59,14 @@ def system_error(name: str, arity: int, error: Exception) -> PrologError:
     return _error(Struct("system_error", (String(message),)))
 
 
-def golog_error(message: str, *culprits) -> PrologError:
+def golog_error(message: str, *culprits: Term) -> PrologError:
     """An error of the frame engine: ``error(golog_error(Message, Culprits), _)``."""
     from golog.terms import String, make_list
 
     return _error(Struct("golog_error", (String(message), make_list(culprits))))
 
 
-def describe(ball) -> str:
+def describe(ball: Term) -> str:
     """A readable sentence for an error term; a message in its context, ``context(_, Message)``,
     follows after a colon."""
     from golog.terms import String, deref
@@ -84,7 +84,7 @@ def describe(ball) -> str:
     return text
 
 
-def _formal_text(formal) -> str:
+def _formal_text(formal: Term) -> str:
     """A sentence for the formal part of an error term, ``error(Formal, Context)``."""
     from golog.terms import String, deref
     from golog.writer import term_to_text

@@ -4,16 +4,24 @@ directives in the original style and changed from the frame browser."""
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from golog.errors import golog_error, instantiation_error
-from golog.frames import FrameError
-from golog.terms import Var, deref, list_items, make_list
+from golog.frames import FrameError, FrameStore
+from golog.terms import Term, Var, deref, list_items, make_list
+
+if TYPE_CHECKING:
+    from golog.engine import Engine
+    from golog.kb import KnowledgeBase
+
+R = TypeVar("R")
 
 
-def _frame_errors(function):
+def _frame_errors(function: Callable[..., R]) -> Callable[..., R]:
     @functools.wraps(function)
-    def wrapped(*args):
+    def wrapped(*args: Any) -> R:
         try:
             return function(*args)
         except FrameError as error:
@@ -22,9 +30,9 @@ def _frame_errors(function):
     return wrapped
 
 
-def _frame_errors_in_generator(function):
+def _frame_errors_in_generator(function: Callable[..., Iterable[bool]]) -> Callable[..., Iterator[bool]]:
     @functools.wraps(function)
-    def wrapped(*args):
+    def wrapped(*args: Any) -> Iterator[bool]:
         try:
             yield from function(*args)
         except FrameError as error:
@@ -33,7 +41,17 @@ def _frame_errors_in_generator(function):
     return wrapped
 
 
-def _list(term) -> list:
+def _succeeding(operation: Callable[..., None]) -> Callable[..., bool]:
+    """A built-in that runs a frame operation returning nothing (it raises when it cannot be
+    done) and succeeds."""
+    def run(e: Engine, *args: Term) -> bool:
+        operation(*args)
+        return True
+
+    return run
+
+
+def _list(term: Term) -> list[Term]:
     items = list_items(term)
     if items is None:
         if isinstance(deref(term), Var):
@@ -42,16 +60,16 @@ def _list(term) -> list:
     return items
 
 
-def install(kb) -> None:
+def install(kb: KnowledgeBase) -> None:
     store, engine = kb.frames, kb.engine
 
-    def det(name, arity, function):
+    def det(name: str, arity: int, function: Callable[..., bool]) -> None:
         engine.define(name, arity, _frame_errors(function))
 
-    def nondet(name, arity, function):
+    def nondet(name: str, arity: int, function: Callable[..., Iterable[bool]]) -> None:
         engine.define(name, arity, _frame_errors_in_generator(function), deterministic=False)
 
-    def unify_solutions(pairs):
+    def unify_solutions(pairs: Iterable[tuple[Term, Term]]) -> Iterator[bool]:
         for target, value in pairs:
             mark = len(engine.trail)
             if engine.unify(target, value):
@@ -59,12 +77,12 @@ def install(kb) -> None:
             engine.undo(mark)
 
     det("new_frame", 1, lambda e, f: store.new_frame(f) is not None)
-    det("delete_frame", 1, lambda e, f: store.delete_frame(f) or True)
+    det("delete_frame", 1, _succeeding(store.delete_frame))
     nondet("frame", 1, lambda e, f: unify_solutions((f, name) for name in list(store.frames)))
     det("frame_exists", 1, lambda e, f: store.exists(f))
-    det("new_slot", 2, lambda e, f, s: store.new_slot(f, s) or True)
-    det("new_slot", 3, lambda e, f, s, v: store.new_slot(f, s, v) or True)
-    det("delete_slot", 2, lambda e, f, s: store.delete_slot(f, s) or True)
+    det("new_slot", 2, _succeeding(store.new_slot))
+    det("new_slot", 3, _succeeding(store.new_slot))
+    det("delete_slot", 2, _succeeding(store.delete_slot))
     det("new_value", 3, lambda e, f, s, v: store.new_value(f, s, v))
     det("add_value", 3, lambda e, f, s, v: store.add_value(f, s, v))
     det("new_values", 3, lambda e, f, s, vs: store.new_values(f, s, _list(vs), replace=True))
@@ -72,11 +90,11 @@ def install(kb) -> None:
     det("delete_value", 3, lambda e, f, s, v: store.delete_value(f, s, v))
     det("delete_values", 2, lambda e, f, s: store.delete_values(f, s))
 
-    def get_value(e, f, s, v):
+    def get_value(e: Engine, f: Term, s: Term, v: Term) -> bool:
         value = store.get_value(f, s)
         return value is not None and e.unify(v, value)
 
-    def get_values(e, f, s, vs):
+    def get_values(e: Engine, f: Term, s: Term, vs: Term) -> bool:
         values = store.get_values(f, s)
         return values is not None and e.unify(vs, make_list(values))
 
@@ -86,7 +104,7 @@ def install(kb) -> None:
     det("get_all_slots", 2, lambda e, f, items: e.unify(items, make_list([s for s, _ in store.all_slots(f)])))
     det("slot_origin", 3, lambda e, f, s, o: e.unify(o, _origin(store, f, s)))
 
-    def is_a(e, f, c):
+    def is_a(e: Engine, f: Term, c: Term) -> Iterator[bool]:
         f = deref(f)
         frames = [f] if isinstance(f, str) else list(store.frames)
         for name in frames:
@@ -99,9 +117,9 @@ def install(kb) -> None:
     nondet("is_a", 2, is_a)
 
     det("new_relation", 4, lambda e, r, t, sr, i: store.new_relation(r, t, sr, i) is not None)
-    det("delete_relation", 1, lambda e, r: store.delete_relation(r) or True)
+    det("delete_relation", 1, _succeeding(store.delete_relation))
 
-    def relation(e, r, t, sr, i):
+    def relation(e: Engine, r: Term, t: Term, sr: Term, i: Term) -> Iterator[bool]:
         for rel in list(store.relations.values()):
             mark = len(e.trail)
             if e.unify(r, rel.name) and e.unify(t, "transitive" if rel.transitive else "intransitive") \
@@ -110,18 +128,25 @@ def install(kb) -> None:
             e.undo(mark)
 
     nondet("relation", 4, relation)
-    det("new_demon", 6, lambda e, f, s, p, a, w, x: store.new_demon(f, s, p, a, w, x, replace=True) or True)
-    det("add_demon", 6, lambda e, f, s, p, a, w, x: store.new_demon(f, s, p, a, w, x, replace=False) or True)
-    det("remove_demons", 2, lambda e, f, s: store.remove_demons(f, s) or True)
-    det("enable_demons", 0, lambda e: setattr(store, "demons_enabled", True) or True)
-    det("disable_demons", 0, lambda e: setattr(store, "demons_enabled", False) or True)
+    det("new_demon", 6, _succeeding(functools.partial(store.new_demon, replace=True)))
+    det("add_demon", 6, _succeeding(functools.partial(store.new_demon, replace=False)))
+    det("remove_demons", 2, _succeeding(store.remove_demons))
+    def demons(enabled: bool) -> Callable[[Engine], bool]:
+        def switch(e: Engine) -> bool:
+            store.demons_enabled = enabled
+            return True
+
+        return switch
+
+    det("enable_demons", 0, demons(True))
+    det("disable_demons", 0, demons(False))
 
     nondet("call_method", 2, lambda e, f, s: store.call_method(f, s, []))
     nondet("call_method", 3, lambda e, f, s, args: store.call_method(f, s, _list(args)))
     for n in range(4):
         nondet(f"call_method_{n}", 2 + n, lambda e, f, s, *args: store.call_method(f, s, list(args)))
 
-    def show_frame(e, f):
+    def show_frame(e: Engine, f: Term) -> bool:
         e.write(kb.show_frame(f) + "\n")
         return True
 
@@ -129,8 +154,8 @@ def install(kb) -> None:
 
     # The only built-ins with effects outside the knowledge base: kb.check_file_access decides
     # whether the load whose directives call them may.
-    def consulting(builtin):
-        def consult(e, path):
+    def consulting(builtin: str) -> Callable[[Engine, Term], bool]:
+        def consult(e: Engine, path: Term) -> bool:
             from golog.kb import LoadError
             from golog.reader import GologSyntaxError
 
@@ -142,7 +167,7 @@ def install(kb) -> None:
 
         return consult
 
-    def save(e, path):
+    def save(e: Engine, path: Term) -> bool:
         target = Path(_path(path))
         kb.check_file_access("save_knowledge_base/1", "write", target)
         try:
@@ -156,22 +181,23 @@ def install(kb) -> None:
     det("consult", 1, consulting("consult/1"))
 
 
-def _path(term) -> str:
+def _path(term: Term) -> str:
     from golog.builtins import _text_of
 
     return _text_of(term)
 
 
-def _origin(store, frame, slot):
+def _origin(store: FrameStore, frame: Term, slot: Term) -> str:
     for name, origin in store.all_slots(frame):
         if name == deref(slot):
             return origin
     raise FrameError(f"frame {deref(frame)} has no slot {deref(slot)}")
 
 
-def _ancestors(store, name: str) -> list[str]:
+def _ancestors(store: FrameStore, name: str) -> list[str]:
     """The frame and every frame it reaches through ``isa``, nearest first."""
-    result, queue = [], [name]
+    result: list[str] = []
+    queue = [name]
     while queue:
         current = queue.pop(0)
         if current in result or current not in store.frames:

@@ -15,12 +15,12 @@ knowledge base, which yields once per solution with the bindings in place.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Callable, Iterator
 
 from golog.errors import GologError
-from golog.terms import NIL, Struct, Var, deref, resolve, same_term, unify
+from golog.terms import NIL, Struct, Term, Var, deref, resolve, same_term, unify
 
 ACCESS = ("if_read", "if_write", "if_delete", "if_execute")
 WHEN = ("before", "after")
@@ -48,7 +48,7 @@ class Restriction:
             return slot in self.slots
         return slot not in self.slots
 
-    def to_term(self):
+    def to_term(self) -> Term:
         from golog.terms import make_list
 
         if self.kind in ("all", "none"):
@@ -64,7 +64,7 @@ class Relation:
     inverse: str | None
     implicit: bool = False    # created only as the inverse of another declaration
 
-    def same_inheritance(self, other: "Relation") -> bool:
+    def same_inheritance(self, other: Relation) -> bool:
         return (self.transitive, self.restriction, self.inverse) == \
             (other.transitive, other.restriction, other.inverse)
 
@@ -76,37 +76,45 @@ class Demon:
     when: str
     effect: str
 
-    def to_term(self, slot: str):
+    def to_term(self, slot: str) -> Term:
         return Struct("demon", (slot, self.procedure, self.access, self.when, self.effect))
 
 
 @dataclass
 class Frame:
     name: str
-    slots: dict[str, list] = field(default_factory=dict)     # local slots, in order
+    slots: dict[str, list[Term]] = field(default_factory=dict)     # local slots, in order
     demons: dict[str, list[Demon]] = field(default_factory=dict)
 
 
-def _contains(values: list, value) -> bool:
+def _contains(values: list[Term], value: Term) -> bool:
     return any(same_term(v, value) for v in values)
+
+
+@dataclass
+class _Read:
+    """What a read through the demons gives: the first value, or all of them."""
+
+    value: Term = "nil"
+    values: list[Term] = field(default_factory=list)
 
 
 class FrameStore:
     """All frames and relations of a knowledge base."""
 
-    def __init__(self, call: Callable[[str, tuple], Iterator] | None = None):
+    def __init__(self, call: Callable[[str, tuple[Term, ...]], Iterator[bool]] | None = None) -> None:
         self.frames: dict[str, Frame] = {}
         self.relations: dict[str, Relation] = {}
         self.call = call
         self.demons_enabled = True
-        self._log: list[Callable[[], None]] = []
+        self._log: list[Callable[[], object]] = []
         self._depth = 0
         #: Incremented on every change, so that derived views can be cached.
         self.version = 0
 
     # transactions: every public operation is all or nothing
     @contextmanager
-    def transaction(self):
+    def transaction(self) -> Iterator[None]:
         savepoint = len(self._log)
         self._depth += 1
         try:
@@ -120,18 +128,17 @@ class FrameStore:
             if self._depth == 0:
                 self._log.clear()
 
-    def _record(self, undo: Callable[[], None]) -> None:
+    def _record(self, undo: Callable[[], object]) -> None:
         self.version += 1
         if self._depth:
             self._log.append(undo)
 
-    def _set_values(self, frame: Frame, slot: str, values: list | None) -> None:
-        old = frame.slots.get(slot)
-        had = slot in frame.slots
+    def _set_values(self, frame: Frame, slot: str, values: list[Term] | None) -> None:
+        old = frame.slots.get(slot)      # None when the frame had no such slot
         order = list(frame.slots)
 
-        def restore():
-            if had:
+        def restore() -> None:
+            if old is not None:
                 frame.slots[slot] = old
                 if list(frame.slots) != order:   # keep the original slot order
                     frame.slots = {name: frame.slots[name] for name in order if name in frame.slots}
@@ -145,14 +152,14 @@ class FrameStore:
             frame.slots[slot] = values
 
     # frames
-    def frame(self, name) -> Frame:
+    def frame(self, name: Term) -> Frame:
         name = deref(name)
         found = self.frames.get(name) if isinstance(name, str) else None
         if found is None:
             raise FrameError(f"unknown frame {_show(name)}")
         return found
 
-    def exists(self, name) -> bool:
+    def exists(self, name: Term) -> bool:
         name = deref(name)
         return isinstance(name, str) and name in self.frames
 
@@ -187,7 +194,7 @@ class FrameStore:
             self._record(lambda: self.frames.__setitem__(frame.name, frame))
 
     # relations
-    def new_relation(self, name, transitivity, restriction, inverse) -> Relation:
+    def new_relation(self, name: Term, transitivity: Term, restriction: Term, inverse: Term) -> Relation:
         name = _atom(name, "relation name")
         transitivity = deref(transitivity)
         if transitivity not in ("transitive", "intransitive"):
@@ -222,7 +229,7 @@ class FrameStore:
     def _put_relation(self, relation: Relation) -> None:
         old = self.relations.get(relation.name)
 
-        def restore():
+        def restore() -> None:
             if old is None:
                 self.relations.pop(relation.name, None)
             else:
@@ -231,7 +238,7 @@ class FrameStore:
         self._record(restore)
         self.relations[relation.name] = relation
 
-    def delete_relation(self, name) -> None:
+    def delete_relation(self, name: Term) -> None:
         name = _atom(name, "relation name")
         if name not in self.relations:
             raise FrameError(f"unknown relation {name}")
@@ -244,12 +251,13 @@ class FrameStore:
             del self.relations[name]
 
     # lookup
-    def slot_path(self, frame_name, slot: str) -> list[str] | None:
+    def slot_path(self, frame_name: Term, slot: str) -> list[str] | None:
         """The frames from ``frame_name`` to the one that has ``slot``, or None."""
         frame = self.frame(frame_name)
         return self._search(frame, slot, Restriction("all"), True, (frame.name,))
 
-    def _search(self, frame: Frame, slot: str, restriction: Restriction, may_hop: bool, path: tuple):
+    def _search(self, frame: Frame, slot: str, restriction: Restriction, may_hop: bool,
+                path: tuple[str, ...]) -> list[str] | None:
         if slot in frame.slots and restriction.lets_through(slot):
             return list(path)
         for transitive in (True, False) if may_hop else (True,):
@@ -262,8 +270,8 @@ class FrameStore:
                     return found
         return None
 
-    def _parents(self, frame: Frame, slot: str, restriction: Restriction, transitive: bool):
-        parents = []
+    def _parents(self, frame: Frame, slot: str, restriction: Restriction, transitive: bool) -> list[tuple[str, Relation]]:
+        parents: list[tuple[str, Relation]] = []
         for name, values in frame.slots.items():
             relation = self.relations.get(name)
             if relation is None or relation.transitive != transitive or relation.inverse == slot \
@@ -273,12 +281,12 @@ class FrameStore:
         parents.sort(key=lambda pair: (pair[0], pair[1].name))
         return parents
 
-    def _found(self, frame_name, slot) -> tuple[list[str], list, list[Demon]] | None:
+    def _found(self, frame_name: Term, slot: Term) -> tuple[list[str], list[Term], list[Demon]] | None:
         slot = _atom(slot, "slot name")
         path = self.slot_path(frame_name, slot)
         if path is None:
             return None
-        values: list = []
+        values: list[Term] = []
         for name in path:
             local = self.frames[name].slots.get(slot)
             if local:
@@ -292,26 +300,28 @@ class FrameStore:
                 break
         return path, values, demons
 
-    def has_slot(self, frame_name, slot) -> bool:
+    def has_slot(self, frame_name: Term, slot: Term) -> bool:
         return self.slot_path(frame_name, _atom(slot, "slot name")) is not None
 
-    def raw_values(self, frame_name, slot) -> list | None:
+    def raw_values(self, frame_name: Term, slot: Term) -> list[Term] | None:
         """The values ``frame_name`` has for ``slot`` by inheritance, demons aside; None if
         the frame has no such slot."""
         found = self._found(frame_name, slot)
         return None if found is None else list(found[1])
 
-    def get_values(self, frame_name, slot) -> list | None:
+    def get_values(self, frame_name: Term, slot: Term) -> list[Term] | None:
         """The values by inheritance, through the read demons; None when the frame has no
         such slot or a before-demon vetoes the read."""
-        return self._read(frame_name, slot, first=False)
+        found = self._read(frame_name, slot, first=False)
+        return found if found is None else found.values
 
-    def get_value(self, frame_name, slot):
+    def get_value(self, frame_name: Term, slot: Term) -> Term | None:
         """The first value (``nil`` when there is none), through the read demons; None when the
         frame has no such slot or a before-demon vetoes the read."""
-        return self._read(frame_name, slot, first=True)
+        found = self._read(frame_name, slot, first=True)
+        return found if found is None else found.value
 
-    def _read(self, frame_name, slot, first: bool):
+    def _read(self, frame_name: Term, slot: Term, first: bool) -> _Read | None:
         found = self._found(frame_name, slot)
         if found is None:
             return None
@@ -319,27 +329,29 @@ class FrameStore:
         name = self.frame(frame_name).name
         if not self._side_effects(demons, "if_read", "before", name, slot, list(values)):
             return None
+        result = _Read()
         if first:
-            result = self._alter(demons, "if_read", "after", name, slot, values[0] if values else "nil")
+            result.value = self._alter(demons, "if_read", "after", name, slot, values[0] if values else "nil")
         elif not values and self._has(demons, "if_read", "after", "alter_value"):
             computed = self._alter(demons, "if_read", "after", name, slot, "nil")
-            result = [] if computed == "nil" else [computed]
+            result.values = [] if computed == "nil" else [computed]
         else:
-            result = [self._alter(demons, "if_read", "after", name, slot, v) for v in values]
+            result.values = [self._alter(demons, "if_read", "after", name, slot, v) for v in values]
         self._side_effects(demons, "if_read", "after", name, slot, list(values))
         return result
 
-    def local_slots(self, frame_name) -> list[str]:
+    def local_slots(self, frame_name: Term) -> list[str]:
         return list(self.frame(frame_name).slots)
 
-    def all_slots(self, frame_name) -> list[tuple[str, str]]:
+    def all_slots(self, frame_name: Term) -> list[tuple[str, str]]:
         """Every slot visible from the frame with the frame it comes from, local ones first."""
         frame = self.frame(frame_name)
         seen: dict[str, str] = {}
         self._collect(frame, Restriction("all"), True, (frame.name,), seen, None)
         return [(slot, origin) for slot, origin in seen.items() if self.slot_path(frame.name, slot)]
 
-    def _collect(self, frame, restriction, may_hop, path, seen, inverse):
+    def _collect(self, frame: Frame, restriction: Restriction, may_hop: bool, path: tuple[str, ...],
+                 seen: dict[str, str], inverse: str | None) -> None:
         for slot in frame.slots:
             if restriction.lets_through(slot) and slot not in seen and slot != inverse:
                 seen[slot] = frame.name
@@ -349,7 +361,7 @@ class FrameStore:
                     self._collect(self.frames[parent], relation.restriction, may_hop and transitive,
                                   path + (parent,), seen, relation.inverse)
 
-    def specialises(self, frame_name, ancestor) -> bool:
+    def specialises(self, frame_name: Term, ancestor: Term) -> bool:
         """True when ``ancestor`` is the frame itself or reached from it through ``isa``."""
         frame_name, ancestor = deref(frame_name), deref(ancestor)
         seen, stack = set(), [frame_name]
@@ -357,14 +369,14 @@ class FrameStore:
             name = stack.pop()
             if name == ancestor:
                 return True
-            if name in seen or name not in self.frames:
+            if not isinstance(name, str) or name in seen or name not in self.frames:
                 continue
             seen.add(name)
             stack.extend(v for v in self.frames[name].slots.get("isa", ()) if isinstance(v, str))
         return False
 
     # writing
-    def new_slot(self, frame_name, slot, *values) -> None:
+    def new_slot(self, frame_name: Term, slot: Term, *values: Term) -> None:
         with self.transaction():
             frame = self.frame(frame_name)
             slot = _slot_name(slot)
@@ -374,7 +386,7 @@ class FrameStore:
             for value in values:
                 self._store(frame, slot, value)
 
-    def delete_slot(self, frame_name, slot) -> None:
+    def delete_slot(self, frame_name: Term, slot: Term) -> None:
         with self.transaction():
             frame = self.frame(frame_name)
             slot = _atom(slot, "slot name")
@@ -385,7 +397,7 @@ class FrameStore:
             self._set_values(frame, slot, None)
             self._set_demons(frame, slot, None)
 
-    def _writable(self, frame_name, slot) -> tuple[Frame, str, list[Demon]]:
+    def _writable(self, frame_name: Term, slot: Term) -> tuple[Frame, str, list[Demon]]:
         frame = self.frame(frame_name)
         slot = _slot_name(slot)
         found = self._found(frame.name, slot)
@@ -395,7 +407,7 @@ class FrameStore:
             raise FrameError(f"frame {frame.name} has no slot {slot} (declare it with new_slot)")
         return frame, slot, found[2]
 
-    def new_values(self, frame_name, slot, values: list, replace: bool = True) -> bool:
+    def new_values(self, frame_name: Term, slot: Term, values: list[Term], replace: bool = True) -> bool:
         """Store ``values`` in the slot (replacing the old ones when ``replace``); False when a
         before-demon vetoes the write."""
         with self.transaction():
@@ -413,13 +425,13 @@ class FrameStore:
             self._side_effects(demons, "if_write", "after", frame.name, slot, values)
             return True
 
-    def new_value(self, frame_name, slot, value) -> bool:
+    def new_value(self, frame_name: Term, slot: Term, value: Term) -> bool:
         return self.new_values(frame_name, slot, [value], replace=True)
 
-    def add_value(self, frame_name, slot, value) -> bool:
+    def add_value(self, frame_name: Term, slot: Term, value: Term) -> bool:
         return self.new_values(frame_name, slot, [value], replace=False)
 
-    def delete_value(self, frame_name, slot, value) -> bool:
+    def delete_value(self, frame_name: Term, slot: Term, value: Term) -> bool:
         """Remove the local values that unify with ``value``; False on a veto."""
         with self.transaction():
             frame, slot, demons = self._writable(frame_name, slot)
@@ -435,7 +447,7 @@ class FrameStore:
             self._side_effects(demons, "if_delete", "after", frame.name, slot, resolve(value))
             return True
 
-    def delete_values(self, frame_name, slot) -> bool:
+    def delete_values(self, frame_name: Term, slot: Term) -> bool:
         with self.transaction():
             frame, slot, demons = self._writable(frame_name, slot)
             old = list(frame.slots.get(slot, []))
@@ -448,7 +460,7 @@ class FrameStore:
             self._side_effects(demons, "if_delete", "after", frame.name, slot, old)
             return True
 
-    def _store(self, frame: Frame, slot: str, value) -> None:
+    def _store(self, frame: Frame, slot: str, value: Term) -> None:
         relation = self.relations.get(slot)
         values = list(frame.slots.get(slot, []))
         if relation is None:
@@ -460,7 +472,7 @@ class FrameStore:
         if relation.inverse is not None:
             self._link_inverse(frame.name, relation, target)
 
-    def _related_frame(self, frame: Frame, slot: str, value) -> str:
+    def _related_frame(self, frame: Frame, slot: str, value: Term) -> str:
         """``value`` checked as a value of the relation ``slot`` of ``frame``."""
         target = deref(value)
         if not (isinstance(target, str) and target in self.frames):
@@ -471,12 +483,15 @@ class FrameStore:
         return target
 
     def _link_inverse(self, frame_name: str, relation: Relation, target: str) -> None:
+        inverse = relation.inverse
+        if inverse is None:
+            return
         other = self.frames[target]
-        back = list(other.slots.get(relation.inverse, []))
+        back = list(other.slots.get(inverse, []))
         if frame_name not in back:
-            self._set_values(other, relation.inverse, back + [frame_name])
+            self._set_values(other, inverse, back + [frame_name])
 
-    def define_slot(self, frame_name, slot, values: list) -> None:
+    def define_slot(self, frame_name: Term, slot: Term, values: list[Term]) -> None:
         """Set a slot's values as written in a frame definition: no demons fire and inverses
         are left to :meth:`complete_inverses` (so that a saved text loads back in its order)."""
         frame = self.frame(frame_name)
@@ -485,18 +500,19 @@ class FrameStore:
             values = [self._related_frame(frame, slot, v) for v in values]
         self._set_values(frame, slot, list(values))
 
-    def complete_inverses(self, frame_name) -> None:
+    def complete_inverses(self, frame_name: Term) -> None:
         """Add the inverse of every relation value of the frame that lacks it."""
         frame = self.frame(frame_name)
         for slot, values in list(frame.slots.items()):
             relation = self.relations.get(slot)
             if relation is not None and relation.inverse is not None:
                 for target in values:
-                    self._link_inverse(frame.name, relation, target)
+                    if isinstance(target, str):    # always: a relation's values are frame names
+                        self._link_inverse(frame.name, relation, target)
 
-    def _unlink_inverse(self, frame_name: str, slot: str, other) -> None:
+    def _unlink_inverse(self, frame_name: str, slot: str, other: Term) -> None:
         relation = self.relations[slot]
-        if relation.inverse is None or other not in self.frames:
+        if relation.inverse is None or not isinstance(other, str) or other not in self.frames:
             return
         target = self.frames[other]
         back = target.slots.get(relation.inverse)
@@ -508,7 +524,8 @@ class FrameStore:
             self._unlink_inverse(frame.name, slot, other)
 
     # demons
-    def new_demon(self, frame_name, slot, procedure, access, when, effect, replace: bool = True) -> None:
+    def new_demon(self, frame_name: Term, slot: Term, procedure: Term, access: Term, when: Term, effect: Term,
+                  replace: bool = True) -> None:
         with self.transaction():
             frame = self.frame(frame_name)
             slot = _atom(slot, "slot name")
@@ -517,7 +534,7 @@ class FrameStore:
             current = [] if replace else list(frame.demons.get(slot, []))
             self._set_demons(frame, slot, current + [demon])
 
-    def remove_demons(self, frame_name, slot) -> None:
+    def remove_demons(self, frame_name: Term, slot: Term) -> None:
         with self.transaction():
             self._set_demons(self.frame(frame_name), _atom(slot, "slot name"), None)
 
@@ -530,10 +547,11 @@ class FrameStore:
             frame.demons[slot] = demons
 
     @staticmethod
-    def _has(demons, access, when, effect) -> bool:
+    def _has(demons: list[Demon], access: str, when: str, effect: str) -> bool:
         return any(d.access == access and d.when == when and d.effect == effect for d in demons)
 
-    def _side_effects(self, demons, access, when, frame, slot, value) -> bool:
+    def _side_effects(self, demons: list[Demon], access: str, when: str, frame: str, slot: Term,
+                      value: Term | list[Term]) -> bool:
         """Run the side-effect demons; False when a before-demon fails (a veto)."""
         if not self.demons_enabled:
             return True
@@ -544,7 +562,7 @@ class FrameStore:
                     return False
         return True
 
-    def _alter(self, demons, access, when, frame, slot, value):
+    def _alter(self, demons: list[Demon], access: str, when: str, frame: str, slot: Term, value: Term) -> Term:
         if not self.demons_enabled:
             return value
         for demon in demons:
@@ -555,12 +573,12 @@ class FrameStore:
                     break
         return value
 
-    def _succeeds(self, demon: Demon, args) -> bool:
+    def _succeeds(self, demon: Demon, args: tuple[Term, ...]) -> bool:
         for _ in self._calls(demon, args):
             return True
         return False
 
-    def _calls(self, demon: Demon, args):
+    def _calls(self, demon: Demon, args: tuple[Term, ...]) -> Iterator[bool]:
         if self.call is None:
             raise FrameError("no procedures can be called: the store has no knowledge base")
         try:
@@ -572,7 +590,7 @@ class FrameStore:
                              f"on {args[0]}.{args[1]} raised: {error}") from error
 
     # methods
-    def method(self, frame_name, selector) -> tuple[str, str, list[Demon]]:
+    def method(self, frame_name: Term, selector: Term) -> tuple[str, str, list[Demon]]:
         """The procedure a method call runs: ``(self frame, procedure, demons)``."""
         frame = self.frame(frame_name)
         selector = deref(selector)
@@ -607,10 +625,11 @@ class FrameStore:
                     return True
         return False
 
-    def call_method(self, frame_name, selector, args: list) -> Iterator[bool]:
+    def call_method(self, frame_name: Term, selector: Term, args: list[Term]) -> Iterator[bool]:
         """Solutions of the method: the procedure called with the frame as self, then ``args``."""
         self_name, procedure, demons = self.method(frame_name, selector)
-        slot = deref(selector).args[1] if isinstance(deref(selector), Struct) else deref(selector)
+        selected = deref(selector)
+        slot = selected.args[1] if isinstance(selected, Struct) else selected
         from golog.terms import make_list
 
         listed = make_list(args)
@@ -619,7 +638,8 @@ class FrameStore:
         altered = self._alter(demons, "if_execute", "before", self_name, slot, listed)
         from golog.terms import list_items
 
-        call_args = list_items(altered) if list_items(altered) is not None else args
+        altered_args = list_items(altered)
+        call_args = altered_args if altered_args is not None else args
         if self.call is None:
             raise FrameError("no procedures can be called: the store has no knowledge base")
         for _ in self.call(procedure, (self_name, *call_args)):
@@ -627,19 +647,19 @@ class FrameStore:
             yield True
 
 
-def _term(value):
+def _term(value: Term | list[Term]) -> Term:
     from golog.terms import make_list
 
     return make_list(value) if isinstance(value, list) else value
 
 
-def _show(term) -> str:
+def _show(term: Term) -> str:
     from golog.writer import term_to_text
 
     return term_to_text(term)
 
 
-def _atom(term, what: str) -> str:
+def _atom(term: Term, what: str) -> str:
     term = deref(term)
     if not isinstance(term, str):
         if isinstance(term, Var):
@@ -648,30 +668,31 @@ def _atom(term, what: str) -> str:
     return term
 
 
-def _slot_name(term) -> str:
+def _slot_name(term: Term) -> str:
     name = _atom(term, "slot name")
     if name in RESERVED_SLOTS:
         raise FrameError(f"{name} is reserved for the demons of a frame definition")
     return name
 
 
-def _choice(term, allowed: tuple, what: str) -> str:
+def _choice(term: Term, allowed: tuple[str, ...], what: str) -> str:
     term = deref(term)
-    if term not in allowed:
+    if not isinstance(term, str) or term not in allowed:
         raise FrameError(f"demon {what} must be one of {', '.join(allowed)}, not {_show(term)}")
     return term
 
 
-def _restriction(term, relation: str) -> Restriction:
+def _restriction(term: Term, relation: str) -> Restriction:
     from golog.terms import list_items
 
     term = deref(term)
-    if term in ("all", "none"):
+    if isinstance(term, str) and term in ("all", "none"):
         return Restriction(term)
     if isinstance(term, Struct) and term.name in ("inclusion", "exclusion") and len(term.args) == 1:
         slots = list_items(term.args[0])
-        if slots is not None and all(isinstance(deref(s), str) for s in slots):
-            return Restriction(term.name, tuple(deref(s) for s in slots))
+        names = [] if slots is None else [deref(s) for s in slots]
+        if slots is not None and all(isinstance(name, str) for name in names):
+            return Restriction(term.name, tuple(name for name in names if isinstance(name, str)))
     raise FrameError(f"relation {relation}: restriction must be all, none, inclusion([Slots]) or "
                      f"exclusion([Slots]), not {_show(term)}")
 

@@ -4,22 +4,28 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Any, TypeAlias, TypeVar
 
-from golog.engine import Engine
+from golog.engine import ClauseEntry, Engine, Procedure, TextOutput
 from golog.errors import GologError, PrologError, describe, permission_error
 from golog.files import write_atomically
 from golog.frames import Demon, FrameError, FrameStore
 from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, default_reader
 from golog.show import frame_text
-from golog.terms import String, Struct, Var, deref, list_items, make_list, resolve, term_variables
+from golog.terms import String, Struct, Term, Var, deref, list_items, make_list, resolve, term_variables
 from golog.writer import Writer, atom_text, term_to_text
 
 #: What an untrusted load may consult: knowledge-base files, below the directory of its first file.
 CONSULTABLE_SUFFIXES = (".golog", ".pl")
 _HOW_TO_TRUST = "load it with trusted=True (python -m golog --trusted) to allow"
+
+#: A Python procedure for methods and demons, called as ``function(kb, *args)``: it returns a
+#: bool (None counts as failure), or an iterable that yields once per solution.
+PythonProcedure: TypeAlias = Callable[..., "bool | Iterable[object] | None"]
+R = TypeVar("R")
 
 
 class LoadError(GologError):
@@ -47,11 +53,11 @@ class KnowledgeBase:
     primitives (``new_frame``, ``get_value``, ``call_method``, ...) are built-in predicates.
     """
 
-    def __init__(self, output=None):
+    def __init__(self, output: TextOutput | None = None) -> None:
         self.engine = Engine(output)
         self.frames = FrameStore(call=self._call_procedure)
         self.reader = default_reader()
-        self.procedures: dict[str, Callable] = {}
+        self.procedures: dict[str, PythonProcedure] = {}
         self.warnings: list[str] = []
         self._loads: list[_Load] = []    # innermost last
         self._system = set(self.engine.procedures)
@@ -62,12 +68,12 @@ class KnowledgeBase:
         self._system = set(self.engine.procedures)
 
     # procedures for methods and demons
-    def register(self, name: str, function: Callable) -> None:
+    def register(self, name: str, function: PythonProcedure) -> None:
         """Make ``function(kb, *args)`` callable by name as a method or demon; it returns a
         bool, or an iterable that yields once per solution."""
         self.procedures[name] = function
 
-    def _call_procedure(self, name: str, args: tuple) -> Iterator[bool]:
+    def _call_procedure(self, name: str, args: tuple[Term, ...]) -> Iterator[bool]:
         function = self.procedures.get(name)
         if function is None:
             yield from self.engine.sub_solutions(Struct(name, tuple(args)) if args else name)
@@ -78,19 +84,20 @@ class KnowledgeBase:
                 if result:
                     yield True
             else:
-                yield from result
+                for _ in result:
+                    yield True
         except (FrameError, PrologError):
             raise
         except Exception as error:
             raise FrameError(f"procedure {name} raised {type(error).__name__}: {error}") from error
 
     # the solver's view of frames
-    def _slot_facts(self, name: str, args: tuple):
+    def _slot_facts(self, name: str, args: tuple[Term, ...]) -> Iterator[bool] | None:
         if len(args) != 2 or name not in self.frames.slot_names():
             return None
-        return self._slot_solutions(name, *args)
+        return self._slot_solutions(name, args[0], args[1])
 
-    def _slot_solutions(self, slot: str, frame, value):
+    def _slot_solutions(self, slot: str, frame: Term, value: Term) -> Iterator[bool]:
         frame = deref(frame)
         names = [frame] if isinstance(frame, str) else list(self.frames.frames) if isinstance(frame, Var) else []
         for name in names:
@@ -107,13 +114,13 @@ class KnowledgeBase:
                 self.engine.undo(mark)
 
     # queries
-    def query(self, text: str) -> Iterator[dict]:
+    def query(self, text: str) -> Iterator[dict[str, Term]]:
         """The answers to a query as dictionaries from variable names to (resolved) values."""
         parsed = self.reader.read_query(text)
         for _ in self.engine.solve(parsed.goal):
             yield {name: resolve(var) for name, var in parsed.variables.items()}
 
-    def ask(self, goal) -> bool:
+    def ask(self, goal: Term) -> bool:
         """True when the goal (a term or text) has a solution."""
         if isinstance(goal, str) and not goal.isidentifier():
             goal = self.reader.read_query(goal).goal
@@ -121,19 +128,19 @@ class KnowledgeBase:
             return True
         return False
 
-    def add_clause(self, clause) -> None:
+    def add_clause(self, clause: Term) -> None:
         if isinstance(clause, str):
             clause = self.reader.read_term(clause)
         self.engine.add_clause(clause)
 
     # frames
-    def get_value(self, frame: str, slot: str):
+    def get_value(self, frame: str, slot: str) -> Term | None:
         return self.frames.get_value(frame, slot)
 
-    def get_values(self, frame: str, slot: str) -> list | None:
+    def get_values(self, frame: str, slot: str) -> list[Term] | None:
         return self.frames.get_values(frame, slot)
 
-    def show_frame(self, name: str) -> str:
+    def show_frame(self, name: Term) -> str:
         return frame_text(self.frames.frame(name))
 
     # loading
@@ -206,7 +213,7 @@ class KnowledgeBase:
         finally:
             self._loads.pop()
 
-    def _load_items(self, items: list, filename: str) -> None:
+    def _load_items(self, items: list[Clause | Directive | Query | FrameDef], filename: str) -> None:
         defined: dict[str, int] = {}
         for item in items:
             if isinstance(item, FrameDef):
@@ -227,7 +234,7 @@ class KnowledgeBase:
                 self._run_directive(item, filename)
         self._define_frames(pending, filename)
 
-    def _guard(self, filename: str, line: int, function, *args):
+    def _guard(self, filename: str, line: int, function: Callable[..., R], *args: Any) -> R:
         try:
             return function(*args)
         except (FrameError, PrologError) as error:
@@ -264,7 +271,7 @@ class KnowledgeBase:
         for definition in definitions:
             self._guard(filename, definition.line, store.complete_inverses, definition.name)
 
-    def _define_demon(self, frame: str, term) -> None:
+    def _define_demon(self, frame: str, term: Term) -> None:
         term = deref(term)
         if not (isinstance(term, Struct) and term.name == "demon" and len(term.args) == 5):
             raise FrameError(f"demons are written demon(Slot, Procedure, Access, When, Effect), "
@@ -272,10 +279,10 @@ class KnowledgeBase:
         slot, procedure, access, when, effect = term.args
         self.frames.new_demon(frame, slot, procedure, access, when, effect, replace=False)
 
-    def _clause_snapshot(self) -> dict:
+    def _clause_snapshot(self) -> dict[tuple[str, int], tuple[list[ClauseEntry], bool]]:
         return {key: (list(proc.clauses), proc.dynamic) for key, proc in self.engine.procedures.items()}
 
-    def _restore_clauses(self, saved: dict) -> None:
+    def _restore_clauses(self, saved: dict[tuple[str, int], tuple[list[ClauseEntry], bool]]) -> None:
         for key, proc in list(self.engine.procedures.items()):
             clauses, dynamic = saved.get(key, ([], False))
             if proc.clauses != clauses or proc.dynamic != dynamic:
@@ -283,7 +290,7 @@ class KnowledgeBase:
                 proc.changed()
 
     # saving
-    def user_procedures(self):
+    def user_procedures(self) -> list[Procedure]:
         """The knowledge base's own predicates, in the order they were defined."""
         defined = [p for key, p in self.engine.procedures.items()
                    if key not in self._system and (p.clauses or p.dynamic)]
@@ -315,7 +322,7 @@ class KnowledgeBase:
         """Write the knowledge base to ``path`` atomically."""
         write_atomically(Path(path), self.to_text())
 
-    def snapshot(self) -> tuple:
+    def snapshot(self) -> tuple[object, ...]:
         """A comparable picture of the knowledge base (for equality after a round trip)."""
         relations = tuple(sorted((r.name, r.transitive, r.restriction, r.inverse)
                                  for r in self.frames.relations.values()))
@@ -328,7 +335,7 @@ class KnowledgeBase:
         return relations, frames, clauses
 
 
-def clause_text(head, body) -> str:
+def clause_text(head: Term, body: Term) -> str:
     """A clause as text, one body goal per line."""
     writer = Writer()
     body = deref(body)
@@ -343,7 +350,7 @@ def clause_text(head, body) -> str:
     return writer.write(head, 1199) + " :-\n    " + ",\n    ".join(goals) + "."
 
 
-def _canonical(term) -> str:
+def _canonical(term: Term) -> str:
     variables = term_variables(term)
     return term_to_text(term, names={v: f"_{i}" for i, v in enumerate(variables)})
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import sys
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -12,7 +13,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from golog.errors import GologError
 from golog.operators import TOKEN_TYPES
-from golog.terms import NIL, String, Struct, Var, make_list
+from golog.terms import NIL, String, Struct, Term, Var, make_list
 
 
 class GologSyntaxError(GologError):
@@ -27,20 +28,20 @@ class GologSyntaxError(GologError):
 
 @dataclass
 class Clause:
-    head: object
-    body: object
+    head: Term
+    body: Term
     line: int
 
 
 @dataclass
 class Directive:
-    goal: object
+    goal: Term
     line: int
 
 
 @dataclass
 class Query:
-    goal: object
+    goal: Term
     variables: dict[str, Var]
     line: int
 
@@ -48,7 +49,7 @@ class Query:
 @dataclass
 class SlotDef:
     name: str
-    values: list
+    values: list[Term]
     line: int
 
 
@@ -74,7 +75,7 @@ def _unescape(body: str, quote: str) -> str:
     return _ESCAPE_SEQUENCES[quote].sub(_unescaped, body)
 
 
-def _unescaped(match: re.Match) -> str:
+def _unescaped(match: re.Match[str]) -> str:
     digits, closed, char = match.groups()
     if char is not None:
         return "" if char == "\n" else _ESCAPES.get(char, char)
@@ -85,6 +86,12 @@ def _unescaped(match: re.Match) -> str:
         raise ValueError(f"bad escape {match.group()}: \\x takes a character code in hexadecimal "
                          f"and a closing backslash, as in \\x41\\")
     return chr(code)
+
+
+def _at(position: int | None) -> int:
+    """A line, column or offset of a token: the lexer gives every token its position (lark
+    types them optional, for tokens made by hand)."""
+    return position if position is not None else 0
 
 
 class _BadToken(Exception):
@@ -110,14 +117,15 @@ class _OperatorTokens:
 
     always_accept = ("NAME", "SYMBOL", "FUNCTOR_WS", "UNCLOSED_COMMENT")
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.item_lines: list[int] = []   # the line where each item starts, in order
+        self._in_frame = False
 
-    def process(self, stream):
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
         starting, depth = True, 0
         for token in stream:
             if starting:
-                self.item_lines.append(token.line)
+                self.item_lines.append(_at(token.line))
                 starting = False
             if token.type == "END" and depth == 0:
                 starting = True
@@ -138,8 +146,9 @@ class _OperatorTokens:
                 kind = TOKEN_TYPES.get(name)
                 if kind:  # `X is (A+B)`: an operator, then a parenthesis
                     yield Token.new_borrow_pos(kind, name, token)
-                    yield Token("LPAR", "(", token.end_pos - 1, token.end_line, token.end_column - 1,
-                                token.end_line, token.end_column, token.end_pos)
+                    end_pos, end_column = _at(token.end_pos), _at(token.end_column)
+                    yield Token("LPAR", "(", end_pos - 1, token.end_line, end_column - 1,
+                                token.end_line, end_column, end_pos)
                 else:
                     yield Token.new_borrow_pos("FUNCTOR", name + "(", token)
             else:
@@ -160,9 +169,9 @@ class _Builder(Transformer):
         return scope
 
     # items
-    def clause(self, term, _end):
+    def clause(self, term: Term, _end: Token) -> Clause | Directive | Query:
         scope = self._close_scope()
-        line = self.item_lines.pop(0) if self.item_lines else _end.line
+        line = self.item_lines.pop(0) if self.item_lines else _at(_end.line)
         if isinstance(term, Struct) and len(term.args) == 1 and term.name in (":-", "?-"):
             if term.name == ":-":
                 return Directive(term.args[0], line)
@@ -171,48 +180,48 @@ class _Builder(Transformer):
             return Clause(term.args[0], term.args[1], line)
         return Clause(term, "true", line)
 
-    def frame(self, keyword, name, *slots):
+    def frame(self, keyword: Token, name: str, *slots: SlotDef) -> FrameDef:
         if self.item_lines:
             self.item_lines.pop(0)
-        return FrameDef(name, list(slots), keyword.line)
+        return FrameDef(name, list(slots), _at(keyword.line))
 
-    def frame_name(self, token):
+    def frame_name(self, token: Token) -> str:
         return _text_of(token, str(token))
 
-    def slot_entry(self, key, *values):
+    def slot_entry(self, key: Token, *values: Term) -> SlotDef:
         name = str(key).rstrip()[:-1].rstrip()
-        return SlotDef(_text_of(key, name), list(values), key.line)
+        return SlotDef(_text_of(key, name), list(values), _at(key.line))
 
-    def value(self, term):
+    def value(self, term: Term) -> Term:
         self._close_scope()
         return term
 
-    def start(self, *items):
+    def start(self, *items: Clause | Directive | Query | FrameDef) -> list[Clause | Directive | Query | FrameDef]:
         return list(items)
 
     # terms
-    def infix(self, left, op, right):
+    def infix(self, left: Term, op: Token, right: Term) -> Term:
         return Struct(str(op), (left, right))
 
-    def prefix(self, op, operand):
+    def prefix(self, op: Token, operand: Term) -> Term:
         if op.type == "MINUS" and isinstance(operand, (int, float)) and not isinstance(operand, bool) \
                 and getattr(self, "_last_number_pos", None) == op.end_pos:
             return -operand
         return Struct(str(op), (operand,))
 
-    def atom(self, token):
+    def atom(self, token: Token) -> Term:
         return str(token)
 
-    def quoted_atom(self, token):
+    def quoted_atom(self, token: Token) -> Term:
         return _text_of(token, str(token))
 
-    def operator_atom(self, token):
+    def operator_atom(self, token: Token) -> Term:
         return str(token)
 
-    def cut(self):
+    def cut(self) -> Term:
         return "!"
 
-    def var(self, token):
+    def var(self, token: Token) -> Term:
         name = str(token)
         if name == "_":
             return Var("_")
@@ -221,7 +230,7 @@ class _Builder(Transformer):
             existing = self.scope[name] = Var(name)
         return existing
 
-    def integer(self, token):
+    def integer(self, token: Token) -> Term:
         self._last_number_pos = token.start_pos
         text = token.value
         if text.startswith("0'"):
@@ -231,32 +240,32 @@ class _Builder(Transformer):
             return int(text, 0)
         return int(text)
 
-    def float(self, token):
+    def float(self, token: Token) -> Term:
         self._last_number_pos = token.start_pos
         return float(token.value)
 
-    def string(self, token):
+    def string(self, token: Token) -> Term:
         return String(_text_of(token, token.value, '"'))
 
-    def nil(self):
+    def nil(self) -> Term:
         return NIL
 
-    def empty_curly(self):
+    def empty_curly(self) -> Term:
         return "{}"
 
-    def list(self, *parts):
-        tail = NIL
+    def list(self, *parts: Term) -> Term:
+        tail: Term = NIL
         if len(parts) >= 2 and isinstance(parts[-2], Token) and parts[-2].type == "BAR":
             parts, tail = parts[:-2], parts[-1]
         return make_list(parts, tail)
 
-    def curly(self, term):
+    def curly(self, term: Term) -> Term:
         return Struct("{}", (term,))
 
-    def paren(self, term):
+    def paren(self, term: Term) -> Term:
         return term
 
-    def compound(self, functor, *args):
+    def compound(self, functor: Token, *args: Term) -> Term:
         return Struct(_text_of(functor, str(functor)[:-1]), args)
 
 
@@ -266,28 +275,29 @@ _GRAMMAR = Path(__file__).with_name("grammar.lark").read_text()
 class Reader:
     """Parses knowledge-base text; one instance is reusable (the parser is built once)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         postlex = _OperatorTokens()
-        postlex._in_frame = False
         self._builder = _Builder(postlex.item_lines)
         self._postlex = postlex
         self._parser = Lark(_GRAMMAR, parser="lalr", lexer="basic", postlex=postlex,
                             transformer=self._builder, maybe_placeholders=False)
 
-    def parse(self, text: str, filename: str = "<text>") -> list:
+    def parse(self, text: str, filename: str = "<text>") -> list[Clause | Directive | Query | FrameDef]:
         """All items of ``text``: Clause, Directive, Query and FrameDef objects."""
         self._builder.scope = {}
         self._postlex.item_lines = self._builder.item_lines = []
         try:
-            return self._parser.parse(text)
+            # lark types parse() as giving a Tree; with a transformer it gives what the transformer's
+            # start() builds, the list of items
+            return self._parser.parse(text)  # type: ignore[return-value]
         except UnexpectedInput as error:
             raise _syntax_error(error, text, filename) from None
         except _BadToken as error:
             token = error.token
-            raise GologSyntaxError(error.message, filename, token.line, token.column,
-                                   _line_around(text, token.start_pos)) from None
+            raise GologSyntaxError(error.message, filename, _at(token.line), _at(token.column),
+                                   _line_around(text, _at(token.start_pos))) from None
 
-    def read_term(self, text: str, filename: str = "<text>"):
+    def read_term(self, text: str, filename: str = "<text>") -> Term:
         """One term; a final full stop is optional."""
         items = self.parse(_with_full_stop(text), filename)
         if len(items) != 1 or isinstance(items[0], FrameDef):
@@ -323,7 +333,7 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> GologSynt
                                 filename, line, len(source) + 1, source)
     pos = getattr(error, "pos_in_stream", None)
     source = _line_around(text, pos) if pos is not None and pos >= 0 else ""
-    if isinstance(error, UnexpectedCharacters):
+    if isinstance(error, UnexpectedCharacters) and pos is not None:
         message = f"unexpected character {text[pos]!r}"
     elif isinstance(error, UnexpectedToken) and error.token.type == "UNCLOSED_COMMENT":
         message = "a comment that is never closed: no */ after this /*"
@@ -352,7 +362,7 @@ _NICE = {"END": "'.'", "RPAR": "')'", "RSQB": "']'", "RBRACE": "'}'", "COMMA": "
          "BAR": "'|'"}
 
 
-def _describe_expected(expected) -> str:
+def _describe_expected(expected: Iterable[str]) -> str:
     names = sorted(_NICE[name] for name in expected if name in _NICE)
     if not names and expected:
         return "a term"
@@ -369,9 +379,9 @@ def default_reader() -> Reader:
     return _default_reader
 
 
-def read_term(text: str):
+def read_term(text: str) -> Term:
     return default_reader().read_term(text)
 
 
-def parse(text: str, filename: str = "<text>") -> list:
+def parse(text: str, filename: str = "<text>") -> list[Clause | Directive | Query | FrameDef]:
     return default_reader().parse(text, filename)

@@ -15,19 +15,35 @@ import io
 import os
 import shlex
 import sys
+from collections.abc import Callable, Generator
 from pathlib import Path
-from typing import Callable, Iterator, TextIO
+from typing import Protocol, TextIO
 
 from golog.errors import PrologError
 from golog.frames import FrameError, FrameStore
 from golog.kb import KnowledgeBase, LoadError
 from golog.reader import Directive, GologSyntaxError, Query
-from golog.terms import Struct, Var, deref
+from golog.terms import Struct, Term, Var, deref
 from golog.writer import Writer, term_to_text
 
 #: Answers printed for one query when reading from a pipe.
 ANSWER_LIMIT = 20
 HISTORY_FILE = Path("~/.golog_history")
+
+
+class _Readline(Protocol):
+    """What the browser uses of the ``readline`` module."""
+
+    def get_line_buffer(self) -> str: ...
+    def get_begidx(self) -> int: ...
+    def set_completer(self, function: Callable[[str, int], str | None] | None = ..., /) -> None: ...
+    def set_completer_delims(self, string: str, /) -> None: ...
+    def parse_and_bind(self, string: str, /) -> None: ...
+    def set_history_length(self, length: int, /) -> None: ...
+    def read_history_file(self, filename: str | os.PathLike[str] | None = ..., /) -> None: ...
+    def write_history_file(self, filename: str | os.PathLike[str] | None = ..., /) -> None: ...
+    def remove_history_item(self, pos: int, /) -> None: ...
+    def get_current_history_length(self) -> int: ...
 PROMPT, CONTINUATION = "?- ", "|    "
 #: Width of a value column in ``:slots`` before it is cut short.
 VALUE_WIDTH = 60
@@ -164,7 +180,7 @@ class Browser:
                                           column, lines[line - 1]))
             return []
 
-    def answer(self, item) -> None:
+    def answer(self, item: object) -> None:
         """Prove one query or directive and print its answers."""
         goal = deref(item.goal) if isinstance(item, (Query, Directive)) else None
         if goal is None or isinstance(goal, Struct) and goal.name == ":-" and len(goal.args) == 2:
@@ -194,7 +210,7 @@ class Browser:
             return
         self._say("Yes" if found else "No")
 
-    def _answers(self, goal, variables: dict[str, Var]) -> Iterator[list[str]]:
+    def _answers(self, goal: Term, variables: dict[str, Var]) -> Generator[list[str], None, None]:
         """The binding lines of each answer (``true`` when none is bound), computed before the
         next answer undoes them; a query without variables is proved once, with no lines."""
         solutions = self.kb.engine.solve(goal)
@@ -207,7 +223,7 @@ class Browser:
         finally:
             solutions.close()
 
-    def _ask_each(self, goal, variables) -> bool:
+    def _ask_each(self, goal: Term, variables: dict[str, Var]) -> bool:
         """Answers one at a time, asking after each whether to go on; False when the last
         request found no answer."""
         answers = self._answers(goal, variables)
@@ -226,7 +242,7 @@ class Browser:
         finally:
             answers.close()
 
-    def _print_all(self, goal, variables) -> bool:
+    def _print_all(self, goal: Term, variables: dict[str, Var]) -> bool:
         """Every answer up to the limit, each but the last followed by ``;``. To know whether
         an answer is the last, the next one is searched for before it is printed; what that
         search writes is held back until after the answer, the order a terminal would show."""
@@ -252,7 +268,7 @@ class Browser:
         finally:
             answers.close()
 
-    def _next_held(self, answers):
+    def _next_held(self, answers: Generator[list[str], None, None]) -> tuple[list[str] | None, str, Exception | None]:
         """(next answer or None, the output its search wrote, the exception it raised or None)."""
         stream, at_line_start = self.out.stream, self.out.at_line_start
         held = io.StringIO()
@@ -348,13 +364,17 @@ class Browser:
         return sorted(name for name in self.kb.frames.frames if name.startswith(text))
 
     def _complete(self, text: str, state: int) -> str | None:
+        readline = self.readline
+        if readline is None:
+            return None
         if state == 0:
-            readline = self.readline
             self._matches = self.completions(readline.get_line_buffer(), readline.get_begidx(), text)
         return self._matches[state] if state < len(self._matches) else None
 
     def _start_readline(self) -> None:
         readline = self.readline
+        if readline is None:
+            return
         readline.set_completer(self._complete)
         readline.set_completer_delims(" \t\n()[]{},;|='\"")
         readline.parse_and_bind("tab: complete")
@@ -365,6 +385,8 @@ class Browser:
             pass
 
     def _save_history(self) -> None:
+        if self.readline is None:
+            return
         try:
             self.readline.write_history_file(HISTORY_FILE.expanduser())
         except OSError:
@@ -405,7 +427,7 @@ def _is_command(text: str) -> bool:
     return len(text) > 1 and text[0] == ":" and text[1].isalpha()
 
 
-def _load_readline():
+def _load_readline() -> _Readline | None:
     try:
         import readline
     except ImportError:       # not every Python has it; the browser works without
@@ -432,9 +454,10 @@ def binding_lines(variables: dict[str, Var]) -> list[str]:
             else f"{name} = {writer.write(var, 699)}" for name, var in bound]
 
 
-def is_cyclic(term) -> bool:
+def is_cyclic(term: Term) -> bool:
     """True when ``term`` contains itself (``X = f(X)`` without the occurs check)."""
-    on_path, done = set(), set()
+    on_path: set[int] = set()
+    done: set[int] = set()
     stack = [(deref(term), False)]
     while stack:
         node, leaving = stack.pop()
@@ -462,12 +485,12 @@ def taxonomy_lines(store: FrameStore, root: str | None = None) -> list[str]:
                for name, frame in frames.items()}
     children: dict[str, list[str]] = {name: [] for name in frames}
     for name, ups in parents.items():
-        for parent in ups:
-            children[parent].append(name)
+        for up in ups:
+            children[up].append(name)
     roots = [root] if root is not None else [name for name, ups in parents.items() if not ups]
     lines: list[str] = []
     shown: set[str] = set()
-    stack = [(name, 0, None) for name in reversed(roots)]
+    stack: list[tuple[str, int, str | None]] = [(name, 0, None) for name in reversed(roots)]
     while stack:
         name, depth, parent = stack.pop()
         others = [p for p in parents[name] if p != parent]

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from golog.frames import Frame, FrameStore
-from golog.terms import list_items
+from golog.terms import Term, list_items
 from golog.writer import Writer, atom_text
 
 WIDTH = 78
 
 
-def layout(term, column: int = 0, depth: int = 0) -> str:
+def layout(term: Term, column: int = 0, depth: int = 0) -> str:
     """``term`` on one line when it fits from ``column``; else a long list one element per
     line, indented two spaces per nesting level as in Figure 7."""
     writer = Writer()
@@ -17,7 +17,7 @@ def layout(term, column: int = 0, depth: int = 0) -> str:
     return _layout(term, column, depth, writer)
 
 
-def _layout(term, column: int, depth: int, writer: Writer) -> str:
+def _layout(term: Term, column: int, depth: int, writer: Writer) -> str:
     flat = writer.write(term, 999)
     if column + len(flat) <= WIDTH:
         return flat
@@ -29,7 +29,7 @@ def _layout(term, column: int, depth: int, writer: Writer) -> str:
     return "[\n" + ",\n".join(inner) + " ]"
 
 
-def slot_text(slot: str, values: list) -> str:
+def slot_text(slot: str, values: list[Term]) -> str:
     key = atom_text(slot) + ":"
     if not values:
         return key
@@ -48,5 +48,5 @@ def frame_text(frame: Frame) -> str:
     return "\n".join(lines)
 
 
-def show_frame(store: FrameStore, name) -> str:
+def show_frame(store: FrameStore, name: Term) -> str:
     return frame_text(store.frame(name))

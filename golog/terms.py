@@ -9,7 +9,8 @@ binds destructively (their ``ref``); everything else is immutable.
 from __future__ import annotations
 
 import itertools
-from typing import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from typing import TypeAlias, overload
 
 NIL = "[]"
 CONS = "."
@@ -22,8 +23,8 @@ class Var:
 
     __slots__ = ("ref", "name", "id")
 
-    def __init__(self, name: str | None = None):
-        self.ref = None
+    def __init__(self, name: str | None = None) -> None:
+        self.ref: Term | None = None
         self.name = name
         self.id = next(_fresh_ids)
 
@@ -39,10 +40,10 @@ class String:
 
     __slots__ = ("value",)
 
-    def __init__(self, value: str):
+    def __init__(self, value: str) -> None:
         self.value = value
 
-    def __eq__(self, other) -> bool:
+    def __eq__(self, other: object) -> bool:
         return isinstance(other, String) and other.value == self.value
 
     def __hash__(self) -> int:
@@ -57,7 +58,7 @@ class Struct:
 
     __slots__ = ("name", "args")
 
-    def __init__(self, name: str, args: tuple):
+    def __init__(self, name: str, args: tuple[Term, ...]) -> None:
         self.name = name
         self.args = args
 
@@ -65,7 +66,7 @@ class Struct:
     def indicator(self) -> tuple[str, int]:
         return (self.name, len(self.args))
 
-    def __eq__(self, other) -> bool:
+    def __eq__(self, other: object) -> bool:
         """Structural equality of the dereferenced terms (variables by identity)."""
         return isinstance(other, Struct) and same_term(self, other)
 
@@ -78,10 +79,11 @@ class Struct:
         return term_to_text(self, quoted=True)
 
 
-Term = object  # str | int | float | String | Var | Struct
+#: A Prolog term: an atom (``str``), a number, a string, a variable or a compound term.
+Term: TypeAlias = str | int | float | String | Var | Struct
 
 
-def deref(term):
+def deref(term: Term) -> Term:
     """Follow variable bindings until an unbound variable or a non-variable term."""
     while isinstance(term, Var):
         ref = term.ref
@@ -91,24 +93,24 @@ def deref(term):
     return term
 
 
-def is_atom(term) -> bool:
+def is_atom(term: Term) -> bool:
     return isinstance(term, str)
 
 
-def is_number(term) -> bool:
+def is_number(term: Term) -> bool:
     return isinstance(term, (int, float)) and not isinstance(term, bool)
 
 
-def is_callable(term) -> bool:
+def is_callable(term: Term) -> bool:
     return isinstance(term, (str, Struct))
 
 
-def make(name: str, *args) -> Struct | str:
+def make(name: str, *args: Term) -> Struct | str:
     """``make('f', a, b)`` is ``f(a, b)``; with no arguments, the atom itself."""
     return Struct(name, tuple(args)) if args else name
 
 
-def make_list(items: Iterable, tail=NIL):
+def make_list(items: Iterable[Term], tail: Term = NIL) -> Term:
     """A Prolog list of ``items`` ending in ``tail``."""
     result = tail
     for item in reversed(list(items)):
@@ -116,7 +118,7 @@ def make_list(items: Iterable, tail=NIL):
     return result
 
 
-def iter_list(term) -> Iterator:
+def iter_list(term: Term) -> Iterator[Term]:
     """The elements of a proper list; raises ValueError on a partial or improper list."""
     term = deref(term)
     while isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
@@ -126,7 +128,7 @@ def iter_list(term) -> Iterator:
         raise ValueError("not a proper list")
 
 
-def list_items(term) -> list | None:
+def list_items(term: Term) -> list[Term] | None:
     """The elements of a proper list, or None when ``term`` is not one."""
     try:
         return list(iter_list(term))
@@ -134,11 +136,15 @@ def list_items(term) -> list | None:
         return None
 
 
-def resolve(term):
+@overload
+def resolve(term: Struct) -> Struct: ...
+@overload
+def resolve(term: Term) -> Term: ...
+def resolve(term: Term) -> Term:
     """A copy of ``term`` with every bound variable replaced by its value."""
     term = deref(term)
     if isinstance(term, Struct):
-        stack = [(term, [], 0)]
+        stack: list[tuple[Struct, list[Term], int]] = [(term, [], 0)]
         while True:
             node, done, index = stack[-1]
             if index == len(node.args):
@@ -157,7 +163,7 @@ def resolve(term):
     return term
 
 
-def term_variables(term) -> list[Var]:
+def term_variables(term: Term) -> list[Var]:
     """The distinct unbound variables of ``term``, depth-first left to right."""
     seen: dict[int, Var] = {}
     stack = [term]
@@ -170,7 +176,7 @@ def term_variables(term) -> list[Var]:
     return list(seen.values())
 
 
-def is_ground(term) -> bool:
+def is_ground(term: Term) -> bool:
     stack = [term]
     while stack:
         t = deref(stack.pop())
@@ -181,11 +187,15 @@ def is_ground(term) -> bool:
     return True
 
 
-def rename(term, mapping: dict | None = None):
+@overload
+def rename(term: Struct, mapping: dict[int, Var] | None = None) -> Struct: ...
+@overload
+def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term: ...
+def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term:
     """A copy of ``term`` with fresh variables (renaming apart); ``mapping`` old id -> new Var."""
     mapping = {} if mapping is None else mapping
 
-    def copy(t):
+    def copy(t: Term) -> Term:
         t = deref(t)
         if isinstance(t, Var):
             new = mapping.get(id(t))
@@ -199,7 +209,7 @@ def rename(term, mapping: dict | None = None):
     return _without_recursion_limit(copy, term)
 
 
-def _without_recursion_limit(function, term):
+def _without_recursion_limit(function: Callable[[Term], Term], term: Term) -> Term:
     """Run a recursive term walk; long lists are walked along their spine iteratively."""
     term = deref(term)
     if isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
@@ -211,7 +221,7 @@ def _without_recursion_limit(function, term):
     return function(term)
 
 
-def same_term(a, b) -> bool:
+def same_term(a: Term, b: Term) -> bool:
     """``a == b`` in Prolog's sense: identical up to bindings, variables compared by identity."""
     stack = [(a, b)]
     while stack:
@@ -230,7 +240,7 @@ def same_term(a, b) -> bool:
     return True
 
 
-def variant(a, b) -> bool:
+def variant(a: Term, b: Term) -> bool:
     """True when ``a`` and ``b`` are equal up to a consistent renaming of variables."""
     left: dict[int, int] = {}
     right: dict[int, int] = {}
@@ -252,7 +262,7 @@ def variant(a, b) -> bool:
     return True
 
 
-def occurs_in(var: Var, term) -> bool:
+def occurs_in(var: Var, term: Term) -> bool:
     stack = [term]
     while stack:
         t = deref(stack.pop())
@@ -263,7 +273,7 @@ def occurs_in(var: Var, term) -> bool:
     return False
 
 
-def bind_unify(a, b, trail: list, occurs_check: bool = False) -> bool:
+def bind_unify(a: Term, b: Term, trail: list[Var], occurs_check: bool = False) -> bool:
     """Unify destructively, recording bound variables on ``trail``; False leaves partial bindings
     on the trail for the caller to undo."""
     stack = [(a, b)]
@@ -291,33 +301,33 @@ def bind_unify(a, b, trail: list, occurs_check: bool = False) -> bool:
     return True
 
 
-def undo(trail: list, mark: int) -> None:
+def undo(trail: list[Var], mark: int) -> None:
     """Unbind every variable recorded on ``trail`` after position ``mark``."""
     while len(trail) > mark:
         trail.pop().ref = None
 
 
-def unify(a, b, occurs_check: bool = False) -> dict[Var, object] | None:
+def unify(a: Term, b: Term, occurs_check: bool = False) -> dict[Var, Term] | None:
     """The most general unifier of ``a`` and ``b`` as a substitution, or None.
 
     The terms are left unbound afterwards; apply the result with :func:`substitute`. With the
     occurs check the values are fully resolved; without it a binding may be cyclic (``X = f(X)``),
     so the substitution is returned in triangular form (values may mention other bound variables).
     """
-    trail: list = []
+    trail: list[Var] = []
     try:
         if not bind_unify(a, b, trail, occurs_check):
             return None
         if occurs_check:
-            return {var: resolve(var.ref) for var in trail}
-        return {var: var.ref for var in trail}
+            return {var: resolve(ref) for var in trail if (ref := var.ref) is not None}
+        return {var: ref for var in trail if (ref := var.ref) is not None}
     finally:
         undo(trail, 0)
 
 
-def substitute(term, substitution: dict):
+def substitute(term: Term, substitution: dict[Var, Term]) -> Term:
     """``term`` with the variables of ``substitution`` replaced by their values."""
-    trail: list = []
+    trail: list[Var] = []
     for var, value in substitution.items():
         if deref(var) is var:
             var.ref = value

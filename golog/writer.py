@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 from golog.operators import OPERATORS, infix, prefix
-from golog.terms import CONS, NIL, String, Struct, Var, deref
+from golog.terms import CONS, NIL, String, Struct, Term, Var, deref
 
 _LETTER_ATOM = re.compile(r"[a-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)*\Z")
 _SYMBOL_ATOM = re.compile(r"[#$&*+\-./:<=>?@^~\\]+\Z")
@@ -34,7 +34,7 @@ def _quote(name: str) -> str:
 class _Namer:
     """Gives each distinct unbound variable of one printed term a distinct name."""
 
-    def __init__(self, names: dict | None = None):
+    def __init__(self, names: dict[Var, str] | None = None) -> None:
         self.by_id: dict[int, str] = {}
         self.taken: set[str] = set()
         if names:
@@ -60,7 +60,7 @@ class _Namer:
         return name
 
 
-def _count_vars(term, counts: dict[int, int]) -> None:
+def _count_vars(term: Term, counts: dict[int, int]) -> None:
     stack = [term]
     while stack:
         t = deref(stack.pop())
@@ -73,24 +73,24 @@ def _count_vars(term, counts: dict[int, int]) -> None:
 class Writer:
     """Formats terms; ``quoted`` writes atoms and strings so that they read back unchanged."""
 
-    def __init__(self, quoted: bool = True, names: dict | None = None):
+    def __init__(self, quoted: bool = True, names: dict[Var, str] | None = None) -> None:
         self.quoted = quoted
         self.namer = _Namer(names)
         self.counts: dict[int, int] = {}
 
-    def text(self, term, priority: int = 1200) -> str:
+    def text(self, term: Term, priority: int = 1200) -> str:
         """``term`` as text; its variables are counted first, so singletons print as ``_``."""
         self.prepare(term)
         return self._write(term, priority)
 
-    def prepare(self, term) -> None:
+    def prepare(self, term: Term) -> None:
         _count_vars(term, self.counts)
 
-    def write(self, term, priority: int = 1200) -> str:
+    def write(self, term: Term, priority: int = 1200) -> str:
         """A part of a term already passed to :meth:`prepare`."""
         return self._write(term, priority)
 
-    def _write(self, term, priority: int) -> str:
+    def _write(self, term: Term, priority: int) -> str:
         term = deref(term)
         if isinstance(term, Var):
             return self.namer.name(term, self.counts.get(id(term), 0) <= 1)
@@ -148,7 +148,7 @@ class Writer:
         functor = name if not self.quoted or _LETTER_ATOM.match(name) else _quote(name)
         return functor + "(" + ", ".join(self._write(a, 999) for a in args) + ")"
 
-    def _write_list(self, term) -> str:
+    def _write_list(self, term: Struct) -> str:
         items = []
         while True:
             items.append(self._write(term.args[0], 999))
@@ -162,10 +162,10 @@ class Writer:
         return "[" + ", ".join(items) + "|" + self._write(tail, 999) + "]"
 
 
-def _is_number(term) -> bool:
+def _is_number(term: Term) -> bool:
     return isinstance(term, (int, float)) and not isinstance(term, bool)
 
 
-def term_to_text(term, quoted: bool = True, names: dict | None = None, priority: int = 1200) -> str:
+def term_to_text(term: Term, quoted: bool = True, names: dict[Var, str] | None = None, priority: int = 1200) -> str:
     """``term`` in Prolog syntax; ``names`` maps variables to the names to print them with."""
     return Writer(quoted, names).text(term, priority)

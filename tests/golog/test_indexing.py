@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from golog.kb import KnowledgeBase
-from golog.terms import Var, deref, unify
 from golog.reader import read_term
+from golog.terms import Var, deref, unify
 
 KB = KnowledgeBase()
 FIRST_ARGUMENTS = ["a", "b", "f(a)", "f(b)", "g(x, y)", "1", "2", "X"]

@@ -6,6 +6,7 @@ import pytest
 
 from golog.engine import Engine
 from golog.errors import PrologError
+from golog.kb import KnowledgeBase, LoadError
 from golog.reader import Clause, Reader
 from golog.terms import Struct, resolve
 from golog.writer import term_to_text
@@ -152,7 +153,7 @@ def test_exceptions_are_caught_by_matching_catchers_only():
 
 
 def test_database_changes():
-    e = engine_with(":- dynamic counter/1.")
+    engine_with(":- dynamic counter/1.")
     e2 = engine_with()
     assert answers(e2, "assert(counter(0)), retract(counter(X)), assertz(counter(1)), asserta(counter(2))") != []
     assert values(e2, "counter(X)", "X") == ["2", "1"]
@@ -197,3 +198,12 @@ def test_output_goes_to_the_engine_stream():
     e = Engine(out)
     assert answers(e, "write(f('A b')), nl, writeq('A b'), format(' ~w=~a~n', [x, y])") == [{}]
     assert out.getvalue() == "f(A b)\n'A b' x=y\n"
+
+
+def test_a_body_goal_that_is_a_number_is_a_type_error():
+    # compiling it used to raise AttributeError ('int' object has no attribute 'name')
+    kb = KnowledgeBase()
+    with pytest.raises(LoadError, match="type error: expected callable, found 3"):
+        kb.load_text("foo :- bar, 3.\n", "bad.pl")
+    with pytest.raises(PrologError, match="type error: expected callable, found 3"):
+        kb.ask("assertz((foo :- 3))")

@@ -3,10 +3,10 @@
 import random
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
 
 from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, parse, read_term
-from golog.terms import String, Struct, Var, list_items, variant
+from golog.terms import String, Struct, Var, variant
 from golog.writer import term_to_text
 
 from .strategies import terms

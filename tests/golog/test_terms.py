@@ -1,10 +1,9 @@
 """Terms, unification, substitution and renaming."""
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
 
-from golog.terms import (Struct, Var, make_list, list_items, rename, resolve, same_term, substitute,
-                         term_variables, unify, variant)
 from golog.reader import read_term
+from golog.terms import Struct, Var, list_items, make_list, rename, resolve, same_term, substitute, term_variables, unify, variant
 
 from .strategies import terms
 

@@ -13,6 +13,10 @@ then lives in `--store FILE`, by default the log's name with `.sqlite`): a long 
 stopped and resumed, or split into seed ranges run side by side and summed with `--summarise
 LOG...`.
 
+An assembly that misses a target leaves the episode store as it was before that assembly beside
+the log (`LOG.seedN.sqlite`, named in its record as `store_before`): a copy of it and `--assemblies 1
+--seed N --store COPY` replays that assembly exactly.
+
 Targets: 0 crashes, 0 parts unaccounted for, every run that did not complete a safe stop; the
 exit status is 1 when one is missed (CI runs 20 assemblies beside the tests).
 """
@@ -21,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
+import sqlite3
 import sys
 import time
 import traceback
@@ -113,7 +118,16 @@ def main(argv=None) -> int:
             seed = args.seed + i
             if seed in done:
                 continue
+            before = sqlite3.connect(":memory:")
+            store.db.backup(before)           # what the assembly starts from, kept if it misses a target
             record = soak_one(seed, args.faults, store)
+            record["episodes_before"] = before.execute("SELECT count(*) FROM episodes").fetchone()[0]
+            if record["end"] in ("crash", "stopped") or record.get("parts_unaccounted"):
+                snapshot = (args.log or pathlib.Path("soak.jsonl")).with_suffix(f".seed{seed}.sqlite")
+                with sqlite3.connect(snapshot) as kept:
+                    before.backup(kept)
+                record["store_before"] = str(snapshot)
+            before.close()
             records.append(record)
             if log:
                 log.write(json.dumps(record) + "\n")

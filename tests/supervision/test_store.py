@@ -1,5 +1,6 @@
 """The episode store: indexed retrieval, utility accounts, forgetting, bad files, and durability
 under SIGKILL."""
+import json
 import os
 import signal
 import sqlite3
@@ -104,3 +105,21 @@ def test_a_campaign_killed_mid_write_loses_no_committed_episode(tmp_path):
     ids = {e.id for e in store.all()}
     assert set(committed) <= ids                  # every episode reported as stored is there
     assert all(e.schema.operator == "pick_part_from_pallet" for e in store.all())
+
+
+def test_a_soak_keeps_the_store_an_assembly_that_missed_a_target_started_from(tmp_path, monkeypatch):
+    from benchmarks import soak
+
+    def assembly(seed, faults, store):          # each learns an episode; the second loses a part
+        store.add(schema(steps=[f"feed_part(F, O, P{seed})"]), [], 0.1)
+        return {"seed": seed, "end": "safe_stop", "faults": 1, "seconds": 0.0,
+                "parts_unaccounted": ["p_o1: gone"] if seed == 2 else []}
+
+    monkeypatch.setattr(soak, "soak_one", assembly)
+    log = tmp_path / "soak.jsonl"
+    assert soak.main(["--assemblies", "3", "--seed", "1", "--log", str(log)]) == 1     # a target missed
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert [r["episodes_before"] for r in records] == [0, 1, 2]
+    assert "store_before" not in records[0] and "store_before" not in records[2]
+    kept = EpisodeStore(records[1]["store_before"])
+    assert records[1]["store_before"] == str(tmp_path / "soak.seed2.sqlite") and len(kept) == 1

@@ -9,13 +9,37 @@ import sys
 import time
 
 from planner.errors import PlannerError
+from planner.ground import GroundTask
 from planner.grounding import ground_task
 from planner.heuristics import HEURISTICS
 from planner.limits import LimitExceeded, Limits, peak_mb
 from planner.pddl import parse_task
 from planner.search import SEARCHES, solve
-from planner.search.result import SearchResult
+from planner.search.result import SOLVED, SearchResult
+from planner.task import Task
 from planner.validate import validate_plan
+
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from pathlib import Path
+    from typing import TypedDict, TypeVar
+
+    from planner.search.result import SearchJSON
+
+    _T = TypeVar("_T")
+
+    class _Phases(TypedDict):
+        facts: int | None
+        operators: int | None
+        grounding_seconds: float | None
+        search_seconds: float | None
+
+    class Report(SearchJSON, _Phases, total=False):
+        """What `python -m planner` prints (as JSON with --json)."""
+
+        valid: bool | None
+        peak_mb: float
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -63,7 +87,7 @@ class _Stopped(Exception):
         self.phase = phase
 
 
-def _phase(phase: str, limits: Limits, run):
+def _phase(phase: str, limits: Limits, run: Callable[[], _T]) -> _T:
     """`run()`, with a limit reached (or memory exhausted) in it reported as `_Stopped`."""
     try:
         return run()
@@ -81,15 +105,15 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         parser.error(str(error))
     start = time.perf_counter()
-    report: dict[str, object] = {
+    phases: _Phases = {
         "facts": None, "operators": None, "grounding_seconds": None, "search_seconds": None
     }
     try:
         task = _phase("parsing", limits, lambda: parse_task(args.domain, args.problem, limits))
         ground = _phase("grounding", limits, lambda: ground_task(task, limits=limits))
-        report["grounding_seconds"] = round(time.perf_counter() - start, 6)
-        report["facts"] = len(ground.facts)
-        report["operators"] = len(ground.operators)
+        phases["grounding_seconds"] = round(time.perf_counter() - start, 6)
+        phases["facts"] = len(ground.facts)
+        phases["operators"] = len(ground.operators)
         if args.export_pddl:
             paths = _export(ground if args.ground else task, args.export_pddl)
             if not args.json:
@@ -102,8 +126,8 @@ def main(argv: list[str] | None = None) -> int:
             stopped.stop.status, reason=f"{stopped.stop.reason} while {stopped.phase}"
         )
     else:
-        report["search_seconds"] = round(result.seconds, 6)
-    report = {**result.to_json(), **report}
+        phases["search_seconds"] = round(result.seconds, 6)
+    report: Report = {**result.to_json(), **phases}
     if result.solved:
         report["valid"] = _validate(task, result, limits, report)
     report["seconds"] = round(time.perf_counter() - start, 6)
@@ -112,10 +136,10 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(report))
     else:
         _print_report(report)
-    return 0 if report["status"] == "solved" else 1
+    return 0 if report["status"] == SOLVED else 1
 
 
-def _export(task, directory: str):
+def _export(task: Task | GroundTask, directory: str) -> tuple[Path, Path]:
     from planner.pddl_writer import export_pddl  # only runs that export need the writer
 
     try:
@@ -124,7 +148,7 @@ def _export(task, directory: str):
         raise PlannerError(f"--export-pddl {directory}: {error}") from None
 
 
-def _validate(task, result: SearchResult, limits: Limits, report: dict) -> bool | None:
+def _validate(task: Task, result: SearchResult, limits: Limits, report: Report) -> bool | None:
     """Whether the lifted validator accepts the plan (None: the limits stopped it first, which
     the report's reason says); an invalid plan turns the report's status to "invalid"."""
     try:
@@ -141,7 +165,7 @@ def _validate(task, result: SearchResult, limits: Limits, report: dict) -> bool 
     return check.valid
 
 
-def _fail(args, message: str) -> int:
+def _fail(args: argparse.Namespace, message: str) -> int:
     if args.json:
         print(
             json.dumps(
@@ -161,7 +185,7 @@ def _fail(args, message: str) -> int:
     return 1
 
 
-def _print_report(report: dict) -> None:
+def _print_report(report: Report) -> None:
     if report["facts"] is not None:
         print(
             f"task: {report['facts']} facts, {report['operators']} ground operators "
@@ -171,7 +195,7 @@ def _print_report(report: dict) -> None:
     bound = report["lower_bound"]
     proven = (
         f"; the optimal cost is at least {bound:g}"
-        if bound is not None and report["status"] != "solved"
+        if bound is not None and report["status"] != SOLVED
         else ""
     )
     searched = f"search: {report['algorithm']}{guided}, " if report["algorithm"] else ""
@@ -179,7 +203,7 @@ def _print_report(report: dict) -> None:
         f"{searched}status: {report['status']}"
         + (f" ({report['reason']}{proven})" if report["reason"] else "")
     )
-    if report["status"] == "solved":
+    if report["status"] == SOLVED:
         for i, step in enumerate(report["plan"], 1):
             print(f"{i:4d}. {step}")
         optimal = " (optimal)" if report["optimal"] else ""

@@ -12,26 +12,31 @@ implication over state atoms. The planning problem is read from a `planning_prob
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 from golog.kb import KnowledgeBase
-from planner.errors import PlannerError
 from golog.terms import Struct, deref, list_items, make_list, rename, resolve, term_variables
+from golog.terms import Term as LogicTerm
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
+from planner.errors import PlannerError
 from planner.task import (
     TRUE,
     And,
     Atom,
+    Binder,
     Binding,
     Effect,
+    Fact,
     Forall,
+    Formula,
     Imply,
     Not,
     Predicate,
     Schema,
     Task,
+    Term,
     Var,
 )
 
@@ -45,15 +50,15 @@ class FrameError(PlannerError, ValueError):
 # ---------------------------------------------------------------- golog terms to formulas
 
 
-def conjunction(goals: Sequence):
+def conjunction(goals: Sequence[LogicTerm]) -> LogicTerm:
     """The golog conjunction of `goals` (`true` when empty)."""
-    result = "true"
+    result: LogicTerm = "true"
     for goal in reversed(list(goals)):
         result = goal if result == "true" else Struct(",", (goal, result))
     return result
 
 
-def fact_of(term) -> tuple:
+def fact_of(term: LogicTerm) -> Fact:
     """A ground golog atom as a planner fact `(predicate, arg, ...)`."""
     term = deref(resolve(term))
     if isinstance(term, str):
@@ -65,14 +70,14 @@ def fact_of(term) -> tuple:
     return (term.name, *(_constant(a) for a in term.args))
 
 
-def _constant(term) -> str:
+def _constant(term: LogicTerm) -> str:
     term = deref(term)
     if isinstance(term, Struct):
         raise FrameError(f"{term_to_text(term)}: a fact's arguments must be constants")
     return str(term)
 
 
-def fact_term(fact: tuple):
+def fact_term(fact: Fact) -> LogicTerm:
     """The golog term of a planner fact."""
     return fact[0] if len(fact) == 1 else Struct(fact[0], tuple(fact[1:]))
 
@@ -90,7 +95,7 @@ class _Translator:
     def var(term: LogicVar) -> Var:
         return Var(f"{term.name or 'V'}_{term.id}")
 
-    def term(self, term):
+    def term(self, term: LogicTerm) -> Term:
         term = deref(term)
         if isinstance(term, LogicVar):
             return self.var(term)
@@ -100,7 +105,7 @@ class _Translator:
             )
         return str(term)
 
-    def atom(self, term) -> Atom:
+    def atom(self, term: LogicTerm) -> Atom:
         term = deref(term)
         if isinstance(term, str):
             return Atom(term, ())
@@ -114,13 +119,13 @@ class _Translator:
             raise FrameError(f"{self.where}: {term_to_text(term)} is not a state fact")
         return Atom(term.name, tuple(self.term(a) for a in term.args))
 
-    def condition(self, term, bound: set[str]):
+    def condition(self, term: LogicTerm, bound: set[str]) -> Formula:
         """A Keep condition: an atom, `not(Atom)`, or `all(C, List, Goal)` with List bound;
         variables outside `bound` (the schema's parameters) are universally quantified."""
         term = deref(term)
-        if _is_negative(term):
+        if isinstance(term, Struct) and _is_negative(term):
             return Not(self.condition(term.args[0], bound))
-        if _is_quantified(term):
+        if isinstance(term, Struct) and _is_quantified(term):
             variable, listed, goal = term.args
             variable = deref(variable)
             items = list_items(resolve(listed))
@@ -129,7 +134,7 @@ class _Translator:
                     f"{self.where}: all(C, List, Goal) needs a variable C and a list bound by "
                     f"Info, got {term_to_text(resolve(term))}"
                 )
-            parts = []
+            parts: list[Formula] = []
             for item in items:
                 variable.ref = item
                 try:
@@ -144,13 +149,13 @@ class _Translator:
             )
         return self.atom(term)
 
-    def conditions(self, term, bound: set[str]):
+    def conditions(self, term: LogicTerm, bound: set[str]) -> Formula:
         items = list_items(deref(term))
         if items is None:
             return self.condition(term, bound)
         return And(tuple(self.condition(item, bound) for item in items))
 
-    def universal(self, goal, bound: set[str]):
+    def universal(self, goal: LogicTerm, bound: set[str]) -> Formula:
         """`goal` with its variables outside `bound` universally quantified."""
         body = self.condition(goal, bound)
         free = [v for v in term_variables(goal) if self.var(v).name not in bound]
@@ -159,12 +164,12 @@ class _Translator:
         return Forall(tuple((self.var(v), OBJECT) for v in free), body)
 
 
-def _is_quantified(term) -> bool:
+def _is_quantified(term: LogicTerm) -> bool:
     term = deref(term)
     return isinstance(term, Struct) and term.name == "all" and len(term.args) == 3
 
 
-def _is_negative(term) -> bool:
+def _is_negative(term: LogicTerm) -> bool:
     term = deref(term)
     return (
         isinstance(term, Struct) and term.name in ("not", "\\+") and len(term.args) == 1
@@ -180,27 +185,28 @@ class FrameOperator:
 
     name: str
     cost: float
-    head: Struct
-    info: list
-    keep: list
-    delete: list
-    add: list
+    head: Struct | str  # name(Params...), or the atom name for an operator without parameters
+    info: list[LogicTerm]
+    keep: list[LogicTerm]
+    delete: list[LogicTerm]
+    add: list[LogicTerm]
     expansion: str | None
 
     @classmethod
     def read(cls, kb: KnowledgeBase, name: str) -> FrameOperator:
-        functionality = kb.get_value(name, "op_functionality")
-        parts = list_items(rename(functionality)) if functionality != "nil" else None
+        functionality = kb.get_value(name, "op_functionality")  # None: no such slot
+        parts = list_items(rename(functionality)) if functionality not in (None, "nil") else None
         if parts is None or len(parts) != 5:
             raise FrameError(
                 f"operator {name}: op_functionality must be [Head, Info, Keep, Del, Add]"
             )
-        head, *lists = parts
-        lists = [list_items(part) for part in lists]
-        if any(part is None for part in lists):
+        info, keep, delete, add = (list_items(part) for part in parts[1:])
+        if info is None or keep is None or delete is None or add is None:
             raise FrameError(f"operator {name}: Info, Keep, Del and Add must be lists")
-        head = deref(head)
-        if head != name and not (isinstance(head, Struct) and head.name == name):
+        head = deref(parts[0])
+        if head == name:
+            head = name
+        elif not (isinstance(head, Struct) and head.name == name):
             raise FrameError(
                 f"operator {name}: the head {term_to_text(head)} must be {name}(...)"
             )
@@ -211,12 +217,12 @@ class FrameOperator:
             )
         expansion = kb.get_value(name, "get_op_expansion")
         return cls(
-            name, cost, head, *lists, None if expansion == "nil" else str(expansion)
+            name, cost, head, info, keep, delete, add, None if expansion in (None, "nil") else str(expansion)
         )
 
     def fresh(self) -> FrameOperator:
         """A copy with fresh variables."""
-        head, info, keep, delete, add = list_items(
+        head, info, keep, delete, add = _items(
             rename(
                 make_list(
                     [
@@ -229,14 +235,17 @@ class FrameOperator:
                 )
             )
         )
+        head = deref(head)
+        if not isinstance(head, Struct | str):
+            raise FrameError(f"operator {self.name}: the head {term_to_text(head)} is not a term it can have")
         return FrameOperator(
             self.name,
             self.cost,
             head,
-            list_items(info),
-            list_items(keep),
-            list_items(delete),
-            list_items(add),
+            _items(info),
+            _items(keep),
+            _items(delete),
+            _items(add),
             self.expansion,
         )
 
@@ -249,6 +258,14 @@ class FrameOperator:
                 for v in term_variables(literal):
                     found.setdefault(id(v), v)
         return list(found.values())
+
+
+def _items(term: LogicTerm) -> list[LogicTerm]:
+    """The items of a golog list this module made (so a proper list)."""
+    items = list_items(term)
+    if items is None:
+        raise FrameError(f"{term_to_text(term)} is not a list")
+    return items
 
 
 def task_operators(kb: KnowledgeBase, problem: str | None = None) -> list[str]:
@@ -274,11 +291,11 @@ class FrameTask:
     operators: dict[str, FrameOperator]
     head_arity: dict[str, int]
     problem: str
-    initial: list[tuple] = field(default_factory=list)
-    goal: list[tuple] = field(default_factory=list)
+    initial: list[Fact] = field(default_factory=list)
+    goal: list[Fact] = field(default_factory=list)
 
 
-def _match(pattern: Atom, fact: tuple, binding: dict) -> dict | None:
+def _match(pattern: Atom, fact: Fact, binding: dict[str, str]) -> dict[str, str] | None:
     if pattern.predicate != fact[0] or len(pattern.args) != len(fact) - 1:
         return None
     extended = binding
@@ -296,7 +313,9 @@ def _match(pattern: Atom, fact: tuple, binding: dict) -> dict | None:
     return extended
 
 
-def _join(atoms: list[Atom], index: dict[str, list[tuple]], binding: dict):
+def _join(
+    atoms: list[Atom], index: dict[str, list[Fact]], binding: dict[str, str]
+) -> Iterator[dict[str, str]]:
     if not atoms:
         yield binding
         return
@@ -311,14 +330,16 @@ def _join(atoms: list[Atom], index: dict[str, list[tuple]], binding: dict):
 class _Instance:
     """An operator after Info: its lifted schema pieces, and the per-instance precondition."""
 
-    values: dict
+    values: dict[str, str]
     positive: list[Atom]
     adds: list[Atom]
-    extra: object
+    extra: Formula
 
 
-def problem_facts(kb: KnowledgeBase, problem: str, slot: str) -> list[tuple]:
+def problem_facts(kb: KnowledgeBase, problem: str, slot: str) -> list[Fact]:
     value = kb.get_value(problem, slot)
+    if value is None:
+        raise FrameError(f"{problem} has no {slot} slot (or a demon refused to read it)")
     items = list_items(value) if value != "nil" else None
     if items is None:
         raise FrameError(
@@ -338,7 +359,10 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
             "the knowledge base has no task-level operators (tasklevel_operator)"
         )
     translator = _Translator("")
-    schemas, instances, arity, kept = [], {}, {}, {}
+    schemas: list[Schema] = []
+    instances: dict[str, list[_Instance]] = {}
+    arity: dict[str, int] = {}
+    kept: dict[str, FrameOperator] = {}
     predicates: dict[str, Predicate] = {}
 
     def declare(atom: Atom) -> None:
@@ -397,21 +421,21 @@ def read_task(kb: KnowledgeBase, problem: str = "cranfield_problem") -> FrameTas
     return FrameTask(kb, task, kept, arity, problem, initial, goal)
 
 
-def _fixed_binder(bindings: list[Binding]):
-    def binder(task, schema):
+def _fixed_binder(bindings: list[Binding]) -> Binder:
+    def binder(task: Task, schema: Schema) -> list[Binding]:
         return bindings
 
     return binder
 
 
 def _instances(
-    kb: KnowledgeBase, op: FrameOperator, params: list[LogicVar], translator
-):
+    kb: KnowledgeBase, op: FrameOperator, params: list[LogicVar], translator: _Translator
+) -> Iterator[_Instance]:
     """The operator's Info solutions: the parameters Info bound, the positive preconditions and
     the added facts (with the other parameters as variables), and the all/3 conditions."""
     bound = {translator.var(v).name for v in params}
     for _ in kb.engine.solve(conjunction(op.info)):
-        values = {}
+        values: dict[str, str] = {}
         for v in params:
             value = deref(v)
             if isinstance(value, Struct):
@@ -435,18 +459,20 @@ def _instances(
         )
 
 
-def _reachable_bindings(schemas: list[Schema], instances: dict, initial: list[tuple]):
+def _reachable_bindings(
+    schemas: list[Schema], instances: dict[str, list[_Instance]], initial: list[Fact]
+) -> dict[str, list[Binding]]:
     """Complete each Info solution by joining its positive preconditions with the facts that are
     reachable ignoring deletes and negative conditions, to a fixpoint."""
     reached = set(initial)
-    index: dict[str, list[tuple]] = {}
+    index: dict[str, list[Fact]] = {}
     for fact in sorted(reached):
         index.setdefault(fact[0], []).append(fact)
-    found: dict[str, dict[tuple, Binding]] = {s.name: {} for s in schemas}
+    found: dict[str, dict[tuple[str, ...], Binding]] = {s.name: {} for s in schemas}
     changed = True
     while changed:
         changed = False
-        new_facts = set()
+        new_facts: set[Fact] = set()
         for schema in schemas:
             names = [v.name for v, _ in schema.parameters]
             known = found[schema.name]

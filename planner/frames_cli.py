@@ -20,6 +20,7 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable
+from typing import NotRequired, TypedDict
 
 from golog.errors import GologError
 from golog.kb import KnowledgeBase
@@ -32,6 +33,7 @@ from planner.operation import TaskOperation, store_plan, task_operations
 from planner.pddl_writer import export_pddl
 from planner.positive import without_negative_preconditions
 from planner.search import SEARCHES
+from planner.status import SearchStatus
 from planner.validate import validate_plan
 from planner.variants import frame_name, make_variant, missing_tool_note
 
@@ -107,7 +109,36 @@ def with_goal(kb: KnowledgeBase, problem: str, goals: list[str]) -> str:
     return name
 
 
-def summary(plan: FramePlan, steps: list[TaskOperation], kb_seconds: float, knowledge: str) -> dict:
+class Report(TypedDict):
+    """What the command prints (as JSON with --json): the DESIGN.md keys and where the time went."""
+
+    status: str  # a SearchStatus
+    length: int | None
+    cost: float | None
+    optimal: bool
+    expanded: int
+    generated: int
+    seconds: float
+    elementary_operations: int
+    plan: list[str]
+    reason: str
+    problem: str
+    algorithm: str
+    heuristic: str
+    knowledge: str
+    lower_bound: float | None
+    estimate_at_start: float | None
+    operator_counts: dict[str, int]
+    facts: int
+    ground_operators: int
+    seconds_loading_kb: float
+    seconds_reading_operators: float
+    seconds_grounding: float
+    seconds_domain_knowledge: float
+    frame: NotRequired[str]  # with --show: the task operation's frame
+
+
+def summary(plan: FramePlan, steps: list[TaskOperation], kb_seconds: float, knowledge: str) -> Report:
     """The report of a planning run (the DESIGN.md keys and where the time went)."""
     result = plan.result
     return {
@@ -137,7 +168,7 @@ def summary(plan: FramePlan, steps: list[TaskOperation], kb_seconds: float, know
     }
 
 
-def guidance(report: dict) -> str:
+def guidance(report: Report) -> str:
     """What guided the search and what it merged, in words."""
     guides = [] if report["heuristic"] in ("", "blind") else [report["heuristic"]]
     if uses_estimate(report["knowledge"]) and report["algorithm"] != "bfs":  # bfs takes no estimate
@@ -146,13 +177,13 @@ def guidance(report: dict) -> str:
     return text + (", symmetric states merged" if uses_symmetry(report["knowledge"]) else "")
 
 
-def print_report(report: dict, steps: list[TaskOperation]) -> None:
+def print_report(report: Report, steps: list[TaskOperation]) -> None:
     for number, step in enumerate(steps, 1):
         print(f"{number:2d}. {step.text()}")
         for operation in step.elementary:
             print(f"      {operation}")
     print()
-    if report["status"] == "solved":
+    if report["status"] == SearchStatus.SOLVED:
         counts = ", ".join(f"{n} {op}" for op, n in report["operator_counts"].items())
         print(f"{report['length']} task operations (cost {report['cost']:g}, "
               f"{'optimal' if report['optimal'] else 'not proven optimal'}), "

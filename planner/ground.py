@@ -127,7 +127,7 @@ class GroundTask(Record):
         init: int,
         goal: tuple[Clause, ...],
         fact_index: dict[Fact, int] | None = None,
-        static_facts: frozenset = frozenset(),
+        static_facts: frozenset[Fact] = frozenset(),
         unsolvable_reason: str | None = None,
     ) -> None:
         self.name = name

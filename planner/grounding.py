@@ -13,7 +13,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 
 from planner.ground import Clause, ConditionalEffect, GroundOperator, GroundTask
 from planner.limits import UNLIMITED, Limits
@@ -30,15 +30,21 @@ from planner.task import (
     TRUE,
     And,
     Atom,
+    Binder,
     Binding,
     Equals,
     Fact,
+    Formula,
     FunctionTerm,
     Schema,
     Task,
     Var,
     fact_str,
 )
+
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from planner.normal_form import GroundFormula
 
 DNF_LIMIT = 4096
 
@@ -49,8 +55,8 @@ class _Candidate:
 
     __slots__ = ("schema", "args", "cost", "precondition", "effects")
 
-    def __init__(self, schema: str, args: tuple[str, ...], cost: float, precondition,
-                 effects: list[tuple[tuple, bool, object]]) -> None:
+    def __init__(self, schema: str, args: tuple[str, ...], cost: float, precondition: GroundFormula,
+                 effects: list[tuple[Fact, bool, GroundFormula]]) -> None:
         self.schema = schema
         self.args = args
         self.cost = cost
@@ -97,15 +103,17 @@ def _why_static_goal_fails(task: Task, inst: Instantiator) -> str:
 # ---------------------------------------------------------------- parameter bindings
 
 
-def _ground_schema(task: Task, schema: Schema, inst: Instantiator, join: _StaticJoin):
+def _ground_schema(
+    task: Task, schema: Schema, inst: Instantiator, join: _StaticJoin
+) -> Iterator[_Candidate]:
     join_atoms = [
         part
         for part in _conjuncts(schema.precondition)
         if isinstance(part, Atom) and inst.is_static(part.predicate)
     ]
     equalities = [part for part in _conjuncts(schema.precondition) if isinstance(part, Equals)]
-    seeds = _binder_bindings(task, schema, inst) if schema.binder else [Binding({})]
-    seen = set()
+    seeds = _binder_bindings(task, schema, schema.binder, inst) if schema.binder else [Binding({})]
+    seen: set[tuple[str, ...]] = set()
     names = [v.name for v, _ in schema.parameters]
     for seed in seeds:
         precondition = (
@@ -126,9 +134,10 @@ def _ground_schema(task: Task, schema: Schema, inst: Instantiator, join: _Static
                     yield candidate
 
 
-def _binder_bindings(task: Task, schema: Schema, inst: Instantiator):
+def _binder_bindings(task: Task, schema: Schema, binder: Binder, inst: Instantiator) -> Iterator[Binding]:
+    """The bindings `binder` (the schema's) gives that fit the parameters' types."""
     parameter_types = {v.name: t for v, t in schema.parameters}
-    for solution in schema.binder(task, schema):
+    for solution in binder(task, schema):
         if not isinstance(solution, Binding):
             solution = Binding(dict(solution))
         binding = solution.values
@@ -147,7 +156,7 @@ def _binder_bindings(task: Task, schema: Schema, inst: Instantiator):
             yield solution
 
 
-def _conjuncts(formula):
+def _conjuncts(formula: Formula) -> Iterator[Formula]:
     if isinstance(formula, And):
         for part in formula.parts:
             yield from _conjuncts(part)
@@ -158,17 +167,17 @@ def _conjuncts(formula):
 class _StaticJoin:
     """Extends bindings by matching static precondition atoms against the static facts."""
 
-    def __init__(self, static_facts: set, limits: Limits) -> None:
+    def __init__(self, static_facts: set[Fact], limits: Limits) -> None:
         self.limits = limits
         self._by_predicate: dict[str, list[Fact]] = {}
         for fact in sorted(static_facts):
             self._by_predicate.setdefault(fact[0], []).append(fact)
-        self._index: dict[tuple, dict[tuple, list[Fact]]] = {}
+        self._index: dict[tuple[str, tuple[int, ...]], dict[tuple[str, ...], list[Fact]]] = {}
 
-    def _matches(self, predicate: str, bound: tuple[int, ...], values: tuple) -> list[Fact]:
+    def _matches(self, predicate: str, bound: tuple[int, ...], values: tuple[str, ...]) -> list[Fact]:
         key = (predicate, bound)
         if key not in self._index:
-            table: dict[tuple, list[Fact]] = {}
+            table: dict[tuple[str, ...], list[Fact]] = {}
             for fact in self._by_predicate.get(predicate, ()):
                 table.setdefault(tuple(fact[1 + i] for i in bound), []).append(fact)
             self._index[key] = table
@@ -181,10 +190,10 @@ class _StaticJoin:
         equalities: list[Equals],
         schema: Schema,
         inst: Instantiator,
-    ):
+    ) -> Iterator[dict[str, str]]:
         types = {v.name: t for v, t in schema.parameters}
 
-        def fits(binding) -> bool:
+        def fits(binding: Mapping[str, str]) -> bool:
             for eq in equalities:
                 left = binding.get(eq.left.name, None) if isinstance(eq.left, Var) else eq.left
                 right = binding.get(eq.right.name, None) if isinstance(eq.right, Var) else eq.right
@@ -192,7 +201,7 @@ class _StaticJoin:
                     return False
             return True
 
-        def walk(binding, remaining):
+        def walk(binding: dict[str, str], remaining: list[Atom]) -> Iterator[dict[str, str]]:
             if not remaining:
                 yield binding
                 return
@@ -236,13 +245,18 @@ class _StaticJoin:
 
 
 def _ground_operator(
-    task: Task, schema: Schema, precondition, binding: dict, args: tuple, inst: Instantiator
+    task: Task,
+    schema: Schema,
+    precondition: Formula,
+    binding: dict[str, str],
+    args: tuple[str, ...],
+    inst: Instantiator,
 ) -> _Candidate | None:
     name = "(" + " ".join((schema.name, *args)) + ")"
     pre = inst.ground(precondition, binding, name)
     if pre is False:
         return None
-    effects = []
+    effects: list[tuple[Fact, bool, GroundFormula]] = []
     for effect in schema.effects:
         for full in inst.bindings(effect.variables, binding):
             condition = inst.ground(effect.condition, full, name)
@@ -251,8 +265,8 @@ def _ground_operator(
     return _Candidate(schema.name, args, _cost(task, schema, binding, name), pre, effects)
 
 
-def _cost(task: Task, schema: Schema, binding: dict, where: str) -> float:
-    cost = schema.cost
+def _cost(task: Task, schema: Schema, binding: dict[str, str], where: str) -> float:
+    cost: float | FunctionTerm = schema.cost
     if isinstance(cost, FunctionTerm):
         key = (cost.name, *(ground_term(t, binding, where) for t in cost.args))
         if key not in task.function_values:
@@ -271,9 +285,9 @@ def _cost(task: Task, schema: Schema, binding: dict, where: str) -> float:
 def _build(
     task: Task,
     candidates: list[_Candidate],
-    init: set,
-    goal,
-    static_facts: frozenset,
+    init: set[Fact],
+    goal: GroundFormula,
+    static_facts: frozenset[Fact],
     dnf_limit: int,
     limits: Limits,
 ) -> GroundTask:
@@ -282,13 +296,13 @@ def _build(
     facts = sorted(reached)
     index = {fact: i for i, fact in enumerate(facts)}
 
-    def mask(literals) -> int:
+    def mask(literals: Iterable[Fact]) -> int:
         m = 0
         for fact in literals:
             m |= 1 << index[fact]
         return m
 
-    def clauses_of(formula, where: str) -> tuple[Clause, ...]:
+    def clauses_of(formula: GroundFormula, where: str) -> tuple[Clause, ...]:
         return tuple(
             Clause(mask(pos), mask(neg))
             for pos, neg in dnf(restrict(formula, reached), dnf_limit, where, limits)
@@ -298,7 +312,9 @@ def _build(
     for c in (c for c, on in zip(candidates, fired) if on):
         limits.check()
         clauses = clauses_of(c.precondition, c.name)
-        add, delete, conditional = set(), set(), []
+        add: set[Fact] = set()
+        delete: set[Fact] = set()
+        conditional: list[ConditionalEffect] = []
         for fact, is_delete, condition in c.effects:
             if fact not in reached:
                 continue  # deleting a fact that never holds changes nothing
@@ -353,31 +369,29 @@ def _merge(effects: list[ConditionalEffect]) -> list[ConditionalEffect]:
     return list(merged.values())
 
 
-def relaxed_holds(formula, reached: set) -> bool:
+def relaxed_holds(formula: GroundFormula, reached: set[Fact]) -> bool:
     """Whether `formula` can hold once the facts in `reached` can: negative literals count as
     true (the delete relaxation)."""
     if formula is True or formula is False:
         return formula
-    kind = formula[0]
-    if kind == "lit":
+    if formula[0] == "lit":
         return not formula[2] or formula[1] in reached
-    if kind == "and":
+    if formula[0] == "and":
         return all(relaxed_holds(p, reached) for p in formula[1])
     return any(relaxed_holds(p, reached) for p in formula[1])
 
 
-def restrict(formula, reached: set):
+def restrict(formula: GroundFormula, reached: set[Fact]) -> GroundFormula:
     """`formula` with literals on facts outside `reached` decided (those facts never hold)."""
     if formula is True or formula is False:
         return formula
-    kind = formula[0]
-    if kind == "lit":
+    if formula[0] == "lit":
         return formula if formula[1] in reached else not formula[2]
     parts = [restrict(p, reached) for p in formula[1]]
-    return conjoin(parts) if kind == "and" else disjoin(parts)
+    return conjoin(parts) if formula[0] == "and" else disjoin(parts)
 
 
-def _positive_facts(formula, out: set) -> set:
+def _positive_facts(formula: GroundFormula, out: set[Fact]) -> set[Fact]:
     if formula is True or formula is False:
         return out
     if formula[0] == "lit":
@@ -390,8 +404,8 @@ def _positive_facts(formula, out: set) -> set:
 
 
 def _relaxed_reachable(
-    candidates: list[_Candidate], init: set, limits: Limits
-) -> tuple[set, list[bool]]:
+    candidates: list[_Candidate], init: set[Fact], limits: Limits
+) -> tuple[set[Fact], list[bool]]:
     """Facts and operators reachable when deletes and negative literals are ignored.
 
     Semi-naive: a precondition or effect condition is re-evaluated only when a fact it mentions
@@ -400,7 +414,7 @@ def _relaxed_reachable(
     reached = set(init)
     fired = [False] * len(candidates)
     done_effects: set[tuple[int, int]] = set()
-    watchers: dict = {}
+    watchers: dict[Fact, list[tuple[int, int]]] = {}
     for i, c in enumerate(candidates):
         limits.check()
         for fact in _positive_facts(c.precondition, set()):
@@ -411,10 +425,11 @@ def _relaxed_reachable(
                     watchers.setdefault(fact, []).append((i, j))
     agenda = {(i, -1) for i in range(len(candidates))}
     while agenda:
-        new_facts = set()
+        new_facts: set[Fact] = set()
         for i, j in sorted(agenda):
             limits.check()
             c = candidates[i]
+            effects: Sequence[int]
             if j < 0:
                 if fired[i] or not relaxed_holds(c.precondition, reached):
                     continue
@@ -437,7 +452,7 @@ def _relaxed_reachable(
     return reached, fired
 
 
-def _why_unreachable(candidates: list[_Candidate], reached: set, goal, limits: Limits) -> str:
+def _why_unreachable(candidates: list[_Candidate], reached: set[Fact], goal: GroundFormula, limits: Limits) -> str:
     added = {fact for c in candidates for fact, is_delete, _ in c.effects if not is_delete}
     clauses = dnf(goal, DNF_LIMIT, "goal", limits)
     if not clauses:

@@ -21,17 +21,24 @@ from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 
 from golog.kb import KnowledgeBase
-from golog.terms import Struct, deref, resolve
+from golog.terms import Struct, Term, deref, resolve
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
+from planner.errors import PlannerError
 from planner.frames import fact_of, fact_term
 from planner.ground import GroundTask, bits
+from planner.task import Fact
 
 INF = float("inf")
 NONE = "none"
+PLACES = ("held", "loose", "used")  # and store(Resource, Value)
+
+Store = tuple[str, str]  # (resource, value): the value the resource must hold to fetch from it
+Stores = dict[str, frozenset[Store]]  # kind -> the stores its objects can be fetched from
+Switching = dict[tuple[int, tuple[str, ...]], float]  # (items left, values held) -> cost
 
 
-def _answers(kb: KnowledgeBase, goal) -> list:
+def _answers(kb: KnowledgeBase, goal: Struct) -> list[Struct]:
     """The goal term resolved under each of its solutions."""
     found = []
     for _ in kb.engine.solve(goal):
@@ -39,14 +46,14 @@ def _answers(kb: KnowledgeBase, goal) -> list:
     return found
 
 
-def _call(kb: KnowledgeBase, name: str, *args):
+def _call(kb: KnowledgeBase, name: str, *args: Term | None) -> list[tuple[Term, ...]]:
     """The resolved argument tuples of every solution of name(args...), unbound args as
     fresh variables."""
-    args = tuple(LogicVar(f"A{i}") if a is None else a for i, a in enumerate(args))
-    return [deref(answer).args for answer in _answers(kb, Struct(name, args))]
+    terms = tuple(LogicVar(f"A{i}") if a is None else a for i, a in enumerate(args))
+    return [answer.args for answer in _answers(kb, Struct(name, terms))]
 
 
-def _number(kb_value) -> float:
+def _number(kb_value: Term) -> float:
     value = deref(kb_value)
     if not isinstance(value, int | float):
         raise TypeError(f"expected a number, got {term_to_text(value)}")
@@ -75,12 +82,23 @@ class Resource:
 
 @dataclass
 class Item:
-    done: tuple
+    done: Fact
     bit: int
     kind: str
     cost: float
     needs: dict[str, str] = field(default_factory=dict)  # resource name -> value
     before: int = 0  # mask of item indices that must be done first
+
+
+@dataclass
+class _Supply:
+    """The usable objects of one kind in a state, and where they are."""
+
+    objects: set[str] = field(default_factory=set)
+    used: set[str] = field(default_factory=set)  # representing a component already
+    held: int = 0  # in the robot
+    loose: int = 0  # reachable without a resource
+    stores: set[Store] = field(default_factory=set)  # the stores the others are in
 
 
 @dataclass
@@ -102,7 +120,8 @@ class SequencingEstimate:
     new_cost: dict[str, float]
     fetch_cost: float
     buffer_cost: float
-    _memo: dict = field(default_factory=dict)
+    # the stores of the kinds -> memo of `_switching`
+    _memo: dict[tuple[tuple[str, frozenset[Store]], ...], Switching] = field(default_factory=dict)
 
     @classmethod
     def from_knowledge(
@@ -126,7 +145,7 @@ class SequencingEstimate:
         for name, held, value, empty, acquire, release in _call(
             kb, "sequential_resource", None, None, None, None, None, None
         ):
-            values = {}
+            values: dict[int, str] = {}
             for bit, fact in enumerate(ground.facts):
                 for _ in kb.engine.solve(Struct("=", (held, fact_term(fact)))):
                     values[bit] = str(deref(value))
@@ -149,28 +168,35 @@ class SequencingEstimate:
             for o, k in _call(kb, "object_kind", None, None)
         }
         # an object is usable for a kind's items when some operator making an item true names it
-        usable: dict[str, set] = {}
+        usable: dict[str, set[str]] = {}
         done_bits = {item.bit: item.kind for item in items}
         for op in ground.operators:
             for bit in bits(op.add):
-                kind = done_bits.get(bit)
-                if kind is not None:
-                    usable.setdefault(kind, set()).update(
-                        a for a in op.args if kind_of.get(a) == kind
+                made = done_bits.get(bit)
+                if made is not None:
+                    usable.setdefault(made, set()).update(
+                        a for a in op.args if kind_of.get(a) == made
                     )
-        places = {}
+        places: dict[int, tuple[str, str, str | None, str | None]] = {}
+        resource_names = {r.name for r in resources}
         for bit, fact in enumerate(ground.facts):
-            for _, obj, place in _call(kb, "object_place", fact_term(fact), None, None):
-                obj, place = str(deref(obj)), deref(place)
-                if isinstance(place, Struct) and place.name == "store":
-                    places[bit] = (
-                        obj,
-                        "store",
-                        term_to_text(place.args[0]),
-                        str(deref(place.args[1])),
-                    )
-                else:
+            for _, obj_term, place_term in _call(kb, "object_place", fact_term(fact), None, None):
+                obj, place = str(deref(obj_term)), deref(place_term)
+                if isinstance(place, Struct) and place.name == "store" and len(place.args) == 2:
+                    store = term_to_text(place.args[0])
+                    if store not in resource_names:
+                        raise PlannerError(
+                            f"object_place: {obj} in store({store}, ...), but {store} is no "
+                            f"sequential_resource"
+                        )
+                    places[bit] = (obj, "store", store, str(deref(place.args[1])))
+                elif str(place) in PLACES:
                     places[bit] = (obj, str(place), None, None)
+                else:
+                    raise PlannerError(
+                        f"object_place: {term_to_text(place)} (for {obj}) is not a place: "
+                        f"held, loose, used or store(Resource, Value)"
+                    )
         new_cost = {
             str(deref(k)): _number(c) for k, c in _call(kb, "new_objects", None, None)
         }
@@ -206,33 +232,24 @@ class SequencingEstimate:
                 for r in self.resources
                 if r.release_at_end and r.current(state) != NONE
             ), ""
-        free: dict[
-            str, dict
-        ] = {}  # kind -> {"held": n, "loose": n, stores: {(res, value)}}
+        free: dict[str, _Supply] = {}  # kind -> where its usable objects are
         for bit in bits(state & self._place_mask):
             obj, place, resource, value = self.places[bit]
             kind = self._kind_of.get(obj)
             if kind is None or obj not in self._usable.get(kind, ()):
                 continue
-            entry = free.setdefault(
-                kind,
-                {
-                    "objects": set(),
-                    "used": set(),
-                    "held": 0,
-                    "loose": 0,
-                    "stores": set(),
-                },
-            )
-            entry["objects"].add(obj)
+            entry = free.get(kind)
+            if entry is None:
+                entry = free[kind] = _Supply()
+            entry.objects.add(obj)
             if place == "used":
-                entry["used"].add(obj)
+                entry.used.add(obj)
             elif place == "held":
-                entry["held"] += 1
+                entry.held += 1
             elif place == "loose":
-                entry["loose"] += 1
-            else:
-                entry["stores"].add((resource, value))
+                entry.loose += 1
+            elif resource is not None and value is not None:  # in a store
+                entry.stores.add((resource, value))
         total = 0.0
         needed: dict[str, int] = {}
         for i in remaining:
@@ -240,11 +257,11 @@ class SequencingEstimate:
             total += item.cost
             if item.kind != NONE:
                 needed[item.kind] = needed.get(item.kind, 0) + 1
-        stores: dict[str, frozenset] = {}
+        stores: Stores = {}
         for kind, count in needed.items():
-            entry = free.get(kind)
-            existing = entry["objects"] if entry else set()
-            available = len(existing - entry["used"]) if entry else 0
+            supply = free.get(kind)
+            existing = supply.objects if supply else set()
+            available = len(existing - supply.used) if supply else 0
             creatable = (
                 len(self._usable.get(kind, set()) - existing)
                 if kind in self.new_cost
@@ -262,11 +279,11 @@ class SequencingEstimate:
                     + (f" ({', '.join(unusable)} cannot be used)" if unusable else "")
                 )
             total += max(0, count - available) * self.new_cost.get(kind, 0)
-            if entry and entry["held"]:
+            if supply and supply.held:
                 total -= self.fetch_cost
-            if kind in self.new_cost or (entry and (entry["held"] or entry["loose"])):
+            if kind in self.new_cost or (supply and (supply.held or supply.loose)):
                 continue  # some object of the kind can be had without a store
-            stores[kind] = frozenset(entry["stores"]) if entry else frozenset()
+            stores[kind] = frozenset(supply.stores) if supply else frozenset()
         mask = 0
         for i in remaining:
             mask |= 1 << i
@@ -275,7 +292,7 @@ class SequencingEstimate:
         memo = self._memo.setdefault(signature, {})
         return total + self._switching(mask, held, stores, memo), ""
 
-    def _switching(self, mask: int, held: tuple, stores: dict, memo: dict) -> float:
+    def _switching(self, mask: int, held: tuple[str, ...], stores: Stores, memo: Switching) -> float:
         """The cheapest resource switching to make the items of `mask` true from `held`."""
         key = (mask, held)
         cached = memo.get(key)
@@ -338,7 +355,7 @@ def object_symmetry(kb: KnowledgeBase, ground: GroundTask) -> Callable[[int], Ha
     kind_of = {
         str(deref(o)): str(deref(k)) for o, k in _call(kb, "object_kind", None, None)
     }
-    static_signature: dict[str, list] = {}
+    static_signature: dict[str, list[Fact]] = {}
     for fact in sorted(ground.static_facts):
         for obj in set(fact[1:]) & kind_of.keys():
             static_signature.setdefault(obj, []).append(
@@ -355,7 +372,7 @@ def object_symmetry(kb: KnowledgeBase, ground: GroundTask) -> Callable[[int], Ha
     }
     groups = sorted(set(group_of.values()))
     group_index = {g: i for i, g in enumerate(groups)}
-    pattern_ids: dict[tuple, int] = {}
+    pattern_ids: dict[Fact, int] = {}
     per_bit: dict[int, tuple[str, int, int]] = {}
     for bit, objs in mentions.items():
         if len(objs) == 1 and objs[0] in group_of:
@@ -373,10 +390,9 @@ def object_symmetry(kb: KnowledgeBase, ground: GroundTask) -> Callable[[int], Ha
         for bit in bits(state & object_mask):
             obj, _, pid = per_bit[bit]
             signatures.setdefault(obj, []).append(pid)
-        by_group = [[] for _ in groups]
+        by_group: list[list[tuple[int, ...]]] = [[] for _ in groups]
         for obj, pids in signatures.items():
             by_group[group_index[group_of[obj]]].append(tuple(sorted(pids)))
         return state & literal_mask, tuple(tuple(sorted(g)) for g in by_group)
 
-    key.groups = groups  # type: ignore[attr-defined]
     return key

@@ -14,9 +14,16 @@ import resource
 import time
 
 from planner.errors import PlannerError
+from planner.status import SearchStatus
 
-OUT_OF_TIME = "out_of_time"
-OUT_OF_MEMORY = "out_of_memory"
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from typing import Final, Literal, TypeAlias
+
+    LimitStatus: TypeAlias = Literal[SearchStatus.OUT_OF_TIME, SearchStatus.OUT_OF_MEMORY]
+
+OUT_OF_TIME: Final = SearchStatus.OUT_OF_TIME
+OUT_OF_MEMORY: Final = SearchStatus.OUT_OF_MEMORY
 MEMORY_PERIOD = 0.01  # seconds between two readings of the resident memory
 _PAGE_SIZE = resource.getpagesize()
 
@@ -24,7 +31,7 @@ _PAGE_SIZE = resource.getpagesize()
 class LimitExceeded(PlannerError):
     """A run passed its time or memory limit; `status` is OUT_OF_TIME or OUT_OF_MEMORY."""
 
-    def __init__(self, status: str, reason: str) -> None:
+    def __init__(self, status: LimitStatus, reason: str) -> None:
         super().__init__(reason)
         self.status = status
         self.reason = reason

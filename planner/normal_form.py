@@ -7,22 +7,29 @@ is left mentions fluent facts only; quantifiers are expanded over the typed doma
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from itertools import product
 
 from planner.errors import PlannerError
 from planner.limits import UNLIMITED, Limits
-from planner.task import And, Atom, Equals, Exists, Forall, Formula, Imply, Not, Or, Task, Var
+from planner.task import And, Atom, Equals, Exists, Fact, Forall, Formula, Imply, Not, Or, Task, Term, Var
 
-GroundFormula = object  # True | False | tuple
-Literal = tuple  # (fact, positive)
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from typing import Literal, TypeAlias
+
+    GroundLiteral: TypeAlias = tuple[Literal["lit"], Fact, bool]
+    GroundJunction: TypeAlias = tuple[Literal["and", "or"], list["GroundFormula"]]
+    GroundFormula: TypeAlias = bool | GroundLiteral | GroundJunction
+    # a clause of a DNF: (positive facts, negative facts)
+    DNFClause: TypeAlias = tuple[frozenset[Fact], frozenset[Fact]]
 
 
 class GroundingError(PlannerError, ValueError):
     """A task that cannot be grounded: unbound variable, unknown object, normal form too large."""
 
 
-def ground_term(term, binding: Mapping[str, str], where: str) -> str:
+def ground_term(term: Term, binding: Mapping[str, str], where: str) -> str:
     if isinstance(term, Var):
         try:
             return binding[term.name]
@@ -31,7 +38,7 @@ def ground_term(term, binding: Mapping[str, str], where: str) -> str:
     return term
 
 
-def ground_atom(atom: Atom, binding: Mapping[str, str], where: str) -> tuple:
+def ground_atom(atom: Atom, binding: Mapping[str, str], where: str) -> Fact:
     return (atom.predicate, *(ground_term(t, binding, where) for t in atom.args))
 
 
@@ -42,7 +49,7 @@ class Instantiator:
         self,
         task: Task,
         is_static: Callable[[str], bool],
-        static_facts: set,
+        static_facts: set[Fact],
         limits: Limits = UNLIMITED,
     ) -> None:
         self.task = task
@@ -50,7 +57,7 @@ class Instantiator:
         self.is_static = is_static
         self.static_facts = static_facts
         self._domains: dict[str, list[str]] = {}
-        self._domain_sets: dict[str, frozenset] = {}
+        self._domain_sets: dict[str, frozenset[str]] = {}
 
     def domain(self, type_name: str) -> list[str]:
         """The objects of a type, sorted."""
@@ -63,7 +70,9 @@ class Instantiator:
         self.domain(type_name)
         return value in self._domain_sets[type_name]
 
-    def bindings(self, variables, binding: Mapping[str, str]):
+    def bindings(
+        self, variables: Sequence[tuple[Var, str]], binding: Mapping[str, str]
+    ) -> Iterator[dict[str, str]]:
         """Every extension of `binding` over the typed `variables`, in a fixed order (each
         checks the limits: quantifiers and parameters are where grounding multiplies)."""
         names = [v.name for v, _ in variables]
@@ -111,27 +120,27 @@ class Instantiator:
         raise GroundingError(f"{where}: not a formula: {formula!r}")
 
 
-def conjoin(parts) -> GroundFormula:
+def conjoin(parts: Iterable[GroundFormula]) -> GroundFormula:
     return _junction(parts, "and", absorbing=False)
 
 
-def disjoin(parts) -> GroundFormula:
+def disjoin(parts: Iterable[GroundFormula]) -> GroundFormula:
     return _junction(parts, "or", absorbing=True)
 
 
-def _junction(parts, name: str, absorbing: bool) -> GroundFormula:
+def _junction(parts: Iterable[GroundFormula], name: Literal["and", "or"], absorbing: bool) -> GroundFormula:
     """The flattened ``and``/``or`` of ``parts``; ``absorbing`` is the constant that decides it
     (False for a conjunction, True for a disjunction), its negation is dropped."""
-    kept = []
+    kept: list[GroundFormula] = []
     for part in parts:
-        if part is absorbing:
-            return absorbing
-        if part is (not absorbing):
+        if part is True or part is False:
+            if part is absorbing:
+                return absorbing
             continue
-        if part[0] == name:
-            kept.extend(part[1])
-        else:
+        if part[0] == "lit" or part[0] != name:
             kept.append(part)
+        else:
+            kept.extend(part[1])
     if not kept:
         return not absorbing
     return kept[0] if len(kept) == 1 else (name, kept)
@@ -139,7 +148,7 @@ def _junction(parts, name: str, absorbing: bool) -> GroundFormula:
 
 def dnf(
     formula: GroundFormula, limit: int, where: str, limits: Limits = UNLIMITED
-) -> list[tuple[frozenset, frozenset]]:
+) -> list[DNFClause]:
     """The clauses `(positive facts, negative facts)` of the DNF; contradictory ones dropped.
 
     Clauses subsumed by another clause are removed, so the result is small where it can be.
@@ -148,20 +157,19 @@ def dnf(
         return [(frozenset(), frozenset())]
     if formula is False:
         return []
-    kind = formula[0]
-    if kind == "lit":
+    if formula[0] == "lit":
         _, fact, positive = formula
         return (
             [(frozenset([fact]), frozenset())] if positive else [(frozenset(), frozenset([fact]))]
         )
     children = [dnf(part, limit, where, limits) for part in formula[1]]
-    if kind == "or":
+    if formula[0] == "or":
         clauses = [c for child in children for c in child]
     else:
         clauses = [(frozenset(), frozenset())]
         for child in sorted(children, key=len):
             limits.check()
-            merged = []
+            merged: list[DNFClause] = []
             for pos, neg in clauses:
                 for cpos, cneg in child:
                     npos, nneg = pos | cpos, neg | cneg
@@ -175,9 +183,9 @@ def dnf(
     return _minimal(clauses, limits)
 
 
-def _minimal(clauses, limits: Limits):
+def _minimal(clauses: list[DNFClause], limits: Limits) -> list[DNFClause]:
     unique = sorted(set(clauses), key=lambda c: (len(c[0]) + len(c[1]), sorted(c[0]), sorted(c[1])))
-    kept = []
+    kept: list[DNFClause] = []
     for pos, neg in unique:
         limits.check()  # the subsumption test is quadratic in the clauses
         if not any(kpos <= pos and kneg <= neg for kpos, kneg in kept):

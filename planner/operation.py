@@ -15,13 +15,16 @@ inside it written as its conclusions for each way the conditions hold in that st
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-from cell.operation import ElementaryOperation, is_number
+from cell.operation import Argument, ElementaryOperation, is_number
+from golog.kb import KnowledgeBase
 from golog.terms import Struct, Var, deref, list_items, make_list, resolve
+from golog.terms import Term as LogicTerm
 from golog.terms import Var as LogicVar
 from golog.writer import term_to_text
+from planner.errors import PlannerError
 from planner.frames import (
     FrameTask,
     _is_negative,
@@ -30,8 +33,8 @@ from planner.frames import (
     fact_of,
     fact_term,
 )
-from planner.errors import PlannerError
 from planner.ground import GroundOperator
+from planner.task import Binding, Fact
 from planner.validate import ValidationResult, validate_plan
 
 
@@ -41,16 +44,16 @@ class TaskOperation:
 
     name: str
     operator: str
-    parameters: list
-    preconditions: list
-    goals: list
+    parameters: list[LogicTerm]
+    preconditions: list[LogicTerm]
+    goals: list[LogicTerm]
     elementary: list[ElementaryOperation] = field(default_factory=list)
-    deletes: list = field(default_factory=list)      # the facts the operator deletes (Del-PC)
+    deletes: list[LogicTerm] = field(default_factory=list)      # the facts the operator deletes (Del-PC)
     next_operation: str | None = None
     monitoring_profile: object = None
 
     @property
-    def head(self):
+    def head(self) -> Struct | str:
         return (
             Struct(self.operator, tuple(self.parameters))
             if self.parameters
@@ -60,16 +63,18 @@ class TaskOperation:
     def text(self) -> str:
         return term_to_text(self.head)
 
-    def after(self, state) -> set[tuple]:
+    def after(self, state: Iterable[Fact]) -> set[Fact]:
         """The state this operation leads to from `state`: its deletes gone, its goals true."""
         return (set(state) - {fact_of(t) for t in self.deletes}) | {fact_of(g) for g in self.goals}
 
 
-def _member(term, facts) -> Struct:
+def _member(term: LogicTerm, facts: LogicTerm) -> Struct:
     return Struct("member", (term, facts))
 
 
-def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tuple]):
+def ground_conditions(
+    frame_task: FrameTask, op: GroundOperator, state: set[Fact]
+) -> tuple[LogicTerm, list[LogicTerm], list[LogicTerm]]:
     """(head, preconditions, goals) of ground operator `op` in `state`, as golog terms."""
     kb = frame_task.kb
     operator = frame_task.operators[op.schema].fresh()
@@ -83,7 +88,7 @@ def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tupl
     )
     facts = make_list([fact_term(f) for f in sorted(state)])
     for _ in kb.engine.solve(trail_goal):
-        preconditions = []
+        preconditions: list[LogicTerm] = []
         for condition in operator.keep:
             preconditions.extend(_written_out(kb, condition, facts))
         preconditions.extend(resolve(t) for t in operator.delete)
@@ -94,14 +99,16 @@ def ground_conditions(frame_task: FrameTask, op: GroundOperator, state: set[tupl
     )
 
 
-def _written_out(kb, condition, facts) -> list:
+def _written_out(kb: KnowledgeBase, condition: LogicTerm, facts: LogicTerm) -> list[LogicTerm]:
     condition = deref(condition)
-    if not _is_quantified(condition):
+    if not (isinstance(condition, Struct) and _is_quantified(condition)):
         return [resolve(condition)]
     variable, listed, goal = condition.args
-    out = []
+    out: list[LogicTerm] = []
     for item in list_items(resolve(listed)) or []:
         variable = deref(variable)
+        if not isinstance(variable, LogicVar):  # read_task refused such an operator already
+            raise PlannerError(f"{term_to_text(condition)}: all(C, List, Goal) needs a variable C")
         variable.ref = item
         try:
             goal_now = deref(goal)
@@ -129,16 +136,17 @@ def task_operations(
 ) -> list[TaskOperation]:
     """The plan's steps as task operations, with their elementary expansions."""
     state = set(frame_task.initial)
-    steps = []
+    steps: list[TaskOperation] = []
     for index, op in enumerate(plan, 1):
         head, preconditions, goals = ground_conditions(frame_task, op, state)
         operator = op.schema
         name = f"{plan_name}_{index:02d}_{operator}"
+        shown = deref(head)
         steps.append(
             TaskOperation(
                 name,
                 operator,
-                list(deref(head).args) if isinstance(deref(head), Struct) else [],
+                list(shown.args) if isinstance(shown, Struct) else [],
                 preconditions,
                 goals,
                 expand(frame_task, head),
@@ -151,10 +159,10 @@ def task_operations(
     return steps
 
 
-def _terms(frame_task: FrameTask, op: GroundOperator, part: str) -> list:
+def _terms(frame_task: FrameTask, op: GroundOperator, part: str) -> list[LogicTerm]:
     operator = frame_task.operators[op.schema].fresh()
     for v, a in zip(operator.parameters(), op.args):
-        deref(v).ref = a
+        v.ref = a  # (the parameters are unbound variables)
     try:
         return [resolve(t) for t in getattr(operator, part)]
     finally:
@@ -162,7 +170,7 @@ def _terms(frame_task: FrameTask, op: GroundOperator, part: str) -> list:
             v.ref = None
 
 
-def expand(frame_task: FrameTask, head) -> list[ElementaryOperation]:
+def expand(frame_task: FrameTask, head: LogicTerm) -> list[ElementaryOperation]:
     """The elementary operations of a task operation (its operator's get_op_expansion)."""
     expansion = LogicVar("E")
     goal = Struct("task_expansion", (head, expansion))
@@ -171,25 +179,40 @@ def expand(frame_task: FrameTask, head) -> list[ElementaryOperation]:
     raise PlannerError(f"{term_to_text(head)}: get_op_expansion gives no expansion")
 
 
-def elementary_operation(term, head=None) -> ElementaryOperation:
+def elementary_operation(term: LogicTerm, head: LogicTerm | None = None) -> ElementaryOperation:
     """`Operator(Resource, Args...)` as an ElementaryOperation; PlannerError naming the term (and
     the task operation `head`) when it is not one."""
     term = deref(term)
     where = f"{term_to_text(head)}: " if head is not None else ""
-    if not isinstance(term, Struct) or not isinstance(deref(term.args[0]), str):
+    resource = deref(term.args[0]) if isinstance(term, Struct) else None
+    if not isinstance(term, Struct) or not isinstance(resource, str):
         raise PlannerError(f"{where}{term_to_text(term)} is not an elementary operation Operator(Resource, Args...)")
-    arguments = []
+    arguments: list[Argument] = []
     for argument in term.args[1:]:
         argument = deref(argument)
         items = list_items(argument)
-        if isinstance(argument, str) or is_number(argument):
+        position = _numbers(items) if items else None
+        if isinstance(argument, str):
             arguments.append(argument)
-        elif items is not None and items and all(is_number(deref(v)) for v in items):
-            arguments.append(tuple(deref(v) for v in items))
+        elif isinstance(argument, int | float) and is_number(argument):
+            arguments.append(argument)
+        elif position is not None:
+            arguments.append(position)
         else:
             kind = "an unbound variable" if isinstance(argument, Var) else "neither a name, a number nor a position"
             raise PlannerError(f"{where}{term_to_text(term)}: argument {term_to_text(argument)} is {kind}")
-    return ElementaryOperation(term.name, deref(term.args[0]), tuple(arguments))
+    return ElementaryOperation(term.name, resource, tuple(arguments))
+
+
+def _numbers(items: list[LogicTerm]) -> tuple[float, ...] | None:
+    """The items as a tuple of numbers; None when one is not a number."""
+    values: list[float] = []
+    for item in items:
+        value = deref(item)
+        if not (isinstance(value, int | float) and is_number(value)):
+            return None
+        values.append(value)
+    return tuple(values)
 
 
 def store_plan(
@@ -200,7 +223,7 @@ def store_plan(
     frames = frame_task.kb.frames
     if frames.exists(plan_name):
         for old in list(frames.get_values(plan_name, "plan_operations") or []):
-            frames.delete_frame(old)
+            frames.delete_frame(str(old))  # the names of the plan's task_operation frames
         frames.delete_frame(plan_name)
     frames.new_frame(plan_name)
     frames.new_value(plan_name, "isa", "task_plan")
@@ -229,8 +252,11 @@ def step_names(frame_task: FrameTask, heads: Sequence[str]) -> list[str]:
     names = []
     for text in heads:
         term = deref(frame_task.kb.reader.read_term(text))
-        schema = term if isinstance(term, str) else term.name
-        args = () if isinstance(term, str) else tuple(str(deref(a)) for a in term.args)
+        args: tuple[str, ...] = ()
+        if isinstance(term, Struct):
+            schema, args = term.name, tuple(str(deref(a)) for a in term.args)
+        else:  # an atom, or not an operator head (a number, a variable): no operator of the task
+            schema = term if isinstance(term, str) else term_to_text(term)
         try:
             task_schema = frame_task.task.schema(schema)
         except KeyError:
@@ -238,8 +264,10 @@ def step_names(frame_task: FrameTask, heads: Sequence[str]) -> list[str]:
             continue
         order = [v.name for v, _ in task_schema.parameters]
         full = args
-        for binding in task_schema.binder(frame_task.task, task_schema):
-            values = tuple(binding.values[n] for n in order)
+        binder = task_schema.binder
+        for binding in binder(frame_task.task, task_schema) if binder is not None else ():
+            bound = binding.values if isinstance(binding, Binding) else binding
+            values = tuple(bound[n] for n in order)
             if values[: len(args)] == args:
                 full = values
                 break

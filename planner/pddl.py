@@ -16,14 +16,17 @@ from pathlib import Path
 
 from planner.errors import PDDLError, PDDLSyntaxError
 from planner.limits import UNLIMITED, Limits
-from planner.pddl_syntax import DomainDef, ProblemDef, read_domain, read_problem
+from planner.pddl_syntax import ActionDef, DomainDef, ProblemDef, read_domain, read_problem
 from planner.sexpr import Source
 from planner.task import (
     And,
     Atom,
+    Cost,
     Equals,
     Exists,
+    Fact,
     Forall,
+    Formula,
     FunctionTerm,
     Imply,
     Location,
@@ -31,6 +34,7 @@ from planner.task import (
     Or,
     Schema,
     Task,
+    Term,
     Var,
 )
 
@@ -40,13 +44,13 @@ __all__ = ["PDDLError", "PDDLSyntaxError", "build_task", "parse_task", "parse_ta
 class _Checker:
     """Semantic checks of formulas: predicates, arities, objects, variables in scope."""
 
-    def __init__(self, domain: DomainDef, where: dict[int, Location], objects: dict[str, str]):
+    def __init__(self, domain: DomainDef, where: dict[int, Location], objects: dict[str, str]) -> None:
         self.domain = domain
         self.where = where
         self.objects = objects
         self.types = domain.types
 
-    def error(self, node, message: str, fallback: Location | None = None) -> PDDLError:
+    def error(self, node: object, message: str, fallback: Location | None = None) -> PDDLError:
         """`message` at the place of `node` (else at `fallback`)."""
         return PDDLError(f"{self.where.get(id(node), fallback)}: {message}")
 
@@ -58,14 +62,14 @@ class _Checker:
             current = self.types.get(current)
         return False
 
-    def term(self, term, scope: dict[str, str], node, loc) -> None:
+    def term(self, term: Term, scope: dict[str, str], node: object, loc: Location | None) -> None:
         if isinstance(term, Var):
             if term.name not in scope:
                 raise self.error(term, f"variable {term} is not bound here", loc)
         elif term not in self.objects:
             raise self.error(node, f"unknown object {term} in {node}", loc)
 
-    def atom(self, atom: Atom, scope: dict[str, str], loc) -> None:
+    def atom(self, atom: Atom, scope: dict[str, str], loc: Location | None) -> None:
         predicate = self.domain.predicates.get(atom.predicate)
         if predicate is None:
             raise self.error(atom, f"unknown predicate {atom.predicate} in {atom}", loc)
@@ -86,7 +90,7 @@ class _Checker:
                     loc,
                 )
 
-    def formula(self, formula, scope: dict[str, str], loc) -> None:
+    def formula(self, formula: Formula, scope: dict[str, str], loc: Location | None) -> None:
         loc = self.where.get(id(formula), loc)
         if isinstance(formula, Atom):
             self.atom(formula, scope, loc)
@@ -137,9 +141,9 @@ def _objects(domain: DomainDef, problem: ProblemDef) -> dict[str, str]:
     return objects
 
 
-def _action_cost(checker: _Checker, action, scope: dict[str, str]):
+def _action_cost(checker: _Checker, action: ActionDef, scope: dict[str, str]) -> Cost:
     """The cost of an action under a metric: the sum of its increases, or one function."""
-    cost = 0
+    cost: float = 0
     for value, loc in action.costs:
         if isinstance(value, FunctionTerm):
             arity = checker.domain.functions.get(value.name)
@@ -157,23 +161,25 @@ def _action_cost(checker: _Checker, action, scope: dict[str, str]):
     return cost
 
 
-def _function_values(checker: _Checker, problem: ProblemDef) -> dict[tuple, float]:
+def _function_values(checker: _Checker, problem: ProblemDef) -> dict[tuple[str, ...], float]:
     """The initial values of functions, each of a declared function on objects."""
-    for key in problem.function_values:
-        head = FunctionTerm(key[0], key[1:])
+    values: dict[tuple[str, ...], float] = {}
+    for head, value in problem.function_values.items():
         arity = checker.domain.functions.get(head.name)
         if arity is None:
             reason = f"unknown function {head.name}"
         elif arity != len(head.args):
             reason = f"{head.name} takes {arity} arguments"
         else:
-            unknown = [a for a in head.args if a not in checker.objects]
-            if not unknown:
+            objects = [a for a in head.args if isinstance(a, str) and a in checker.objects]
+            if len(objects) == len(head.args):
+                values[(head.name, *objects)] = value
                 continue
+            unknown = [a for a in head.args if a not in checker.objects]
             reason = f"unknown object {unknown[0]}"
         raise PDDLError(f"{problem.places[('value of', str(head))]}: {head} is given a value, "
                         f"but {reason}")
-    return dict(problem.function_values)
+    return values
 
 
 def build_task(
@@ -188,7 +194,7 @@ def build_task(
     _check_types(domain, problem)
     objects = _objects(domain, problem)
     checker = _Checker(domain, where, objects)
-    schemas = []
+    schemas: list[Schema] = []
     for action in domain.actions:
         limits.check()
         scope = {var.name: type_name for var, type_name, _ in action.parameters}
@@ -208,13 +214,14 @@ def build_task(
                 location=action.location,
             )
         )
-    init = set()
+    init: set[Fact] = set()
     for atom, loc in problem.init:
         limits.check()
-        if any(isinstance(t, Var) for t in atom.args):
+        args = [t for t in atom.args if not isinstance(t, Var)]
+        if len(args) != len(atom.args):
             raise PDDLError(f"{loc}: the initial state holds ground facts only, not {atom}")
         checker.atom(atom, {}, loc)
-        init.add((atom.predicate, *atom.args))
+        init.add((atom.predicate, *args))
     checker.formula(problem.goal, {}, problem.location)
     return Task(
         problem.name,

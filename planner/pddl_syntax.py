@@ -11,8 +11,9 @@ that each error can name file:line:column (both places for a duplicate).
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Sequence
 
-from planner.errors import PDDLError
+from planner.errors import PDDLError, PDDLSyntaxError
 from planner.limits import UNLIMITED, Limits
 from planner.sexpr import Group, Source, Word, read_sexpr
 from planner.task import (
@@ -20,19 +21,33 @@ from planner.task import (
     TRUE,
     And,
     Atom,
+    Cost,
     Effect,
     Equals,
     Exists,
     Forall,
+    Formula,
     FunctionTerm,
     Imply,
     Location,
     Not,
     Or,
     Predicate,
+    Term,
     Var,
 )
 from planner.value import Record
+
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from typing import TypeVar
+
+    _Node = TypeVar("_Node")
+
+Item = Word | Group  # what an S-expression holds
+Places = dict[tuple[str, str], Location]  # (kind, name) -> where it is declared
+Section = Callable[[Group], None]  # reads one section (:KEY ...) of a definition
+CostIncrease = tuple[Cost, Location]  # (increase (total-cost) VALUE), and where
 
 SUPPORTED_REQUIREMENTS = {
     ":strips",
@@ -71,9 +86,9 @@ class ActionDef(Record):
         self,
         name: str,
         parameters: list[tuple[Var, str, Location]],
-        precondition,
+        precondition: Formula,
         effects: list[Effect],
-        costs: list[tuple[object, Location]],
+        costs: list[CostIncrease],
         location: Location,
     ) -> None:
         self.name = name
@@ -98,7 +113,7 @@ class DomainDef(Record):
         self.predicates: dict[str, Predicate] = {}
         self.functions: dict[str, int] = {}  # name -> arity
         self.actions: list[ActionDef] = []
-        self.places: dict[tuple[str, str], Location] = {}
+        self.places: Places = {}
         self.type_uses: list[tuple[str, Location]] = []
 
 
@@ -115,29 +130,29 @@ class ProblemDef(Record):
         self.location = location
         self.objects: dict[str, str] = {}
         self.init: list[tuple[Atom, Location]] = []
-        self.function_values: dict[tuple, int | float] = {}
-        self.goal = TRUE
+        self.function_values: dict[FunctionTerm, int | float] = {}  # as written: checked by planner.pddl
+        self.goal: Formula = TRUE
         self.metric = False
-        self.places: dict[tuple[str, str], Location] = {}
+        self.places: Places = {}
         self.type_uses: list[tuple[str, Location]] = []
 
 
-def read_domain(source: Source, where: dict, limits: Limits = UNLIMITED) -> DomainDef:
+def read_domain(source: Source, where: dict[int, Location], limits: Limits = UNLIMITED) -> DomainDef:
     """The domain defined in `source`; formula places are added to `where`."""
     return _Reader(source, where, limits).domain(read_sexpr(source, limits))
 
 
-def read_problem(source: Source, where: dict, limits: Limits = UNLIMITED) -> ProblemDef:
+def read_problem(source: Source, where: dict[int, Location], limits: Limits = UNLIMITED) -> ProblemDef:
     """The problem defined in `source`; formula places are added to `where`."""
     return _Reader(source, where, limits).problem(read_sexpr(source, limits))
 
 
-def _shown(item) -> str:
+def _shown(item: Item) -> str:
     return repr(str(item)) if isinstance(item, Word) else "a parenthesised list"
 
 
 class _Reader:
-    def __init__(self, source: Source, where: dict, limits: Limits) -> None:
+    def __init__(self, source: Source, where: dict[int, Location], limits: Limits) -> None:
         self.source = source
         self.where = where
         self.limits = limits
@@ -145,25 +160,25 @@ class _Reader:
 
     # ------------------------------------------------------------ places and errors
 
-    def loc(self, item) -> Location:
+    def loc(self, item: Item) -> Location:
         return Location(self.source.name, item.line, item.column)
 
-    def at(self, item, node):
+    def at(self, item: Item, node: _Node) -> _Node:
         """`node`, remembered as written at `item`."""
         self.where[id(node)] = self.loc(item)
         return node
 
-    def error(self, item, what: str):
+    def error(self, item: Item, what: str) -> PDDLSyntaxError:
         return self.source.error(item, what)
 
-    def declare(self, places: dict, kind: str, name: str, item) -> None:
+    def declare(self, places: Places, kind: str, name: str, item: Item) -> None:
         """Record where `name` (a `kind`) is declared; a second declaration is an error."""
         first = places.get((kind, name))
         if first is not None:
             raise PDDLError(f"{self.loc(item)}: {kind} {name} is declared twice (first at {first})")
         places[(kind, name)] = self.loc(item)
 
-    def arguments(self, group: Group, count: int) -> list:
+    def arguments(self, group: Group, count: int) -> list[Item]:
         """The `count` items after the head of `group`, else an error."""
         if len(group) != count + 1:
             raise self.error(group, f"({group[0]} ...) takes {count} argument(s), not {len(group) - 1}")
@@ -171,24 +186,24 @@ class _Reader:
 
     # ------------------------------------------------------------ words
 
-    def name(self, item, what: str = "a name") -> Word:
+    def name(self, item: Item, what: str = "a name") -> Word:
         if not isinstance(item, Word) or not NAME.fullmatch(item):
             raise self.error(item, f"expected {what}, not {_shown(item)}")
         return item
 
-    def declared_name(self, item, kind: str) -> Word:
+    def declared_name(self, item: Item, kind: str) -> Word:
         """The name of a predicate or function being declared: not a keyword."""
         name = self.name(item, f"a {kind} name")
         if name in KEYWORDS:
             raise self.error(item, f"{name} is a keyword of PDDL, so it cannot name a {kind}")
         return name
 
-    def variable(self, item) -> Word:
+    def variable(self, item: Item) -> Word:
         if not isinstance(item, Word) or not _VARIABLE.fullmatch(item):
             raise self.error(item, f"expected a variable (?name), not {_shown(item)}")
         return item
 
-    def number(self, item) -> int | float:
+    def number(self, item: Item) -> int | float:
         if not isinstance(item, Word) or not _NUMBER.fullmatch(item):
             raise self.error(item, f"expected a number, not {_shown(item)}")
         too_large = f"number out of range: its magnitude is above 2**53 ({MAX_NUMBER})"
@@ -203,20 +218,22 @@ class _Reader:
             raise self.error(item, "number out of range: it is too small to tell from 0")
         return value
 
-    def term(self, item):
+    def term(self, item: Item) -> Term:
         """A constant (a plain str) or a `Var`."""
         if isinstance(item, Word) and item.startswith("?"):
             return self.at(item, Var(self.variable(item)[1:]))
         return str(self.name(item, "an object or a variable"))
 
-    def group(self, item, what: str) -> Group:
+    def group(self, item: Item, what: str) -> Group:
         if not isinstance(item, Group):
             raise self.error(item, f"expected {what}, not {_shown(item)}")
         return item
 
     # ------------------------------------------------------------ typed lists
 
-    def typed(self, items, element, either: bool = False) -> list[tuple[Word, str]]:
+    def typed(
+        self, items: Sequence[Item], element: Callable[[Item], Word], either: bool = False
+    ) -> list[tuple[Word, str]]:
         """`a b - t c` (element words, each checked by `element`) as [(word, type)]; untyped
         words are objects. `(either t1 t2)` is read as `object` where `either`."""
         out: list[tuple[Word, str]] = []
@@ -240,7 +257,7 @@ class _Reader:
         out.extend((word, ROOT_TYPE) for word in pending)
         return out
 
-    def type_name(self, item, either: bool) -> str:
+    def type_name(self, item: Item, either: bool) -> str:
         """The type of an annotation; each type it names is recorded in `type_uses`."""
         if isinstance(item, Word):
             names = [self.name(item, "a type")]
@@ -258,17 +275,17 @@ class _Reader:
         # parameters make the check
         return str(names[0]) if len(names) == 1 else ROOT_TYPE
 
-    def variables(self, item) -> list[tuple[Var, str, Location]]:
+    def variables(self, item: Item) -> list[tuple[Var, str, Location]]:
         """A parenthesised typed list of variables; none declared twice."""
         entries = self.typed(self.group(item, "a list of variables"), self.variable)
-        seen: dict = {}
+        seen: Places = {}
         for word, _ in entries:
             self.declare(seen, "variable", word, word)
         return [(self.at(word, Var(word[1:])), t, self.loc(word)) for word, t in entries]
 
     # ------------------------------------------------------------ formulas and effects
 
-    def formula(self, item):
+    def formula(self, item: Item) -> Formula:
         self.limits.check()  # once per node: a goal can be a conjunction of every fact
         group = self.group(item, "a condition in parentheses")
         if not group:
@@ -285,7 +302,7 @@ class _Reader:
             return self.at(group, Imply(self.formula(condition), self.formula(consequence)))
         if head in ("exists", "forall"):
             variables, body = self.arguments(group, 2)
-            quantifier = Exists if head == "exists" else Forall
+            quantifier: type[Exists | Forall] = Exists if head == "exists" else Forall
             typed = tuple((v, t) for v, t, _ in self.variables(variables))
             return self.at(group, quantifier(typed, self.formula(body)))
         if head == "=":
@@ -293,14 +310,14 @@ class _Reader:
             return self.at(group, Equals(self.term(left), self.term(right)))
         return self.atom(group)
 
-    def atom(self, item) -> Atom:
+    def atom(self, item: Item) -> Atom:
         group = self.group(item, "an atom (predicate ...)")
         if not group:
             raise self.error(group, "expected an atom (predicate ...), not ()")
         predicate = self.name(group[0], "a predicate name")
         return self.at(group, Atom(str(predicate), tuple(self.term(t) for t in group[1:])))
 
-    def effect(self, item) -> list:
+    def effect(self, item: Item) -> list[Effect | CostIncrease]:
         """Literal effects, and (value, place) for each (increase (total-cost) value)."""
         self.limits.check()
         group = self.group(item, "an effect in parentheses")
@@ -314,7 +331,7 @@ class _Reader:
         if head == "forall":
             variables, body = self.arguments(group, 2)
             typed = tuple((v, t) for v, t, _ in self.variables(variables))
-            out = []
+            out: list[Effect | CostIncrease] = []
             for e in self.effect(body):
                 if isinstance(e, tuple):
                     raise PDDLError(f"{e[1]}: cost increases inside forall are not supported")
@@ -337,13 +354,13 @@ class _Reader:
             function = self.function_head(target)
             if function.name != TOTAL_COST or function.args:
                 raise self.error(target, f"only (increase (total-cost) ...) is supported, not {function}")
-            value = self.number(value) if isinstance(value, Word) else self.function_head(value)
-            return [(value, self.loc(group))]
+            amount = self.number(value) if isinstance(value, Word) else self.function_head(value)
+            return [(amount, self.loc(group))]
         if head in _NUMERIC_EFFECTS:
             raise self.error(group, f"({head} ...): only (increase (total-cost) ...) is supported")
         return [self.at(group, Effect(self.atom(group)))]
 
-    def function_head(self, item) -> FunctionTerm:
+    def function_head(self, item: Item) -> FunctionTerm:
         if isinstance(item, Word):
             return self.at(item, FunctionTerm(str(self.name(item, "a function"))))
         if not item:
@@ -364,20 +381,21 @@ class _Reader:
             raise self.error(head, f"expected ({kind} NAME)")
         return self.name(head[1], f"a {kind} name")
 
-    def sections(self, definition: list, handlers: dict) -> None:
+    def sections(self, definition: Sequence[Item], handlers: dict[str, Section]) -> None:
         """Call the handler of each section `(:KEY ...)` with it; a section given twice (other
         than :action) is an error naming both."""
-        seen: dict = {}
+        seen: Places = {}
         for item in definition[2:]:
             self.limits.check()
-            if not isinstance(item, Group) or not item or item[0] not in handlers:
-                key = item[0] if isinstance(item, Group) and item else item
+            key = item[0] if isinstance(item, Group) and item else item
+            # (a key that is a group is no section either: it is not looked up, groups are lists)
+            if not isinstance(item, Group) or not isinstance(key, Word) or key not in handlers:
                 raise self.error(
                     key, f"expected a section, one of {', '.join(handlers)}, not {_shown(key)}"
                 )
-            if item[0] != ":action":
-                self.declare(seen, "section", item[0], item)
-            handlers[item[0]](item)
+            if key != ":action":
+                self.declare(seen, "section", key, item)
+            handlers[key](item)
 
     def requirements(self, item: Group, requirements: list[str]) -> None:
         for word in item[1:]:
@@ -393,19 +411,19 @@ class _Reader:
         places = domain.places
         places[("domain", domain.name)] = self.loc(name)
 
-        def types(item):
+        def types(item: Group) -> None:
             for word, parent in self.typed(item[1:], lambda w: self.name(w, "a type")):
                 if word == ROOT_TYPE:
                     continue  # `object - thing` would make the root a subtype; it stays the root
                 self.declare(places, "type", word, word)
                 domain.types[str(word)] = parent
 
-        def constants(item):
+        def constants(item: Group) -> None:
             for word, type_name in self.typed(item[1:], lambda w: self.name(w, "a constant")):
                 self.declare(places, "constant", word, word)
                 domain.constants[str(word)] = type_name
 
-        def predicates(item):
+        def predicates(item: Group) -> None:
             for declaration in item[1:]:
                 group = self.group(declaration, "a predicate declaration (name ?x ...)")
                 if not group:
@@ -417,7 +435,7 @@ class _Reader:
                     str(name), tuple((Var(v[1:]), t) for v, t in parameters)
                 )
 
-        def functions(item):
+        def functions(item: Group) -> None:
             parts = item[1:]
             for i, declaration in enumerate(parts):
                 if declaration == "-" or (i and parts[i - 1] == "-"):
@@ -429,7 +447,7 @@ class _Reader:
                 self.declare(places, "function", name, name)
                 domain.functions[str(name)] = len(self.typed(group[1:], self.variable))
 
-        def action(item):
+        def action(item: Group) -> None:
             domain.actions.append(self.action(item, places))
 
         self.sections(
@@ -446,18 +464,19 @@ class _Reader:
         domain.type_uses = self.type_uses
         return domain
 
-    def action(self, item: Group, places: dict) -> ActionDef:
+    def action(self, item: Group, places: Places) -> ActionDef:
         if len(item) < 2:
             raise self.error(item, "expected (:action NAME :parameters (...) ...)")
         name = self.name(item[1], "an action name")
         self.declare(places, "action", name, name)
-        parts: dict = {}
+        parts: dict[str, Item] = {}
+        seen: Places = {}
         keys = (":parameters", ":precondition", ":effect")
         for i in range(2, len(item), 2):
             key = item[i]
-            if key not in keys:
+            if not isinstance(key, Word) or key not in keys:
                 raise self.error(key, f"expected one of {', '.join(keys)}, not {_shown(key)}")
-            self.declare(parts, "part", key, key)
+            self.declare(seen, "part", key, key)
             if i + 1 == len(item):
                 raise self.error(key, f"{key} needs a value after it")
             parts[key] = item[i + 1]
@@ -468,7 +487,7 @@ class _Reader:
             str(name),
             parameters,
             precondition,
-            [e for e in effects if not isinstance(e, tuple)],
+            [e for e in effects if isinstance(e, Effect)],
             [e for e in effects if isinstance(e, tuple)],
             self.loc(item),
         )
@@ -486,12 +505,12 @@ class _Reader:
         problem = ProblemDef(str(name), str(domain_name), self.loc(domain_name))
         places = problem.places
 
-        def objects(item):
+        def objects(item: Group) -> None:
             for word, type_name in self.typed(item[1:], lambda w: self.name(w, "an object")):
                 self.declare(places, "object", word, word)
                 problem.objects[str(word)] = type_name
 
-        def init(item):
+        def init(item: Group) -> None:
             for element in item[1:]:
                 self.limits.check()
                 group = self.group(element, "a fact (predicate ...) or (= (function ...) number)")
@@ -502,15 +521,15 @@ class _Reader:
                     number = self.number(value)
                     # plan costs count from 0: the initial total-cost is no cost of an action
                     if head.name != TOTAL_COST:
-                        problem.function_values[(head.name, *head.args)] = number
+                        problem.function_values[head] = number
                 else:
                     atom = self.atom(group)
                     problem.init.append((atom, self.where[id(atom)]))
 
-        def goal(item):
+        def goal(item: Group) -> None:
             problem.goal = self.formula(self.arguments(item, 1)[0])
 
-        def metric(item):
+        def metric(item: Group) -> None:
             optimization, target = self.arguments(item, 2)
             head = self.function_head(target)
             if optimization != "minimize" or head.name != TOTAL_COST or head.args:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Iterable, Iterator, Sequence
 from decimal import Decimal
 from pathlib import Path
 
@@ -20,7 +21,21 @@ from golog.files import write_atomically
 from planner.errors import PlannerError
 from planner.ground import Clause, GroundTask, bits
 from planner.pddl_syntax import KEYWORDS, MAX_NUMBER, NAME
-from planner.task import TRUE, And, Equals, Exists, Forall, FunctionTerm, Imply, Not, Or, Task
+from planner.task import (
+    TRUE,
+    And,
+    Effect,
+    Equals,
+    Exists,
+    Forall,
+    Formula,
+    FunctionTerm,
+    Imply,
+    Not,
+    Or,
+    Task,
+    Var,
+)
 
 _LEGAL = re.compile(r"[a-z][a-z0-9_\-]*")
 
@@ -78,10 +93,10 @@ def export_pddl(task: Task | GroundTask, directory: str | Path) -> tuple[Path, P
 # ---------------------------------------------------------------- lifted
 
 
-def _requirements(formulas, effects, costs: bool) -> str:
+def _requirements(formulas: Iterable[Formula], effects: Iterable[Effect], costs: bool) -> str:
     found = {":strips", ":typing"}
 
-    def visit(f):
+    def visit(f: Formula) -> None:
         if isinstance(f, Not):
             found.add(":negative-preconditions")
             visit(f.body)
@@ -111,7 +126,7 @@ def _requirements(formulas, effects, costs: bool) -> str:
     return "(:requirements " + " ".join(sorted(found)) + ")"
 
 
-def _quantified_variables(formula):
+def _quantified_variables(formula: Formula) -> Iterator[tuple[Var, str]]:
     if isinstance(formula, Not):
         yield from _quantified_variables(formula.body)
     elif isinstance(formula, And | Or):
@@ -250,7 +265,7 @@ def ground_pddl(task: GroundTask) -> tuple[str, str]:
     def conjunction(items: list[str]) -> str:
         return "(and " + " ".join(items) + ")"
 
-    def formula(clauses) -> str:
+    def formula(clauses: Sequence[Clause]) -> str:
         if len(clauses) == 1:
             return conjunction(literals(clauses[0]))
         return "(or " + " ".join(conjunction(literals(c)) for c in clauses) + ")"

@@ -35,7 +35,7 @@ class Word(str):
         return word
 
 
-class Group(list):
+class Group(list["Word | Group"]):
     """A parenthesised list of words and groups, with the place of its '('."""
 
     __slots__ = ("line", "column")

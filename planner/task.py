@@ -28,7 +28,7 @@ class Var(Value):
 
 
 Term = str | Var
-Fact = tuple  # (predicate, arg1, ..., argN), all constants
+Fact = tuple[str, ...]  # (predicate, arg1, ..., argN), all constants
 
 
 class Location(Value):
@@ -315,7 +315,7 @@ class Task(Record):
         schemas: list[Schema] | None = None,
         init: set[Fact] | None = None,
         goal: Formula = TRUE,
-        function_values: dict[tuple, float] | None = None,
+        function_values: dict[tuple[str, ...], float] | None = None,
         constants: set[str] | None = None,
     ) -> None:
         self.name = name
@@ -335,7 +335,8 @@ class Task(Record):
         for name, parent in self.types.items():
             if parent is not None:
                 children.setdefault(parent, []).append(name)
-        found, stack = set(), [type_name]
+        found: set[str] = set()
+        stack = [type_name]
         while stack:
             current = stack.pop()
             if current not in found:
@@ -359,7 +360,7 @@ def substitute(formula: Formula, binding: Mapping[str, str]) -> Formula:
     """`formula` with the variables of `binding` replaced by their values (quantified variables
     of the formula itself are left alone)."""
 
-    def term(t):
+    def term(t: Term) -> Term:
         return binding.get(t.name, t) if isinstance(t, Var) else t
 
     if isinstance(formula, Atom):

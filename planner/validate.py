@@ -9,22 +9,26 @@ reported with the goal conditions that fail.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 
-from planner.ground import GroundOperator, GroundTask, bits
+from planner.ground import Clause, GroundOperator, GroundTask, bits
 from planner.limits import UNLIMITED, Limits
 from planner.task import (
     And,
     Atom,
     Binding,
+    Cost,
     Equals,
     Exists,
+    Fact,
     Forall,
+    Formula,
     FunctionTerm,
     Imply,
     Not,
     Or,
     Task,
+    Term,
     Var,
     fact_str,
     substitute,
@@ -80,7 +84,8 @@ def validate_plan(
 
 def _validate_ground(task: GroundTask, names: list[str], limits: Limits) -> ValidationResult:
     by_name = {op.name: op for op in task.operators}
-    state, cost = task.init, 0
+    state = task.init
+    cost: float = 0
     for step, name in enumerate(names, 1):
         limits.check()
         schema, args = parse_step(name)
@@ -119,9 +124,9 @@ def _validate_ground(task: GroundTask, names: list[str], limits: Limits) -> Vali
     return ValidationResult(True, f"valid plan of {len(names)} steps, cost {cost:g}", cost=cost)
 
 
-def _clause_failures(task: GroundTask, clauses, state: int) -> list[str]:
+def _clause_failures(task: GroundTask, clauses: Iterable[Clause], state: int) -> list[str]:
     """The failed literals of the clause that comes closest to holding."""
-    best = None
+    best: list[str] | None = None
     for clause in clauses:
         failed = [f"{fact_str(task.facts[i])} does not hold" for i in bits(clause.pos & ~state)]
         failed += [
@@ -139,7 +144,7 @@ class _Evaluator:
     def __init__(self, task: Task) -> None:
         self.task = task
         self._objects: dict[str, list[str]] = {}
-        self._object_sets: dict[str, frozenset] = {}
+        self._object_sets: dict[str, frozenset[str]] = {}
 
     def objects_of_type(self, type_name: str) -> list[str]:
         """The objects of a type, sorted (computed once per type: plans can be long)."""
@@ -152,7 +157,7 @@ class _Evaluator:
         self.objects_of_type(type_name)
         return value in self._object_sets[type_name]
 
-    def holds(self, formula, binding: dict, state: set) -> bool:
+    def holds(self, formula: Formula, binding: Mapping[str, str], state: set[Fact]) -> bool:
         if isinstance(formula, Atom):
             return _ground(formula, binding) in state
         if isinstance(formula, Equals):
@@ -175,7 +180,9 @@ class _Evaluator:
             )
         raise TypeError(f"not a formula: {formula!r}")
 
-    def bindings(self, variables, binding: dict) -> Iterable[dict]:
+    def bindings(
+        self, variables: Sequence[tuple[Var, str]], binding: Mapping[str, str]
+    ) -> Iterator[Mapping[str, str]]:
         if not variables:
             yield binding
             return
@@ -184,20 +191,20 @@ class _Evaluator:
             yield from self.bindings(rest, {**binding, var.name: obj})
 
 
-def _term(term, binding: dict) -> str:
+def _term(term: Term, binding: Mapping[str, str]) -> str:
     return binding[term.name] if isinstance(term, Var) else term
 
 
-def _ground(atom: Atom, binding: dict) -> tuple:
+def _ground(atom: Atom, binding: Mapping[str, str]) -> Fact:
     return (atom.predicate, *(_term(t, binding) for t in atom.args))
 
 
-def _show(formula, binding: dict) -> str:
+def _show(formula: Formula, binding: Mapping[str, str]) -> str:
     """The formula with the binding's variables replaced by their values."""
     return str(substitute(formula, binding))
 
 
-def _conjuncts(formula):
+def _conjuncts(formula: Formula) -> Iterator[Formula]:
     if isinstance(formula, And):
         for part in formula.parts:
             yield from _conjuncts(part)
@@ -208,8 +215,8 @@ def _conjuncts(formula):
 def _validate_lifted(task: Task, names: list[str], limits: Limits) -> ValidationResult:
     evaluator = _Evaluator(task)
     state = set(task.init)
-    cost = 0
-    allowed: dict[str, set] = {}
+    cost: float = 0
+    allowed: dict[str, list[Binding]] = {}
     for step, text in enumerate(names, 1):
         limits.check()
         name, args = parse_step(text)
@@ -225,7 +232,7 @@ def _validate_lifted(task: Task, names: list[str], limits: Limits) -> Validation
                 step,
                 text,
             )
-        binding = {}
+        binding: dict[str, str] = {}
         for (var, type_name), value in zip(schema.parameters, args):
             if not evaluator.is_of_type(value, type_name):
                 return ValidationResult(
@@ -268,7 +275,8 @@ def _validate_lifted(task: Task, names: list[str], limits: Limits) -> Validation
                 failures,
                 cost,
             )
-        adds, deletes = set(), set()
+        adds: set[Fact] = set()
+        deletes: set[Fact] = set()
         for effect in schema.effects:
             for full in evaluator.bindings(effect.variables, binding):
                 if evaluator.holds(effect.condition, full, state):
@@ -291,7 +299,7 @@ def _validate_lifted(task: Task, names: list[str], limits: Limits) -> Validation
     return ValidationResult(True, f"valid plan of {len(names)} steps, cost {cost:g}", cost=cost)
 
 
-def _cost(task: Task, cost, binding: dict) -> float:
+def _cost(task: Task, cost: Cost, binding: Mapping[str, str]) -> float:
     if isinstance(cost, FunctionTerm):
         return task.function_values[(cost.name, *(_term(t, binding) for t in cost.args))]
     return cost

@@ -20,11 +20,11 @@ class Record:
     __slots__: tuple[str, ...] = ()
     __hash__ = None  # type: ignore[assignment]  # mutable, so unhashable (as a dataclass)
 
-    def _fields(self) -> tuple:
+    def _fields(self) -> tuple[object, ...]:
         return tuple(getattr(self, name) for name in self.__slots__)
 
-    def __eq__(self, other):
-        if other.__class__ is not self.__class__:
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__ or not isinstance(other, Record):
             return NotImplemented
         return self._fields() == other._fields()
 
@@ -41,11 +41,11 @@ class Value(Record):
     def __hash__(self) -> int:  # type: ignore[override]  # Record's None: unhashable
         return hash(self._fields())
 
-    def __setattr__(self, name: str, value) -> None:
+    def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"{type(self).__name__} is immutable: cannot set {name}")
 
     def __delattr__(self, name: str) -> None:
         raise AttributeError(f"{type(self).__name__} is immutable: cannot delete {name}")
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[Value], tuple[object, ...]]:
         return self.__class__, self._fields()

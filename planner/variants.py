@@ -8,8 +8,10 @@ reads too.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
+
 from golog.kb import KnowledgeBase
-from golog.terms import list_items
+from golog.terms import Term, list_items
 from golog.writer import term_to_text
 from planner.errors import PlannerError
 
@@ -23,7 +25,13 @@ def frame_name(problem: str, role: str) -> str:
     return f"{problem.removesuffix('_problem')}_{role}"
 
 
-def make_variant(kb: KnowledgeBase, problem: str, defective=(), assembled=(), missing_tools=()) -> str:
+def make_variant(
+    kb: KnowledgeBase,
+    problem: str,
+    defective: Sequence[str] = (),
+    assembled: Sequence[str] = (),
+    missing_tools: Sequence[str] = (),
+) -> str:
     """The problem to plan: `problem` itself when no option is given, else a variant frame (isa
     `problem`) whose initial state carries the options' facts. Returns the frame's name."""
     if not (defective or assembled or missing_tools):
@@ -59,7 +67,7 @@ def make_variant(kb: KnowledgeBase, problem: str, defective=(), assembled=(), mi
     return variant
 
 
-def missing_tool_note(kb: KnowledgeBase, tools) -> str:
+def missing_tool_note(kb: KnowledgeBase, tools: Iterable[str]) -> str:
     """Which components need the missing tools (part_tool/2 of their part types), as the start of
     the reason a plan was not found."""
     notes = []
@@ -70,12 +78,13 @@ def missing_tool_note(kb: KnowledgeBase, tools) -> str:
     return "; ".join(notes) + ": "
 
 
-def _one(kb: KnowledgeBase, query: str) -> dict | None:
+def _one(kb: KnowledgeBase, query: str) -> dict[str, Term] | None:
     return next(kb.query(query), None)
 
 
 def _facts(kb: KnowledgeBase, problem: str, slot: str) -> list[str]:
-    return [term_to_text(f) for f in list_items(kb.get_value(problem, slot)) or []]
+    value = kb.get_value(problem, slot)  # None: no such slot
+    return [term_to_text(f) for f in (list_items(value) if value is not None else None) or []]
 
 
 def _with_preceding(kb: KnowledgeBase, components: list[str]) -> list[str]:

@@ -175,7 +175,7 @@ def concept_frames(diagnosis: LearnedDiagnosis) -> str:
     lines: list[str] = []
     for problem, classifier in diagnosis.classifiers_.items():
         model = classifier.model_
-        if not hasattr(model, "nodes_"):
+        if not isinstance(model, SKIL) or not hasattr(model, "nodes_"):
             continue
         _concept_frames(model, problem, 0, None, "", "concept_" + problem.replace("-", "_"), lines)
     return "\n".join(lines)

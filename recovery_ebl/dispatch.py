@@ -161,7 +161,7 @@ class Dispatcher:
         """Raise DispatchError, with nothing changed, if the cell cannot execute the task operation."""
         for condition in step.preconditions:
             negative = isinstance(condition, Struct) and condition.name in ("not", "\\+") and len(condition.args) == 1
-            fact = fact_of(condition.args[0] if negative else condition)
+            fact = fact_of(condition.args[0] if isinstance(condition, Struct) and negative else condition)
             if (fact in self.state) == negative:
                 raise DispatchError(step.name, "-", f"precondition {term_to_text(condition)} does not hold in the "
                                                     "knowledge base's state")

@@ -118,9 +118,9 @@ def generalise(frame_task: FrameTask, failed: TaskOperation, failure: str, facts
             raise SupervisorError(f"{failed.text()} is not an instance of its operator {failed.operator}")
         # the failure's supports: what the failed operation relied on, and what the diagnosis found
         supports: list[tuple[tuple, object]] = []
-        for c, v in zip(concrete.keep + concrete.delete, variable.keep + variable.delete):
-            if _is_state_fact(c):
-                supports.append((fact_of(resolve(c)), v))
+        for ct, vt in zip(concrete.keep + concrete.delete, variable.keep + variable.delete):
+            if _is_state_fact(ct):
+                supports.append((fact_of(resolve(ct)), vt))
         generalised_facts = []
         for fact in facts:
             term = _variablise(fact, failed.head, variable.head)

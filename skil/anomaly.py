@@ -15,39 +15,65 @@ scores; no anomalous run is ever seen in training.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterable, Mapping
+from typing import Any, TypedDict
 
 import numpy as np
+import numpy.typing as npt
 
+from .classifier import FloatArray
 from .errors import SkilError
 from .hmm import GaussianHMM, _runs
+
+
+class DetectorData(TypedDict):
+    """`HMMAnomalyDetector.to_dict()`: a fitted detector as plain data (JSON)."""
+
+    n_states: int
+    covariance: str
+    window: int
+    margin: float
+    threshold: float
+    scale: list[float]
+    startprob: list[float]
+    transmat: list[list[float]]
+    means: list[list[float]]
+    covars: list[list[float]] | list[list[list[float]]]
 
 
 class MaxAbsScaler:
     """Scale each channel by its largest absolute value in the training runs (to [-1, 1] there)."""
 
-    def fit(self, runs) -> "MaxAbsScaler":
+    scale_: FloatArray
+
+    def fit(self, runs: Iterable[npt.ArrayLike]) -> MaxAbsScaler:
         data = np.concatenate(_runs(runs))
         peak = np.abs(data).max(axis=0)
         self.scale_ = np.where(peak > 0, peak, 1.0)
         return self
 
-    def transform(self, run) -> np.ndarray:
+    def transform(self, run: npt.ArrayLike) -> FloatArray:
         return np.asarray(run, dtype=float) / self.scale_
 
 
 class HMMAnomalyDetector:
     """Flags the samples of a run that the HMM of nominal runs finds too unlikely."""
 
+    scaler_: MaxAbsScaler
+    hmm_: GaussianHMM
+    threshold_: float
+
     def __init__(self, n_states: int = 5, covariance: str = "diag", window: int = 3, margin: float = 1.0,
-                 n_iter: int = 30, random_state: int = 0):
+                 n_iter: int = 30, random_state: int = 0) -> None:
         if window < 1:
             raise SkilError(f"the score window is at least one sample, not {window}")
         self.n_states, self.covariance, self.window, self.margin = n_states, covariance, window, margin
         self.n_iter, self.random_state = n_iter, random_state
 
-    def fit(self, nominal_runs, held_out_runs) -> "HMMAnomalyDetector":
+    def fit(self, nominal_runs: Iterable[npt.ArrayLike], held_out_runs: Iterable[npt.ArrayLike]) -> HMMAnomalyDetector:
         """Learn the HMM from `nominal_runs` and the threshold from `held_out_runs` (nominal too)."""
-        nominal, held_out = _runs(nominal_runs), _runs(held_out_runs, _runs(nominal_runs)[0].shape[1])
+        nominal = _runs(nominal_runs)
+        held_out = _runs(held_out_runs, nominal[0].shape[1])
         self.scaler_ = MaxAbsScaler().fit(nominal)
         self.hmm_ = GaussianHMM(self.n_states, self.covariance, self.n_iter,
                                 random_state=self.random_state).fit([self.scaler_.transform(r) for r in nominal])
@@ -55,7 +81,7 @@ class HMMAnomalyDetector:
         self.threshold_ = float(scores.min() - self.margin * scores.std())
         return self
 
-    def scores(self, run) -> np.ndarray:
+    def scores(self, run: npt.ArrayLike) -> FloatArray:
         """The run's score at each sample (higher: more like the nominal runs)."""
         if not hasattr(self, "hmm_"):
             raise SkilError("the anomaly detector has not been fitted yet")
@@ -65,14 +91,14 @@ class HMMAnomalyDetector:
         lo = np.maximum(t - self.window, 0)
         return (sums[t] - sums[lo]) / (t - lo)
 
-    def flag(self, run) -> int | None:
+    def flag(self, run: npt.ArrayLike) -> int | None:
         """The first sample whose score is below the threshold, or None for a nominal run."""
         self._check_fitted()
         start = self.window - 1
         below = np.flatnonzero(self.scores(run)[start:] < self.threshold_)
         return int(below[0]) + start if len(below) else None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> DetectorData:
         """The fitted detector as plain data (JSON)."""
         self._check_fitted()
         h = self.hmm_
@@ -82,7 +108,7 @@ class HMMAnomalyDetector:
                 "covars": h.covars_.tolist()}
 
     @classmethod
-    def from_dict(cls, data: dict) -> "HMMAnomalyDetector":
+    def from_dict(cls, data: Mapping[str, Any]) -> HMMAnomalyDetector:
         """A detector from `to_dict`'s data (SkilError naming what is wrong)."""
         try:
             detector = cls(int(data["n_states"]), str(data["covariance"]), int(data["window"]), float(data["margin"]))
@@ -106,11 +132,11 @@ class HMMAnomalyDetector:
         detector.hmm_, detector.scaler_, detector.threshold_ = hmm, scaler, float(data["threshold"])
         return detector
 
-    def online(self) -> "OnlineDetector":
+    def online(self) -> OnlineDetector:
         self._check_fitted()
         return OnlineDetector(self)
 
-    def _check_fitted(self):
+    def _check_fitted(self) -> None:
         if not hasattr(self, "threshold_"):
             raise SkilError("the anomaly detector has not been fitted yet")
 
@@ -118,7 +144,7 @@ class HMMAnomalyDetector:
 class OnlineDetector:
     """The detector run on a live stream: `update(sample)` is True from the first flagged sample on."""
 
-    def __init__(self, detector: HMMAnomalyDetector):
+    def __init__(self, detector: HMMAnomalyDetector) -> None:
         self.detector = detector
         self.filter = detector.hmm_.filter()
         self.recent: deque[float] = deque(maxlen=detector.window)
@@ -126,7 +152,7 @@ class OnlineDetector:
         self.flagged_at: int | None = None
         self.score = 0.0
 
-    def update(self, sample) -> bool:
+    def update(self, sample: npt.ArrayLike) -> bool:
         x = self.detector.scaler_.transform(np.asarray(sample, dtype=float))
         self.recent.append(self.filter.update(x))
         self.score = sum(self.recent) / len(self.recent)

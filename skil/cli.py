@@ -6,6 +6,7 @@ import io
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from golog.files import write_atomically
@@ -74,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _check_evaluate(parser: argparse.ArgumentParser, args) -> None:
+def _check_evaluate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse options that would be ignored with the others given; fill in their defaults."""
     if args.protocol is not None and not args.interpolate:
         parser.error("--protocol applies only with --interpolate")
@@ -105,7 +106,7 @@ def _check_evaluate(parser: argparse.ArgumentParser, args) -> None:
         parser.error(str(error))
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if hasattr(args, "check"):
@@ -123,7 +124,7 @@ def main(argv=None) -> int:
         return 1
 
 
-def _evaluate(args) -> int:
+def _evaluate(args: argparse.Namespace) -> int:
     problem = read_problem(args.files)
     result = leave_one_out(problem, args.algorithm, args.strategy, args.traces,
                            interpolate=args.interpolate, protocol=args.protocol, spec=_spec(args.spec),
@@ -147,7 +148,7 @@ def _evaluate(args) -> int:
     return 0
 
 
-def _tables(args) -> int:
+def _tables(args: argparse.Namespace) -> int:
     from .tables import compute_tables, format_tables
     start = time.perf_counter()
     tables = ("I", "II") if args.table == "both" else (args.table,)
@@ -165,7 +166,7 @@ def _tables(args) -> int:
     return 0
 
 
-def _rules(args) -> int:
+def _rules(args: argparse.Namespace) -> int:
     problem = read_problem(args.files)
     spec = _spec(args.spec)
     space = FeatureSpace.parse(args.strategy, args.traces)
@@ -185,7 +186,7 @@ def _rules(args) -> int:
     return 0
 
 
-def _plot(args) -> int:
+def _plot(args: argparse.Namespace) -> int:
     try:
         import matplotlib
         matplotlib.use("Agg")

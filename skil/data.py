@@ -17,10 +17,12 @@ from __future__ import annotations
 import os
 import re
 import string
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from golog.files import write_atomically
 
@@ -36,8 +38,8 @@ MAX_ABS_VALUE = 1e6
 class DataFormatError(SkilError, ValueError):
     """A data file that does not follow the format; the message names file, line and column."""
 
-    def __init__(self, path: str | os.PathLike, line: int | None, message: str,
-                 column: int | None = None):
+    def __init__(self, path: str | os.PathLike[str], line: int | None, message: str,
+                 column: int | None = None) -> None:
         """`line` None: the file as a whole (it cannot be read)."""
         where = str(path) if line is None else f"{path}:{line}" + (f":{column}" if column is not None else "")
         super().__init__(f"{where}: {message}")
@@ -48,12 +50,12 @@ class DataFormatError(SkilError, ValueError):
 class Problem:
     """Examples of one learning problem: traces (examples x samples x 6) and labels per attribute."""
 
-    traces: np.ndarray
-    labels: dict[str, np.ndarray]
+    traces: npt.NDArray[np.float64]
+    labels: dict[str, npt.NDArray[np.object_]]
     sources: tuple[str, ...] = ()
     attribute_values: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.traces = np.asarray(self.traces, dtype=float)
         if self.traces.ndim != 3 or self.traces.shape[2] != len(MEASURED_TRACES):
             raise ValueError(f"traces must be examples x samples x 6, got shape {self.traces.shape}")
@@ -71,14 +73,16 @@ class Problem:
     def __len__(self) -> int:
         return len(self.traces)
 
-    def single_labels(self) -> np.ndarray:
+    def single_labels(self) -> npt.NDArray[np.object_]:
         """The labels of a one-attribute problem."""
         if len(self.labels) != 1:
             raise ValueError(f"problem has {len(self.labels)} classification attributes, expected one")
         return next(iter(self.labels.values()))
 
 
-def read_examples(path: str | os.PathLike, samples: int | None = SAMPLES_PER_TRACE) -> tuple[np.ndarray, list[str]]:
+def read_examples(
+    path: str | os.PathLike[str], samples: int | None = SAMPLES_PER_TRACE
+) -> tuple[npt.NDArray[np.float64], list[str]]:
     """Traces (examples x samples x 6) and labels of one file; `samples=None` takes the first example's count."""
     traces, labels, _ = _read(Path(path), samples)
     return traces, labels
@@ -119,12 +123,12 @@ _BLANK, _LABEL_LINE, _SAMPLE, _MALFORMED = range(4)
 
 @dataclass
 class _Lines:
-    kinds: np.ndarray      # one per line
-    values: np.ndarray     # the sample lines' values, sample lines x 6
+    kinds: npt.NDArray[np.uint8]      # one per line
+    values: npt.NDArray[np.float64]   # the sample lines' values, sample lines x 6
     labels: list[str]      # the label lines' labels
 
 
-def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[int]]:
+def _read(path: Path, samples: int | None) -> tuple[npt.NDArray[np.float64], list[str], list[int]]:
     """Traces, labels and the line number of each label."""
     try:
         data = path.read_bytes()
@@ -141,7 +145,7 @@ def _read(path: Path, samples: int | None) -> tuple[np.ndarray, list[str], list[
     return _examples(path, data, lines, samples)
 
 
-def _blocks(data: bytes):
+def _blocks(data: bytes) -> Iterator[bytes]:
     """The file in blocks of whole lines, about _BLOCK_BYTES each."""
     start = 0
     while start < len(data):
@@ -189,7 +193,16 @@ def _scan(block: bytes) -> _Lines:
     return _Lines(kinds, values[kinds[line_of] == _SAMPLE].reshape(-1, len(MEASURED_TRACES)), labels)
 
 
-def _decimal_values(codes, starts, ends, word, digit, digits_upto, dot, fast) -> np.ndarray:
+def _decimal_values(
+    codes: npt.NDArray[np.uint8],
+    starts: npt.NDArray[np.intp],
+    ends: npt.NDArray[np.intp],
+    word: npt.NDArray[np.int32],
+    digit: npt.NDArray[np.bool_],
+    digits_upto: npt.NDArray[np.int32],
+    dot: npt.NDArray[np.bool_],
+    fast: npt.NDArray[np.bool_],
+) -> npt.NDArray[np.float64]:
     """The value of each word marked `fast` (a decimal of at most _FAST_DIGITS digits); 0 elsewhere."""
     at = np.flatnonzero(digit)
     at = at[fast[word[at]]]
@@ -204,7 +217,9 @@ def _decimal_values(codes, starts, ends, word, digit, digits_upto, dot, fast) ->
     return np.where(codes[starts] == ord("-"), -values, values)
 
 
-def _examples(path: Path, data: bytes, lines: _Lines, samples: int | None):
+def _examples(
+    path: Path, data: bytes, lines: _Lines, samples: int | None
+) -> tuple[npt.NDArray[np.float64], list[str], list[int]]:
     """Group the lines into examples, or raise the error of the first line that does not fit."""
     kinds = lines.kinds
     index = np.arange(kinds.size)
@@ -216,7 +231,8 @@ def _examples(path: Path, data: bytes, lines: _Lines, samples: int | None):
     expected = samples if samples is not None else int(counts[0]) if heads.size else 0
     before = np.maximum.accumulate(np.where(is_sample, -1, index))  # the last line that is not a sample, at or before
     head_of = np.where(before >= 0, kinds[np.maximum(before, 0)], _BLANK)
-    errors = []  # (line index where found, rank among errors found on one line, a maker of the error)
+    # (line index where found, rank among errors found on one line, a maker of the error)
+    errors: list[tuple[int, int, Callable[[], DataFormatError]]] = []
     malformed = np.flatnonzero(kinds == _MALFORMED)
     if malformed.size:
         m = int(malformed[0])
@@ -281,29 +297,33 @@ def _character_error(path: Path, data: bytes, offset: int) -> DataFormatError:
                            offset - start + 1)
 
 
-def read_problem(paths, attribute_names: list[str] | None = None, samples: int | None = SAMPLES_PER_TRACE) -> Problem:
+def read_problem(
+    paths: str | os.PathLike[str] | Iterable[str | os.PathLike[str]],
+    attribute_names: Sequence[str] | None = None,
+    samples: int | None = SAMPLES_PER_TRACE,
+) -> Problem:
     """One problem from one file, or from several files holding the same traces (one attribute per file)."""
-    paths = [Path(p) for p in ([paths] if isinstance(paths, (str, os.PathLike)) else paths)]
-    if not paths:
+    files = [Path(p) for p in ([paths] if isinstance(paths, (str, os.PathLike)) else paths)]
+    if not files:
         raise ValueError("no data file given")
     if attribute_names is None:
-        attribute_names = ["class"] if len(paths) == 1 else [_attribute_name(p) for p in paths]
+        attribute_names = ["class"] if len(files) == 1 else [_attribute_name(p) for p in files]
     if len(set(attribute_names)) != len(attribute_names):
         raise ValueError(f"attribute names must differ: {attribute_names}")
-    traces, labels, _ = _read(paths[0], samples)
+    traces, labels, _ = _read(files[0], samples)
     all_labels = {attribute_names[0]: labels}
-    for path, name in zip(paths[1:], attribute_names[1:]):
+    for path, name in zip(files[1:], attribute_names[1:]):
         other, other_labels, label_lines = _read(path, samples)
         if other.shape != traces.shape:
-            raise DataFormatError(path, 1, f"{len(other)} examples of {other.shape[1]} samples, but {paths[0]} "
+            raise DataFormatError(path, 1, f"{len(other)} examples of {other.shape[1]} samples, but {files[0]} "
                                            f"has {len(traces)} of {traces.shape[1]}: not the same traces")
         differing = np.flatnonzero(np.any(other != traces, axis=(1, 2)))
         if differing.size:
             raise DataFormatError(path, label_lines[int(differing[0])],
-                                  f"example {int(differing[0])} has other traces than in {paths[0]}")
+                                  f"example {int(differing[0])} has other traces than in {files[0]}")
         all_labels[name] = other_labels
     return Problem(traces, {k: np.asarray(v, dtype=object) for k, v in all_labels.items()},
-                   sources=tuple(str(p) for p in paths))
+                   sources=tuple(str(p) for p in files))
 
 
 def _attribute_name(path: Path) -> str:
@@ -313,7 +333,7 @@ def _attribute_name(path: Path) -> str:
     return name
 
 
-def format_examples(traces: np.ndarray, labels) -> str:
+def format_examples(traces: npt.ArrayLike, labels: Sequence[object] | npt.NDArray[np.object_]) -> str:
     """The text of a data file laid out exactly as the UCI files are: a label line, one line per
     sample (each value after a tab), two blank lines between examples, none after the last (the
     real `lp1.data.txt` is reproduced byte for byte). ValueError for what the reader would refuse."""
@@ -342,6 +362,8 @@ def _format_number(value: float) -> str:
     return str(int(value)) if value.is_integer() else np.format_float_positional(value, unique=True, trim="-")
 
 
-def write_examples(path: str | os.PathLike, traces: np.ndarray, labels) -> None:
+def write_examples(
+    path: str | os.PathLike[str], traces: npt.ArrayLike, labels: Sequence[object] | npt.NDArray[np.object_]
+) -> None:
     """Write a data file atomically (see golog.files)."""
     write_atomically(path, format_examples(traces, labels))

@@ -10,9 +10,11 @@ This is the one envelope of the project: the cell's pictures and the supervisor'
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from .data import MEASURED_TRACES
 
@@ -36,12 +38,14 @@ class Envelope:
     """mean ± k·std per position of a run (sample and feature, or feature); `min_width` (a number
     or an array shaped like a run) keeps a nearly constant feature from flagging noise."""
 
-    def __init__(self, k: float = 1.0, min_width=0.0, feature_names=MEASURED_TRACES):
+    def __init__(
+        self, k: float = 1.0, min_width: npt.ArrayLike = 0.0, feature_names: Iterable[str] = MEASURED_TRACES
+    ) -> None:
         self.k = k
         self.min_width = min_width
         self.feature_names = tuple(feature_names)
 
-    def fit(self, runs):
+    def fit(self, runs: npt.ArrayLike) -> Envelope:
         """runs: nominal runs stacked on the first axis (runs x samples x features, or runs x features)."""
         runs = np.asarray(runs, dtype=float)
         if runs.ndim not in (2, 3) or len(runs) < 2:
@@ -57,14 +61,14 @@ class Envelope:
         self.high_ = self.mean_ + half
         return self
 
-    def outside(self, run) -> np.ndarray:
+    def outside(self, run: npt.ArrayLike) -> npt.NDArray[np.bool_]:
         """Boolean, shaped like a run: where it is out of the band."""
         run = np.asarray(run, dtype=float)
         if run.shape != self.mean_.shape:
             raise ValueError(f"run has shape {run.shape}, the envelope {self.mean_.shape}")
         return (run < self.low_) | (run > self.high_)
 
-    def check(self, run) -> list[Excursion]:
+    def check(self, run: npt.ArrayLike) -> list[Excursion]:
         """Every excursion, in time order then feature order (empty: the run is nominal)."""
         run = np.asarray(run, dtype=float)
         mask = self.outside(run)
@@ -76,6 +80,6 @@ class Envelope:
                           float(self.high_[s, f]))
                 for s, f in zip(samples, features)]
 
-    def first_excursion(self, run) -> Excursion | None:
+    def first_excursion(self, run: npt.ArrayLike) -> Excursion | None:
         found = self.check(run)
         return found[0] if found else None

@@ -12,10 +12,12 @@ for the whole concept.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .classifier import Classifier, FloatArray, IndexArray, LabelArray, Labels
 from .data import Problem
 from .errors import ProblemTooLarge
 from .features import FeatureSpace
@@ -37,16 +39,16 @@ POOL_VALUES = 2 ** 27
 BLOCK_DISTANCES = 2 ** 22
 
 
-def make_model(algorithm: str, spec: ProblemSpec | None = None, **options):
+def make_model(algorithm: str, spec: ProblemSpec | None = None, **options: int | bool) -> Classifier:
     """A fresh learner by its command-line name (options: k, standardize for k-NN and Q*; n_trees)."""
     if algorithm == "skil":
         return SKIL(spec=spec)
     if algorithm == "forest":
-        return SKILForest(n_trees=options.get("n_trees", 100), spec=spec)
+        return SKILForest(n_trees=int(options.get("n_trees", 100)), spec=spec)
     if algorithm == "qstar":
-        return QStar(standardize=options.get("standardize", False))
+        return QStar(standardize=bool(options.get("standardize", False)))
     if algorithm in ("1nn", "knn"):
-        return KNearestNeighbours(k=options.get("k", 1), standardize=options.get("standardize", False))
+        return KNearestNeighbours(k=int(options.get("k", 1)), standardize=bool(options.get("standardize", False)))
     raise ValueError(f"unknown algorithm {algorithm!r}; expected one of {ALGORITHMS + EXTRA_ALGORITHMS}")
 
 
@@ -57,14 +59,14 @@ class Evaluation:
     features: int
     seconds: float
     training_examples: float              # average size of the training sets
-    predictions: dict[str, list] = field(default_factory=dict)
+    predictions: dict[str, list[str | None]] = field(default_factory=dict)
 
-    def summary_accuracy(self):
+    def summary_accuracy(self) -> float | dict[str, float]:
         """One number for one attribute, else the per-attribute dict."""
         return next(iter(self.accuracy.values())) if len(self.accuracy) == 1 else dict(self.accuracy)
 
 
-def problem_labels(problem: Problem, spec: ProblemSpec | None) -> dict[str, np.ndarray]:
+def problem_labels(problem: Problem, spec: ProblemSpec | None) -> dict[str, LabelArray]:
     """Attribute labels of the examples: the problem's own, or its class decomposed by `spec`."""
     if spec is not None and spec.label_map:
         try:
@@ -76,7 +78,7 @@ def problem_labels(problem: Problem, spec: ProblemSpec | None) -> dict[str, np.n
     return dict(problem.labels)
 
 
-def _joint(labels: dict[str, np.ndarray]) -> np.ndarray:
+def _joint(labels: Mapping[str, LabelArray]) -> LabelArray:
     """One flat label per example from several attributes (for learners of one attribute)."""
     if len(labels) == 1:
         return next(iter(labels.values()))
@@ -85,7 +87,7 @@ def _joint(labels: dict[str, np.ndarray]) -> np.ndarray:
                      for row in zip(*(labels[a] for a in names))], dtype=object)
 
 
-def _split_joint(values: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
+def _split_joint(values: LabelArray, names: list[str]) -> dict[str, LabelArray]:
     out = {a: np.full(len(values), None, dtype=object) for a in names}
     for i, text in enumerate(values):
         for part in filter(None, str(text).split("|")):
@@ -96,7 +98,7 @@ def _split_joint(values: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
 
 def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1", traces: int = 6,
                   interpolate: bool = False, protocol: str = "paper", spec: ProblemSpec | None = None,
-                  hierarchical: bool = True, jobs: int = 1, **options) -> Evaluation:
+                  hierarchical: bool = True, jobs: int = 1, **options: int | bool) -> Evaluation:
     """Leave-one-out accuracy over the original examples of `problem`.
 
     hierarchical=False makes SKIL learn the combination of the attributes as one flat class.
@@ -110,7 +112,7 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
     names = list(labels)
     multi = len(names) > 1
     learns_attributes = algorithm in ("skil", "forest") and hierarchical and multi
-    target = labels if learns_attributes else _joint(labels)
+    target: Labels = labels if learns_attributes else _joint(labels)
     X = space.transform(problem.traces)
     n = len(X)
     if n < 2:
@@ -123,15 +125,16 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
         raise ProblemTooLarge(f"{n} examples of {X.shape[1]} features are {X.size} values, more than the "
                               f"{POOL_VALUES} leave-one-out holds in memory; use fewer features or examples")
     pool = _pool(problem.traces, X, target, space, interpolate, protocol)
+    predicted: LabelArray | _Predicted
     if algorithm == "1nn" and not options.get("standardize") and options.get("k", 1) == 1:
         predicted = _one_nn_folds(pool)
     else:
         predicted = _generic_folds(pool, (algorithm, spec if learns_attributes else None, options), jobs)
+    table = np.asarray(predicted, dtype=object)  # folds [x attributes]
     if learns_attributes:
-        predicted_by_attribute = {a: np.array([row[j] for row in predicted], dtype=object) for j, a in enumerate(names)}
+        predicted_by_attribute = {a: table[:, j] for j, a in enumerate(names)}
     else:
-        predicted = np.asarray(predicted, dtype=object)
-        predicted_by_attribute = _split_joint(predicted, names) if multi else {names[0]: predicted}
+        predicted_by_attribute = _split_joint(table, names) if multi else {names[0]: table}
     accuracy = {}
     for a in names:
         applies = np.array([v is not None for v in labels[a]])
@@ -145,7 +148,9 @@ def leave_one_out(problem: Problem, algorithm: str = "1nn", strategy: str = "F1"
                       {a: v.tolist() for a, v in predicted_by_attribute.items()})
 
 
-def _interpolated(traces, target, space, max_examples=None):
+def _interpolated(
+    traces: FloatArray, target: Labels, space: FeatureSpace, max_examples: int | None = None
+) -> tuple[FloatArray, Labels, IndexArray]:
     """Features, labels and parents of the examples interpolated from (traces, target).
 
     A generated example depends only on its two parents, and whether two examples are neighbours
@@ -157,7 +162,7 @@ def _interpolated(traces, target, space, max_examples=None):
     return features, generated.labels, generated.parents
 
 
-def _take(labels, index):
+def _take(labels: Labels, index: IndexArray) -> Labels:
     return {k: v[index] for k, v in labels.items()} if isinstance(labels, dict) else labels[index]
 
 
@@ -165,25 +170,25 @@ def _take(labels, index):
 class _Pool:
     """Every example a fold may train on: the originals, then the interpolated ones."""
 
-    X: np.ndarray
-    labels: np.ndarray | dict
+    X: FloatArray
+    labels: Labels
     originals: int
-    parents: np.ndarray          # interpolated x 2: the originals each was made from
+    parents: IndexArray          # interpolated x 2: the originals each was made from
     honest: bool                 # a fold leaves out the examples made from its original too
 
-    def left_out(self, i: int) -> np.ndarray:
+    def left_out(self, i: int) -> IndexArray:
         """The rows fold i does not train on: original i, and in the honest protocol those made from it."""
         if not self.honest:
             return np.array([i])
         return np.concatenate([[i], self.originals + np.flatnonzero(np.any(self.parents == i, axis=1))])
 
-    def rows(self, i: int) -> np.ndarray:
+    def rows(self, i: int) -> IndexArray:
         """The rows fold i trains on, in order."""
         keep = np.ones(len(self.X), dtype=bool)
         keep[self.left_out(i)] = False
         return np.flatnonzero(keep)
 
-    def sizes(self) -> np.ndarray:
+    def sizes(self) -> IndexArray:
         """The training set size of each fold."""
         sizes = np.full(self.originals, len(self.X) - 1)
         if self.honest:
@@ -191,7 +196,8 @@ class _Pool:
         return sizes
 
 
-def _pool(traces, X, target, space, interpolate, protocol) -> _Pool:
+def _pool(traces: FloatArray, X: FloatArray, target: Labels, space: FeatureSpace, interpolate: bool,
+          protocol: str) -> _Pool:
     if not interpolate:
         return _Pool(X, target, len(X), np.zeros((0, 2), dtype=int), False)
     limit = POOL_VALUES // max(1, X.shape[1]) - len(X)
@@ -199,7 +205,13 @@ def _pool(traces, X, target, space, interpolate, protocol) -> _Pool:
     return _Pool(np.vstack([X, X_new]), concat_labels(target, y_new), len(X), parents, protocol == "honest")
 
 
-def _generic_folds(pool, model, jobs):
+# how a fold makes its model: the algorithm, the specification (SKIL, forest), make_model's options
+_Model = tuple[str, ProblemSpec | None, dict[str, int | bool]]
+# a fold's prediction: a label, or (SKIL learning attributes) a row of values in attribute order
+_Predicted = list[object]
+
+
+def _generic_folds(pool: _Pool, model: _Model, jobs: int) -> _Predicted:
     folds = np.arange(pool.originals)
     if jobs <= 1:
         return _run_folds((pool, model), folds)
@@ -211,21 +223,21 @@ def _generic_folds(pool, model, jobs):
     return [p for part in parts for p in part]
 
 
-def _run_folds(job, folds) -> list:
+def _run_folds(job: tuple[_Pool, _Model], folds: IndexArray) -> _Predicted:
     """The prediction of each fold for its left-out original."""
     pool, (algorithm, spec, options) = job
     queries = pool.X[folds]
     if algorithm == "skil":  # grows only the nodes each left-out example reaches
         return list(SKIL(spec=spec).fold_predictions(pool.X, pool.labels, map(pool.left_out, folds), queries))
-    predicted = []
+    predicted: _Predicted = []
     for i, query in zip(folds, queries):
-        rows = pool.rows(i)
+        rows = pool.rows(int(i))
         model = make_model(algorithm, spec, **options).fit(pool.X[rows], _take(pool.labels, rows))
         predicted.append(model.predict(query[None])[0])
     return predicted
 
 
-def _one_nn_folds(pool):
+def _one_nn_folds(pool: _Pool) -> LabelArray:
     """1-NN leave-one-out by blocks of left-out examples, in memory linear in the pool (ties go to
     the lowest index, so originals first)."""
     n = pool.originals
@@ -241,4 +253,6 @@ def _one_nn_folds(pool):
                 made = np.flatnonzero((parent >= start) & (parent < start + len(rows)))
                 d[parent[made] - start, n + made] = np.inf
         nearest[rows] = np.argmin(d, axis=1)
+    if isinstance(pool.labels, Mapping):
+        raise TypeError("1-NN learns one attribute: its pool holds one array of labels")
     return pool.labels[nearest]

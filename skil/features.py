@@ -13,10 +13,13 @@ monotonicity, defined the same way in F2 and F3, is one feature.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
+from .classifier import FloatArray
 from .data import MEASURED_TRACES
 
 DERIVED_TRACES = ("Fxy", "Fyz", "Fxz", "Fxyz", "Txy", "Tyz", "Txz", "Txyz")
@@ -24,7 +27,7 @@ ALL_TRACES = MEASURED_TRACES + DERIVED_TRACES
 STRATEGIES = ("F1", "F2", "F3", "F4")
 
 
-def expand_traces(traces: np.ndarray, count: int = 6) -> np.ndarray:
+def expand_traces(traces: npt.ArrayLike, count: int = 6) -> FloatArray:
     """The 6 measured traces, or those plus the 2D and 3D magnitudes of force and torque (14)."""
     traces = np.asarray(traces, dtype=float)
     if count == 6:
@@ -52,14 +55,14 @@ def strategy_label(strategies: tuple[str, ...]) -> str:
     return strategies[0] + "".join("+" + s[1:] for s in strategies[1:])
 
 
-def _sub_interval_slopes(blocks: np.ndarray) -> np.ndarray:
+def _sub_interval_slopes(blocks: FloatArray) -> FloatArray:
     """Least-squares slope (per sample) of each block along the last axis."""
     t = np.arange(blocks.shape[-1], dtype=float)
     t -= t.mean()
     return (blocks * t).sum(axis=-1) / (t * t).sum()
 
 
-def _blocks(values: np.ndarray, parts: int) -> np.ndarray:
+def _blocks(values: FloatArray, parts: int) -> FloatArray:
     n, samples, traces = values.shape
     if samples % parts:
         raise ValueError(f"{samples} samples cannot be cut into {parts} equal sub-intervals")
@@ -67,12 +70,12 @@ def _blocks(values: np.ndarray, parts: int) -> np.ndarray:
     return values.transpose(0, 2, 1).reshape(n, traces, parts, samples // parts)
 
 
-def _monotonicity(values: np.ndarray) -> np.ndarray:
+def _monotonicity(values: FloatArray) -> FloatArray:
     steps = np.sign(np.diff(values, axis=1))
     return steps.sum(axis=1)  # increases minus decreases, per trace
 
 
-def _strategy_blocks(code: str, values: np.ndarray, names: tuple[str, ...]):
+def _strategy_blocks(code: str, values: FloatArray, names: tuple[str, ...]) -> Iterator[tuple[list[str], FloatArray]]:
     """(feature names, matrix examples x features) blocks of one strategy."""
     n, samples, _ = values.shape
     if code == "F1":
@@ -105,17 +108,19 @@ class FeatureSpace:
     traces: int = 6
 
     @classmethod
-    def parse(cls, strategy: str, traces: int = 6) -> "FeatureSpace":
+    def parse(cls, strategy: str, traces: int = 6) -> FeatureSpace:
         return cls(parse_strategy(strategy), traces)
 
     @property
     def label(self) -> str:
         return strategy_label(self.strategies)
 
-    def transform_with_names(self, traces: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    def transform_with_names(self, traces: npt.ArrayLike) -> tuple[FloatArray, list[str]]:
         values = expand_traces(traces, self.traces)
         names = ALL_TRACES[: self.traces]
-        columns, labels, seen = [], [], set()
+        columns: list[FloatArray] = []
+        labels: list[str] = []
+        seen: set[str] = set()
         for code in self.strategies:
             for block_names, block in _strategy_blocks(code, values, names):
                 keep = [i for i, name in enumerate(block_names) if name not in seen]
@@ -124,7 +129,7 @@ class FeatureSpace:
                 labels += [block_names[i] for i in keep]
         return np.concatenate(columns, axis=1), labels
 
-    def transform(self, traces: np.ndarray) -> np.ndarray:
+    def transform(self, traces: npt.ArrayLike) -> FloatArray:
         return self.transform_with_names(traces)[0]
 
     def feature_names(self, samples: int = 15) -> list[str]:

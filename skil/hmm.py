@@ -16,9 +16,12 @@ no prior the two updates are the same, which the tests check).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
+import numpy.typing as npt
 
+from .classifier import FloatArray
 from .errors import SkilError
 
 COVARIANCES = ("diag", "full")
@@ -27,8 +30,14 @@ COVARIANCES = ("diag", "full")
 class GaussianHMM:
     """An HMM with one Gaussian per state (fitted state ends with `_`)."""
 
+    startprob_: FloatArray    # states
+    transmat_: FloatArray     # states x states
+    means_: FloatArray        # states x channels
+    covars_: FloatArray       # states x channels ("diag"), states x channels x channels ("full")
+    history_: list[float]     # the log-likelihood of the runs at each EM step
+
     def __init__(self, n_states: int = 5, covariance: str = "diag", n_iter: int = 50, tol: float = 1e-3,
-                 min_covar: float = 1e-3, random_state: int = 0):
+                 min_covar: float = 1e-3, random_state: int = 0) -> None:
         if n_states < 1:
             raise SkilError(f"an HMM needs at least one state, not {n_states}")
         if covariance not in COVARIANCES:
@@ -37,7 +46,7 @@ class GaussianHMM:
         self.min_covar, self.random_state = min_covar, random_state
 
     # ------------------------------------------------------------------- fit
-    def fit(self, sequences) -> "GaussianHMM":
+    def fit(self, sequences: Iterable[npt.ArrayLike]) -> GaussianHMM:
         """Fit to runs (each an array samples x channels, all with the same channels)."""
         runs = _runs(sequences)
         data = np.concatenate(runs)
@@ -52,7 +61,7 @@ class GaussianHMM:
                 break
         return self
 
-    def _initialise(self, data: np.ndarray) -> None:
+    def _initialise(self, data: FloatArray) -> None:
         k, d = self.n_states, data.shape[1]
         self.startprob_ = np.full(k, 1.0 / k)
         self.transmat_ = np.full((k, k), 1.0 / k)
@@ -60,7 +69,7 @@ class GaussianHMM:
         cov = np.atleast_2d(np.cov(data, rowvar=False)) + self.min_covar * np.eye(d)
         self.covars_ = np.tile(np.diag(cov), (k, 1)) if self.covariance == "diag" else np.tile(cov, (k, 1, 1))
 
-    def _em_step(self, runs) -> float:
+    def _em_step(self, runs: list[FloatArray]) -> float:
         k, d = self.n_states, runs[0].shape[1]
         start, trans = np.zeros(k), np.zeros((k, k))
         weight, first, second = np.zeros(k), np.zeros((k, d)), np.zeros((k, d) if self.covariance == "diag"
@@ -100,7 +109,7 @@ class GaussianHMM:
         return total
 
     # ------------------------------------------------------------ likelihood
-    def log_emissions(self, x: np.ndarray) -> np.ndarray:
+    def log_emissions(self, x: npt.ArrayLike) -> FloatArray:
         """log N(x_t; mean_k, covar_k): (samples, states)."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         d = x.shape[1]
@@ -116,7 +125,7 @@ class GaussianHMM:
             out[:, j] = -0.5 * (d * math.log(2 * math.pi) + 2 * np.log(np.diag(chol)).sum() + (z * z).sum(axis=0))
         return out
 
-    def _forward(self, log_b):
+    def _forward(self, log_b: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Normalised forward probabilities and the log normaliser of each step (log p(x_t | x_<t))."""
         alpha, log_c = np.empty_like(log_b), np.empty(len(log_b))
         prior = self.startprob_
@@ -126,7 +135,7 @@ class GaussianHMM:
             alpha[t], log_c[t] = _normalised(prior, log_b[t])
         return alpha, log_c
 
-    def _backward(self, ratio):
+    def _backward(self, ratio: FloatArray) -> FloatArray:
         """Backward probabilities scaled by the forward normalisers; ratio = b_t / c_t per state."""
         beta = np.empty_like(ratio)
         beta[-1] = 1.0
@@ -134,21 +143,21 @@ class GaussianHMM:
             beta[t] = self.transmat_ @ (ratio[t + 1] * beta[t + 1])
         return beta
 
-    def increments(self, sequence) -> np.ndarray:
+    def increments(self, sequence: npt.ArrayLike) -> FloatArray:
         """log p(x_t | x_1..x_t-1) for each sample t (their sum is `score`)."""
         self._check_fitted()
         return self._forward(self.log_emissions(_runs([sequence], self.means_.shape[1])[0]))[1]
 
-    def score(self, sequence) -> float:
+    def score(self, sequence: npt.ArrayLike) -> float:
         """log p(sequence)."""
         return float(self.increments(sequence).sum())
 
-    def filter(self) -> "ForwardFilter":
+    def filter(self) -> ForwardFilter:
         """An online forward filter: feed it samples one at a time."""
         self._check_fitted()
         return ForwardFilter(self)
 
-    def _check_fitted(self):
+    def _check_fitted(self) -> None:
         if not hasattr(self, "means_"):
             raise SkilError("the HMM has not been fitted yet")
 
@@ -156,12 +165,12 @@ class GaussianHMM:
 class ForwardFilter:
     """The forward pass of an HMM, one sample at a time (what online anomaly identification runs)."""
 
-    def __init__(self, hmm: GaussianHMM):
+    def __init__(self, hmm: GaussianHMM) -> None:
         self.hmm = hmm
-        self.alpha: np.ndarray | None = None
+        self.alpha: FloatArray | None = None
         self.log_likelihood = 0.0
 
-    def update(self, x) -> float:
+    def update(self, x: npt.ArrayLike) -> float:
         """Take one sample; return log p(x | the samples before)."""
         log_b = self.hmm.log_emissions(np.asarray(x, dtype=float)[None])[0]
         prior = self.hmm.startprob_ if self.alpha is None else self.alpha @ self.hmm.transmat_
@@ -170,7 +179,7 @@ class ForwardFilter:
         return increment
 
 
-def _normalised(prior: np.ndarray, log_b: np.ndarray) -> tuple[np.ndarray, float]:
+def _normalised(prior: FloatArray, log_b: FloatArray) -> tuple[FloatArray, float]:
     """prior * b normalised, and the log of its sum, computed in logs: a sample no state with any
     prior probability explains still gets a finite (very low) likelihood."""
     with np.errstate(divide="ignore"):
@@ -181,12 +190,12 @@ def _normalised(prior: np.ndarray, log_b: np.ndarray) -> tuple[np.ndarray, float
     return a / total, float(top + math.log(total))
 
 
-def _ratio(log_b: np.ndarray, log_c: np.ndarray) -> np.ndarray:
+def _ratio(log_b: FloatArray, log_c: FloatArray) -> FloatArray:
     """b_t / c_t per state, capped where a state the forward pass gave no weight would overflow."""
     return np.exp(np.minimum(log_b - log_c[:, None], 700.0))
 
 
-def _runs(sequences, channels: int | None = None) -> list[np.ndarray]:
+def _runs(sequences: Iterable[npt.ArrayLike], channels: int | None = None) -> list[FloatArray]:
     runs = []
     for i, s in enumerate(sequences):
         x = np.asarray(s, dtype=float)
@@ -206,14 +215,14 @@ def _runs(sequences, channels: int | None = None) -> list[np.ndarray]:
     return runs
 
 
-def _kmeans(data: np.ndarray, k: int, rng: np.random.Generator, iterations: int = 20) -> np.ndarray:
+def _kmeans(data: FloatArray, k: int, rng: np.random.Generator, iterations: int = 20) -> FloatArray:
     """k-means++ seeding and Lloyd's iterations: the initial means."""
-    centres = [data[rng.integers(len(data))]]
+    seeds = [data[rng.integers(len(data))]]
     for _ in range(1, k):
-        d2 = np.min(((data[:, None, :] - np.array(centres)[None]) ** 2).sum(axis=2), axis=1)
+        d2 = np.min(((data[:, None, :] - np.array(seeds)[None]) ** 2).sum(axis=2), axis=1)
         p = d2 / d2.sum() if d2.sum() > 0 else np.full(len(data), 1.0 / len(data))
-        centres.append(data[rng.choice(len(data), p=p)])
-    centres = np.array(centres)
+        seeds.append(data[rng.choice(len(data), p=p)])
+    centres = np.array(seeds)
     for _ in range(iterations):
         label = np.argmin(((data[:, None, :] - centres[None]) ** 2).sum(axis=2), axis=1)
         new = np.array([data[label == j].mean(axis=0) if (label == j).any() else centres[j] for j in range(k)])

@@ -10,11 +10,18 @@ With one attribute and no triples SKIL is a plain ID3-style decision tree over n
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
+from .classifier import FloatArray, IndexArray, LabelArray, LabelsLike, Prediction
 from .spec import ProblemSpec
+
+CodeArray = npt.NDArray[np.int32]  # an attribute's value index per example (-1: does not apply)
+# the sorted feature values of cuts, the cuts (flat positions), where each cut's row starts, their entropies
+Cuts = tuple[FloatArray, IndexArray, IndexArray, FloatArray]
 
 SINGLE = "class"
 MIN_GAIN = 1e-10
@@ -32,7 +39,7 @@ class Node:
     prediction: dict[str, str | None]
     feature: int | None = None
     threshold: float | None = None   # numeric test: x <= threshold goes to children[0]
-    branches: tuple = ()             # symbolic test: the value of each child
+    branches: tuple[float, ...] = ()  # symbolic test: the value of each child
     attribute: str | None = None     # the attribute whose entropy chose the test
     children: list[int] = field(default_factory=list)
 
@@ -59,13 +66,14 @@ class _Reference:
 
     SLACK = 1e-9  # per example, far above rounding and the 1e-12 by which entropies tie
 
-    def __init__(self, members: np.ndarray):
+    def __init__(self, members: IndexArray) -> None:
         self.members = members
-        self.lowest: dict[str, np.ndarray] = {}     # attribute -> lowest entropy per numeric feature
+        self.lowest: dict[str, FloatArray] = {}     # attribute -> lowest entropy per numeric feature
         self.defined: dict[str, int] = {}           # attribute -> members carrying it
-        self.children: dict[tuple, _Reference] = {}
+        # (feature, threshold, branches, branch) of a test -> the node below it
+        self.children: dict[tuple[int | None, float | None, tuple[float, ...], int], _Reference] = {}
 
-    def rows_to_search(self, model: SKIL, attribute: str, defined: int) -> np.ndarray:
+    def rows_to_search(self, model: SKIL, attribute: str, defined: int) -> IndexArray:
         """The numeric features (indices) whose cuts can be the best for the `defined` examples
         carrying `attribute` in a fold's node, a subset of this node's."""
         if attribute not in self.lowest:
@@ -79,7 +87,7 @@ class _Reference:
         reach = (m - defined) * (model._xlogx[m] - model._xlogx[m - 1]) + self.SLACK * m
         return np.flatnonzero(lowest * m <= best * m + reach)
 
-    def child(self, node: Node, branch: int, XT: np.ndarray) -> _Reference:
+    def child(self, node: Node, branch: int, XT: FloatArray) -> _Reference:
         """The reference node below this one by the test of a fold's `node` and its `branch`."""
         key = (node.feature, node.threshold, node.branches, branch)
         if key not in self.children:
@@ -102,8 +110,17 @@ class SKIL:
     random per node (as in a random forest; `random_state` seeds the draw).
     """
 
-    def __init__(self, spec: ProblemSpec | None = None, symbolic=(), min_split: int = 2, max_depth: int | None = None,
-                 max_features: int | None = None, random_state: int = 0):
+    nodes_: list[Node]
+    single_: bool
+    spec_: ProblemSpec
+    attributes_: tuple[str, ...]
+    values_: dict[str, tuple[str, ...]]
+    codes_: dict[str, CodeArray]
+    n_features_in_: int
+    feature_names_: list[str]
+
+    def __init__(self, spec: ProblemSpec | None = None, symbolic: Iterable[int] = (), min_split: int = 2,
+                 max_depth: int | None = None, max_features: int | None = None, random_state: int = 0) -> None:
         self.spec = spec
         self.symbolic = tuple(symbolic)
         self.min_split = min_split
@@ -112,14 +129,16 @@ class SKIL:
         self.random_state = random_state
 
     # ---- fitting -------------------------------------------------------------------------------
-    def fit(self, X, y, feature_names=None):
+    def fit(self, X: npt.ArrayLike, y: LabelsLike, feature_names: Iterable[str] | None = None) -> SKIL:
         self._prepare(X, y, feature_names)
         self.nodes_ = []
-        self._grow(np.arange(len(X)))
+        self._grow(np.arange(self._XT.shape[1]))
         self._release()
         return self
 
-    def fold_predictions(self, X, y, left_out, queries) -> np.ndarray:
+    def fold_predictions(
+        self, X: npt.ArrayLike, y: LabelsLike, left_out: Iterable[IndexArray], queries: npt.ArrayLike
+    ) -> LabelArray:
         """For each fold (the rows of X it leaves out) what fitting the other rows predicts for the
         fold's row of `queries`: one row per fold, as `predict` gives them.
 
@@ -136,8 +155,9 @@ class SKIL:
         queries = np.asarray(queries, dtype=float)
         self._prepare(X, y, None)
         try:
-            root = _Reference(np.arange(len(X)))
-            out = np.zeros(len(X), dtype=bool)
+            n = self._XT.shape[1]
+            root = _Reference(np.arange(n))
+            out = np.zeros(n, dtype=bool)
             table = []
             for rows, query in zip(left_out, queries):
                 out[rows] = True
@@ -148,26 +168,29 @@ class SKIL:
         predicted = np.array([[values[a] for a in self.attributes_] for values in table], dtype=object)
         return predicted[:, 0] if self.single_ else predicted
 
-    def _fold_prediction(self, reference: _Reference, out: np.ndarray, x: np.ndarray) -> dict[str, str | None]:
+    def _fold_prediction(
+        self, reference: _Reference, out: npt.NDArray[np.bool_], x: FloatArray
+    ) -> dict[str, str | None]:
         """The prediction for x of the tree fit on the rows not `out`, growing only the nodes x reaches."""
         members = reference.members[~out[reference.members]]
         known: dict[str, str] = {}
         active, depth = self._roots(), 0
         while True:
             node, parts = self._node(members, known, active, depth, reference)
-            branch = node.branch(float(x[node.feature])) if parts else None
+            branch = node.branch(float(x[node.feature])) if parts and node.feature is not None else None
             if branch is None:
                 return node.prediction
             reference = reference.child(node, branch, self._XT)
             members, known, active, depth = parts[branch], node.known, node.active, depth + 1
 
-    def _prepare(self, X, y, feature_names) -> None:
+    def _prepare(self, X: npt.ArrayLike, y: LabelsLike, feature_names: Iterable[str] | None) -> None:
         """Learned attributes that do not depend on the tree, and the presorted columns."""
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or len(X) == 0:
             raise ValueError(f"X must be a non-empty examples x features matrix, got shape {X.shape}")
-        self.single_ = not isinstance(y, dict)
-        labels = {SINGLE: np.asarray(y, dtype=object)} if self.single_ else {k: np.asarray(v, dtype=object) for k, v in y.items()}
+        self.single_ = not isinstance(y, Mapping)
+        labels = ({k: np.asarray(v, dtype=object) for k, v in y.items()} if isinstance(y, Mapping)
+                  else {SINGLE: np.asarray(y, dtype=object)})
         for name, values in labels.items():
             if values.shape != (len(X),):
                 raise ValueError(f"attribute {name!r}: {values.shape[0]} labels for {len(X)} examples")
@@ -194,8 +217,8 @@ class SKIL:
     def _release(self) -> None:
         del self._XT, self._columns, self._order, self._sorted, self._xlogx, self._rng
 
-    def _grow(self, root_members: np.ndarray) -> None:
-        stack: list[tuple[np.ndarray, dict[str, str], tuple[str, ...], int, int | None]] = [
+    def _grow(self, root_members: IndexArray) -> None:
+        stack: list[tuple[IndexArray, dict[str, str], tuple[str, ...], int, int | None]] = [
             (root_members, {}, self._roots(), 0, None)]
         while stack:
             members, known, active, depth, parent = stack.pop()
@@ -211,7 +234,10 @@ class SKIL:
     def _roots(self) -> tuple[str, ...]:
         return tuple(a for a in self.spec_.roots if a in self.codes_)
 
-    def _node(self, members, known, active, depth, reference=None) -> tuple[Node, list[np.ndarray]]:
+    def _node(
+        self, members: IndexArray, known: dict[str, str], active: tuple[str, ...], depth: int,
+        reference: _Reference | None = None,
+    ) -> tuple[Node, list[IndexArray]]:
         """The node of `members` below a node that knew `known` with `active` attributes, and the
         members of each of its branches (none for a leaf); `reference` a node of which `members`
         is a subset, to search fewer features."""
@@ -224,21 +250,23 @@ class SKIL:
             return node, []
         node.attribute, node.feature, split = test
         column = self._X_column(node.feature, members)
-        if node.feature in self.symbolic:
+        if split is None:  # a symbolic feature
             node.branches = tuple(np.unique(column).tolist())
             return node, [members[column == value] for value in node.branches]
         node.threshold = split
         goes_left = column <= split
         return node, [members[goes_left], members[~goes_left]]
 
-    def _X_column(self, feature: int, members: np.ndarray) -> np.ndarray:
+    def _X_column(self, feature: int, members: IndexArray) -> FloatArray:
         return self._XT[feature, members]
 
-    def _determine(self, members, known, active):
+    def _determine(
+        self, members: IndexArray, known: dict[str, str], active: tuple[str, ...]
+    ) -> tuple[dict[str, str], dict[str, str], tuple[str, ...]]:
         """Fix the attributes on whose value all examples here agree; add the attributes they enable."""
-        fixed = {}
+        fixed: dict[str, str] = {}
         pending = list(active)
-        active = []
+        still: list[str] = []
         while pending:
             attribute = pending.pop(0)
             codes = self.codes_[attribute][members]
@@ -247,14 +275,14 @@ class SKIL:
                 value = self.values_[attribute][defined[0]]
                 known[attribute] = fixed[attribute] = value
                 pending += [b for b in self.spec_.enabled_by(attribute, value)
-                            if b in self.codes_ and b not in known and b not in pending and b not in active]
+                            if b in self.codes_ and b not in known and b not in pending and b not in still]
             else:
-                active.append(attribute)
-        return known, fixed, tuple(active)
+                still.append(attribute)
+        return known, fixed, tuple(still)
 
-    def _leaf_values(self, members, known, active) -> dict[str, str | None]:
+    def _leaf_values(self, members: IndexArray, known: dict[str, str], active: tuple[str, ...]) -> dict[str, str | None]:
         """Known values, plus the majority value of each active attribute and of those it enables."""
-        values = {a: None for a in self.attributes_}
+        values: dict[str, str | None] = {a: None for a in self.attributes_}
         values.update(known)
         pending = list(active)
         while pending:
@@ -268,9 +296,11 @@ class SKIL:
             pending += [b for b in self.spec_.enabled_by(attribute, value) if b in self.codes_ and values[b] is None]
         return values
 
-    def _best_test(self, members, active, reference=None):
+    def _best_test(
+        self, members: IndexArray, active: tuple[str, ...], reference: _Reference | None = None
+    ) -> tuple[str, int, float | None] | None:
         """(attribute, feature, threshold or None) of lowest conditional entropy, or None if nothing informs."""
-        best = None
+        best: tuple[float, str, int, float | None] | None = None
         every = np.arange(self._numeric.size)
         if self.max_features is not None and self.max_features < every.size:
             every = np.sort(self._rng.choice(every.size, self.max_features, replace=False))
@@ -290,11 +320,13 @@ class SKIL:
                     best = (entropy, attribute, feature, split)
         return None if best is None else best[1:]
 
-    def _node_entropy(self, counts: np.ndarray, total) -> np.ndarray:
+    def _node_entropy(self, counts: npt.NDArray[np.int64], total: int) -> FloatArray:
         table = self._xlogx
         return (table[total] - table[counts].sum(axis=-1)) / np.maximum(total, 1)
 
-    def _numeric_split(self, defined, codes, k, rows):
+    def _numeric_split(
+        self, defined: IndexArray, codes: CodeArray, k: int, rows: IndexArray
+    ) -> tuple[float, int | None, float | None]:
         """Best cut over the numeric features `rows` (indices into the numeric features) for the
         examples `defined`: (weighted entropy, feature, threshold), or (inf, None, None)."""
         cuts = self._cut_entropies(defined, codes, k, rows)
@@ -305,7 +337,7 @@ class SKIL:
         threshold = (values[cut[best]] + values[cut[best] + 1]) / 2
         return float(weighted[best]), int(self._numeric[rows[cut[best] // defined.size]]), float(threshold)
 
-    def _lowest_cut_entropies(self, defined, attribute) -> np.ndarray:
+    def _lowest_cut_entropies(self, defined: IndexArray, attribute: str) -> FloatArray:
         """The weighted entropy of `attribute` at the best cut of each numeric feature for the examples
         `defined` (inf for a feature without a cut)."""
         codes, k = self.codes_[attribute], len(self.values_[attribute])
@@ -317,7 +349,7 @@ class SKIL:
             np.minimum.at(lowest, cut // defined.size, weighted)
         return lowest
 
-    def _cut_entropies(self, defined, codes, k, rows):
+    def _cut_entropies(self, defined: IndexArray, codes: CodeArray, k: int, rows: IndexArray) -> Cuts | None:
         """The values of the features `rows` sorted for the examples `defined` (flat: one row of m
         values a feature), the boundary cuts in them, where each cut's row starts, and each cut's
         weighted entropy; None without a cut. The presorted columns are filtered, not sorted again."""
@@ -352,7 +384,7 @@ class SKIL:
         return values, cut, row_start, weighted
 
     @staticmethod
-    def _widest_of_best(weighted, values, cut, row_start, m) -> int:
+    def _widest_of_best(weighted: FloatArray, values: FloatArray, cut: IndexArray, row_start: IndexArray, m: int) -> int:
         """Among the cuts of lowest entropy, the one with the widest gap between the values it
         separates, relative to the feature's range in the node (a small sample ties often and a
         narrow gap is more likely chance); then the first feature, lowest cut."""
@@ -364,8 +396,8 @@ class SKIL:
         gap = (values[c + 1] - values[c]) / np.where(spread > 0, spread, 1.0)
         return int(ties[np.argmax(gap)])
 
-    def _symbolic_split(self, defined, codes, k):
-        best = (np.inf, None, None)
+    def _symbolic_split(self, defined: IndexArray, codes: CodeArray, k: int) -> tuple[float, int | None, None]:
+        best: tuple[float, int | None, None] = (np.inf, None, None)
         for feature in self.symbolic:
             _, groups = np.unique(self._XT[feature, defined], return_inverse=True)
             if groups.max() == 0:
@@ -379,7 +411,7 @@ class SKIL:
         return best
 
     # ---- classification -----------------------------------------------------------------------
-    def leaf_indices(self, X) -> np.ndarray:
+    def leaf_indices(self, X: npt.ArrayLike) -> IndexArray:
         """The index of the node that classifies each example."""
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or X.shape[1] != self.n_features_in_:
@@ -405,20 +437,22 @@ class SKIL:
                 result[rows[~matched]] = index  # a value never seen here: stop at this concept
         return result
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X: npt.ArrayLike) -> LabelArray:
         """Labels (one attribute), or examples x attributes values in `attributes_` order (None: not applicable)."""
         leaves = self.leaf_indices(X)
         table = np.array([[node.prediction[a] for a in self.attributes_] for node in self.nodes_], dtype=object)
         predicted = table[leaves]
         return predicted[:, 0] if self.single_ else predicted
 
-    def predict_one(self, x):
+    def predict_one(self, x: npt.ArrayLike) -> Prediction:
         """The label of one example, or a dict attribute -> value for several attributes."""
         row = self.predict(np.asarray(x, dtype=float)[None, :])[0]
         return row if self.single_ else dict(zip(self.attributes_, row))
 
     # ---- reading the hierarchy ----------------------------------------------------------------
     def _condition(self, parent: Node, branch: int) -> str:
+        if parent.feature is None:
+            raise ValueError("a leaf has no test")
         name = self.feature_names_[parent.feature]
         if parent.threshold is not None:
             return f"{name} {'<=' if branch == 0 else '>'} {parent.threshold:.4g}"
@@ -426,7 +460,7 @@ class SKIL:
 
     def taxonomy(self) -> str:
         """The concept hierarchy, one node a line, indented by depth."""
-        lines = []
+        lines: list[str] = []
 
         def visit(index: int, condition: str, indent: int) -> None:
             node = self.nodes_[index]
@@ -445,7 +479,7 @@ class SKIL:
 
     def rules(self) -> list[tuple[list[str], dict[str, str]]]:
         """One rule per leaf: the conjunction of tests on the path and the concept it recognises."""
-        found = []
+        found: list[tuple[list[str], dict[str, str]]] = []
 
         def visit(index: int, conditions: list[str]) -> None:
             node = self.nodes_[index]
@@ -462,7 +496,7 @@ class SKIL:
                          for c, concept in self.rules())
 
 
-def _boundary_cuts(values: np.ndarray, labels: np.ndarray, m: int) -> np.ndarray:
+def _boundary_cuts(values: FloatArray, labels: CodeArray, m: int) -> IndexArray:
     """Flat positions p of the cuts (between p and p+1) worth evaluating in rows of m sorted values:
     between distinct values of one feature, and not between two runs of equal values that hold one
     and the same class (such a cut never minimises entropy; Fayyad and Irani 1992)."""
@@ -480,7 +514,9 @@ def _boundary_cuts(values: np.ndarray, labels: np.ndarray, m: int) -> np.ndarray
     return starts[1:][same_row & ~uniform] - 1
 
 
-def _class_counts(labels, k, cut, row_start, m):
+def _class_counts(
+    labels: CodeArray, k: int, cut: IndexArray, row_start: IndexArray, m: int
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
     """Examples of each class left of each cut (up to and including flat position `cut`) and right
     of it within the cut's row. Several classes share one running sum, a bit field each."""
     bits = max(1, int(m).bit_length())                    # a count never exceeds m < 2**bits
@@ -501,17 +537,17 @@ def _class_counts(labels, k, cut, row_start, m):
     return left, right
 
 
-def _attribute_values(declared, labels) -> tuple[str, ...]:
+def _attribute_values(declared: Sequence[str], labels: LabelArray) -> tuple[str, ...]:
     seen = sorted({v for v in labels.tolist() if v is not None})
     return tuple(declared) + tuple(v for v in seen if v not in declared)
 
 
-def _encode(labels: np.ndarray, values: tuple[str, ...]) -> np.ndarray:
+def _encode(labels: LabelArray, values: tuple[str, ...]) -> CodeArray:
     lookup = {v: i for i, v in enumerate(values)}
     return np.array([-1 if v is None else lookup[v] for v in labels.tolist()], dtype=np.int32)
 
 
-def _xlogx_table(n: int) -> np.ndarray:
+def _xlogx_table(n: int) -> FloatArray:
     counts = np.arange(n + 1, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(counts > 0, counts * np.log(np.maximum(counts, 1)), 0.0)

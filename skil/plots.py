@@ -1,16 +1,25 @@
 """Figures: the Sammon map of a problem (Figure 6) and the accuracy summary (Figure 8). Needs matplotlib."""
 from __future__ import annotations
 
+from types import ModuleType
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .data import Problem
 from .features import FeatureSpace
 from .sammon import sammon
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .tables import Tables
+
 ALGORITHM_TITLES = {"skil": "SKIL", "qstar": "Q*", "1nn": "1-NN"}
 
 
-def sammon_figure(problem: Problem, space: FeatureSpace, plt, title: str = ""):
+def sammon_figure(problem: Problem, space: FeatureSpace, plt: ModuleType, title: str = "") -> Figure:
+    """The Sammon map of the problem's examples in `space`, one marker a class (`plt`: matplotlib.pyplot)."""
     X = space.transform(problem.traces)
     scale = X.std(axis=0)
     Y, stress = sammon((X - X.mean(axis=0)) / np.where(scale > 0, scale, 1.0))
@@ -28,9 +37,9 @@ def sammon_figure(problem: Problem, space: FeatureSpace, plt, title: str = ""):
     return figure
 
 
-def figure8_summary(tables: dict, protocol: str = "paper") -> dict:
+def figure8_summary(tables: Tables, protocol: str = "paper") -> dict[str, dict[str, dict[str, float]]]:
     """Per file and algorithm: a worst three, b no processing, c best three, d best three interpolated."""
-    out = {}
+    out: dict[str, dict[str, dict[str, float]]] = {}
     rows = tables["rows"]
     for file in sorted({r["file"] for r in rows}):
         out[file] = {}
@@ -49,7 +58,8 @@ def figure8_summary(tables: dict, protocol: str = "paper") -> dict:
     return out
 
 
-def figure8(tables: dict, plt, protocol: str = "honest"):
+def figure8(tables: Tables, plt: ModuleType, protocol: str = "honest") -> Figure:
+    """Figure 8 of the seed from the tables (`plt`: matplotlib.pyplot)."""
     summary = figure8_summary(tables, protocol)
     figure, axes = plt.subplots(1, len(summary), figsize=(4 * len(summary), 3.8), squeeze=False)
     bars = ("a", "b", "c", "d")

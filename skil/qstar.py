@@ -9,7 +9,9 @@ with none is dropped). Passes repeat until no prototype is added and no example 
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
+from .classifier import FloatArray, IndexArray, LabelArray, LabelsLike, Prediction
 from .knn import KNearestNeighbours, squared_distances
 
 BLOCK_DISTANCES = 2 ** 22  # examples x prototypes distances computed at once
@@ -20,7 +22,8 @@ class _Nearest:
     its own class; ties go to the lower prototype index. Kept as vectors: the examples x prototypes
     distances are computed by blocks of examples, never held whole."""
 
-    def __init__(self, X, norms, codes, prototypes, owners):
+    def __init__(self, X: FloatArray, norms: FloatArray, codes: IndexArray, prototypes: FloatArray,
+                 owners: IndexArray) -> None:
         n = len(X)
         self.codes = codes
         self.distance, self.any_class = np.empty(n), np.empty(n, dtype=owners.dtype)
@@ -37,7 +40,7 @@ class _Nearest:
             self.own[rows] = np.argmin(d, axis=1)
             self.own_distance[rows] = d[index, self.own[rows]]
 
-    def add(self, column, owner, index) -> None:
+    def add(self, column: FloatArray, owner: int, index: int) -> None:
         """A new prototype of class `owner`, numbered `index` (after every other), at distances `column`."""
         closer = column < self.distance
         self.distance[closer], self.any_class[closer] = column[closer], owner
@@ -46,11 +49,18 @@ class _Nearest:
 
 
 class QStar:
-    def __init__(self, max_passes: int = 20, standardize: bool = False):
+    classes_: LabelArray
+    prototypes_: FloatArray
+    prototype_classes_: LabelArray
+    mean_: FloatArray
+    scale_: FloatArray
+
+    def __init__(self, max_passes: int = 20, standardize: bool = False) -> None:
         self.max_passes = max_passes
         self.standardize = standardize
 
-    def fit(self, X, y):
+    def fit(self, X: npt.ArrayLike, y: LabelsLike) -> QStar:
+        """Learn the prototypes; `y` is an array of labels (Q* learns one attribute)."""
         scaler = KNearestNeighbours(standardize=self.standardize).fit(X, y)
         X, y = scaler.X_, scaler.y_
         self.classes_ = scaler.classes_
@@ -74,9 +84,12 @@ class QStar:
         return self
 
     @staticmethod
-    def _add_misclassified(X, norms, codes, nearest, prototypes, owners):
+    def _add_misclassified(
+        X: FloatArray, norms: FloatArray, codes: IndexArray, nearest: _Nearest, prototypes: FloatArray,
+        owners: IndexArray,
+    ) -> tuple[FloatArray, IndexArray, int]:
         """One pass in order: each misclassified example becomes a prototype (`nearest` kept up to date)."""
-        new_rows = []
+        new_rows: list[int] = []
         i = 0
         while True:  # jump to the next misclassified example in order: the others change nothing
             wrong = np.flatnonzero(nearest.any_class[i:] != codes[i:])
@@ -93,7 +106,9 @@ class QStar:
         return np.vstack([prototypes, X[new_rows]]), np.concatenate([owners, codes[new_rows]]), len(new_rows)
 
     @staticmethod
-    def _move(X, assigned, prototypes, owners):
+    def _move(
+        X: FloatArray, assigned: IndexArray, prototypes: FloatArray, owners: IndexArray
+    ) -> tuple[FloatArray, IndexArray, IndexArray]:
         """Each prototype to the mean of its examples; prototypes without examples are dropped."""
         counts = np.bincount(assigned, minlength=len(prototypes))
         keep = counts > 0
@@ -104,9 +119,9 @@ class QStar:
         renumber = np.cumsum(keep) - 1
         return means, owners[keep], renumber[assigned]
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X: npt.ArrayLike) -> LabelArray:
         X = (np.asarray(X, dtype=float) - self.mean_) / self.scale_
         return self.prototype_classes_[np.argmin(squared_distances(X, self.prototypes_), axis=1)]
 
-    def predict_one(self, x):
+    def predict_one(self, x: npt.ArrayLike) -> Prediction:
         return self.predict(np.asarray(x, dtype=float)[None, :])[0]

@@ -2,10 +2,14 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from scipy.spatial.distance import pdist, squareform
 
+from .classifier import FloatArray
 
-def sammon(X, dimensions: int = 2, iterations: int = 500, step: float = 0.3, tolerance: float = 1e-9):
+
+def sammon(X: npt.ArrayLike, dimensions: int = 2, iterations: int = 500, step: float = 0.3,
+           tolerance: float = 1e-9) -> tuple[FloatArray, float]:
     """(embedding, stress). Starts from the principal components; Sammon's pseudo-Newton steps."""
     X = np.asarray(X, dtype=float)
     n = len(X)
@@ -24,7 +28,7 @@ def sammon(X, dimensions: int = 2, iterations: int = 500, step: float = 0.3, tol
     Y = centred @ vt[:dimensions].T
     Y = Y + 1e-6 * np.arange(n)[:, None]  # separate duplicates deterministically
 
-    def stress(Y):
+    def stress(Y: FloatArray) -> tuple[float, FloatArray]:
         d = squareform(pdist(Y))
         return float(((D - d) ** 2 * weights).sum() / 2 / scale), d
 
@@ -37,7 +41,8 @@ def sammon(X, dimensions: int = 2, iterations: int = 500, step: float = 0.3, tol
         diff = Y[:, None, :] - Y[None, :, :]
         gradient = -(delta[:, :, None] * diff).sum(axis=1)
         term = (weights > 0) / (D_safe * d_safe)
-        hessian = -(term[:, :, None] * ((D - d)[:, :, None] - diff ** 2 / d_safe[:, :, None] * (1 + (D - d) / d_safe)[:, :, None])).sum(axis=1)
+        curvature = (D - d)[:, :, None] - diff ** 2 / d_safe[:, :, None] * (1 + (D - d) / d_safe)[:, :, None]
+        hessian = -(term[:, :, None] * curvature).sum(axis=1)
         update = gradient / np.maximum(np.abs(hessian), 1e-12)
         for _ in range(20):  # halve the step until the stress goes down
             Y_new = Y - step * update

@@ -7,10 +7,13 @@ and optionally how each class label of a data file decomposes into attribute val
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .errors import SkilError
 
@@ -34,7 +37,7 @@ class ProblemSpec:
     label_map: dict[str, dict[str, str]] = field(default_factory=dict)
     name: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.attributes = {a: tuple(v) for a, v in self.attributes.items()}
         self.roots = tuple(self.roots)
         self.enabling = tuple(t if isinstance(t, EnablingTriple) else EnablingTriple(t[0], t[1], tuple(t[2]))
@@ -57,16 +60,16 @@ class ProblemSpec:
         if attribute not in self.attributes:
             raise SpecError(f"{where}: unknown attribute {attribute!r}")
 
-    def enabled_by(self, attribute: str, value) -> tuple[str, ...]:
+    def enabled_by(self, attribute: str, value: str | None) -> tuple[str, ...]:
         return tuple(b for t in self.enabling if t.attribute == attribute and t.value == value for b in t.enabled)
 
     @classmethod
-    def flat(cls, attributes: dict[str, tuple[str, ...]]) -> "ProblemSpec":
+    def flat(cls, attributes: dict[str, tuple[str, ...]]) -> ProblemSpec:
         """Independent attributes, all considered from the start, no triples."""
         return cls(dict(attributes), tuple(attributes))
 
     @classmethod
-    def from_dict(cls, data: dict) -> "ProblemSpec":
+    def from_dict(cls, data: Mapping[str, Any]) -> ProblemSpec:
         try:
             return cls(attributes={a: tuple(v) for a, v in data["attributes"].items()},
                        roots=tuple(data.get("roots", data["attributes"])),
@@ -80,7 +83,7 @@ class ProblemSpec:
                             '"enabling": [[attribute, value, [attributes]]], ...} ' + f"({error!r})") from None
 
     @classmethod
-    def load(cls, path: str | Path) -> "ProblemSpec":
+    def load(cls, path: str | Path) -> ProblemSpec:
         try:
             data = json.loads(Path(path).read_text())
         except (OSError, json.JSONDecodeError) as error:
@@ -90,7 +93,7 @@ class ProblemSpec:
         except SpecError as error:
             raise SpecError(f"{path}: {error}") from None
 
-    def decompose(self, labels) -> dict[str, np.ndarray]:
+    def decompose(self, labels: npt.ArrayLike) -> dict[str, npt.NDArray[np.object_]]:
         """Attribute values of each example from its class label (None where an attribute does not apply)."""
         labels = np.asarray(labels, dtype=object)
         unknown = sorted(set(labels.tolist()) - set(self.label_map))

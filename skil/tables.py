@@ -8,17 +8,57 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NotRequired, TypedDict
 
 from .data import read_problem
+from .errors import SkilError
 from .evaluation import ALGORITHMS, PROTOCOLS, leave_one_out
 
 SEED_TABLES = Path(__file__).parent / "seed_tables.json"
 ALGORITHM_TITLES = {"skil": "SKIL", "qstar": "Q*", "1nn": "1-NN"}
 
 
-def seed_tables() -> dict:
+class Row(TypedDict):
+    """One cell of a table: one file, strategy row and learner."""
+
+    file: str
+    problem: str | None        # the seed's name of the file's problem, where it reports on it
+    table: str                 # "I" or "II"
+    protocol: str | None       # None for Table I
+    traces: int
+    strategy: str
+    algorithm: str
+    features: int
+    seed_features: int
+    accuracy: float
+    seed_accuracy: float | None
+    training_examples: float
+    seconds: float
+
+
+class FileSummary(TypedDict):
+    examples: int
+    classes: int
+
+
+class Tables(TypedDict):
+    """What `compute_tables` returns (and `python -m skil tables --json` prints)."""
+
+    directory: str
+    files: dict[str, FileSummary]
+    rows: list[Row]
+    seconds: NotRequired[float]  # the whole computation's, added by the command line
+
+
+# what one leave-one-out run gives: accuracy, features, average training set, seconds
+_Result = tuple[float, int, float, float]
+
+
+def seed_tables() -> dict[str, Any]:
+    """The seed's printed tables (skil/seed_tables.json, as parsed JSON)."""
     return json.loads(SEED_TABLES.read_text())
 
 
@@ -27,7 +67,7 @@ def table_rows() -> list[tuple[int, str, int]]:
     return [(r["traces"], r["strategy"], r["features"]) for r in seed_tables()["table1"]["rows"]]
 
 
-def data_files(directory: str | os.PathLike) -> list[Path]:
+def data_files(directory: str | os.PathLike[str]) -> list[Path]:
     """The data files of a directory: every regular file but documentation and hidden files."""
     directory = Path(directory)
     if not directory.is_dir():
@@ -49,13 +89,16 @@ class Cell:
     algorithm: str
 
 
-def _compute(cell_and_path):
+def _compute(cell_and_path: tuple[Cell, str]) -> _Result:
     cell, path = cell_and_path
     _single_threaded_blas()
     problem = read_problem(path)
     result = leave_one_out(problem, cell.algorithm, cell.strategy, cell.traces,
                            interpolate=cell.table == "II", protocol=cell.protocol or "paper")
-    return result.summary_accuracy(), result.features, result.training_examples, result.seconds
+    accuracy = result.summary_accuracy()
+    if isinstance(accuracy, dict):  # one file is one attribute
+        raise SkilError(f"{path}: {len(accuracy)} accuracies for one classification attribute")
+    return accuracy, result.features, result.training_examples, result.seconds
 
 
 def _single_threaded_blas() -> None:
@@ -67,7 +110,8 @@ def _single_threaded_blas() -> None:
     threadpool_limits(1)
 
 
-def compute_tables(directory, jobs: int | None = None, tables=("I", "II"), progress=None) -> dict:
+def compute_tables(directory: str | os.PathLike[str], jobs: int | None = None, tables: Iterable[str] = ("I", "II"),
+                   progress: Callable[[int, int], None] | None = None) -> Tables:
     """Every cell of both tables for every data file of `directory`, as a JSON-ready dict;
     `progress(done, total)` is called as the leave-one-out runs finish."""
     files = data_files(directory)
@@ -86,13 +130,13 @@ def compute_tables(directory, jobs: int | None = None, tables=("I", "II"), progr
     # computed longest first (interpolated, then most features x examples): the pool stays busy to the end
     size = {(t, s): f for t, s, f in table_rows()}
 
-    def cost(i):
+    def cost(i: int) -> tuple[bool, bool, int]:
         cell, path = work[i]
         return cell.table != "II", cell.algorithm == "1nn", -size[cell.traces, cell.strategy] * len(problems[path])
 
     schedule = sorted(range(len(work)), key=cost)
     ordered = [work[i] for i in schedule]
-    computed = []
+    computed: list[_Result] = []
     if jobs > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -106,10 +150,9 @@ def compute_tables(directory, jobs: int | None = None, tables=("I", "II"), progr
             computed.append(_compute(item))
             if progress:
                 progress(len(computed), len(ordered))
-    results = [None] * len(work)
-    for i, result in zip(schedule, computed):
-        results[i] = result
-    rows = []
+    by_index = dict(zip(schedule, computed))
+    results = [by_index[i] for i in range(len(work))]
+    rows: list[Row] = []
     for (cell, _), (accuracy, features, training, seconds) in zip(work, results):
         name = seed["files"].get(cell.file)
         table_key = "table1" if cell.table == "I" else "table2"
@@ -119,24 +162,27 @@ def compute_tables(directory, jobs: int | None = None, tables=("I", "II"), progr
                      "traces": cell.traces, "strategy": cell.strategy, "algorithm": cell.algorithm,
                      "features": features, "seed_features": printed_features, "accuracy": accuracy,
                      "seed_accuracy": printed, "training_examples": training, "seconds": round(seconds, 3)})
-    summary = {str(p): {"examples": len(problems[str(p)]), "classes": len(problems[str(p)].attribute_values[
-        problems[str(p)].attributes[0]])} for p in files}
+    summary: dict[str, FileSummary] = {
+        str(p): {"examples": len(problems[str(p)]),
+                 "classes": len(problems[str(p)].attribute_values[problems[str(p)].attributes[0]])}
+        for p in files}
     return {"directory": str(directory), "files": summary, "rows": rows}
 
 
-def _seed_value(table: dict, name: str, cell: Cell):
+def _seed_value(table: Mapping[str, Any], name: str, cell: Cell) -> float | None:
     for row in table["rows"]:
         if row["traces"] == cell.traces and row["strategy"] == cell.strategy:
             return row["accuracy"].get(name, {}).get(cell.algorithm)
     return None
 
 
-def format_tables(result: dict) -> str:
+def format_tables(result: Tables) -> str:
     """Both tables in the seed's layout: one block per file, ours and (where printed) the seed's."""
     seed = seed_tables()
-    out = []
+    out: list[str] = []
     rows = result["rows"]
-    for table, protocols in (("I", (None,)), ("II", PROTOCOLS)):
+    tables: tuple[tuple[str, tuple[str | None, ...]], ...] = (("I", (None,)), ("II", PROTOCOLS))
+    for table, protocols in tables:
         for protocol in protocols:
             subset = [r for r in rows if r["table"] == table and r["protocol"] == protocol]
             if not subset:
@@ -149,7 +195,8 @@ def format_tables(result: dict) -> str:
                 name = here[0]["problem"]
                 info = next(v for k, v in result["files"].items() if Path(k).name == file)
                 seed_info = seed["table1" if table == "I" else "table2"]["problems"].get(name) if name else None
-                header = f"  {file}" + (f" = {name}" if name else "") + f": {info['classes']} classes, {info['examples']} examples"
+                header = (f"  {file}" + (f" = {name}" if name else "")
+                          + f": {info['classes']} classes, {info['examples']} examples")
                 if table == "II":
                     training = sorted({round(r["training_examples"]) + 1 for r in here if r["algorithm"] == "1nn"})
                     header += f"; with interpolation {training[0]}" + (f"-{training[-1]}" if len(training) > 1 else "")

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from planner.ground import GroundTask
-from planner.heuristics.relaxation import INF, RelaxedTask
+from planner.heuristics.relaxation import INF, Exploration, RelaxedTask
 from planner.limits import UNLIMITED, Limits
 
 
 class BlindHeuristic:
     """0 in goal states, else the cost of the cheapest operator (admissible)."""
 
+    name = label = "blind"
     admissible = True
 
     def __init__(self, task: GroundTask, limits: Limits = UNLIMITED) -> None:
@@ -21,6 +22,7 @@ class BlindHeuristic:
 
 
 class _RelaxedHeuristic:
+    name: str
     additive = False
 
     def __init__(
@@ -28,7 +30,11 @@ class _RelaxedHeuristic:
     ) -> None:
         self.relaxed = relaxed or RelaxedTask(task, limits)
 
-    def _explore(self, state: int):
+    @property
+    def label(self) -> str:
+        return self.name
+
+    def _explore(self, state: int) -> Exploration:
         r = self.relaxed
         return r.explore(state, r.cost, self.additive)
 
@@ -36,6 +42,7 @@ class _RelaxedHeuristic:
 class HMaxHeuristic(_RelaxedHeuristic):
     """h_max: the costliest single goal fact under the delete relaxation (admissible)."""
 
+    name = "hmax"
     admissible = True
 
     def __call__(self, state: int) -> float:
@@ -45,6 +52,7 @@ class HMaxHeuristic(_RelaxedHeuristic):
 class HAddHeuristic(_RelaxedHeuristic):
     """h_add: the sum of the goal facts' relaxed costs (not admissible)."""
 
+    name = "hadd"
     admissible = False
     additive = True
 
@@ -55,6 +63,7 @@ class HAddHeuristic(_RelaxedHeuristic):
 class HFFHeuristic(_RelaxedHeuristic):
     """h_FF: the cost of a relaxed plan read off the h_add achievers (not admissible)."""
 
+    name = "hff"
     admissible = False
     additive = True
 

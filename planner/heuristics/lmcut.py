@@ -33,6 +33,11 @@ from planner.ground import GroundTask, mask_of
 from planner.heuristics.relaxation import INF, RelaxedTask
 from planner.limits import UNLIMITED, Limits
 
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from planner.heuristics import _lmcut
+
+Kernel: type[_lmcut.Kernel] | None
 try:
     from planner.heuristics._lmcut import Kernel
 except ImportError:  # not built: no C compiler at install, or run from an unbuilt checkout
@@ -44,6 +49,7 @@ MEMO_LIMIT = 1 << 18  # remembered values, at most (the search keeps its own per
 class LMCutHeuristic:
     """The LM-cut lower bound (admissible)."""
 
+    name = "lmcut"
     admissible = True
 
     def __init__(
@@ -72,12 +78,12 @@ class LMCutHeuristic:
                 else "the compiled LM-cut needs integer costs summing to at most 2**53"
             )
         self.compiled = Kernel is not None and compiled is not False and exact
-        if self.compiled:
+        if Kernel is not None and self.compiled:
             self._kernel = Kernel(
                 r.num_facts, r.true_fact, r.goal_fact, r.pre, r.eff, r.owner, r.cost
             )
             self._state_bytes = (len(task.facts) + 7) // 8
-        self._pre_mask = []  # for the Python computation's zone test
+        self._pre_mask: list[int] = []  # for the Python computation's zone test
         for pre in r.pre:
             limits.check()
             self._pre_mask.append(mask_of(pre))
@@ -85,7 +91,7 @@ class LMCutHeuristic:
         # States that differ only in goal-irrelevant facts have the same value: remember values
         # by relevant part where there are irrelevant facts (the search caches by state already).
         everything = (1 << len(task.facts)) - 1
-        self._memo = {} if everything & ~self.relevant.relevant_mask else None
+        self._memo: dict[int, float] | None = {} if everything & ~self.relevant.relevant_mask else None
 
     @property
     def label(self) -> str:
@@ -130,14 +136,14 @@ class LMCutHeuristic:
         pre_mask, precondition_of = self._pre_mask, r.precondition_of
         start = r.start_facts(state)
         h_max = fact_cost[goal]
-        h = 0
+        h: float = 0
         check = self.limits.check
         while fact_cost[goal] > 0:
             check()
             # goal zone: facts that reach GOAL through zero-cost justification edges
             zone = 1 << goal
             stack = [goal]
-            costly = []
+            costly: list[int] = []
             while stack:
                 for o in achievers[stack.pop()]:
                     s = supporter[o]
@@ -156,14 +162,14 @@ class LMCutHeuristic:
             # every candidate is found.
             unsatisfied = r.pre_count[:]
             blocked = zone
-            queue = []
+            queue: list[int] = []
             for f in start:
                 if not blocked >> f & 1:
                     blocked |= 1 << f
                     queue.append(f)
             left = len(candidates)
             m = INF
-            cut_owners = set()
+            cut_owners: set[int] = set()
             while queue and left:
                 for o in precondition_of[queue.pop()]:
                     unsatisfied[o] -= 1
@@ -188,18 +194,20 @@ class LMCutHeuristic:
         # cuts can sum to less than h_max (which is admissible too): take the better bound.
         return max(h, h_max)
 
-    def _explore(self, state: int, cost: list[float]):
+    def _explore(
+        self, state: int, cost: list[float]
+    ) -> tuple[list[float], list[float], list[int], list[list[int]]]:
         """h_max from `state` with the justification graph: (fact_cost, op_value, supporter,
         supported). `supported[f]` lists the reached operators whose supporter (last
         precondition reached) is f."""
         r = self.relevant
         precondition_of, eff = r.precondition_of, r.eff
         fact_cost = [INF] * r.num_facts
-        op_value = [0] * r.num_ops
+        op_value: list[float] = [0] * r.num_ops
         supporter = [-1] * r.num_ops
-        supported = [[] for _ in range(r.num_facts)]
+        supported: list[list[int]] = [[] for _ in range(r.num_facts)]
         unsatisfied = r.pre_count[:]
-        heap = []
+        heap: list[tuple[float, int]] = []
         for f in r.start_facts(state):
             fact_cost[f] = 0
             heap.append((0, f))
@@ -224,11 +232,19 @@ class LMCutHeuristic:
         return fact_cost, op_value, supporter, supported
 
     @staticmethod
-    def _repair(lowered, cost, fact_cost, op_value, supporter, supported, relaxed) -> None:
+    def _repair(
+        lowered: list[int],
+        cost: list[float],
+        fact_cost: list[float],
+        op_value: list[float],
+        supporter: list[int],
+        supported: list[list[int]],
+        relaxed: RelaxedTask,
+    ) -> None:
         """Lower h_max values after the costs of the relaxed operators `lowered` dropped; keep
         the justification graph (supporters) up to date."""
         pre, eff = relaxed.pre, relaxed.eff
-        heap = []
+        heap: list[tuple[float, int]] = []
         for o in lowered:
             if supporter[o] < 0:
                 continue
@@ -243,7 +259,7 @@ class LMCutHeuristic:
                 continue
             moved = False
             for o in supported[f]:
-                best = -1
+                best: float = -1
                 for p in pre[o]:  # the first costliest precondition becomes the supporter
                     v = fact_cost[p]
                     if v > best:

@@ -22,6 +22,9 @@ from planner.limits import UNLIMITED, Limits
 
 INF = float("inf")
 
+# what `RelaxedTask.explore` returns: (fact_cost, op_value, supporter, achiever)
+Exploration = tuple[list[float], list[float], list[int], list[int]]
+
 
 class RelaxedTask:
     """Flat lists: `pre[o]`, `eff[o]`, `owner[o]`; `cost[owner]`; indexes by fact."""
@@ -74,7 +77,7 @@ class RelaxedTask:
         operators, so h_max and LM-cut of GOAL are the same on both."""
         relevant = 1 << self.goal_fact
         stack = [self.goal_fact]
-        keep = set()
+        keep: set[int] = set()
         while stack:
             self.limits.check()
             for o in self.achievers[stack.pop()]:
@@ -105,7 +108,7 @@ class RelaxedTask:
         facts.append(self.true_fact)
         return facts
 
-    def explore(self, state: int, cost: list[float], additive: bool):
+    def explore(self, state: int, cost: list[float], additive: bool) -> Exploration:
         """Cheapest costs of all facts from `state` under h_max (or h_add when `additive`).
 
         Returns (fact_cost, op_value, supporter, achiever): `op_value[o]` is the max (sum) of
@@ -113,12 +116,12 @@ class RelaxedTask:
         `achiever[f]` the operator that gave f its cost (-1: none).
         """
         fact_cost = [INF] * self.num_facts
-        op_value = [0] * self.num_ops
+        op_value: list[float] = [0] * self.num_ops
         supporter = [-1] * self.num_ops
         achiever = [-1] * self.num_facts
         unsatisfied = self.pre_count[:]
         precondition_of, eff, owner = self.precondition_of, self.eff, self.owner
-        heap = []
+        heap: list[tuple[float, int]] = []
         for f in self.start_facts(state):
             fact_cost[f] = 0
             heap.append((0, f))

@@ -11,6 +11,7 @@ from planner.limits import OUT_OF_MEMORY, OUT_OF_TIME, LimitExceeded, Limits
 from planner.search.best_first import best_first_search
 from planner.search.depth_first import breadth_first_search, depth_first_search
 from planner.search.result import SOLVED, UNSOLVABLE, SearchResult, unsolved
+from planner.status import SearchStatus
 
 SEARCHES = ("astar", "gbfs", "dfs", "bfs", "ucs")
 
@@ -72,7 +73,7 @@ def solve(
             admissible=h.admissible,
             limits=limits,
         )
-    result.heuristic = getattr(h, "label", heuristic)
+    result.heuristic = h.label
     return result
 
 
@@ -84,6 +85,7 @@ __all__ = [
     "UNSOLVABLE",
     "Limits",
     "SearchResult",
+    "SearchStatus",
     "best_first_search",
     "breadth_first_search",
     "depth_first_search",

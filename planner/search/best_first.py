@@ -20,10 +20,14 @@ from planner.limits import UNLIMITED, LimitExceeded, Limits
 from planner.search.result import UNSOLVABLE, SearchResult, exhausted, solved, unsolved
 from planner.search.space import SearchSpace
 
-Heuristic = Callable[[int], float]
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from planner.heuristics.protocol import Heuristic
+
+Estimate = Callable[[int], float]  # a state's estimated cost to the goal (INF: unreachable)
 
 
-def combined(heuristic: Heuristic | None, cost_to_go: Heuristic | None) -> Heuristic:
+def combined(heuristic: Heuristic | None, cost_to_go: Estimate | None) -> Estimate:
     """The max of a domain-independent heuristic and a domain cost-to-go estimate."""
     if cost_to_go is None:
         return heuristic or (lambda state: 0)
@@ -41,7 +45,7 @@ def best_first_search(
     heuristic: Heuristic | None,
     *,
     greedy: bool = False,
-    cost_to_go: Heuristic | None = None,
+    cost_to_go: Estimate | None = None,
     equivalence: Callable[[int], Hashable] | None = None,
     limits: Limits = UNLIMITED,
     admissible: bool = False,
@@ -68,7 +72,7 @@ def best_first_search(
     # open list), so the largest f popped is a lower bound on it, as long as the estimates are
     # admissible and `equivalence` only merges states that are symmetric (docs/planner.md)
     proves_bound = admissible and not greedy
-    bound = None
+    bound: float | None = None
     check = limits.check
     try:
         task.build_successors(limits)
@@ -85,8 +89,9 @@ def best_first_search(
             )
         h_cache = {init_key: h_init}
         # entries: (priority, h, insertion order, g, key); priority is h (greedy) or g + h, g = 0
-        open_list = [(h_init, h_init, next(tie), 0, init_key)]
-        g_of, closed = space.g, set()
+        open_list: list[tuple[float, float, int, float, Hashable]] = [(h_init, h_init, next(tie), 0, init_key)]
+        g_of = space.g
+        closed: set[Hashable] = set()
         while open_list:
             f, h, _, g, key = heappop(open_list)
             if g > g_of[key] or (greedy and key in closed):

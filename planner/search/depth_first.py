@@ -15,16 +15,23 @@ from collections.abc import Callable, Hashable
 from planner.ground import GroundTask
 from planner.heuristics.relaxation import INF
 from planner.limits import UNLIMITED, LimitExceeded, Limits
-from planner.search.best_first import Heuristic, combined
+from planner.search.best_first import Estimate, combined
 from planner.search.result import UNSOLVABLE, SearchResult, exhausted, solved, unsolved
 from planner.search.space import SearchSpace
+
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from planner.heuristics.protocol import Heuristic
+
+# a successor still to try: (h, order of generation, key, g)
+_Child = tuple[float, int, Hashable, float]
 
 
 def depth_first_search(
     task: GroundTask,
     heuristic: Heuristic | None,
     *,
-    cost_to_go: Heuristic | None = None,
+    cost_to_go: Estimate | None = None,
     equivalence: Callable[[int], Hashable] | None = None,
     limits: Limits = UNLIMITED,
 ) -> SearchResult:
@@ -41,7 +48,7 @@ def depth_first_search(
     root = space.add_root()
     expanded = generated = evaluated = 0
     # each frame: (key, g, successors still to try, best first)
-    stack = [(root, 0, None)]
+    stack: list[tuple[Hashable, float, list[_Child] | None]] = [(root, 0, None)]
     check = limits.check
     try:
         task.build_successors(limits)
@@ -53,7 +60,7 @@ def depth_first_search(
                 if task.goal_reached(state):
                     return solved(space.plan(key), seconds(), "dfs", expanded, generated, evaluated)
                 expanded += 1
-                children = []
+                children: list[_Child] = []
                 for op in task.applicable(state):
                     successor = op.apply(state)
                     generated += 1
@@ -102,7 +109,7 @@ def breadth_first_search(
     expanded = generated = 0
     unit = task.unit_cost
 
-    def found(key) -> SearchResult:
+    def found(key: Hashable) -> SearchResult:
         return solved(space.plan(key), seconds(), "bfs", expanded, generated, optimal=unit)
 
     if task.goal_reached(task.init):

@@ -3,16 +3,38 @@
 from __future__ import annotations
 
 from planner.ground import GroundOperator
+from planner.status import SearchStatus
 from planner.value import Record
 
-SOLVED = "solved"
-UNSOLVABLE = "unsolvable"
+TYPE_CHECKING = False  # (not typing's: the planner's start-up does without importing typing)
+if TYPE_CHECKING:
+    from typing import Final, TypedDict
+
+    class SearchJSON(TypedDict):
+        """`SearchResult.to_json()`: the result as JSON."""
+
+        status: str  # a SearchStatus (python -m planner reports "invalid" for a plan that fails validation)
+        length: int | None
+        cost: float | None
+        optimal: bool
+        expanded: int
+        generated: int
+        seconds: float
+        reason: str
+        algorithm: str
+        heuristic: str
+        lower_bound: float | None
+        plan: list[str]
+
+SOLVED: Final = SearchStatus.SOLVED
+UNSOLVABLE: Final = SearchStatus.UNSOLVABLE
 
 
 class SearchResult(Record):
-    """The outcome of one search. `plan` is empty unless `status == "solved"`.
+    """The outcome of one search. `plan` is empty unless `status is SearchStatus.SOLVED`.
 
-    `status` is SOLVED, UNSOLVABLE or, from `planner.limits`, OUT_OF_TIME or OUT_OF_MEMORY.
+    `status` is a `SearchStatus`: SOLVED, UNSOLVABLE, OUT_OF_TIME or OUT_OF_MEMORY (a `StrEnum`:
+    it is the string "solved" etc., in JSON as in text).
     `optimal` is True when the search guarantees the plan's cost is minimal (A* or uniform-cost
     search with admissible estimates); `reason` says why there is no plan. `lower_bound` is what
     the search has proven of the optimal cost: for A* and uniform-cost search, the largest f it
@@ -26,7 +48,7 @@ class SearchResult(Record):
 
     def __init__(
         self,
-        status: str,
+        status: SearchStatus,
         plan: list[GroundOperator] | None = None,
         cost: float | None = None,
         expanded: int = 0,
@@ -63,7 +85,7 @@ class SearchResult(Record):
     def plan_strings(self) -> list[str]:
         return [op.name for op in self.plan]
 
-    def to_json(self) -> dict:
+    def to_json(self) -> SearchJSON:
         return {
             "status": self.status,
             "length": self.length if self.solved else None,
@@ -80,7 +102,7 @@ class SearchResult(Record):
         }
 
 
-def unsolved(status: str, reason: str, seconds: float, algorithm: str, expanded: int = 0,
+def unsolved(status: SearchStatus, reason: str, seconds: float, algorithm: str, expanded: int = 0,
              generated: int = 0, evaluated: int = 0, lower_bound: float | None = None) -> SearchResult:
     """The result of a search that stopped without a plan."""
     return SearchResult(status, expanded=expanded, generated=generated, evaluated=evaluated,
@@ -93,7 +115,7 @@ def exhausted(states: int) -> str:
     return f"no goal state among the {states} states reachable from the initial state"
 
 
-def solved(plan: list, seconds: float, algorithm: str, expanded: int, generated: int,
+def solved(plan: list[GroundOperator], seconds: float, algorithm: str, expanded: int, generated: int,
            evaluated: int = 0, optimal: bool = False) -> SearchResult:
     """The result of a search that found ``plan``."""
     cost = sum(op.cost for op in plan)

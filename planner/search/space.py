@@ -18,9 +18,9 @@ class SearchSpace:
     def __init__(self, task: GroundTask, equivalence: Callable[[int], Hashable] | None) -> None:
         self.task = task
         self.equivalence = equivalence
-        self.g: dict = {}
-        self.parent: dict = {}
-        self.state: dict = {}
+        self.g: dict[Hashable, float] = {}
+        self.parent: dict[Hashable, tuple[Hashable, int] | None] = {}  # (parent key, operator index)
+        self.state: dict[Hashable, int] = {}
 
     def key(self, state: int) -> Hashable:
         return state if self.equivalence is None else self.equivalence(state)
@@ -32,7 +32,9 @@ class SearchSpace:
         self.state[key] = self.task.init
         return key
 
-    def offer(self, state: int, g: float, parent_key, op_index: int, reopen: bool):
+    def offer(
+        self, state: int, g: float, parent_key: Hashable, op_index: int, reopen: bool
+    ) -> tuple[Hashable, bool]:
         """Record a path of cost g to `state`; returns (key, whether the node is new or cheaper)."""
         key = self.key(state)
         old = self.g.get(key)
@@ -43,10 +45,11 @@ class SearchSpace:
         self.state[key] = state
         return key, True
 
-    def plan(self, key) -> list[GroundOperator]:
-        keys, ops = [], []
-        while self.parent[key] is not None:
-            parent_key, op_index = self.parent[key]
+    def plan(self, key: Hashable) -> list[GroundOperator]:
+        keys: list[Hashable] = []
+        ops: list[GroundOperator] = []
+        while (link := self.parent[key]) is not None:
+            parent_key, op_index = link
             keys.append(key)
             ops.append(self.task.operators[op_index])
             key = parent_key
@@ -56,8 +59,9 @@ class SearchSpace:
             return ops
         return self._rebuild(keys)
 
-    def _rebuild(self, keys: list) -> list[GroundOperator]:
-        state, plan = self.task.init, []
+    def _rebuild(self, keys: list[Hashable]) -> list[GroundOperator]:
+        state = self.task.init
+        plan: list[GroundOperator] = []
         for step, target in enumerate(keys):
             options = [
                 op for op in self.task.applicable(state) if self.key(op.apply(state)) == target

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from planner.errors import PlannerError
 from planner.frame_plan import plan_problem
 from planner.frames import read_task
 from planner.grounding import ground_task
@@ -192,3 +193,13 @@ def test_estimate_is_admissible_on_random_reduced_variants(chosen, spares):
     for state, cost in exact.items():
         classes.setdefault(key(state), set()).add(cost)
     assert all(len(costs) == 1 for costs in classes.values())
+
+
+def test_a_place_the_estimate_does_not_know_is_refused_when_it_is_read():
+    # a place other than held, loose, used or store(Resource, Value) used to be taken for a store
+    # of no resource, and the estimate failed with a KeyError when it weighed that store
+    kb = load()
+    kb.add_clause("object_place(object_on_table(Obj), Obj, shelf)")
+    ground = ground_task(read_task(kb).task)
+    with pytest.raises(PlannerError, match=r"object_place: shelf \(for .*\) is not a place"):
+        SequencingEstimate.from_knowledge(kb, ground)

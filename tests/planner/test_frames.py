@@ -284,3 +284,17 @@ def test_bad_operator_frames_are_reported_with_the_operator():
         FrameError, match="operator costly_op: op_cost must be a number"
     ):
         read_task(kb)
+
+
+def test_a_problem_frame_without_its_facts_is_a_frame_error():
+    kb = load()
+    kb.load_text("Frame: bare_problem {\nisa: logical_entity\n}\n")
+    # the missing slot used to reach the error message as None (a TypeError)
+    with pytest.raises(FrameError, match="bare_problem has no initial_state slot"):
+        read_task(kb, "bare_problem")
+
+
+def test_a_plan_step_that_is_no_operator_head_fails_validation(frame_task):
+    # a number or a variable as a step used to raise AttributeError
+    check = check_plan(frame_task, ["42"])
+    assert not check.valid and check.message == "step 1: no operator called 42"

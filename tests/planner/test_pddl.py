@@ -342,3 +342,11 @@ def test_the_command_line_prints_reader_errors_without_a_traceback(tmp_path):
                               capture_output=True, text=True, cwd=ROOT)
         assert done.returncode == 1 and done.stdout == ""
         assert done.stderr.startswith(f"error: {args[1]}:") and "Traceback" not in done.stderr
+
+
+def test_a_section_whose_key_is_a_list_is_a_syntax_error():
+    # a parenthesised list where a section's key belongs used to raise TypeError (unhashable)
+    message = _error(DOMAIN.replace("(:types block)", "((:types) block)"))
+    assert message.startswith("dom.pddl:3:4: expected a section") and "a parenthesised list" in message
+    message = _error(problem=PROBLEM.replace("(:objects a b - block)", "((:objects) a b - block)"))
+    assert message.startswith("prob.pddl:2:4: expected a section")

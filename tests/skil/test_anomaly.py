@@ -94,3 +94,9 @@ def test_a_run_is_judged_once_its_window_is_full(detector):
     run = nominal(600)
     run[0, 0] += 500.0                  # the first sample alone, where one operation hands over to the next
     assert detector.flag(run) is None or detector.flag(run) >= detector.window - 1
+
+
+def test_runs_may_come_from_generators(detector):
+    # the nominal runs used to be read twice, so a generator left none to fit the HMM with
+    again = HMMAnomalyDetector(n_states=5).fit((nominal(s) for s in range(20)), (nominal(s) for s in range(20, 30)))
+    assert again.threshold_ == detector.threshold_

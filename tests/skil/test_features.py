@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from skil.features import ALL_TRACES, FeatureSpace, expand_traces, parse_strategy, strategy_label
@@ -75,6 +76,7 @@ def test_derived_traces():
     traces[0, :, :3] = [3.0, 4.0, 12.0]
     traces[0, :, 3:] = [1.0, 2.0, 2.0]
     expanded = expand_traces(traces, 14)[0, 0]
-    np.testing.assert_allclose(expanded[6:], [5, np.hypot(4, 12), np.hypot(3, 12), 13, np.hypot(1, 2), np.hypot(2, 2), np.hypot(1, 2), 3])
+    np.testing.assert_allclose(expanded[6:], [5, np.hypot(4, 12), np.hypot(3, 12), 13,
+                                              np.hypot(1, 2), np.hypot(2, 2), np.hypot(1, 2), 3])
     with pytest.raises(ValueError):
         expand_traces(traces, 10)

@@ -128,8 +128,10 @@ def iter_list(term: Term) -> Iterator[Term]:
         raise ValueError("not a proper list")
 
 
-def list_items(term: Term) -> list[Term] | None:
-    """The elements of a proper list, or None when ``term`` is not one."""
+def list_items(term: Term | None) -> list[Term] | None:
+    """The elements of a proper list, or None when ``term`` is not one (or is None: a slot with no value)."""
+    if term is None:
+        return None
     try:
         return list(iter_list(term))
     except ValueError:

@@ -286,6 +286,8 @@ def learned_failure(kb: KnowledgeBase, learned: LearnedDiagnosis | None, step: T
     if labels is None:
         return problem, {}, None
     label = labels.get("behaviour")
+    if label is None:
+        return problem, labels, None
     failure = Var("F")
     for _ in kb.engine.solve(Struct("learned_failure", (problem, label, failure))):
         return problem, labels, str(resolve(failure))

@@ -348,7 +348,9 @@ def _term(value: object) -> Term:
         return int(value)             # a numpy integer is no golog number
     if isinstance(value, numbers.Real):
         return float(value)
-    return value
+    if isinstance(value, (str, Struct, Var)):
+        return value
+    raise TypeError(f"not a value the knowledge base can hold: {value!r}")
 
 
 def _sensor(key: str) -> Term:

@@ -148,7 +148,7 @@ class Profiles:
         ProfileError naming the frame and slot for one that is not a profile."""
         envelopes: dict[str, Envelope] = {}
         keys: dict[str, ProfileKey] = {}
-        for name in kb.frames.get_values("monitoring_profile", "subtypes") or []:
+        for name in (str(n) for n in kb.frames.get_values("monitoring_profile", "subtypes") or []):
             env = Envelope(float(_slot(kb, name, "profile_k", "number")),
                            np.array(_slot(kb, name, "profile_min_width", "envelope"), dtype=float), FEATURE_NAMES)
             env.mean_, env.low_, env.high_ = (np.array(_slot(kb, name, s, "envelope"), dtype=float)

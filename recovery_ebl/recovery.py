@@ -731,8 +731,13 @@ def _deletes(task: FrameTask, operator: str, args: tuple) -> list[Term]:
 
 def _hold(literals: Iterable[Term], state: set[tuple]) -> bool:
     """Whether ground precondition literals hold in a state (not(F): F is not in it)."""
-    return all(fact_of(resolve(p).args[0]) not in state if _is_negative(resolve(p)) else fact_of(p) in state
-               for p in literals)
+    return all(_holds(resolve(p), state) for p in literals)
+
+
+def _holds(literal: Term, state: set[tuple]) -> bool:
+    if isinstance(literal, Struct) and _is_negative(literal):
+        return fact_of(literal.args[0]) not in state
+    return fact_of(literal) in state
 
 
 def _name(term: Term) -> str:

@@ -35,9 +35,11 @@ def held_in(state: Iterable[tuple]) -> str | None:
     return next((f[1] for f in state if f[0] in HOLDING), None)
 
 
-def plain(term: Term) -> object:
+def plain(term: Term | None) -> object:
     """A golog term as Python data: lists as lists, atoms as str, numbers as numbers, compound
-    terms as tuples (name, arguments...)."""
+    terms as tuples (name, arguments...); None (a slot without a value) as None."""
+    if term is None:
+        return None
     term = deref(term)
     items = list_items(term)
     if items is not None:

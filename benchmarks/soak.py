@@ -124,8 +124,9 @@ def main(argv=None) -> int:
             record["episodes_before"] = before.execute("SELECT count(*) FROM episodes").fetchone()[0]
             if record["end"] in ("crash", "stopped") or record.get("parts_unaccounted"):
                 snapshot = (args.log or pathlib.Path("soak.jsonl")).with_suffix(f".seed{seed}.sqlite")
-                with sqlite3.connect(snapshot) as kept:
-                    before.backup(kept)
+                kept = sqlite3.connect(snapshot)
+                before.backup(kept)
+                kept.close()
                 record["store_before"] = str(snapshot)
             before.close()
             records.append(record)

@@ -179,7 +179,8 @@ class KnowledgeBase:
         if load is None or load.trusted:
             return
         if action == "read" and load.root is not None:
-            if path.suffix in CONSULTABLE_SUFFIXES and path.resolve().is_relative_to(load.root):
+            resolved = path.resolve()       # what a link names: its own name may end in .golog
+            if resolved.suffix in CONSULTABLE_SUFFIXES and resolved.is_relative_to(load.root):
                 return
             may = f"may read only {' and '.join(CONSULTABLE_SUFFIXES)} files under {load.root}"
         else:

@@ -29,6 +29,7 @@ from golog.writer import term_to_text
 from planner.errors import PlannerError
 from planner.frame_plan import KNOWLEDGE, FramePlan, plan_problem, uses_estimate, uses_symmetry
 from planner.heuristics import HEURISTICS
+from planner.limits import Limits
 from planner.operation import TaskOperation, store_plan, task_operations
 from planner.pddl_writer import export_pddl
 from planner.positive import without_negative_preconditions
@@ -202,6 +203,10 @@ def print_report(report: Report, steps: list[TaskOperation]) -> None:
 def run(args: argparse.Namespace, after_plan: AfterPlan | None = None) -> int:
     """Plan as the parsed options say, print the report; the exit status."""
     start = time.perf_counter()
+    try:
+        Limits(args.time_limit, args.memory_limit)      # a negative or NaN limit: a clear error
+    except ValueError as error:
+        return _fail(args, str(error))
     kb = KnowledgeBase()
     try:
         for path in args.kb:

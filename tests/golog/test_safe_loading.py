@@ -79,8 +79,11 @@ def test_an_untrusted_load_reads_no_file_outside_its_directory(tmp_path, kb_dir,
     notes = write(kb_dir / "notes.txt", "NOTES first line\n")
     link = kb_dir / "link.golog"
     link.symlink_to(outside)
+    renamed = kb_dir / "notes.pl"          # a knowledge-base name for a file that is not one
+    renamed.symlink_to(notes)
     for culprit, named in [(f"'{secret}'", secret), ("'../secret.txt'", kb_dir / "../secret.txt"),
                            (f"'{outside}'", outside), ("'notes.txt'", notes), ("'link.golog'", link),
+                           ("'notes.pl'", renamed),
                            ("'/etc/hostname'", "/etc/hostname")]:
         path = write(kb_dir / "evil.golog", f"loaded.\n\n:- {builtin}({culprit}).\n")
         error = refused(path)

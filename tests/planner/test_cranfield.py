@@ -362,3 +362,9 @@ def test_a_goal_that_does_not_read_is_named(capsys):
     status, out = run(capsys, "--json", "--goal", "assembled(cranf_sp1")
     reason = json.loads(out)["reason"]
     assert status == 1 and reason.startswith("--goal 'assembled(cranf_sp1': --goal:1:") and "syntax error" in reason
+
+
+def test_a_limit_that_is_no_limit_is_named(capsys):
+    for option, value in (("--time-limit", "-1"), ("--time-limit", "nan"), ("--memory-limit", "-5")):
+        status, out = run(capsys, "--json", option, value)
+        assert status == 1 and "must be a number >= 0" in json.loads(out)["reason"]

@@ -254,7 +254,7 @@ def install(engine: Engine) -> None:
     d("format", 3, _format_to)
 
     for clause in _library():
-        engine.add_clause(clause)
+        engine.add_clause(clause, fresh=True)      # read once, shared by every engine, never bound
 
 
 @functools.lru_cache(maxsize=1)

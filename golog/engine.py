@@ -11,7 +11,7 @@ import sys
 from collections.abc import Callable, Generator, Iterable, Iterator
 from typing import Any, NoReturn, Protocol, TypeAlias, cast
 
-from golog.compiler import compile_clause
+from golog.compiler import compile_clause, flatten_conjunction
 from golog.errors import PrologError, existence_error, instantiation_error, permission_error, type_error
 from golog.terms import NIL, String, Struct, Term, Var, bind_unify, deref, rename, resolve, undo
 
@@ -111,12 +111,23 @@ class Procedure:
 
 
 class ClauseEntry:
-    """One stored clause: its terms (for listing and ``clause/2``) and its compiled function."""
+    """One stored clause: its terms (for listing and ``clause/2``) and its compiled function,
+    compiled the first time the clause is tried (loading a big file compiles nothing)."""
 
-    __slots__ = ("head", "body", "function", "key")
+    __slots__ = ("head", "body", "key", "_function", "_compile")
 
-    def __init__(self, head: Term, body: Term, function: ClauseFunction, key: ClauseKey | None) -> None:
-        self.head, self.body, self.function, self.key = head, body, function, key
+    def __init__(self, head: Term, body: Term, key: ClauseKey | None,
+                 compile: Callable[[Term, Term], ClauseFunction]) -> None:
+        self.head, self.body, self.key = head, body, key
+        self._function: ClauseFunction | None = None
+        self._compile = compile
+
+    @property
+    def function(self) -> ClauseFunction:
+        function = self._function
+        if function is None:
+            function = self._function = self._compile(self.head, self.body)
+        return function
 
 
 def first_argument_key(head: Term) -> ClauseKey | None:
@@ -183,9 +194,11 @@ class Engine:
     def _compile(self, head: Term, body: Term) -> ClauseFunction:
         return compile_clause(head, body, self.procedure, self.procedure("call", 1))
 
-    def add_clause(self, clause: Term, at_end: bool = True) -> None:
-        """Add ``Head :- Body`` (or a fact) to the database."""
-        clause = rename(resolve(clause))
+    def add_clause(self, clause: Term, at_end: bool = True, fresh: bool = False) -> None:
+        """Add ``Head :- Body`` (or a fact) to the database: a copy of it, unless it is ``fresh``
+        (its variables bound nowhere and its terms shared with nothing, as the reader's are)."""
+        if not fresh:
+            clause = rename(resolve(clause))
         head: Term = clause
         body: Term = "true"
         if isinstance(clause, Struct) and clause.name == ":-" and len(clause.args) == 2:
@@ -195,7 +208,10 @@ class Engine:
         proc = self.procedure(name, len(args))
         if proc.kind != USER:
             raise permission_error("modify", "static_procedure", proc.indicator)
-        entry = ClauseEntry(head, body, self._compile(head, body), first_argument_key(head))
+        for goal in flatten_conjunction(body):   # what compiling would refuse, refused now
+            if not isinstance(goal, (str, Struct, Var)):
+                raise type_error("callable", goal)
+        entry = ClauseEntry(head, body, first_argument_key(head), self._compile)
         self.mark_defined(proc)
         if at_end:
             proc.clauses.append(entry)

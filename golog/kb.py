@@ -230,7 +230,8 @@ class KnowledgeBase:
             self._define_frames(pending, filename)
             pending = []
             if isinstance(item, Clause):
-                self._guard(filename, item.line, self.engine.add_clause, Struct(":-", (item.head, item.body)))
+                self._guard(filename, item.line, self.engine.add_clause, Struct(":-", (item.head, item.body)),
+                            True, True)   # at the end; fresh from the reader
             else:
                 self._run_directive(item, filename)
         self._define_frames(pending, filename)

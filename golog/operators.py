@@ -13,7 +13,9 @@ def _declare(priority: int, type_: str, names: str) -> None:
 
 
 _declare(1200, "xfx", ":- -->")
-_declare(1200, "fx", ":- ?-")
+_declare(1200, "fx", ":-")
+# fy, where ISO has fx: the prompt reads `?- Clause` whole, to answer that it takes queries only.
+_declare(1200, "fy", "?-")
 _declare(1150, "fx", "dynamic discontiguous")
 _declare(1100, "xfy", "; |")
 _declare(1050, "xfy", "-> *->")
@@ -25,29 +27,6 @@ _declare(400, "yfx", "* / // rem mod div << >>")
 _declare(200, "xfx", "**")
 _declare(200, "xfy", "^")
 _declare(200, "fy", "- + \\")
-
-#: Token type the lexer gives each operator name (see grammar.lark).
-TOKEN_TYPES: dict[str, str] = {
-    ":-": "NECK",
-    "?-": "QUERY",
-    "-->": "OP1200",
-    "dynamic": "OP1150",
-    "discontiguous": "OP1150",
-    ";": "SEMICOLON",
-    "|": "BAR",
-    "->": "OP1050",
-    "*->": "OP1050",
-    "\\+": "OP900",
-    "**": "OP200XFX",
-    "^": "OP200XFY",
-    "-": "MINUS",
-    "+": "PLUS",
-    "\\": "OP200FY",
-}
-for _name, _kinds in OPERATORS.items():
-    if _name not in TOKEN_TYPES and _name != "," and "infix" in _kinds:
-        TOKEN_TYPES[_name] = f"OP{_kinds['infix'][0]}"
-
 
 def infix(name: str) -> tuple[int, str] | None:
     return OPERATORS.get(name, {}).get("infix")

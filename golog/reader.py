@@ -1,18 +1,29 @@
-"""Reading knowledge-base text (clauses, directives, queries, frame definitions) with lark."""
+"""Reading knowledge-base text: clauses, directives, queries and frame definitions.
+
+A hand-written reader, in two steps. A tokenizer (one regular expression, below) cuts the text
+into tokens an item at a time; an operator-precedence parser builds each item's terms, with the
+priorities and types of the operator table in operators.py. It reads in time and memory
+proportional to the text, and terms nested to any depth.
+
+The syntax is standard Prolog's (ISO 13211-1) with golog's additions:
+
+- a name immediately followed by ``(`` is always a functor (``-(5, 2)``, ``=(a)``); a name
+  separated from its ``(`` by white space is a functor too unless it is an operator
+  (``assemble_component (R, T)``, as in seed 001's Figure 6; ``X is (1 + 2)``);
+- arguments and list elements may be implications and disjunctions without parentheses
+  (priority 1100, ``all(C, L, [Conds] -> [Conds])``): only the comma is reserved for separating
+  them;
+- frame definitions: ``Frame: name { slot: value, value ... }``.
+"""
 
 from __future__ import annotations
 
 import re
 import sys
-from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from pathlib import Path
-
-from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from golog.errors import GologError
-from golog.operators import TOKEN_TYPES
+from golog.operators import infix, prefix
 from golog.terms import NIL, String, Struct, Term, Var, make_list
 
 
@@ -60,6 +71,8 @@ class FrameDef:
     line: int = 0
 
 
+Item = Clause | Directive | Query | FrameDef
+
 _ESCAPES = {"n": "\n", "t": "\t", "r": "\r", "a": "\a", "b": "\b", "f": "\f", "v": "\v",
             "0": "\0", "\\": "\\", "'": "'", '"': '"', "`": "`", "e": "\x1b", "s": " "}
 
@@ -88,214 +101,385 @@ def _unescaped(match: re.Match[str]) -> str:
     return chr(code)
 
 
-def _at(position: int | None) -> int:
-    """A line, column or offset of a token: the lexer gives every token its position (lark
-    types them optional, for tokens made by hand)."""
-    return position if position is not None else 0
+# Long text must read in time and memory proportional to its length. So quoted text and comments
+# loop once per escape or star, not per character, and their loops are possessive (*+, ++), which
+# keeps the regex engine from saving a state at each turn: a block comment's `(.|\n)*?` took
+# 7.85 GB and 14 s to read a 50 MB comment. Giving back never makes these match (what follows a
+# loop cannot start with what it takes), so they match what the plain loops would.
+_NAME = r"[a-z][A-Za-z0-9_]*(?:#[A-Za-z0-9_]+)*"
+_QUOTED = r"'[^'\\\n]*+(?:(?:\\.|'')[^'\\\n]*+)*+'"
+_STRING = r'"[^"\\\n]*+(?:(?:\\.|"")[^"\\\n]*+)*+"'
+_SYMBOL = r"[#$&*+\-./:<=>?@^~\\]+"
+# White space, % comments and /* */ comments, skipped before each token.
+_LAYOUT = r"(?:[ \t\f\r\n]++|%[^\n]*+|/\*[^*]*+\*++(?:[^*/][^*]*+\*++)*+/)*+"
+
+# The token kinds, numbered as the groups of _TOKEN (tried in this order, the first that matches
+# wins); EOF and BAD stand for the end of the text and a character no token starts with.
+EOF, FRAME, SLOT, END, FUNCTOR, FUNCTOR_WS, FLOAT, INT, NAME, VAR, QUOTED, STRING, UNCLOSED, \
+    SYMBOL, PUNCT, BAD = range(16)
+_TOKEN = re.compile(_LAYOUT + "(?:" + "|".join(f"({pattern})" for pattern in (
+    r"Frame[ \t]*:(?![-=:])",                                   # FRAME
+    rf"(?:{_NAME}|{_QUOTED})[ \t]*:(?![-=:])",                  # SLOT: a slot's name and colon
+    r"\.(?=\s|%|\Z)",                                           # END: a full stop before layout
+    rf"(?:{_NAME}|{_QUOTED}|{_SYMBOL}|;)\(",                    # FUNCTOR: a name and its (
+    rf"{_NAME}\s+\(",                                           # FUNCTOR_WS
+    r"\d+\.\d+(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+",               # FLOAT
+    r"0'(?:\\.|''|[^\\'\n]|')|0x[0-9a-fA-F]+|0o[0-7]+|0b[01]+|\d+",  # INT
+    _NAME, r"[A-Z_][A-Za-z0-9_]*", _QUOTED, _STRING,            # NAME, VAR, QUOTED, STRING
+    r"/\*",                                                     # UNCLOSED: a comment never closed
+    _SYMBOL, r"[,;|!()\[\]{}]",                                 # SYMBOL, PUNCT
+)) + ")?")
+
+# Tokens after which no operand can follow: a prefix operator before one of them is an atom.
+_CLOSING = {")", "]", "}", ",", "|"}
 
 
-class _BadToken(Exception):
-    """A token that matched its terminal but stands for no term (a bad escape in it)."""
-
-    def __init__(self, token: Token, message: str):
-        super().__init__(message)
-        self.token, self.message = token, message
-
-
-def _text_of(token: Token, text: str, quote: str = "'") -> str:
-    """``text`` (from ``token``) unescaped when it is quoted with ``quote``."""
-    if not text.startswith(quote):
-        return text
-    try:
-        return _unescape(text[1:-1], quote)
-    except ValueError as error:
-        raise _BadToken(token, str(error)) from None
+def _line_around(text: str, pos: int) -> str:
+    """The line that holds position ``pos``, without its line break (lines are found from
+    positions, never by splitting the text: a file may be large)."""
+    end = text.find("\n", pos)
+    return text[text.rfind("\n", 0, pos) + 1:end if end >= 0 else len(text)].rstrip("\r")
 
 
-class _OperatorTokens:
-    """Post-lexer: gives operator names their token types (see operators.py)."""
-
-    always_accept = ("NAME", "SYMBOL", "FUNCTOR_WS", "UNCLOSED_COMMENT")
-
-    def __init__(self) -> None:
-        self.item_lines: list[int] = []   # the line where each item starts, in order
-        self._in_frame = False
-
-    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
-        starting, depth = True, 0
-        for token in stream:
-            if starting:
-                self.item_lines.append(_at(token.line))
-                starting = False
-            if token.type == "END" and depth == 0:
-                starting = True
-            elif token.type == "LBRACE":
-                depth += 1
-            elif token.type == "RBRACE":
-                depth -= 1
-                starting = depth == 0 and self._in_frame
-            if token.type == "FRAME_KW":
-                self._in_frame = True
-            elif starting:
-                self._in_frame = False
-            if token.type in ("NAME", "SYMBOL"):
-                kind = TOKEN_TYPES.get(token.value)
-                yield Token.new_borrow_pos(kind, token.value, token) if kind else token
-            elif token.type == "FUNCTOR_WS":
-                name = token.value[:-1].rstrip()
-                kind = TOKEN_TYPES.get(name)
-                if kind:  # `X is (A+B)`: an operator, then a parenthesis
-                    yield Token.new_borrow_pos(kind, name, token)
-                    end_pos, end_column = _at(token.end_pos), _at(token.end_column)
-                    yield Token("LPAR", "(", end_pos - 1, token.end_line, end_column - 1,
-                                token.end_line, end_column, end_pos)
-                else:
-                    yield Token.new_borrow_pos("FUNCTOR", name + "(", token)
-            else:
-                yield token
+def _last_line(text: str) -> tuple[int, str]:
+    """The number and text of the last line (a final line break ends it, it does not start one)."""
+    end = len(text) - 1 if text.endswith("\n") else len(text)
+    return text.count("\n", 0, end) + 1, _line_around(text, end)
 
 
-@v_args(inline=True)
-class _Builder(Transformer):
-    """Builds terms and items while the LALR parser reduces."""
+class _ItemParser:
+    """Reads the items of one text, in order: the tokens of an item, then its terms."""
 
-    def __init__(self, item_lines: list[int]):
-        super().__init__()
+    def __init__(self, text: str, filename: str) -> None:
+        self.text, self.filename = text, filename
+        self.pos = 0                         # where the next item's tokens start
+        self.line, self.line_pos = 1, 0      # the line number at offset line_pos
+        self.kinds: list[int] = []
+        self.values: list[str] = []
+        self.starts: list[int] = []
+        self.i = 0                           # the next token of the item
         self.scope: dict[str, Var] = {}
-        self.item_lines = item_lines
 
-    def _close_scope(self) -> dict[str, Var]:
-        scope, self.scope = self.scope, {}
-        return scope
+    # errors
+    def error(self, message: str, pos: int) -> GologSyntaxError:
+        text = self.text
+        line = text.count("\n", 0, pos) + 1
+        column = pos - (text.rfind("\n", 0, pos) + 1) + 1
+        return GologSyntaxError(message, self.filename, line, column, _line_around(text, pos))
+
+    def unexpected(self, expected: str = "") -> GologSyntaxError:
+        i = self.i
+        kind, value, start = self.kinds[i], self.values[i], self.starts[i]
+        if kind == EOF:
+            line, source = _last_line(self.text)
+            return GologSyntaxError("unexpected end of text (a missing '.' or closing bracket?)",
+                                    self.filename, line, len(source) + 1, source)
+        if kind == BAD:
+            return self.error(f"unexpected character {value!r}", start)
+        if kind == UNCLOSED:
+            return self.error("a comment that is never closed: no */ after this /*", start)
+        if kind == SLOT or kind == FRAME:
+            value = value.rstrip(": \t")
+        return self.error(f"unexpected {value!r}" + (f", expected {expected}" if expected else ""), start)
+
+    def unquoted(self, body: str, quote: str, start: int) -> str:
+        """The text of a quoted token's body; a syntax error for a bad escape."""
+        try:
+            return _unescape(body, quote)
+        except ValueError as error:
+            raise self.error(str(error), start) from None
+
+    # tokens
+    def tokenize_item(self) -> bool:
+        """The tokens of the next item, ending with its full stop (or a frame's closing brace, or
+        EOF, or a character no token starts with); False at the end of the text."""
+        text, pos, match = self.text, self.pos, _TOKEN.match
+        kinds, values, starts = self.kinds, self.values, self.starts
+        kinds.clear()
+        values.clear()
+        starts.clear()
+        braces = -1                              # a frame's depth of braces; -1 outside frames
+        while True:
+            found = match(text, pos)             # never None: all of the pattern is optional
+            kind = found.lastindex               # type: ignore[union-attr]
+            if kind is None:
+                pos = found.end()                # type: ignore[union-attr]
+                if pos < len(text):
+                    kinds.append(BAD)
+                    values.append(text[pos])
+                    starts.append(pos)
+                elif not kinds:
+                    self.pos = pos
+                    return False
+                else:
+                    kinds.append(EOF)
+                    values.append("")
+                    starts.append(pos)
+                self.pos = len(text)
+                break
+            start, pos = found.span(kind)        # type: ignore[union-attr]
+            value = text[start:pos]
+            if kind == FUNCTOR_WS:
+                name = value[:-1].rstrip()
+                if infix(name) or prefix(name):   # `X is (A+B)`: an operator, then a parenthesis
+                    kinds.append(NAME)
+                    values.append(name)
+                    starts.append(start)
+                    kind, value, start = PUNCT, "(", pos - 1
+                else:
+                    kind, value = FUNCTOR, name + "("
+            kinds.append(kind)
+            values.append(value)
+            starts.append(start)
+            if kind == END and braces <= 0:
+                break
+            if kind == PUNCT and braces >= 0:
+                if value == "{":
+                    braces += 1
+                elif value == "}":
+                    braces -= 1
+                    if braces == 0:
+                        break
+            elif kind == FRAME and len(kinds) == 1:
+                braces = 0
+        self.pos = pos
+        self.i = 0
+        return True
+
+    def line_of(self, pos: int) -> int:
+        """The line of offset ``pos``, at or after the last one asked for."""
+        self.line += self.text.count("\n", self.line_pos, pos)
+        self.line_pos = pos
+        return self.line
 
     # items
-    def clause(self, term: Term, _end: Token) -> Clause | Directive | Query:
-        scope = self._close_scope()
-        line = self.item_lines.pop(0) if self.item_lines else _at(_end.line)
-        if isinstance(term, Struct) and len(term.args) == 1 and term.name in (":-", "?-"):
-            if term.name == ":-":
-                return Directive(term.args[0], line)
-            return Query(term.args[0], {n: v for n, v in scope.items() if not n.startswith("_")}, line)
-        if isinstance(term, Struct) and term.name == ":-" and len(term.args) == 2:
+    def items(self) -> list[Item]:
+        items: list[Item] = []
+        while self.tokenize_item():
+            line = self.line_of(self.starts[0])
+            if self.kinds[0] == FRAME:
+                items.append(self.frame(line))
+                continue
+            self.scope = {}
+            term = self.term(1200, False)
+            if self.kinds[self.i] != END:
+                raise self.unexpected("an operator or '.'")
+            items.append(self.item(term, line))
+        return items
+
+    def item(self, term: Term, line: int) -> Clause | Directive | Query:
+        if isinstance(term, Struct) and len(term.args) == 1 and term.name == ":-":
+            return Directive(term.args[0], line)
+        if isinstance(term, Struct) and len(term.args) == 1 and term.name == "?-":
+            return Query(term.args[0], {n: v for n, v in self.scope.items() if not n.startswith("_")}, line)
+        if isinstance(term, Struct) and len(term.args) == 2 and term.name == ":-":
             return Clause(term.args[0], term.args[1], line)
         return Clause(term, "true", line)
 
-    def frame(self, keyword: Token, name: str, *slots: SlotDef) -> FrameDef:
-        if self.item_lines:
-            self.item_lines.pop(0)
-        return FrameDef(name, list(slots), _at(keyword.line))
-
-    def frame_name(self, token: Token) -> str:
-        return _text_of(token, str(token))
-
-    def slot_entry(self, key: Token, *values: Term) -> SlotDef:
-        name = str(key).rstrip()[:-1].rstrip()
-        return SlotDef(_text_of(key, name), list(values), _at(key.line))
-
-    def value(self, term: Term) -> Term:
-        self._close_scope()
-        return term
-
-    def start(self, *items: Clause | Directive | Query | FrameDef) -> list[Clause | Directive | Query | FrameDef]:
-        return list(items)
+    def frame(self, line: int) -> FrameDef:
+        kinds, values, starts = self.kinds, self.values, self.starts
+        self.i = 1
+        if kinds[1] == NAME:
+            name = values[1]
+        elif kinds[1] == QUOTED:
+            name = self.unquoted(values[1][1:-1], "'", starts[1])
+        else:
+            raise self.unexpected("the frame's name")
+        if values[2] != "{" or kinds[2] != PUNCT:
+            self.i = 2
+            raise self.unexpected("'{'")
+        self.i = 3
+        definition = FrameDef(name, [], line)
+        while kinds[self.i] == SLOT:
+            key, start = values[self.i].rstrip(": \t"), starts[self.i]
+            slot = SlotDef(self.unquoted(key[1:-1], "'", start) if key.startswith("'") else key, [],
+                           self.line_of(start))
+            definition.slots.append(slot)
+            self.i += 1
+            if kinds[self.i] == SLOT or (kinds[self.i] == PUNCT and values[self.i] == "}"):
+                continue                         # a slot with no values
+            while True:
+                self.scope = {}                  # each value has its own variables
+                slot.values.append(self.term(1100, True))
+                if kinds[self.i] != PUNCT or values[self.i] != ",":
+                    break
+                self.i += 1
+        if kinds[self.i] != PUNCT or values[self.i] != "}":
+            raise self.unexpected("'}'")
+        return definition
 
     # terms
-    def infix(self, left: Term, op: Token, right: Term) -> Term:
-        return Struct(str(op), (left, right))
+    def term(self, max_priority: int, argument: bool) -> Term:
+        """The term at the next token, of priority at most ``max_priority``; an ``argument``
+        (or list element) ends at a comma or a bar."""
+        left, priority = self.primary(max_priority, argument)
+        kinds, values = self.kinds, self.values
+        while True:
+            i = self.i
+            kind, name = kinds[i], values[i]
+            if kind == FUNCTOR:                  # `N-(1)`: an infix operator, then a parenthesis
+                name = name[:-1]
+            elif kind == PUNCT:
+                if argument and (name == "," or name == "|") or name not in (",", "|", ";"):
+                    break
+            elif kind != NAME and kind != SYMBOL:
+                break
+            op = infix(name)
+            if op is None:
+                break
+            op_priority, op_type = op
+            if op_priority > max_priority or priority > (op_priority if op_type == "yfx" else op_priority - 1):
+                break
+            if kind == FUNCTOR:                  # the ( opens the right operand
+                kinds[i], values[i] = PUNCT, "("
+                self.starts[i] += len(name)
+            else:
+                self.i = i + 1
+            right = self.term(op_priority if op_type == "xfy" else op_priority - 1, argument)
+            left, priority = Struct(name, (left, right)), op_priority
+        return left
 
-    def prefix(self, op: Token, operand: Term) -> Term:
-        if op.type == "MINUS" and isinstance(operand, (int, float)) and not isinstance(operand, bool) \
-                and getattr(self, "_last_number_pos", None) == op.end_pos:
-            return -operand
-        return Struct(str(op), (operand,))
+    def primary(self, max_priority: int, argument: bool) -> tuple[Term, int]:
+        """The term that starts at the next token and its priority (0 but for a prefix operator's)."""
+        i = self.i
+        kind, value = self.kinds[i], self.values[i]
+        self.i = i + 1
+        if kind == VAR:
+            if value == "_":
+                return Var("_"), 0
+            var = self.scope.get(value)
+            if var is None:
+                var = self.scope[value] = Var(value)
+            return var, 0
+        if kind == NAME or kind == SYMBOL:
+            return self.name(value, max_priority, argument)
+        if kind == INT:
+            if value.startswith("0'"):
+                return self._code(value, self.starts[i]), 0
+            return int(value, 0) if value[:2] in ("0x", "0o", "0b") else int(value), 0
+        if kind == FLOAT:
+            return float(value), 0
+        if kind == FUNCTOR:
+            functor = value[:-1]
+            if functor.startswith("'"):
+                functor = self.unquoted(functor[1:-1], "'", self.starts[i])
+            return Struct(functor, self.arguments()), 0
+        if kind == QUOTED:
+            return self.unquoted(value[1:-1], "'", self.starts[i]), 0
+        if kind == STRING:
+            return String(self.unquoted(value[1:-1], '"', self.starts[i])), 0
+        if kind == PUNCT:
+            if value == "(":
+                return self.parenthesized(), 0
+            if value == "[":
+                return self.list(), 0
+            if value == "{":
+                if self.kinds[i + 1] == PUNCT and self.values[i + 1] == "}":
+                    self.i = i + 2
+                    return "{}", 0
+                term = self.term(1200, False)
+                self.expect("}", "'}'")
+                return Struct("{}", (term,)), 0
+            if value == "!":
+                return value, 0
+            if value == ";":
+                return self.name(value, max_priority, argument)
+        self.i = i
+        raise self.unexpected("a term")
 
-    def atom(self, token: Token) -> Term:
-        return str(token)
+    def _code(self, token: str, start: int) -> int:
+        """The character code a ``0'c`` token stands for."""
+        char = token[2:]
+        return ord(self.unquoted(char, "'", start)) if char != "''" else 39
 
-    def quoted_atom(self, token: Token) -> Term:
-        return _text_of(token, str(token))
+    def name(self, name: str, max_priority: int, argument: bool) -> tuple[Term, int]:
+        """An atom, a negative number, or a prefix operator applied to its operand."""
+        i = self.i                               # the token after the name
+        kind, value = self.kinds[i], self.values[i]
+        if name == "-" and (kind == INT or kind == FLOAT) and self.starts[i] == self.starts[i - 1] + 1:
+            self.i = i + 1                           # a negative number: "-" written against it
+            return -(int(value, 0) if value[:2] in ("0x", "0o", "0b") else
+                     self._code(value, self.starts[i]) if value.startswith("0'") else
+                     int(value) if kind == INT else float(value)), 0
+        op = prefix(name)
+        if kind == END or kind == SLOT or kind == PUNCT and value in _CLOSING:
+            return name, 0                       # an atom, even an operator's: `f(-, +)`, `X = (is)`
+        if op is None:
+            if infix(name) is None:
+                return name, 0
+            self.i = i - 1                       # `X = / a`: an operator as an operand of another
+            raise self.unexpected("a term (an operator is an atom alone between brackets or "
+                                  "commas: `(is)`, `f(-, +)`)")
+        op_priority, op_type = op
+        operand_max = op_priority if op_type == "fy" else op_priority - 1
+        if op_priority > max_priority:
+            if op_priority > 999:                # `f(:- a)`: most likely a bracket left open before
+                self.i = i - 1
+                raise self.unexpected("a term")
+            # as SWI-Prolog reads them: `X = \+ a` is `X = (\+ a)`, `2 ** -X` is `2 ** (-X)`
+            op_priority, operand_max = max_priority, min(operand_max, max_priority)
+        return Struct(name, (self.term(operand_max, argument),)), op_priority
 
-    def operator_atom(self, token: Token) -> Term:
-        return str(token)
-
-    def cut(self) -> Term:
-        return "!"
-
-    def var(self, token: Token) -> Term:
-        name = str(token)
-        if name == "_":
-            return Var("_")
-        existing = self.scope.get(name)
-        if existing is None:
-            existing = self.scope[name] = Var(name)
-        return existing
-
-    def integer(self, token: Token) -> Term:
-        self._last_number_pos = token.start_pos
-        text = token.value
-        if text.startswith("0'"):
-            char = text[2:]
-            return ord(_text_of(token, f"'{char}'")) if char != "''" else ord("'")
-        if text[:2] in ("0x", "0o", "0b"):
-            return int(text, 0)
-        return int(text)
-
-    def float(self, token: Token) -> Term:
-        self._last_number_pos = token.start_pos
-        return float(token.value)
-
-    def string(self, token: Token) -> Term:
-        return String(_text_of(token, token.value, '"'))
-
-    def nil(self) -> Term:
-        return NIL
-
-    def empty_curly(self) -> Term:
-        return "{}"
-
-    def list(self, *parts: Term) -> Term:
-        tail: Term = NIL
-        if len(parts) >= 2 and isinstance(parts[-2], Token) and parts[-2].type == "BAR":
-            parts, tail = parts[:-2], parts[-1]
-        return make_list(parts, tail)
-
-    def curly(self, term: Term) -> Term:
-        return Struct("{}", (term,))
-
-    def paren(self, term: Term) -> Term:
+    def parenthesized(self) -> Term:
+        i = self.i
+        kind, value = self.kinds[i], self.values[i]
+        if kind in (NAME, SYMBOL, PUNCT) and self.kinds[i + 1] == PUNCT and self.values[i + 1] == ")" \
+                and (infix(value) or prefix(value)):  # `(,)`, `(-)`: an operator as an atom
+            self.i = i + 2
+            return value
+        term = self.term(1200, False)
+        self.expect(")", "')'")
         return term
 
-    def compound(self, functor: Token, *args: Term) -> Term:
-        return Struct(_text_of(functor, str(functor)[:-1]), args)
+    def arguments(self) -> tuple[Term, ...]:
+        kinds, values = self.kinds, self.values
+        args = [self.term(1100, True)]
+        while kinds[self.i] == PUNCT:
+            value = values[self.i]
+            if value == ")":
+                self.i += 1
+                return tuple(args)
+            if value != ",":
+                break
+            self.i += 1
+            args.append(self.term(1100, True))
+        raise self.unexpected("')' or ','")
 
+    def list(self) -> Term:
+        kinds, values = self.kinds, self.values
+        if kinds[self.i] == PUNCT and values[self.i] == "]":
+            self.i += 1
+            return NIL
+        items = [self.term(1100, True)]
+        tail: Term = NIL
+        while kinds[self.i] == PUNCT and values[self.i] == ",":
+            self.i += 1
+            items.append(self.term(1100, True))
+        if kinds[self.i] == PUNCT and values[self.i] == "|":
+            self.i += 1
+            tail = self.term(1100, True)
+        self.expect("]", "',' or ']' or '|'")
+        return make_list(items, tail)
 
-_GRAMMAR = Path(__file__).with_name("grammar.lark").read_text()
+    def expect(self, value: str, described: str) -> None:
+        if self.kinds[self.i] != PUNCT or self.values[self.i] != value:
+            raise self.unexpected(described)
+        self.i += 1
 
 
 class Reader:
-    """Parses knowledge-base text; one instance is reusable (the parser is built once)."""
+    """Parses knowledge-base text."""
 
-    def __init__(self) -> None:
-        postlex = _OperatorTokens()
-        self._builder = _Builder(postlex.item_lines)
-        self._postlex = postlex
-        self._parser = Lark(_GRAMMAR, parser="lalr", lexer="basic", postlex=postlex,
-                            transformer=self._builder, maybe_placeholders=False)
-
-    def parse(self, text: str, filename: str = "<text>") -> list[Clause | Directive | Query | FrameDef]:
+    def parse(self, text: str, filename: str = "<text>") -> list[Item]:
         """All items of ``text``: Clause, Directive, Query and FrameDef objects."""
-        self._builder.scope = {}
-        self._postlex.item_lines = self._builder.item_lines = []
+        limit = sys.getrecursionlimit()
+        # The parser recurses once per level of nesting; Python (3.11 on) runs such pure-Python
+        # recursion without growing the C stack, so a deep term needs only a higher limit.
+        sys.setrecursionlimit(max(limit, 1_000_000))
         try:
-            # lark types parse() as giving a Tree; with a transformer it gives what the transformer's
-            # start() builds, the list of items
-            return self._parser.parse(text)  # type: ignore[return-value]
-        except UnexpectedInput as error:
-            raise _syntax_error(error, text, filename) from None
-        except _BadToken as error:
-            token = error.token
-            raise GologSyntaxError(error.message, filename, _at(token.line), _at(token.column),
-                                   _line_around(text, _at(token.start_pos))) from None
+            return _ItemParser(text, filename).items()
+        finally:
+            sys.setrecursionlimit(limit)
 
     def read_term(self, text: str, filename: str = "<text>") -> Term:
         """One term; a final full stop is optional."""
@@ -325,50 +509,6 @@ def _with_full_stop(text: str) -> str:
     return stripped if stripped.endswith(".") and not stripped.endswith("..") else stripped + " ."
 
 
-def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> GologSyntaxError:
-    if isinstance(error, UnexpectedEOF) or getattr(error, "line", -1) in (None, -1) \
-            or isinstance(error, UnexpectedToken) and error.token.type == "$END":
-        line, source = _last_line(text)
-        return GologSyntaxError("unexpected end of text (a missing '.' or closing bracket?)",
-                                filename, line, len(source) + 1, source)
-    pos = getattr(error, "pos_in_stream", None)
-    source = _line_around(text, pos) if pos is not None and pos >= 0 else ""
-    if isinstance(error, UnexpectedCharacters) and pos is not None:
-        message = f"unexpected character {text[pos]!r}"
-    elif isinstance(error, UnexpectedToken) and error.token.type == "UNCLOSED_COMMENT":
-        message = "a comment that is never closed: no */ after this /*"
-    elif isinstance(error, UnexpectedToken):
-        expected = _describe_expected(error.expected)
-        message = f"unexpected {error.token.value!r}" + (f", expected {expected}" if expected else "")
-    else:
-        message = str(error).splitlines()[0]
-    return GologSyntaxError(message, filename, error.line, error.column, source)
-
-
-# Lines are found from positions, never by splitting the text: a file may be large.
-def _line_around(text: str, pos: int) -> str:
-    """The line that holds position ``pos``, without its line break."""
-    end = text.find("\n", pos)
-    return text[text.rfind("\n", 0, pos) + 1:end if end >= 0 else len(text)].rstrip("\r")
-
-
-def _last_line(text: str) -> tuple[int, str]:
-    """The number and text of the last line (a final line break ends it, it does not start one)."""
-    end = len(text) - 1 if text.endswith("\n") else len(text)
-    return text.count("\n", 0, end) + 1, _line_around(text, end)
-
-
-_NICE = {"END": "'.'", "RPAR": "')'", "RSQB": "']'", "RBRACE": "'}'", "COMMA": "','",
-         "BAR": "'|'"}
-
-
-def _describe_expected(expected: Iterable[str]) -> str:
-    names = sorted(_NICE[name] for name in expected if name in _NICE)
-    if not names and expected:
-        return "a term"
-    return " or ".join(names)
-
-
 _default_reader: Reader | None = None
 
 
@@ -383,5 +523,5 @@ def read_term(text: str) -> Term:
     return default_reader().read_term(text)
 
 
-def parse(text: str, filename: str = "<text>") -> list[Clause | Directive | Query | FrameDef]:
+def parse(text: str, filename: str = "<text>") -> list[Item]:
     return default_reader().parse(text, filename)

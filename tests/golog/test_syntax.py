@@ -138,3 +138,54 @@ def test_mutated_text_gives_only_our_syntax_errors(seed):
         parse("".join(text), "fuzz.golog")
     except GologSyntaxError as error:
         assert error.filename == "fuzz.golog" and error.line >= 1
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("X is -(5, 2)", Struct("is", (Var("X"), Struct("-", (5, 2))))),
+    ("Z = +(a, b)", Struct("=", (Var("Z"), Struct("+", ("a", "b"))))),
+    ("maplist(=(a), L)", Struct("maplist", (Struct("=", ("a",)), Var("L")))),
+    ("=(a, b)", Struct("=", ("a", "b"))),
+    ("-(1)", Struct("-", (1,))),
+    ("- (1)", Struct("-", (1,))),
+    ("N1 is N-(1)", Struct("is", (Var("N1"), Struct("-", (Var("N"), 1))))),
+    ("a=(b)", Struct("=", ("a", "b"))),
+    ("f(-, +)", Struct("f", ("-", "+"))),
+    ("[-|T]", Struct(".", ("-", Var("T")))),
+    ("X = (is)", Struct("=", (Var("X"), "is"))),
+    ("(,)", ","),
+    ("X = \\+ a", Struct("=", (Var("X"), Struct("\\+", ("a",))))),
+    ("2 ** -X", Struct("**", (2, Struct("-", (Var("X"),))))),
+    ("- - 1", Struct("-", (Struct("-", (1,)),))),
+])
+def test_a_name_against_a_parenthesis_is_a_functor_and_operators_may_stand_alone(text, expected):
+    assert variant(read_term(text), expected)
+
+
+@pytest.mark.parametrize("text, column, message", [
+    ("p :- X = / a.", 10, "unexpected '/', expected a term (an operator is an atom alone"),
+    ("p :- f(a, :- b).", 11, "unexpected ':-', expected a term"),
+    ("p :- ; a.", 6, "unexpected ';', expected a term"),
+])
+def test_an_operator_where_an_operand_must_be_is_an_error_at_the_operator(text, column, message):
+    with pytest.raises(GologSyntaxError) as caught:
+        parse(text, "kb.golog")
+    assert caught.value.column == column and caught.value.message.startswith(message)
+
+
+def test_terms_nested_deeper_than_the_recursion_limit_read():
+    depth = 20_000
+    for text, levels in [("f(" * depth + "a" + ")" * depth, depth), ("(" * depth + "a" + ")" * depth, 0),
+                         ("- " * depth + "a", depth), ("[" * depth + "]" * depth, depth - 1)]:
+        term = read_term(text)
+        for _ in range(levels):
+            term = term.args[0]
+        assert term == ("[]" if text.startswith("[") else "a")
+
+
+def test_a_list_of_a_hundred_thousand_elements_reads():
+    term = read_term("[" + ", ".join(map(str, range(100_000))) + "]")
+    count = 0
+    while isinstance(term, Struct):
+        assert term.args[0] == count
+        term, count = term.args[1], count + 1
+    assert count == 100_000 and term == "[]"

@@ -552,12 +552,14 @@ class Recoverer:
     @staticmethod
     def _told(state: set[tuple]) -> set[tuple]:
         """A state with what told facts imply: a missing or discarded object, or one put into the bin
-        by hand, is nowhere else (no longer lost, nor lying loose; the feeder that presented it
-        presents nothing)."""
+        by hand, is nowhere else (no longer lost, nor lying loose, nor the component it was in the
+        product: that component is not assembled; the feeder that presented it presents nothing)."""
         gone = {f[1] for f in state if f[0] in ("missing", "object_discarded")}
         emptied = {("no_part_available_in_feeder", f[2]) for f in state
                    if f[0] == "part_available_in_feeder" and f[1] in gone}      # a feeder that presented it has none now
-        return {f for f in state if not (f[0] in PLACES and f[1] in gone)} | emptied
+        components = {f[1] for f in state if f[0] == "represented_by" and f[2] in gone}
+        return {f for f in state if not (f[0] in PLACES and f[1] in gone or f[0] == "represented_by" and f[2] in gone
+                                         or f[0] == "assembled" and f[1] in components)} | emptied
 
     def _execute_steps(self, steps: list[TaskOperation], facts: Iterable[tuple], depth: int,
                        on_report: OnReport | None) -> tuple[_Progress, list[TaskOperation] | None]:

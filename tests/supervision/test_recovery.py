@@ -215,6 +215,24 @@ def test_a_pin_missing_from_its_pallet_without_a_spare_ends_in_a_safe_stop_that_
     assert supervisor.account_parts() == []
 
 
+def test_a_part_gone_from_the_product_leaves_its_component_unassembled_and_is_not_taken_apart_again():
+    """Soak seed 634: a side plate vanished from the fixture while a recovery took the product
+    apart. Assumed missing, it must also stop being the component it was: else the plan from that
+    state disassembles it again, the jaws close on nothing once more, and the safe stop's knowledge
+    base still has it in the fixture."""
+    supervisor = Supervisor.from_file(KB_FILE, 1)
+    supervisor.make_plan()
+    recoverer = Recoverer(supervisor, EpisodeStore(), None)
+    state = set(supervisor.dispatcher.state)
+    state |= {("assembled", "cranf_sp1", "cranfield_benchmark", "fix_1"), ("represented_by", "cranf_sp1", "sp_o1"),
+              ("assembled", "cranf_peg1", "cranfield_benchmark", "fix_1"), ("represented_by", "cranf_peg1", "peg_o1")}
+    recoverer._set_state(state | {("missing", "sp_o1")})
+    told = supervisor.dispatcher.state
+    assert ("missing", "sp_o1") in told
+    assert not any(fact[0] in ("assembled", "represented_by") and "cranf_sp1" in fact for fact in told)
+    assert {("assembled", "cranf_peg1", "cranfield_benchmark", "fix_1"), ("represented_by", "cranf_peg1", "peg_o1")} <= told
+
+
 def test_a_recovery_that_gives_up_leaves_the_likeliest_cause_in_the_state(monkeypatch):
     """Too deep to try anything, the causes disagreeing: the safe stop's state is the likeliest
     cause's (the pin missing), not the pin at its place where the jaws closed on nothing."""

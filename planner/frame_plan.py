@@ -11,6 +11,7 @@ from planner.frames import FrameTask, read_task
 from planner.ground import GroundTask
 from planner.grounding import ground_task
 from planner.knowledge import SequencingEstimate, object_symmetry
+from planner.limits import Limits
 from planner.search import SearchResult, solve
 from planner.search.result import UNSOLVABLE
 
@@ -48,17 +49,25 @@ def plan_problem(
     knowledge: str = "all",
     time_limit: float | None = None,
     memory_limit: float | None = None,
+    limits: Limits | None = None,
 ) -> FramePlan:
     """Plan `problem` (a planning_problem frame) with the search and heuristic named;
-    `knowledge` says which of the knowledge base's domain knowledge to use."""
+    `knowledge` says which of the knowledge base's domain knowledge to use. The limits are
+    `limits` (a `Limits` already running, e.g. since the knowledge base was loaded) or
+    `time_limit` seconds and `memory_limit` MB from the call: grounding past them raises
+    `LimitExceeded`, a search past them gives a result with status OUT_OF_TIME or OUT_OF_MEMORY."""
     if knowledge not in KNOWLEDGE:
         raise ValueError(
             f"unknown knowledge {knowledge!r}; choose from {', '.join(KNOWLEDGE)}"
         )
     start = time.perf_counter()
+    if limits is None:
+        limits = Limits(time_limit, memory_limit)
+    elif time_limit is not None or memory_limit is not None:
+        raise ValueError("give either limits or time_limit and memory_limit, not both")
     frame_task = read_task(kb, problem)
     read = time.perf_counter()
-    ground = ground_task(frame_task.task)
+    ground = ground_task(frame_task.task, limits=limits)
     grounded = time.perf_counter()
     estimate = equivalence = None
     if uses_estimate(knowledge):
@@ -74,6 +83,5 @@ def plan_problem(
         result = SearchResult(UNSOLVABLE, reason=f"the domain knowledge proves it: {why}", evaluated=1,
                               algorithm=search)
     else:
-        result = solve(ground, search, heuristic, cost_to_go=estimate, equivalence=equivalence,
-                       time_limit=time_limit, memory_limit=memory_limit)
+        result = solve(ground, search, heuristic, cost_to_go=estimate, equivalence=equivalence, limits=limits)
     return FramePlan(frame_task, ground, result, read - start, grounded - read, prepared - grounded, at_start)

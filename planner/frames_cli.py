@@ -29,7 +29,7 @@ from golog.writer import term_to_text
 from planner.errors import PlannerError
 from planner.frame_plan import KNOWLEDGE, FramePlan, plan_problem, uses_estimate, uses_symmetry
 from planner.heuristics import HEURISTICS
-from planner.limits import Limits
+from planner.limits import LimitExceeded, Limits
 from planner.operation import TaskOperation, store_plan, task_operations
 from planner.pddl_writer import export_pddl
 from planner.positive import without_negative_preconditions
@@ -204,8 +204,8 @@ def run(args: argparse.Namespace, after_plan: AfterPlan | None = None) -> int:
     """Plan as the parsed options say, print the report; the exit status."""
     start = time.perf_counter()
     try:
-        Limits(args.time_limit, args.memory_limit)      # a negative or NaN limit: a clear error
-    except ValueError as error:
+        limits = Limits(args.time_limit, args.memory_limit)   # counted from here, the loading included
+    except ValueError as error:                               # a negative or NaN limit: a clear error
         return _fail(args, str(error))
     kb = KnowledgeBase()
     try:
@@ -215,8 +215,9 @@ def run(args: argparse.Namespace, after_plan: AfterPlan | None = None) -> int:
         problem = problem_frame(kb, args.problem)
         problem = make_variant(kb, problem, args.defective, args.assembled, args.missing_tool)
         problem = with_goal(kb, problem, args.goal)
-        plan = plan_problem(kb, problem, args.search, args.heuristic, args.knowledge,
-                            args.time_limit, args.memory_limit)
+        plan = plan_problem(kb, problem, args.search, args.heuristic, args.knowledge, limits=limits)
+    except LimitExceeded as stop:       # before the search: a result all the same, with its status
+        return _fail(args, f"while grounding: {stop.reason}", stop.status.value)
     except (GologError, PlannerError) as error:
         return _fail(args, str(error))
     steps: list[TaskOperation] = []
@@ -259,9 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     return run(build_parser().parse_args(argv))
 
 
-def _fail(args: argparse.Namespace, message: str) -> int:
+def _fail(args: argparse.Namespace, message: str, status: str = "error") -> int:
     if args.json:
-        print(json.dumps({"status": "error", "reason": message}))
+        print(json.dumps({"status": status, "reason": message}))
     else:
-        print(f"error: {message}", file=sys.stderr)
+        print(f"{status.replace('_', ' ')}: {message}", file=sys.stderr)
     return 1

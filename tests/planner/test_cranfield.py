@@ -301,17 +301,21 @@ def test_domain_independent_configurations_run_with_a_time_limit(capsys):
     )
     report = json.loads(out)
     assert status == 1 and report["status"] == "out_of_time"
+    status, out = run(capsys, "--json", "--time-limit", "0")      # before the search: the same status
+    assert status == 1 and json.loads(out) == {"status": "out_of_time",
+                                               "reason": "while grounding: time limit of 0 s reached"}
 
 
 def test_report_says_what_guided_the_search_and_what_it_proved(capsys):
     status, out = run(capsys)
     assert status == 0
     assert "search: astar guided by the sequencing estimate, symmetric states merged, 54 states" in out
-    status, out = run(capsys, "--knowledge", "none", "--heuristic", "lmcut", "--time-limit", "0.3")
+    # (the limit counts from the command's start, the loading of the knowledge base included)
+    status, out = run(capsys, "--knowledge", "none", "--heuristic", "lmcut", "--time-limit", "2")
     assert status == 1 and "search: astar guided by lmcut (" in out
     bound = int(re.search(r"the optimal cost is at least (\d+)", out).group(1))
     assert 31 <= bound <= 53  # LM-cut gives the initial state 31; the optimum is 53
-    status, out = run(capsys, "--search", "bfs", "--knowledge", "none", "--time-limit", "0.3")
+    status, out = run(capsys, "--search", "bfs", "--knowledge", "none", "--time-limit", "2")
     assert "search: bfs unguided," in out and "at least" not in out
 
 

@@ -15,7 +15,7 @@ import textwrap
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from golog.terms import Struct, Term, Var, bind_unify, deref, is_ground
+from golog.terms import Struct, Term, Var, bind_unify, deref
 
 if TYPE_CHECKING:
     from golog.engine import ClauseFunction, Procedure
@@ -52,28 +52,67 @@ def _deref_lines(em: _Emitter, depth: int, x: str) -> None:
     em.emit(depth + 1, f"{x} = _r")
 
 
+def _variable(em: _Emitter, var: Var, depth: int) -> str:
+    """The local of ``var``, created here when it first occurs."""
+    name = em.names.get(id(var))
+    if name is None:
+        name = em.names[id(var)] = em.local("v")
+        em.emit(depth, f"{name} = Var({var.name!r})" if _plain_name(var.name) else f"{name} = Var()")
+    return name
+
+
 def _build(em: _Emitter, term: Term, depth: int) -> str:
-    """An expression that builds ``term``, creating first-occurrence variables beforehand."""
+    """An expression for ``term``: a constant where it is ground, else a local that statements
+    build, one statement a compound (children first), first-occurrence variables created
+    beforehand. Statements, not one nested expression: a term may nest deeper than Python
+    parses, and the walk is iterative for the same reason."""
     term = deref(term)
     if isinstance(term, Var):
-        name = em.names.get(id(term))
-        if name is None:
-            name = em.names[id(term)] = em.local("v")
-            em.emit(depth, f"{name} = Var({term.name!r})" if _plain_name(term.name) else f"{name} = Var()")
-        return name
-    if isinstance(term, Struct):
-        if is_ground(term):
-            return em.const(term)
-        parts = [_build(em, a, depth) for a in term.args]
-        return f"Struct({em.const(term.name)}, ({', '.join(parts)},))"
-    return em.const(term)
+        return _variable(em, term, depth)
+    if not isinstance(term, Struct):
+        return em.const(term)
+    ground: dict[int, bool] = {}          # id of each compound subterm -> whether it is ground
+    order: list[Struct] = []              # the compound subterms, children before parents
+    stack: list[tuple[Struct, bool]] = [(term, False)]
+    while stack:
+        node, children_done = stack.pop()
+        if children_done:
+            ground[id(node)] = all(not isinstance(a, Var) and (not isinstance(a, Struct) or ground[id(a)])
+                                   for a in map(deref, node.args))
+            order.append(node)
+            continue
+        if id(node) in ground:
+            continue
+        ground[id(node)] = False          # seen (a subterm shared within the term is walked once)
+        stack.append((node, True))
+        stack.extend((a, False) for a in map(deref, reversed(node.args)) if isinstance(a, Struct))
+    built: dict[int, str] = {}
+    for node in order:
+        if ground[id(node)]:
+            continue
+        parts = []
+        for arg in map(deref, node.args):
+            if isinstance(arg, Var):
+                parts.append(_variable(em, arg, depth))
+            elif isinstance(arg, Struct) and not ground[id(arg)]:
+                parts.append(built[id(arg)])
+            else:
+                parts.append(em.const(arg))
+        local = built[id(node)] = em.local("t")
+        em.emit(depth, f"{local} = Struct({em.const(node.name)}, ({', '.join(parts)},))")
+    return em.const(term) if ground[id(term)] else built[id(term)]
 
 
 def _plain_name(name: str | None) -> bool:
     return isinstance(name, str) and name.isidentifier()
 
 
-def _head_arg(em: _Emitter, term: Term, x: str, depth: int) -> None:
+#: Levels of a head argument matched by code of their own; deeper subterms are built and unified
+#: with the general unification (the code nests a level a subterm, and Python allows a hundred).
+HEAD_LEVELS = 8
+
+
+def _head_arg(em: _Emitter, term: Term, x: str, depth: int, level: int = 0) -> None:
     """Code that unifies the clause term ``term`` with the runtime term held in local ``x``."""
     term = deref(term)
     if isinstance(term, Var):
@@ -82,6 +121,9 @@ def _head_arg(em: _Emitter, term: Term, x: str, depth: int) -> None:
             em.names[id(term)] = x
         else:
             em.emit(depth, f"if not unify({name}, {x}, trail): return None")
+        return
+    if level >= HEAD_LEVELS and isinstance(term, Struct):
+        em.emit(depth, f"if not unify({x}, {_build(em, term, depth)}, trail): return None")
         return
     _deref_lines(em, depth, x)
     if not isinstance(term, Struct):
@@ -104,7 +146,7 @@ def _head_arg(em: _Emitter, term: Term, x: str, depth: int) -> None:
     subs = [em.local("s") for _ in term.args]
     em.emit(depth + 1, f"{', '.join(subs)}{',' if len(subs) == 1 else ''} = {x}.args")
     for sub, arg in zip(subs, term.args):
-        _head_arg(em, arg, sub, depth + 1)
+        _head_arg(em, arg, sub, depth + 1, level + 1)
     # Align locals: a variable first seen here may have different names in the two branches.
     for key, read_name in em.names.items():
         write_name = write_names.get(key)
@@ -169,8 +211,10 @@ def compile_clause(head: Term, body: Term, resolve_procedure: Callable[[str, int
         proc = em.proc(resolve_procedure(name, len(goal_args)))
         built = [_build(em, a, 1) for a in goal_args]
         frames.append((proc, "(" + "".join(f"{b}, " for b in built) + ")"))
-    expression = "cont"
-    for proc, built_args in reversed(frames):
-        expression = f"({proc}, {built_args}, cb, {expression})"
-    em.emit(1, f"return {expression}")
+    # The continuation, last goal first: a statement a goal (a body may be long).
+    if not frames:
+        em.emit(1, "return cont")
+    for i, (proc, built_args) in enumerate(reversed(frames)):
+        rest = "cont" if i == 0 else "c"
+        em.emit(1, f"{'return' if i == len(frames) - 1 else 'c ='} ({proc}, {built_args}, cb, {rest})")
     return _clause_maker("\n".join(em.lines))(tuple(em.constants), tuple(em.procedures))

@@ -9,7 +9,7 @@ binds destructively (their ``ref``); everything else is immutable.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from typing import TypeAlias, overload
 
 NIL = "[]"
@@ -194,33 +194,36 @@ def rename(term: Struct, mapping: dict[int, Var] | None = None) -> Struct: ...
 @overload
 def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term: ...
 def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term:
-    """A copy of ``term`` with fresh variables (renaming apart); ``mapping`` old id -> new Var."""
+    """A copy of ``term`` with fresh variables (renaming apart); ``mapping`` old id -> new Var.
+    Iterative: a term may nest deeper than Python recurses."""
     mapping = {} if mapping is None else mapping
 
-    def copy(t: Term) -> Term:
-        t = deref(t)
+    def leaf(t: Term) -> Term:
         if isinstance(t, Var):
             new = mapping.get(id(t))
             if new is None:
                 new = mapping[id(t)] = Var(t.name)
             return new
-        if isinstance(t, Struct):
-            return Struct(t.name, tuple(copy(a) for a in t.args))
         return t
 
-    return _without_recursion_limit(copy, term)
-
-
-def _without_recursion_limit(function: Callable[[Term], Term], term: Term) -> Term:
-    """Run a recursive term walk; long lists are walked along their spine iteratively."""
     term = deref(term)
-    if isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
-        heads = []
-        while isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
-            heads.append(function(term.args[0]))
-            term = deref(term.args[1])
-        return make_list(heads, function(term))
-    return function(term)
+    if not isinstance(term, Struct):
+        return leaf(term)
+    stack: list[tuple[Struct, list[Term]]] = [(term, [])]    # a compound and its arguments copied so far
+    while True:
+        node, done = stack[-1]
+        if len(done) == len(node.args):
+            stack.pop()
+            built = Struct(node.name, tuple(done))
+            if not stack:
+                return built
+            stack[-1][1].append(built)
+            continue
+        child = deref(node.args[len(done)])
+        if isinstance(child, Struct):
+            stack.append((child, []))
+        else:
+            done.append(leaf(child))
 
 
 def same_term(a: Term, b: Term) -> bool:

@@ -124,6 +124,29 @@ def test_answers_come_lazily_one_at_a_time():
     assert values(e, "between(1, inf, X), X * X > 50", "X", limit=1) == ["8"]
 
 
+def test_clauses_of_any_size_compile_and_match():
+    """Generated code once nested a level per subterm of a head (a list of about 98 elements did
+    not load) and per goal of a body; now deep subterms are built and unified generically."""
+    size = 2000
+    e = engine_with(f"""
+        numbers([{', '.join(map(str, range(size)))}]).
+        shared([{', '.join(f'X{i}' for i in range(size))}], X5, X1999).
+        long :- {', '.join(f'X{i} = {i}' for i in range(size))}, X1999 == {size - 1}.
+        deep({'f(' * 500}X{')' * 500}, X).
+    """)
+    (answer,) = answers(e, f"numbers(L), length(L, N), N == {size}, last(L, {size - 1})")
+    assert answer["N"] == str(size)
+    assert answers(e, "numbers([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10|T]), T = [11|_]") != []
+    assert answers(e, "numbers([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 11|_])") == []
+    assert answers(e, "shared(L, a, b), L = [_, _, _, _, _, A|_], last(L, B)") != []
+    (answer,) = answers(e, "shared(L, a, b), L = [_, _, _, _, _, A|_], last(L, B)")
+    assert (answer["A"], answer["B"]) == ("a", "b")
+    assert answers(e, "long") == [{}]
+    (answer,) = answers(e, f"deep({'f(' * 500}g(Y){')' * 500}, Z)")
+    assert answer["Z"] == "g(Y)"
+    assert answers(e, f"deep({'f(' * 499}a{')' * 499}, _)") == []
+
+
 def test_deep_recursion_does_not_use_the_python_stack():
     e = engine_with("""
         numbers(N, N, [N]) :- !.

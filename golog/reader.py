@@ -113,22 +113,32 @@ _SYMBOL = r"[#$&*+\-./:<=>?@^~\\]+"
 # White space, % comments and /* */ comments, skipped before each token.
 _LAYOUT = r"(?:[ \t\f\r\n]++|%[^\n]*+|/\*[^*]*+\*++(?:[^*/][^*]*+\*++)*+/)*+"
 
-# The token kinds, numbered as the groups of _TOKEN (tried in this order, the first that matches
-# wins); EOF and BAD stand for the end of the text and a character no token starts with.
-EOF, FRAME, SLOT, END, FUNCTOR, FUNCTOR_WS, FLOAT, INT, NAME, VAR, QUOTED, STRING, UNCLOSED, \
-    SYMBOL, PUNCT, BAD = range(16)
-_TOKEN = re.compile(_LAYOUT + "(?:" + "|".join(f"({pattern})" for pattern in (
-    r"Frame[ \t]*:(?![-=:])",                                   # FRAME
-    rf"(?:{_NAME}|{_QUOTED})[ \t]*:(?![-=:])",                  # SLOT: a slot's name and colon
-    r"\.(?=\s|%|\Z)",                                           # END: a full stop before layout
-    rf"(?:{_NAME}|{_QUOTED}|{_SYMBOL}|;)\(",                    # FUNCTOR: a name and its (
-    rf"{_NAME}\s+\(",                                           # FUNCTOR_WS
-    r"\d+\.\d+(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+",               # FLOAT
-    r"0'(?:\\.|''|[^\\'\n]|')|0x[0-9a-fA-F]+|0o[0-7]+|0b[01]+|\d+",  # INT
-    _NAME, r"[A-Z_][A-Za-z0-9_]*", _QUOTED, _STRING,            # NAME, VAR, QUOTED, STRING
-    r"/\*",                                                     # UNCLOSED: a comment never closed
-    _SYMBOL, r"[,;|!()\[\]{}]",                                 # SYMBOL, PUNCT
-)) + ")?")
+# The token kinds. EOF and BAD stand for the end of the text and a character no token starts with.
+EOF, FRAME, SLOT, END, FUNCTOR, FLOAT, INT, NAME, VAR, QUOTED, STRING, UNCLOSED, SYMBOL, PUNCT, \
+    BAD = range(15)
+# The alternatives of _TOKEN, tried in this order (the first that matches wins): a group each, the
+# kind of token it reads. A name, a quoted atom and a symbol atom are followed by an optional group
+# for what makes them a slot's name or a functor, so that the regex engine reads a name once
+# (`lastindex`, the last group that matched, is then that group).
+_ALTERNATIVES = (
+    ((r"[,()\[\]{}|!]", PUNCT),),                                     # punctuation but ;
+    ((_NAME, NAME), (r"[ \t]*:(?![-=:])|\(|\s+\(", SLOT)),              # a name; `name:`, `name(`
+    ((r"Frame[ \t]*:(?![-=:])", FRAME),),                              # (before VAR, which it starts like)
+    ((r"[A-Z_][A-Za-z0-9_]*", VAR),),
+    ((r"\d+\.\d+(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+", FLOAT),),
+    ((r"0'(?:\\.|''|[^\\'\n]|')|0x[0-9a-fA-F]+|0o[0-7]+|0b[01]+|\d+", INT),),
+    ((r"\.(?=\s|%|\Z)", END),),                                        # a full stop before layout
+    ((_QUOTED, QUOTED), (r"[ \t]*:(?![-=:])|\(", SLOT)),                # a quoted atom; `'a':`, `'a'(`
+    ((_STRING, STRING),),
+    ((r"/\*", UNCLOSED),),                                              # a comment never closed
+    ((_SYMBOL + "|;", SYMBOL), (r"\(", FUNCTOR)),                        # a symbol atom; `-(`
+)
+_TOKEN = re.compile(_LAYOUT + "(?:" + "|".join(
+    "".join(f"({pattern})" + ("?" if n else "") for n, (pattern, _) in enumerate(groups))
+    for groups in _ALTERNATIVES) + ")?")
+_KIND = (EOF,) + tuple(kind for groups in _ALTERNATIVES for _, kind in groups)   # by group number
+_SUFFIX = {n for n, kind in enumerate(_KIND) if n and kind in (SLOT, FUNCTOR)}  # groups after an atom's
+
 
 # Tokens after which no operand can follow: a prefix operator before one of them is an atom.
 _CLOSING = {")", "]", "}", ",", "|"}
@@ -201,8 +211,8 @@ class _ItemParser:
         braces = -1                              # a frame's depth of braces; -1 outside frames
         while True:
             found = match(text, pos)             # never None: all of the pattern is optional
-            kind = found.lastindex               # type: ignore[union-attr]
-            if kind is None:
+            group = found.lastindex              # type: ignore[union-attr]
+            if group is None:
                 pos = found.end()                # type: ignore[union-attr]
                 if pos < len(text):
                     kinds.append(BAD)
@@ -217,17 +227,26 @@ class _ItemParser:
                     starts.append(pos)
                 self.pos = len(text)
                 break
-            start, pos = found.span(kind)        # type: ignore[union-attr]
-            value = text[start:pos]
-            if kind == FUNCTOR_WS:
-                name = value[:-1].rstrip()
-                if infix(name) or prefix(name):   # `X is (A+B)`: an operator, then a parenthesis
-                    kinds.append(NAME)
-                    values.append(name)
-                    starts.append(start)
-                    kind, value, start = PUNCT, "(", pos - 1
-                else:
-                    kind, value = FUNCTOR, name + "("
+            if group in _SUFFIX:                 # an atom and what follows it: a slot's name or a functor
+                start, pos = found.start(group - 1), found.end()    # type: ignore[union-attr]
+                value = text[start:pos]
+                if value[-1] == ":":
+                    kind = SLOT
+                elif len(found.group(group)) == 1:                  # type: ignore[union-attr]
+                    kind = FUNCTOR
+                else:                            # `name (`: a functor, unless the name is an operator
+                    name = found.group(group - 1)                   # type: ignore[union-attr]
+                    if infix(name) or prefix(name):   # `X is (A+B)`: an operator, then a parenthesis
+                        kinds.append(NAME)
+                        values.append(name)
+                        starts.append(start)
+                        kind, value, start = PUNCT, "(", pos - 1
+                    else:
+                        kind, value = FUNCTOR, name + "("
+            else:
+                kind = _KIND[group]
+                start, pos = found.span(group)   # type: ignore[union-attr]
+                value = text[start:pos]
             kinds.append(kind)
             values.append(value)
             starts.append(start)

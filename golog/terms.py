@@ -9,7 +9,7 @@ binds destructively (their ``ref``); everything else is immutable.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import TypeAlias, overload
 
 NIL = "[]"
@@ -144,25 +144,30 @@ def resolve(term: Struct) -> Struct: ...
 def resolve(term: Term) -> Term: ...
 def resolve(term: Term) -> Term:
     """A copy of ``term`` with every bound variable replaced by its value."""
+    return _rebuilt(term, lambda leaf: leaf)
+
+
+def _rebuilt(term: Term, leaf: Callable[[Term], Term]) -> Term:
+    """``term`` built anew with its bindings followed and ``leaf`` applied to each subterm that is
+    not compound. Iterative: a term may nest deeper than Python recurses."""
     term = deref(term)
-    if isinstance(term, Struct):
-        stack: list[tuple[Struct, list[Term], int]] = [(term, [], 0)]
-        while True:
-            node, done, index = stack[-1]
-            if index == len(node.args):
-                stack.pop()
-                built = Struct(node.name, tuple(done))
-                if not stack:
-                    return built
-                stack[-1][1].append(built)
-                continue
-            stack[-1] = (node, done, index + 1)
-            child = deref(node.args[index])
-            if isinstance(child, Struct):
-                stack.append((child, [], 0))
-            else:
-                done.append(child)
-    return term
+    if not isinstance(term, Struct):
+        return leaf(term)
+    stack: list[tuple[Struct, list[Term]]] = [(term, [])]    # a compound and its arguments built so far
+    while True:
+        node, done = stack[-1]
+        if len(done) == len(node.args):
+            stack.pop()
+            built = Struct(node.name, tuple(done))
+            if not stack:
+                return built
+            stack[-1][1].append(built)
+            continue
+        child = deref(node.args[len(done)])
+        if isinstance(child, Struct):
+            stack.append((child, []))
+        else:
+            done.append(leaf(child))
 
 
 def term_variables(term: Term) -> list[Var]:
@@ -194,11 +199,10 @@ def rename(term: Struct, mapping: dict[int, Var] | None = None) -> Struct: ...
 @overload
 def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term: ...
 def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term:
-    """A copy of ``term`` with fresh variables (renaming apart); ``mapping`` old id -> new Var.
-    Iterative: a term may nest deeper than Python recurses."""
+    """A copy of ``term`` with fresh variables (renaming apart); ``mapping`` old id -> new Var."""
     mapping = {} if mapping is None else mapping
 
-    def leaf(t: Term) -> Term:
+    def fresh(t: Term) -> Term:
         if isinstance(t, Var):
             new = mapping.get(id(t))
             if new is None:
@@ -206,24 +210,7 @@ def rename(term: Term, mapping: dict[int, Var] | None = None) -> Term:
             return new
         return t
 
-    term = deref(term)
-    if not isinstance(term, Struct):
-        return leaf(term)
-    stack: list[tuple[Struct, list[Term]]] = [(term, [])]    # a compound and its arguments copied so far
-    while True:
-        node, done = stack[-1]
-        if len(done) == len(node.args):
-            stack.pop()
-            built = Struct(node.name, tuple(done))
-            if not stack:
-                return built
-            stack[-1][1].append(built)
-            continue
-        child = deref(node.args[len(done)])
-        if isinstance(child, Struct):
-            stack.append((child, []))
-        else:
-            done.append(leaf(child))
+    return _rebuilt(term, fresh)
 
 
 def same_term(a: Term, b: Term) -> bool:

@@ -137,12 +137,13 @@ def _band(world: World, fault: Fault, z_path: float, rng: np.random.Generator) -
     """(bottom, top) of an object that hits what `fault.where` names when the tool is at height z;
     bottom None means the object stands on whatever is below it."""
     held = world.held
+    band = (world.cal.band_low, world.cal.band_high)
     if held is None or fault.where == "tool":
         hi = z_path + (world.tool.tcp if world.tool else 0.05)
         if held is None:
-            return None, z_path + rng.uniform(0.3, 0.8) * (hi - z_path)
+            return None, z_path + rng.uniform(band[0], band[1]) * (hi - z_path)
         lo = max(z_path, held.entity.zhi - world.z + z_path) + 0.001
-        return lo, lo + rng.uniform(0.3, 0.8) * (hi - lo)
+        return lo, lo + rng.uniform(band[0], band[1]) * (hi - lo)
     bottom = z_path - world.hang + world.slip
     if fault.where == "bottom":
         return None, bottom + rng.uniform(0.005, max(0.0055, min(0.009, 0.6 * held.type.height)))
@@ -164,13 +165,14 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
 
     Returns a description of what was done (for the record)."""
     w = server.world
+    cal = w.cal
     m = fault.magnitude
     start = w.pose()
     t0 = w.t
     info: dict[str, object] = {"fault": fault.as_dict()}
     if fault.kind == "collision":
         path = _sideways_path(start, goals)
-        mass = 0.2 + 2.5 * m
+        mass = cal.collision_mass_min + cal.collision_mass_span * m
         if not fault.moving:
             where, direction = _along(path, fault.at)
             obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (where.x, where.y), 0.0,
@@ -196,7 +198,7 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
             info.update(object=obj.name, mass=round(mass, 3), at=[round(cx, 4), round(cy, 4)],
                         heights=[round(obj.entity.zlo, 4), round(hi, 4)])
         else:
-            speed_rel = 0.2 + 1.0 * m
+            speed_rel = cal.thrown_speed_min + cal.thrown_speed_span * m
             t_hit = t0 + fault.at * _path_time(start, goals, *speed)
             direction = _along(path, fault.at)[1]
 
@@ -236,7 +238,7 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
             info.update(mass=round(mass, 3), speed=round(speed_rel, 3), time=round(t_hit - t0, 3))
     elif fault.kind == "obstruction":
         goal = goals[-1]
-        stiffness = 10 ** (3.3 + 1.7 * m)
+        stiffness = 10 ** (cal.obstruction_log_k_min + cal.obstruction_log_k_span * m)
         held = w.held
         if held is not None:
             # something lies where the part is put down; no taller than the part will have come down
@@ -257,7 +259,7 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
             x, y = goal.x - s * off, goal.y + c * off
             size = 0.016
             bottom = goal.z
-            height = (0.004 + 0.024 * m) * rng.uniform(0.6, 1.0)
+            height = (cal.obstruction_height_min + cal.obstruction_height_span * m) * rng.uniform(0.6, 1.0)
         obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(size, 1.0, 2.0), (x, y), 0.0,
                          kind="obstacle")
         support = w._support(obj.shape, bottom + 1e-4, exclude=(obj.entity,))

@@ -123,7 +123,7 @@ class OperationalServer:
         self.layout = layout or load_layout()
         self.world = World(self.layout)
         self.rng = np.random.default_rng(seed)
-        self.sensor = ForceTorqueSensor(self.layout.sensor, self.rng)
+        self.sensor = ForceTorqueSensor(self.layout.sensor, self.rng, drift=self.world.cal.offset_drift)
         # the cameras draw their noise apart, so that looking changes no force/torque trace
         self.cameras = [Camera(spec, np.random.default_rng([seed, i + 1])) for i, spec in enumerate(self.layout.cameras)]
         self.monitor = Monitor(self.world, self.sensor)

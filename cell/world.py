@@ -18,6 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 import pymunk
 
+from . import calibration
 from .errors import OperationError
 from .kinematics import Pose, Scara
 from .layout import Layout, LayoutError, PartType, ResourceSpec, ToolSpec
@@ -26,12 +27,8 @@ G = 9.81
 SUBSTEPS = 2                 # physics steps per sensor sample
 Z_SUBSTEPS = 2               # inner steps of the vertical dynamic per physics step
 ROBOT = 1                    # collision type of the tool's shapes and the held part
-WRIST_K, WRIST_ZETA = 5000.0, 0.08       # N/m: lumped compliance of the arm and sensor flexure
-WRIST_WT, WRIST_ZETA_T = 2 * math.pi * 15.0, 0.1   # rad/s: torsional mode about the vertical axis
-CONTACT_K, CONTACT_C = 1.0e5, 350.0       # vertical penalty contact
-SERVO_KP, SERVO_KD = 2.0e4, 380.0         # z servo
+# the wrist's compliance, the vertical contact and servo, the quill's mass: cell.calibration
 JOINT_KP = 40.0                           # 1/s, joint position loop feeding the motor rates
-QUILL_MASS = 2.0
 TABLE_FRICTION = 0.45
 LATERAL_OVERLAP = 0.003      # m of height overlap below which two shapes are in z contact, not side contact
 ROLL_RADIUS = 0.05           # m: a joint-space move rolls the tool no faster than this rim at vmax
@@ -79,7 +76,7 @@ class Entity:
     kind: str                 # resource, part, obstacle, tool, finger, stored_tool
     zlo: float
     zhi: float
-    stiffness: float = 1.0e5  # N/m of its top surface when something presses down on it
+    stiffness: float | None = None  # N/m of its top surface when pressed down on; None: the cell's contact
 
 
 @dataclass
@@ -264,6 +261,7 @@ class World:
 
     def __init__(self, layout: Layout) -> None:
         self.layout = layout
+        self.cal = calibration.current()
         self.kin = Scara(layout.robot)
         self.dt_sample = 1.0 / layout.sensor.rate_hz
         self.dt = self.dt_sample / SUBSTEPS
@@ -539,10 +537,12 @@ class World:
         r = self.tool.radius if self.tool else 0.03
         self.wrist.mass = m
         self.wrist.moment = 0.5 * m * r * r
-        self.wrist_k = WRIST_K
-        self.wrist_c = 2 * WRIST_ZETA * math.sqrt(WRIST_K * m)
-        self.wrist_kt = self.wrist.moment * WRIST_WT ** 2
-        self.wrist_ct = 2 * WRIST_ZETA_T * self.wrist.moment * WRIST_WT
+        cal = self.cal
+        wt = 2 * math.pi * cal.wrist_torsion_hz
+        self.wrist_k = cal.wrist_stiffness
+        self.wrist_c = 2 * cal.wrist_damping_ratio * math.sqrt(cal.wrist_stiffness * m)
+        self.wrist_kt = self.wrist.moment * wt ** 2
+        self.wrist_ct = 2 * cal.wrist_torsion_damping_ratio * self.wrist.moment * wt
 
     def _update_tool_heights(self) -> None:
         if not self.tool:
@@ -729,23 +729,23 @@ class World:
         """(height, stiffness) of the highest surface under `shape` below `bottom`, leaving out the
         entities in `exclude`."""
         exclude = tuple(exclude)
-        h, k, name = 0.0, CONTACT_K, None
+        h, k, name = 0.0, self.cal.contact_stiffness, None
         for hit in self.space.shape_query(shape):
             e = getattr(hit.shape, "entity", None)
             if e is None or e.kind in ("tool", "finger") or any(e is x for x in exclude):
                 continue
             # a surface already pressed on stays a support however deep a soft one is pushed in
             if (e.zhi <= bottom or e.name in self.z_contacts) and e.zhi > h:
-                h, k, name = e.zhi, e.stiffness, e.name
+                h, k, name = e.zhi, self.cal.contact_stiffness if e.stiffness is None else e.stiffness, e.name
         if name is not None:
             self._found.add(name)
         return h, k
 
-    @staticmethod
-    def _contact(pen: float, v: float, k: float = CONTACT_K) -> float:
+    def _contact(self, pen: float, v: float, k: float) -> float:
         if pen <= 0:
             return 0.0
-        return max(0.0, k * pen - CONTACT_C * math.sqrt(k / CONTACT_K) * v)
+        k0 = self.cal.contact_stiffness
+        return max(0.0, k * pen - self.cal.contact_damping * math.sqrt(k / k0) * v)
 
     def sample(self) -> np.ndarray:
         """Advance one sensor period; returns the mean wrist load over it (Fx Fy Fz Tx Ty Tz, SI, world z up)."""
@@ -835,18 +835,19 @@ class World:
         m_tool = self.wrist.mass
         held = self.held
         m_p = held.type.mass if held else 0.0
-        mq = QUILL_MASS + m_tool
+        mq = self.cal.quill_mass + m_tool
         m_all = mq + m_p
         h_tool, k_tool, h_part, k_part = self._supports
         engaged = self._mating_states() if held and self.matings else []
         h = self.dt / Z_SUBSTEPS
         cap = self.grip_capacity * self.grip_scale
         contact = self._contact
+        kp, kd = self.cal.servo_kp, self.cal.servo_kd
         z, vz, slip, hang = self.z, self.vz, self.slip, self.hang
         fz_sum = n_t_sum = n_p_sum = 0.0
         a = 0.0
         for _ in range(Z_SUBSTEPS):
-            servo = m_all * G + SERVO_KP * (z_d - z) + SERVO_KD * (vz_d - vz)
+            servo = m_all * G + kp * (z_d - z) + kd * (vz_d - vz)
             servo = min(max(servo, -zmax), zmax + m_all * G)
             n_t = contact(h_tool - z, vz, k_tool) if h_tool >= 0 else 0.0
             n_p = f = 0.0
@@ -922,7 +923,7 @@ class World:
         held = self.held
         tol = LATERAL_OVERLAP + abs(self.vz) * self.dt_sample
         h_tool = h_part = -1.0
-        k_tool = k_part = CONTACT_K
+        k_tool = k_part = self.cal.contact_stiffness
         self._found = set()
         if self.tool and self.z < self.low_zone:
             length = self.tool.finger_length
@@ -947,7 +948,7 @@ class World:
         h, k = self._support_k(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
         for m in captured:
             if m.floor is not None and h < m.floor <= bottom:
-                h, k = m.floor, CONTACT_K
+                h, k = m.floor, self.cal.contact_stiffness
         return h, k
 
     def _finger_load_point(self) -> tuple[float, float]:

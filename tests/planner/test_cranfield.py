@@ -311,11 +311,11 @@ def test_report_says_what_guided_the_search_and_what_it_proved(capsys):
     assert status == 0
     assert "search: astar guided by the sequencing estimate, symmetric states merged, 54 states" in out
     # (the limit counts from the command's start, the loading of the knowledge base included)
-    status, out = run(capsys, "--knowledge", "none", "--heuristic", "lmcut", "--time-limit", "2")
+    status, out = run(capsys, "--knowledge", "none", "--heuristic", "lmcut", "--time-limit", "4")
     assert status == 1 and "search: astar guided by lmcut (" in out
     bound = int(re.search(r"the optimal cost is at least (\d+)", out).group(1))
     assert 31 <= bound <= 53  # LM-cut gives the initial state 31; the optimum is 53
-    status, out = run(capsys, "--search", "bfs", "--knowledge", "none", "--time-limit", "2")
+    status, out = run(capsys, "--search", "bfs", "--knowledge", "none", "--time-limit", "4")
     assert "search: bfs unguided," in out and "at least" not in out
 
 

@@ -46,9 +46,9 @@ def test_every_search_and_heuristic_runs(capsys, search, heuristic):
 
 def test_human_report_of_a_search_out_of_time_gives_its_bound(capsys):
     assert main([*map(str, paths("logistics", "p02.pddl")), "--heuristic", "blind",
-                 "--time-limit", "0.2"]) == 1
+                 "--time-limit", "1"]) == 1    # (0.2 s: a loaded machine could stop before the search)
     line = capsys.readouterr().out.splitlines()[1]
-    assert line.startswith("search: astar with blind, status: out_of_time (time limit of 0.2 s")
+    assert line.startswith("search: astar with blind, status: out_of_time (time limit of 1 s")
     assert 1 <= int(line.rsplit("at least ", 1)[1].rstrip(")")) < 20  # the optimum is 20
 
 

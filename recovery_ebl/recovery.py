@@ -31,6 +31,7 @@ from planner.errors import PlannerError
 from planner.frame_plan import plan_problem
 from planner.frames import FrameOperator, FrameTask, _is_negative, fact_of, fact_term, task_operators
 from planner.ground import GroundOperator
+from planner.limits import LimitExceeded
 from planner.operation import TaskOperation, expand, ground_conditions, task_operations
 
 from .diagnosis import PLACES, Diagnosis, ErrorModel, as_sensed, confirmed, diagnose, fact_text, in_the_way, sensed_facts
@@ -292,7 +293,10 @@ class Recoverer:
         if goal is not None:
             frames.new_values(RECOVERY_PROBLEM, "goal", [make_list([fact_term(f) for f in goal])])
         self.plans += 1
-        result = plan_problem(self.kb, RECOVERY_PROBLEM, time_limit=self.planning_limit)
+        try:
+            result = plan_problem(self.kb, RECOVERY_PROBLEM, time_limit=self.planning_limit)
+        except LimitExceeded:    # out of time (or memory) while grounding: no plan, as out of it searching
+            return None
         if not result.result.solved:
             return None
         try:

@@ -233,6 +233,16 @@ def test_a_part_gone_from_the_product_leaves_its_component_unassembled_and_is_no
     assert {("assembled", "cranf_peg1", "cranfield_benchmark", "fix_1"), ("represented_by", "cranf_peg1", "peg_o1")} <= told
 
 
+def test_a_plan_out_of_time_while_grounding_is_no_plan_not_a_crash():
+    """Soak seed 99: the planning limit ran out while grounding (the limits now hold there too), and
+    the LimitExceeded came out of the supervisor."""
+    supervisor = Supervisor.from_file(KB_FILE, 1)
+    supervisor.make_plan()
+    recoverer = Recoverer(supervisor, EpisodeStore(), None)
+    recoverer.planning_limit = 0
+    assert recoverer.plan_from(set(supervisor.dispatcher.state)) is None
+
+
 def test_a_recovery_that_gives_up_leaves_the_likeliest_cause_in_the_state(monkeypatch):
     """Too deep to try anything, the causes disagreeing: the safe stop's state is the likeliest
     cause's (the pin missing), not the pin at its place where the jaws closed on nothing."""

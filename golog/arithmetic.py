@@ -6,7 +6,7 @@ import math
 from collections.abc import Callable
 from typing import TypeAlias
 
-from golog.errors import evaluation_error, instantiation_error, type_error
+from golog.errors import evaluation_error, instantiation_error, resource_error, type_error
 from golog.terms import Struct, Term, Var, deref
 
 #: The value of an arithmetic expression.
@@ -50,10 +50,31 @@ def _floor_div(a: Number, b: Number) -> int:
     return a // b
 
 
+#: The most bits of an integer that ``**``, ``^`` or ``<<`` computes: a larger one would take
+#: minutes and gigabytes, so it is a resource error (2 ** 2 ** 40).
+MAX_INTEGER_BITS = 1 << 24
+
+
+def _bits_allowed(bits: int) -> None:
+    if bits > MAX_INTEGER_BITS:
+        raise resource_error("memory")
+
+
 def _power(a: Number, b: Number) -> Number:
     if isinstance(a, int) and isinstance(b, int) and b >= 0:
+        if abs(a) > 1:
+            _bits_allowed(b * (abs(a).bit_length() - 1))
         return a ** b
-    return float(a) ** b
+    result = float(a) ** b
+    if isinstance(result, complex):     # (-8.0) ** 0.5
+        raise evaluation_error("undefined")
+    return result
+
+
+def _shift_left(a: int, b: int) -> int:
+    if a:
+        _bits_allowed(a.bit_length() + b)
+    return a << b
 
 
 def _integer_only(function: Callable[..., int]) -> Callable[..., int]:
@@ -94,7 +115,7 @@ BINARY: dict[str, Callable[[Number, Number], Number]] = {
     "atan2": math.atan2,
     "atan": math.atan2,
     ">>": _integer_only(lambda a, b: a >> b),
-    "<<": _integer_only(lambda a, b: a << b),
+    "<<": _integer_only(_shift_left),
     "/\\": _integer_only(lambda a, b: a & b),
     "\\/": _integer_only(lambda a, b: a | b),
     "xor": _integer_only(lambda a, b: a ^ b),

@@ -6,11 +6,22 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, overload
+from typing import TYPE_CHECKING, NamedTuple
 
 from golog.arithmetic import compare_numbers, evaluate
-from golog.errors import PrologError, domain_error, instantiation_error, permission_error, type_error
+from golog.errors import (
+    PrologError,
+    domain_error,
+    evaluation_error,
+    instantiation_error,
+    permission_error,
+    representation_error,
+    resource_error,
+    syntax_error,
+    type_error,
+)
 from golog.terms import (
+    CONS,
     NIL,
     String,
     Struct,
@@ -99,13 +110,43 @@ def _text_of(term: Term, what: str = "atom") -> str:
     raise type_error(what, term)
 
 
-def _proper_list(term: Term) -> list[Term]:
-    items = list_items(term)
-    if items is None:
-        if isinstance(deref(term), Var):
-            raise instantiation_error()
+#: The most list cells, arguments or characters that one call of a built-in makes: more is a
+#: resource error, not minutes of work and gigabytes (SWI-Prolog's 1 GB stack stops near there).
+BUILD_LIMIT = 10_000_000
+
+
+def _buildable(count: int) -> int:
+    """``count``, when a built-in may make that many cells or characters."""
+    if count > BUILD_LIMIT:
+        raise resource_error("memory")
+    return count
+
+
+def _list_parts(term: Term) -> tuple[list[Term], Term]:
+    """The elements of a list or a partial list and its tail, ``[]`` or a variable (dereferenced);
+    a type error for anything else."""
+    items: list[Term] = []
+    tail = deref(term)
+    while isinstance(tail, Struct) and tail.name == CONS and len(tail.args) == 2:
+        items.append(tail.args[0])
+        tail = deref(tail.args[1])
+    if not isinstance(tail, Var) and tail != NIL:
         raise type_error("list", term)
+    return items, tail
+
+
+def _proper_list(term: Term) -> list[Term]:
+    """The elements of a list; an instantiation error for a partial list."""
+    items, tail = _list_parts(term)
+    if isinstance(tail, Var):
+        raise instantiation_error()
     return items
+
+
+def _list_or_partial(term: Term) -> Term:
+    """``term``, when it is a list or a partial list (an argument that receives a list)."""
+    _list_parts(term)
+    return term
 
 
 def _callable(term: Term) -> str | Struct:
@@ -126,8 +167,52 @@ def _integer(term: Term) -> int:
     return term
 
 
+def _nonnegative(term: Term) -> int:
+    """An integer that counts something (an arity, a length)."""
+    count = _integer(term)
+    if count < 0:
+        raise domain_error("not_less_than_zero", count)
+    return count
+
+
+def _optional_count(term: Term) -> int | None:
+    """None for a variable, else what ``_nonnegative`` checks."""
+    return None if isinstance(deref(term), Var) else _nonnegative(term)
+
+
+def _optional_integer(term: Term) -> int | None:
+    return None if isinstance(deref(term), Var) else _integer(term)
+
+
+def _number(term: Term) -> int | float:
+    term = deref(term)
+    if isinstance(term, Var):
+        raise instantiation_error()
+    if not isinstance(term, (int, float)) or isinstance(term, bool):
+        raise type_error("number", term)
+    return term
+
+
+def _code_char(code: Term) -> str:
+    """The character of a character code."""
+    value = _integer(code)
+    if not 0 <= value <= 0x10FFFF or 0xD800 <= value <= 0xDFFF:    # a surrogate: no UTF-8 text holds one
+        raise representation_error("character_code")
+    return chr(value)
+
+
+def _char(term: Term) -> str:
+    """A one-character atom."""
+    term = deref(term)
+    if isinstance(term, Var):
+        raise instantiation_error()
+    if not (isinstance(term, str) and len(term) == 1):
+        raise type_error("character", term)
+    return term
+
+
 def _integer_value(expression: Term) -> int:
-    """The value of an arithmetic expression that must be an integer (``tab/1``)."""
+    """The value of an arithmetic expression that must be an integer (``tab/1``, ``~d``)."""
     value = evaluate(expression)
     if not isinstance(value, int):
         raise type_error("integer", value)
@@ -178,7 +263,7 @@ def install(engine: Engine) -> None:
     d("@>", 2, lambda e, a, b: compare_terms(a, b) > 0)
     d("@=<", 2, lambda e, a, b: compare_terms(a, b) <= 0)
     d("@>=", 2, lambda e, a, b: compare_terms(a, b) >= 0)
-    d("compare", 3, lambda e, o, a, b: e.unify(o, "<=>"[compare_terms(a, b) + 1]))
+    d("compare", 3, _compare)
 
     # arithmetic
     d("is", 2, lambda e, x, expr: e.unify(x, evaluate(expr)))
@@ -196,15 +281,15 @@ def install(engine: Engine) -> None:
     d("term_variables", 2, lambda e, t, vs: e.unify(vs, make_list(term_variables(t))))
 
     # atoms and strings
-    d("atom_codes", 2, lambda e, a, items: _text_convert(e, a, items, lambda s: [ord(c) for c in s],
-                                                        lambda xs: "".join(chr(_integer(c)) for c in xs)))
-    d("atom_chars", 2, lambda e, a, items: _text_convert(e, a, items, list, lambda xs: "".join(_text_of(c) for c in xs)))
+    d("atom_codes", 2, lambda e, a, items: _text_convert(e, a, items, _ATOM_CODES))
+    d("atom_chars", 2, lambda e, a, items: _text_convert(e, a, items, _ATOM_CHARS))
     d("char_code", 2, _char_code)
-    d("atom_length", 2, lambda e, a, n: e.unify(n, len(_text_of(a))))
-    d("string_length", 2, lambda e, a, n: e.unify(n, len(_text_of(a, "string"))))
+    d("atom_length", 2, lambda e, a, n: _text_length(e, a, n, "atom"))
+    d("string_length", 2, lambda e, a, n: _text_length(e, a, n, "string"))
     d("atom_concat", 3, _atom_concat, deterministic=False)
     d("atom_number", 2, _atom_number)
-    d("number_codes", 2, _number_codes)
+    d("number_codes", 2, lambda e, n, items: _text_convert(e, n, items, _NUMBER_CODES))
+    d("number_chars", 2, lambda e, n, items: _text_convert(e, n, items, _NUMBER_CHARS))
     d("atom_string", 2, _atom_string)
     d("string_concat", 3, lambda e, a, b, c: e.unify(c, String(_text_of(a) + _text_of(b))))
     d("term_to_atom", 2, _term_to_atom)
@@ -215,13 +300,13 @@ def install(engine: Engine) -> None:
 
     # lists
     d("length", 2, _length, deterministic=False)
-    d("msort", 2, lambda e, items, s: e.unify(s, make_list(sorted(_proper_list(items), key=sort_key))))
-    d("sort", 2, lambda e, items, s: e.unify(s, make_list(_dedup(sorted(_proper_list(items), key=sort_key)))))
+    d("msort", 2, lambda e, items, s: _sort(e, items, s, unique=False))
+    d("sort", 2, lambda e, items, s: _sort(e, items, s, unique=True))
     d("predsort", 3, _predsort)
     d("keysort", 2, _keysort)
 
     # all solutions
-    d("findall", 3, lambda e, t, g, items: e.unify(items, make_list(_findall(e, t, g))))
+    d("findall", 3, lambda e, t, g, items: e.unify(_list_or_partial(items), make_list(_findall(e, t, g))))
     d("findall", 4, lambda e, t, g, items, tail: e.unify(items, make_list(_findall(e, t, g), tail)))
     d("forall", 2, _forall)
     d("all", 3, _all)
@@ -248,7 +333,7 @@ def install(engine: Engine) -> None:
     d("write_canonical", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
     d("writeln", 1, lambda e, t: _out(e, term_to_text(t, quoted=False) + "\n"))
     d("nl", 0, lambda e: _out(e, "\n"))
-    d("tab", 1, lambda e, n: _out(e, " " * _integer_value(n)))
+    d("tab", 1, lambda e, n: _out(e, " " * _buildable(_integer_value(n))))
     d("format", 1, lambda e, f: _out(e, _format(_text_of(f), [])))
     d("format", 2, lambda e, f, a: _out(e, _format(_text_of(f), _format_args(a))))
     d("format", 3, _format_to)
@@ -287,27 +372,37 @@ def _unify_occurs(engine: Engine, a: Term, b: Term) -> bool:
     return False
 
 
+def _compare(engine: Engine, order: Term, a: Term, b: Term) -> bool:
+    given = deref(order)
+    if not isinstance(given, Var):
+        if not isinstance(given, str):
+            raise type_error("atom", given)
+        if given not in _ORDERS:
+            raise domain_error("order", given)
+    return engine.unify(order, "<=>"[compare_terms(a, b) + 1])
+
+
 def _succ(engine: Engine, a: Term, b: Term) -> bool:
-    a, b = deref(a), deref(b)
-    if isinstance(a, int):
-        if a < 0:
-            raise type_error("not_less_than_zero", a)
-        return engine.unify(b, a + 1)
-    n = _integer(b)
-    if n <= 0:
-        if n < 0:
-            raise type_error("not_less_than_zero", n)
-        return False
-    return engine.unify(a, n - 1)
+    n, m = _optional_integer(a), _optional_integer(b)
+    for value in (n, m):
+        if value is not None and value < 0:
+            raise type_error("not_less_than_zero", value)     # SWI-Prolog's error term
+    if n is not None:
+        return engine.unify(b, n + 1)
+    if m is None:
+        raise instantiation_error()
+    return m > 0 and engine.unify(a, m - 1)
 
 
 def _plus(engine: Engine, a: Term, b: Term, c: Term) -> bool:
-    a, b, c = deref(a), deref(b), deref(c)
-    if isinstance(c, Var):
-        return engine.unify(c, evaluate(a) + evaluate(b))
-    if isinstance(b, Var):
-        return engine.unify(b, evaluate(c) - evaluate(a))
-    return engine.unify(a, evaluate(c) - evaluate(b))
+    x, y, z = _optional_integer(a), _optional_integer(b), _optional_integer(c)
+    if x is not None and y is not None:
+        return engine.unify(c, x + y)
+    if x is not None and z is not None:
+        return engine.unify(b, z - x)
+    if y is not None and z is not None:
+        return engine.unify(a, z - y)
+    raise instantiation_error()
 
 
 def _between(engine: Engine, low: Term, high: Term, x: Term) -> Iterator[bool]:
@@ -332,27 +427,34 @@ def _between(engine: Engine, low: Term, high: Term, x: Term) -> Iterator[bool]:
 
 def _functor(engine: Engine, term: Term, name: Term, arity: Term) -> bool:
     term = deref(term)
-    if isinstance(term, Var):
-        name, arity = deref(name), _integer(arity)
-        if arity == 0:
-            return engine.unify(term, name)
-        if isinstance(name, Var):
-            raise instantiation_error()
-        if not isinstance(name, str):
-            raise type_error("atomic" if isinstance(name, Struct) else "atom", name)
-        return engine.unify(term, Struct(name, tuple(Var() for _ in range(arity))))
     if isinstance(term, Struct):
         return engine.unify(name, term.name) and engine.unify(arity, len(term.args))
-    return engine.unify(name, term) and engine.unify(arity, 0)
+    if not isinstance(term, Var):
+        return engine.unify(name, term) and engine.unify(arity, 0)
+    name = deref(name)
+    if isinstance(name, Var):
+        raise instantiation_error()
+    if isinstance(name, Struct):
+        raise type_error("atomic", name)
+    count = _nonnegative(arity)
+    if count == 0:
+        return engine.unify(term, name)
+    if not isinstance(name, str):
+        raise type_error("atom", name)
+    return engine.unify(term, Struct(name, tuple(Var() for _ in range(_buildable(count)))))
 
 
 def _arg(engine: Engine, n: Term, term: Term, value: Term) -> Iterator[bool]:
     term = deref(term)
+    if isinstance(term, Var):
+        raise instantiation_error()
     if not isinstance(term, Struct):
         raise type_error("compound", term)
-    n = deref(n)
-    if isinstance(n, int):
-        if 1 <= n <= len(term.args) and engine.unify(value, term.args[n - 1]):
+    if not isinstance(deref(n), Var):
+        index = _integer(n)
+        if index < 0:
+            raise domain_error("not_less_than_zero", index)     # as SWI-Prolog; 0 and too large fail
+        if 1 <= index <= len(term.args) and engine.unify(value, term.args[index - 1]):
             yield True
         return
     for i, arg in enumerate(term.args, start=1):
@@ -365,41 +467,108 @@ def _arg(engine: Engine, n: Term, term: Term, value: Term) -> Iterator[bool]:
 def _univ(engine: Engine, term: Term, parts: Term) -> bool:
     term = deref(term)
     if isinstance(term, Struct):
-        return engine.unify(parts, make_list([term.name, *term.args]))
+        return engine.unify(_list_or_partial(parts), make_list([term.name, *term.args]))
     if not isinstance(term, Var):
-        return engine.unify(parts, make_list([term]))
+        return engine.unify(_list_or_partial(parts), make_list([term]))
     items = _proper_list(parts)
     if not items:
         raise domain_error("non_empty_list", NIL)
     head = deref(items[0])
+    if isinstance(head, Var):
+        raise instantiation_error()
     if len(items) == 1:
+        if isinstance(head, Struct):
+            raise type_error("atomic", head)
         return engine.unify(term, head)
     if not isinstance(head, str):
         raise type_error("atom", head)
     return engine.unify(term, Struct(head, tuple(items[1:])))
 
 
-def _text_convert(engine: Engine, atom: Term, listed: Term, to_items: Callable[[str], list[Term]],
-                  from_items: Callable[[list[Term]], Term]) -> bool:
-    atom = deref(atom)
-    if not isinstance(atom, Var):
-        return engine.unify(listed, make_list(to_items(_text_of(atom))))
-    return engine.unify(atom, from_items(_proper_list(listed)))
+class _TextForm(NamedTuple):
+    """How ``atom_codes/2``, ``atom_chars/2``, ``number_codes/2`` or ``number_chars/2`` relates a
+    value to a list."""
+
+    #: The value, checked, as the term its text parses to, and its text.
+    of: Callable[[Term], tuple[Term, str]]
+    #: The list of a text.
+    items: Callable[[str], list[Term]]
+    #: The text of one element of the list, checked.
+    item_text: Callable[[Term], str]
+    #: The value a text denotes.
+    parse: Callable[[str], Term]
+
+
+def _atom_form(value: Term) -> tuple[Term, str]:
+    text = _text_of(value)
+    return text, text
+
+
+def _number_form(value: Term) -> tuple[Term, str]:
+    number = _number(value)
+    return number, term_to_text(number)
+
+
+def _number_of_text(text: str) -> int | float:
+    value = _parse_number(text)
+    if value is None:
+        raise syntax_error("illegal_number")
+    return value
+
+
+def _codes(text: str) -> list[Term]:
+    return [ord(c) for c in text]
+
+
+_ATOM_CODES = _TextForm(_atom_form, _codes, _code_char, str)
+_ATOM_CHARS = _TextForm(_atom_form, list, _char, str)
+_NUMBER_CODES = _TextForm(_number_form, _codes, _code_char, _number_of_text)
+_NUMBER_CHARS = _TextForm(_number_form, list, _char, _number_of_text)
+
+
+def _given_text(listed: Term, item_text: Callable[[Term], str]) -> str | None:
+    """The text of a list of codes or characters, or of a string; None when the list is
+    partial or holds a variable."""
+    listed = deref(listed)
+    if isinstance(listed, String):
+        return listed.value
+    items, tail = _list_parts(listed)
+    if isinstance(tail, Var) or any(isinstance(deref(item), Var) for item in items):
+        return None
+    return "".join(item_text(item) for item in items)
+
+
+def _text_convert(engine: Engine, value: Term, listed: Term, form: _TextForm) -> bool:
+    """A value and the list of its text: a complete list is parsed (and checked), else the
+    value's text is listed."""
+    known = None if isinstance(deref(value), Var) else form.of(value)
+    given = _given_text(listed, form.item_text)
+    if given is not None:
+        return engine.unify(value if known is None else known[0], form.parse(given))
+    if known is None:
+        raise instantiation_error()
+    return engine.unify(listed, make_list(form.items(known[1])))
 
 
 def _char_code(engine: Engine, char: Term, code: Term) -> bool:
-    char = deref(char)
-    if isinstance(char, str):
-        if len(char) != 1:
-            raise type_error("character", char)
-        return engine.unify(code, ord(char))
-    return engine.unify(char, chr(_integer(code)))
+    if isinstance(deref(char), Var):
+        return engine.unify(char, _code_char(code))
+    text = _char(char)
+    if isinstance(deref(code), Var):
+        return engine.unify(code, ord(text))
+    return _code_char(code) == text
+
+
+def _text_length(engine: Engine, text: Term, length: Term, what: str) -> bool:
+    count = len(_text_of(text, what))
+    _optional_count(length)      # a length given must be an integer, and not negative
+    return engine.unify(length, count)
 
 
 def _atom_concat(engine: Engine, a: Term, b: Term, c: Term) -> Iterator[bool]:
-    a, b = deref(a), deref(b)
-    if not isinstance(a, Var) and not isinstance(b, Var):
-        if engine.unify(c, _text_of(a) + _text_of(b)):
+    known = [_text_of(part) for part in (a, b) if not isinstance(deref(part), Var)]
+    if len(known) == 2:
+        if engine.unify(c, known[0] + known[1]):
             yield True
         return
     whole = _text_of(c)
@@ -411,25 +580,10 @@ def _atom_concat(engine: Engine, a: Term, b: Term, c: Term) -> Iterator[bool]:
 
 
 def _atom_number(engine: Engine, atom: Term, number: Term) -> bool:
-    atom = deref(atom)
-    if isinstance(atom, Var):
-        number = deref(number)
-        if isinstance(number, Var):
-            raise instantiation_error()
-        return engine.unify(atom, term_to_text(number))
+    if isinstance(deref(atom), Var):
+        return engine.unify(atom, term_to_text(_number(number)))
     value = _parse_number(_text_of(atom))
     return value is not None and engine.unify(number, value)
-
-
-def _number_codes(engine: Engine, number: Term, codes: Term) -> bool:
-    number = deref(number)
-    if not isinstance(number, Var):
-        return engine.unify(codes, make_list([ord(c) for c in term_to_text(number)]))
-    text = "".join(chr(_integer(c)) for c in _proper_list(codes))
-    value = _parse_number(text)
-    if value is None:
-        raise PrologError(Struct("error", (Struct("syntax_error", ("illegal_number",)), Var())))
-    return engine.unify(number, value)
 
 
 def _atom_string(engine: Engine, atom: Term, string: Term) -> bool:
@@ -443,9 +597,12 @@ def _term_to_atom(engine: Engine, term: Term, atom: Term) -> bool:
     term = deref(term)
     if not isinstance(term, Var):
         return engine.unify(atom, term_to_text(term))
-    from golog.reader import read_term
+    from golog.reader import GologSyntaxError, read_term
 
-    return engine.unify(term, read_term(_text_of(atom)))
+    try:
+        return engine.unify(term, read_term(_text_of(atom)))
+    except GologSyntaxError as error:
+        raise syntax_error(error.message) from None
 
 
 def _atomic_list_concat(engine: Engine, items: Term, separator: Term, atom: Term) -> bool:
@@ -454,33 +611,36 @@ def _atomic_list_concat(engine: Engine, items: Term, separator: Term, atom: Term
     if listed is not None and all(not isinstance(deref(x), Var) for x in listed):
         return engine.unify(atom, separator.join(_text_of(x) for x in listed))
     if not separator:
-        raise instantiation_error()
+        raise domain_error("non_empty_atom", separator)
     return engine.unify(items, make_list(_text_of(atom).split(separator)))
 
 
 def _length(engine: Engine, listed: Term, n: Term) -> Iterator[bool]:
-    items, tail = [], deref(listed)
-    while isinstance(tail, Struct) and tail.name == "." and len(tail.args) == 2:
-        items.append(tail.args[0])
-        tail = deref(tail.args[1])
+    items, tail = _list_parts(listed)
+    count = _optional_count(n)
     if tail == NIL:
         if engine.unify(n, len(items)):
             yield True
         return
-    if not isinstance(tail, Var):
-        raise type_error("list", listed)
-    n = deref(n)
-    if isinstance(n, int):
-        if n >= len(items) and engine.unify(tail, make_list([Var() for _ in range(n - len(items))])):
+    if count is not None:
+        if count >= len(items) and engine.unify(tail, make_list([Var() for _ in range(_buildable(count - len(items)))])):
             yield True
+        return
+    if deref(n) is tail:        # length(L, L): no list is its own length; it fails, as in SWI-Prolog
         return
     extra = 0
     while True:
         mark = len(engine.trail)
-        if engine.unify(tail, make_list([Var() for _ in range(extra)])) and engine.unify(n, len(items) + extra):
+        if engine.unify(tail, make_list([Var() for _ in range(_buildable(extra))])) and \
+                engine.unify(n, len(items) + extra):
             yield True
         engine.undo(mark)
         extra += 1
+
+
+def _sort(engine: Engine, listed: Term, sorted_: Term, unique: bool) -> bool:
+    items = sorted(_proper_list(listed), key=sort_key)
+    return engine.unify(_list_or_partial(sorted_), make_list(_dedup(items) if unique else items))
 
 
 def _dedup(items: list[Term]) -> list[Term]:
@@ -494,31 +654,42 @@ def _dedup(items: list[Term]) -> list[Term]:
 _ORDERS: dict[Term, int] = {"<": -1, "=": 0, ">": 1}
 
 
+class _Unordered(Exception):
+    """The predicate of ``predsort/3`` failed or gave no order: ``predsort/3`` fails."""
+
+
 def _predsort(engine: Engine, pred: Term, listed: Term, sorted_: Term) -> bool:
     def order(a: Term, b: Term) -> int:
         o = Var()
         for _ in engine.sub_solutions(Struct("call", (pred, o, a, b))):
             value = deref(o)
-            return _ORDERS[value]
-        raise PrologError(Struct("error", (Struct("failed", (pred,)), Var())))
+            if isinstance(value, str) and value in _ORDERS:
+                return _ORDERS[value]
+            break
+        raise _Unordered
 
-    items = sorted(_proper_list(listed), key=functools.cmp_to_key(order))
-    result: list[Term] = []
-    for item in items:
-        if not result or order(result[-1], item) != 0:
-            result.append(item)
-    return engine.unify(sorted_, make_list(result))
+    try:
+        items = sorted(_proper_list(listed), key=functools.cmp_to_key(order))
+        result: list[Term] = []
+        for item in items:
+            if not result or order(result[-1], item) != 0:
+                result.append(item)
+    except _Unordered:
+        return False
+    return engine.unify(_list_or_partial(sorted_), make_list(result))
 
 
 def _keysort(engine: Engine, listed: Term, sorted_: Term) -> bool:
     pairs = []
     for item in _proper_list(listed):
         item = deref(item)
+        if isinstance(item, Var):
+            raise instantiation_error()
         if not (isinstance(item, Struct) and item.name == "-" and len(item.args) == 2):
             raise type_error("pair", item)
         pairs.append(item)
     pairs.sort(key=lambda p: sort_key(p.args[0]))
-    return engine.unify(sorted_, make_list(pairs))
+    return engine.unify(_list_or_partial(sorted_), make_list(pairs))
 
 
 def _findall(engine: Engine, template: Term, goal: Term) -> list[Term]:
@@ -576,6 +747,8 @@ def _all(engine: Engine, variable: Term, listed: Term, goal: Term) -> bool:
 
 def _aggregate_all(engine: Engine, spec: Term, goal: Term, result: Term) -> bool:
     spec = deref(spec)
+    if isinstance(spec, Var):
+        raise instantiation_error()
     if spec == "count":
         return engine.unify(result, sum(1 for _ in engine.sub_solutions(goal)))
     if not isinstance(spec, Struct) or len(spec.args) != 1:
@@ -589,7 +762,10 @@ def _aggregate_all(engine: Engine, spec: Term, goal: Term, result: Term) -> bool
         return engine.unify(result, make_list(_dedup(sorted(values, key=sort_key))))
     numbers = [evaluate(v) for v in values]
     if spec.name == "sum":
-        return engine.unify(result, sum(numbers))
+        total: int | float = 0
+        for number in numbers:     # added as is/2 adds: an int too large for a float is an evaluation error
+            total = evaluate(Struct("+", (total, number)))
+        return engine.unify(result, total)
     if spec.name == "max":
         return bool(numbers) and engine.unify(result, max(numbers))
     if spec.name == "min":
@@ -607,26 +783,30 @@ def _bagof(engine: Engine, template: Term, goal: Term, result: Term, as_set: boo
     witness = make_list(witness_vars)
     pair_template = Struct("-", (witness, template))
     _callable(goal)
+    _list_or_partial(result)
     pairs = [rename(resolve(pair_template)) for _ in engine.sub_solutions(goal)]   # _findall's, as compounds
     if not pairs:
         return
-    groups: list[tuple[Term, list[Term]]] = []
+    # A group: the witnesses of its solutions, variants of each other, and the instances.
+    groups: list[tuple[list[Term], list[Term]]] = []
     for pair in pairs:
         key, value = pair.args
-        for group in groups:
-            if _variant_key(group[0], key):
-                group[1].append(value)
+        for keys, values in groups:
+            if _variant_key(keys[0], key):
+                keys.append(key)
+                values.append(value)
                 break
         else:
-            groups.append((key, [value]))
+            groups.append(([key], [value]))
     if witness_vars:
-        groups.sort(key=lambda g: sort_key(g[0]))
-    for key, values in groups:
-        if as_set:
-            values = _dedup(sorted(values, key=sort_key))
+        groups.sort(key=lambda g: sort_key(g[0][0]))
+    for keys, values in groups:
         mark = len(engine.trail)
-        if engine.unify(witness, key) and engine.unify(result, make_list(values)):
-            yield True
+        # the witness unified with every solution's, as ISO says: bagof(X, (X = Y ; X = Z), L) gives [Y, Z]
+        if all(engine.unify(witness, key) for key in keys):
+            instances = _dedup(sorted(values, key=sort_key)) if as_set else values
+            if engine.unify(result, make_list(instances)):
+                yield True
         engine.undo(mark)
 
 
@@ -643,40 +823,39 @@ def _clause_parts(clause: Term) -> tuple[Term, Term]:
     return clause, "true"
 
 
-@overload
-def _user_procedure(engine: Engine, head: Term, create: Literal[True]) -> Procedure: ...
-@overload
-def _user_procedure(engine: Engine, head: Term, create: bool) -> Procedure | None: ...
-def _user_procedure(engine: Engine, head: Term, create: bool) -> Procedure | None:
+def _key(head: Term) -> tuple[str, int]:
+    """The name and arity of the procedure of a clause head."""
     head = _callable(head)
-    name, arity = (head, 0) if isinstance(head, str) else (head.name, len(head.args))
-    proc = engine.procedures.get((name, arity))
-    if proc is None:
-        if not create:
-            return None
-        proc = engine.procedure(name, arity)
+    return (head, 0) if isinstance(head, str) else (head.name, len(head.args))
+
+
+#: What ISO calls a built-in's procedure when its clauses are to be modified or read.
+_PROTECTED = {"modify": "static_procedure", "access": "private_procedure"}
+
+
+def _unprotected(proc: Procedure, action: str = "modify") -> Procedure:
+    """``proc``, when ``action`` may touch its clauses (it is not a built-in or control construct)."""
     from golog.engine import USER
 
     if proc.kind != USER:
-        raise permission_error("modify", "static_procedure", Struct("/", (name, arity)))
+        raise permission_error(action, _PROTECTED[action], proc.indicator)
     return proc
 
 
 def _assert(engine: Engine, clause: Term, at_end: bool) -> bool:
     head, _ = _clause_parts(clause)
-    proc = _user_procedure(engine, head, create=True)
-    proc.dynamic = True
-    engine.mark_defined(proc)
+    proc = _unprotected(engine.procedure(*_key(head)))
     engine.add_clause(clause, at_end)
+    proc.dynamic = True
     return True
 
 
 def _retract(engine: Engine, clause: Term) -> Iterator[bool]:
     head, body = _clause_parts(clause)
-    proc = _user_procedure(engine, head, create=False)
+    proc = engine.procedures.get(_key(head))
     if proc is None:
         return
-    for entry in list(proc.clauses):
+    for entry in list(_unprotected(proc).clauses):
         stored = rename(Struct(":-", (entry.head, entry.body)))
         if engine.unify(Struct(":-", (head, body)), stored):
             engine.remove_clause(proc, entry)
@@ -685,7 +864,7 @@ def _retract(engine: Engine, clause: Term) -> Iterator[bool]:
 
 
 def _retractall(engine: Engine, head: Term) -> bool:
-    proc = _user_procedure(engine, head, create=True)
+    proc = _unprotected(engine.procedure(*_key(head)))
     proc.dynamic = True
     from golog.terms import bind_unify, undo
 
@@ -701,10 +880,13 @@ def _retractall(engine: Engine, head: Term) -> bool:
 
 
 def _clause(engine: Engine, head: Term, body: Term) -> Iterator[bool]:
-    proc = _user_procedure(engine, head, create=False)
+    key = _key(head)
+    if not isinstance(deref(body), Var):
+        _callable(body)
+    proc = engine.procedures.get(key)
     if proc is None:
         return
-    for entry in list(proc.clauses):
+    for entry in list(_unprotected(proc, "access").clauses):
         stored = rename(Struct("-", (entry.head, entry.body)))
         mark = len(engine.trail)
         if engine.unify(head, stored.args[0]) and engine.unify(body, stored.args[1]):
@@ -712,55 +894,68 @@ def _clause(engine: Engine, head: Term, body: Term) -> Iterator[bool]:
         engine.undo(mark)
 
 
-def _indicators(spec: Term) -> Iterator[tuple[str, int]]:
-    spec = deref(spec)
-    if isinstance(spec, Struct) and spec.name in (",", ".") and len(spec.args) == 2:
-        if spec.name == ".":
-            for item in _proper_list(spec):
-                yield from _indicators(item)
+def _indicators(spec: Term) -> list[tuple[str, int]]:
+    """The predicate indicators ``Name/Arity`` of one, a list or a conjunction of them."""
+    found = []
+    stack = [spec]
+    while stack:
+        spec = deref(stack.pop())
+        if isinstance(spec, Var):
+            raise instantiation_error()
+        if isinstance(spec, Struct) and spec.name == "," and len(spec.args) == 2:
+            stack.extend(reversed(spec.args))
+        elif isinstance(spec, Struct) and spec.name == CONS and len(spec.args) == 2:
+            stack.extend(reversed(_proper_list(spec)))
+        elif isinstance(spec, Struct) and spec.name == "/" and len(spec.args) == 2:
+            name, arity = deref(spec.args[0]), deref(spec.args[1])
+            if isinstance(name, Var) or isinstance(arity, Var):
+                raise instantiation_error()
+            if not isinstance(name, str):
+                raise type_error("atom", name)
+            found.append((name, _nonnegative(arity)))
         else:
-            yield from _indicators(spec.args[0])
-            yield from _indicators(spec.args[1])
-        return
-    if isinstance(spec, Struct) and spec.name == "/" and len(spec.args) == 2:
-        name, arity = deref(spec.args[0]), deref(spec.args[1])
-        if isinstance(name, str) and isinstance(arity, int):
-            yield name, arity
-            return
-    raise type_error("predicate_indicator", spec)
+            raise type_error("predicate_indicator", spec)
+    return found
 
 
 def _dynamic(engine: Engine, spec: Term) -> bool:
-    from golog.engine import USER
-
     for name, arity in _indicators(spec):
-        proc = engine.procedure(name, arity)
-        if proc.kind != USER:
-            raise permission_error("modify", "static_procedure", Struct("/", (name, arity)))
+        proc = _unprotected(engine.procedure(name, arity))
         proc.dynamic = True
         engine.mark_defined(proc)
     return True
 
 
 def _abolish(engine: Engine, spec: Term) -> bool:
-    for name, arity in _indicators(spec):
-        proc = _user_procedure(engine, Struct(name, tuple(Var() for _ in range(arity))) if arity else name, True)
-        proc.clauses = []
-        proc.changed()
+    for key in _indicators(spec):
+        proc = engine.procedures.get(key)
+        if proc is not None:
+            _unprotected(proc).clauses = []
+            proc.dynamic = False        # gone, as ISO says: calling it is an existence error again
+            proc.changed()
     return True
 
 
 def _current_predicate(engine: Engine, spec: Term) -> Iterator[bool]:
-    spec = deref(spec)
-    name, arity = (spec.args if isinstance(spec, Struct) and spec.name == "/" else (Var(), Var()))
+    pattern = deref(spec)
+    if not isinstance(pattern, Var) and not _indicator_pattern(pattern):
+        raise type_error("predicate_indicator", pattern)
     from golog.engine import USER
 
     for (pname, parity), proc in sorted(engine.procedures.items()):
         if proc.kind == USER and proc.clauses and not pname.startswith("$"):
             mark = len(engine.trail)
-            if engine.unify(Struct("/", (name, arity)), Struct("/", (pname, parity))):
+            if engine.unify(pattern, Struct("/", (pname, parity))):
                 yield True
             engine.undo(mark)
+
+
+def _indicator_pattern(term: Term) -> bool:
+    """True for ``Name/Arity`` with each part unbound or of its type."""
+    if not (isinstance(term, Struct) and term.name == "/" and len(term.args) == 2):
+        return False
+    name, arity = deref(term.args[0]), deref(term.args[1])
+    return isinstance(name, (Var, str)) and isinstance(arity, (Var, int))
 
 
 def _out(engine: Engine, text: str) -> bool:
@@ -801,18 +996,18 @@ def _format(fmt: str, args: list[Term]) -> str:
         elif directive == "a":
             out.append(_text_of(take()))
         elif directive == "d":
-            value = evaluate(take())
-            if not isinstance(value, int):
-                raise type_error("integer", value)
-            out.append(str(value))
+            out.append(term_to_text(_integer_value(take())))
         elif directive == "f":
-            out.append(f"{float(evaluate(take())):.{int(number) if number else 6}f}")
+            out.append(f"{_float_value(take()):.{_numeric_argument(number, 6)}f}")
         elif directive == "e":
-            out.append(f"{float(evaluate(take())):e}")
+            out.append(f"{_float_value(take()):e}")
         elif directive == "s":
-            out.append("".join(chr(_integer(c)) for c in _proper_list(take())))
+            text = _given_text(take(), _code_char)
+            if text is None:
+                raise instantiation_error()
+            out.append(text)
         elif directive == "n":
-            out.append("\n" * (int(number) if number else 1))
+            out.append("\n" * _numeric_argument(number, 1))
         elif directive == "~":
             out.append("~")
         elif directive == "t" or directive == "|" or directive == "+":
@@ -822,8 +1017,26 @@ def _format(fmt: str, args: list[Term]) -> str:
     return "".join(out)
 
 
+def _numeric_argument(digits: str, default: int) -> int:
+    """The numeric argument of a directive (``~3f``, ``~2n``), ``default`` when it has none."""
+    if not digits:
+        return default
+    return _buildable(int(digits) if len(digits) <= 9 else BUILD_LIMIT + 1)   # int() refuses 4,300 digits
+
+
+def _float_value(expression: Term) -> float:
+    """The value of an arithmetic expression as a float (``~e``, ``~f``)."""
+    value = evaluate(expression)
+    try:
+        return float(value)
+    except OverflowError:
+        raise evaluation_error("float_overflow") from None
+
+
 def _format_to(engine: Engine, sink: Term, fmt: Term, args: Term) -> bool:
     sink = deref(sink)
+    if isinstance(sink, Var):
+        raise instantiation_error()
     text = _format(_text_of(fmt), _format_args(args))
     if isinstance(sink, Struct) and len(sink.args) == 1 and sink.name in ("atom", "string", "codes"):
         values: dict[str, Term] = {"atom": text, "string": String(text), "codes": make_list([ord(c) for c in text])}

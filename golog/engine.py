@@ -11,8 +11,8 @@ import sys
 from collections.abc import Callable, Generator, Iterable, Iterator
 from typing import Any, NoReturn, Protocol, TypeAlias, cast
 
-from golog.compiler import compile_clause, flatten_conjunction
-from golog.errors import PrologError, existence_error, instantiation_error, permission_error, type_error
+from golog.compiler import compile_clause
+from golog.errors import PrologError, existence_error, instantiation_error, permission_error, resource_error, type_error
 from golog.terms import NIL, String, Struct, Term, Var, bind_unify, deref, rename, resolve, undo
 
 #: A continuation: the frame ``(procedure, arguments, cut barrier, next continuation)``, ended by
@@ -155,6 +155,38 @@ def goal_parts(goal: Term) -> tuple[str, tuple[Term, ...]]:
     raise type_error("callable", goal)
 
 
+#: The control constructs whose arguments are goals of the same body (ISO 7.6.2).
+_BODY_CONTROLS = frozenset({(",", 2), (";", 2), ("|", 2), ("->", 2), ("*->", 2)})
+
+
+def body_goal(body: Term) -> tuple[Term, Term | None]:
+    """``body`` converted to a goal as ISO 7.6.2 does, and its first part that is not callable
+    (None when every part is): a variable among the goals of the control constructs becomes
+    ``call(V)``, so that it is opaque to cut and bound only when it runs."""
+    body = deref(body)
+    if type(body) is str:
+        return body, None
+    stack: list[tuple[Term, bool]] = [(body, False)]
+    built: list[Term] = []      # the converted goals, the arguments of a control after it
+    while stack:       # iterative: a body may nest deeper than Python recurses
+        node, children_done = stack.pop()
+        if isinstance(node, Var):
+            built.append(Struct("call", (node,)))
+        elif isinstance(node, Struct) and (node.name, len(node.args)) in _BODY_CONTROLS:
+            left, right = deref(node.args[0]), deref(node.args[1])
+            if children_done:
+                new_right, new_left = built.pop(), built.pop()
+                unchanged = new_left is left and new_right is right
+                built.append(node if unchanged else Struct(node.name, (new_left, new_right)))
+            else:
+                stack.extend(((node, True), (right, False), (left, False)))
+        elif isinstance(node, (str, Struct)):
+            built.append(node)
+        else:
+            return body, node
+    return built[0], None
+
+
 class Engine:
     """A Prolog database and the machine that proves goals against it."""
 
@@ -208,9 +240,9 @@ class Engine:
         proc = self.procedure(name, len(args))
         if proc.kind != USER:
             raise permission_error("modify", "static_procedure", proc.indicator)
-        for goal in flatten_conjunction(body):   # what compiling would refuse, refused now
-            if not isinstance(goal, (str, Struct, Var)):
-                raise type_error("callable", goal)
+        body, culprit = body_goal(body)
+        if culprit is not None:
+            raise type_error("callable", culprit)
         entry = ClauseEntry(head, body, first_argument_key(head), self._compile)
         self.mark_defined(proc)
         if at_end:
@@ -234,22 +266,35 @@ class Engine:
         them when the generator is exhausted or closed."""
         mark = len(self.trail)
         try:
-            name, args = goal_parts(goal)
-            yield from self._run(self.procedure(name, len(args)), args)
+            yield from self._run(*self._called(goal))
         finally:
             undo(self.trail, mark)
 
     def once(self, goal: Term) -> bool:
         """True when ``goal`` has a solution; its bindings stay in place (on failure, none do)."""
         mark = len(self.trail)
-        for _ in self._run(*self._resolved(goal)):
+        for _ in self._run(*self._called(goal)):
             return True
         undo(self.trail, mark)
         return False
 
     def _resolved(self, goal: Term) -> tuple[Procedure, tuple[Term, ...]]:
+        """The procedure and arguments of a goal inside a body already converted (``body_goal``)."""
         name, args = goal_parts(goal)
         return self.procedure(name, len(args)), args
+
+    def _called(self, goal: Term) -> tuple[Procedure, tuple[Term, ...]]:
+        """The procedure and arguments of ``goal`` called as by ``call/1``: converted to a
+        goal first, a type error naming the whole goal when a part of it is not callable."""
+        goal = deref(goal)
+        if type(goal) is Struct and (goal.name, len(goal.args)) not in _BODY_CONTROLS:
+            return self.procedure(goal.name, len(goal.args)), goal.args     # the common case, at once
+        if isinstance(goal, Var):
+            raise instantiation_error()
+        converted, culprit = body_goal(goal)
+        if culprit is not None:
+            raise type_error("callable", goal)
+        return self._resolved(converted)
 
     def _run(self, proc: Procedure, args: tuple[Any, ...]) -> Iterator[bool]:
         trail = self.trail
@@ -319,7 +364,7 @@ class Engine:
             except PrologError as error:
                 cont = self._handle(error, chps)
             except RecursionError:
-                raise PrologError(Struct("error", (Struct("resource_error", ("memory",)), Var()))) from None
+                raise resource_error("memory") from None
             except Exception as error:  # a Python built-in or procedure that raised
                 from golog.errors import system_error
 
@@ -389,7 +434,7 @@ class Engine:
                 mark = len(self.trail)
                 if bind_unify(entry[2], ball, self.trail):
                     _, _, _, recovery, cb, cont, _ = entry
-                    proc, args = self._resolved(recovery)
+                    proc, args = self._called(recovery)
                     return (proc, args, cb, cont)
                 undo(self.trail, mark)
             elif entry[0] == _GENERATOR:
@@ -403,7 +448,7 @@ class Engine:
         """Solutions of ``goal`` in a sub-machine (findall, forall, ...); bindings are undone."""
         mark = len(self.trail)
         try:
-            yield from self._run(*self._resolved(goal))
+            yield from self._run(*self._called(goal))
         finally:
             undo(self.trail, mark)
 
@@ -436,6 +481,13 @@ _END = cast(Continuation, ("$end",))
 # control constructs: each takes (engine, args, cb, cont, chps) and returns the new continuation
 
 def _call_goal(engine: Engine, goal: Term, cont: Continuation, barrier: int) -> Continuation:
+    """The frame that calls ``goal`` as ``call/1`` does (converted, cut local to it)."""
+    proc, args = engine._called(goal)
+    return (proc, args, barrier, cont)
+
+
+def _body_frame(engine: Engine, goal: Term, cont: Continuation, barrier: int) -> Continuation:
+    """The frame of a goal of a converted body."""
     proc, args = engine._resolved(goal)
     return (proc, args, barrier, cont)
 
@@ -463,9 +515,9 @@ def _disjunction(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuat
             after = (_CUT_TO, (height,), cb, (proc_t, args_t, cb, cont))
         else:
             after = (_SOFT_CUT, (entry,), cb, (proc_t, args_t, cb, cont))
-        return _call_goal(engine, condition, after, len(chps))
+        return _body_frame(engine, condition, after, len(chps))
     chps.append([_ALTERNATIVE, len(engine.trail), proc_r, args_r, cb, cont])
-    return _call_goal(engine, left, cont, cb)
+    return _body_frame(engine, left, cont, cb)
 
 
 def _if_then(engine: Engine, args: tuple[Any, ...], cb: int, cont: Continuation,

@@ -45,6 +45,14 @@ def representation_error(what: str) -> PrologError:
     return _error(Struct("representation_error", (what,)))
 
 
+def resource_error(what: str) -> PrologError:
+    return _error(Struct("resource_error", (what,)))
+
+
+def syntax_error(what: str) -> PrologError:
+    return _error(Struct("syntax_error", (what,)))
+
+
 def permission_error(action: str, kind: str, what: Term, context: Term | None = None) -> PrologError:
     """ISO's ``permission_error(Action, Type, Culprit)``; ``context``, when given, is the error's
     second argument, ``context(Name/Arity, Message)``."""
@@ -84,6 +92,19 @@ def describe(ball: Term) -> str:
     return text
 
 
+#: The sentence for each formal error term, its arguments written in the places {0}, {1}, ...
+_SENTENCES = {
+    ("type_error", 2): "type error: expected {0}, found {1}",
+    ("domain_error", 2): "domain error: {1} is not in the domain {0}",
+    ("existence_error", 2): "existence error: unknown {0} {1}",
+    ("evaluation_error", 1): "evaluation error: {0}",
+    ("representation_error", 1): "representation error: out of the range of {0}",
+    ("resource_error", 1): "resource error: out of {0}",
+    ("syntax_error", 1): "syntax error: {0}",
+    ("permission_error", 3): "permission error: cannot {0} {1} {2}",
+}
+
+
 def _formal_text(formal: Term) -> str:
     """A sentence for the formal part of an error term, ``error(Formal, Context)``."""
     from golog.terms import String, deref
@@ -93,19 +114,9 @@ def _formal_text(formal: Term) -> str:
         return "instantiation error: an argument is unbound where a value is needed"
     if isinstance(formal, Struct):
         args = [deref(a) for a in formal.args]
-        text = [term_to_text(a) for a in args]
-        if formal.name == "type_error":
-            return f"type error: expected {text[0]}, found {text[1]}"
-        if formal.name == "domain_error":
-            return f"domain error: {text[1]} is not in the domain {text[0]}"
-        if formal.name == "existence_error":
-            return f"existence error: unknown {text[0]} {text[1]}"
-        if formal.name == "evaluation_error":
-            return f"evaluation error: {text[0]}"
-        if formal.name == "permission_error":
-            return f"permission error: cannot {text[0]} {text[1]} {text[2]}"
-        if formal.name == "system_error":
-            return args[0].value if isinstance(args[0], String) else text[0]
-        if formal.name == "golog_error":
-            return args[0].value if isinstance(args[0], String) else text[0]
+        if formal.name in ("system_error", "golog_error") and args:
+            return args[0].value if isinstance(args[0], String) else term_to_text(args[0])
+        sentence = _SENTENCES.get((formal.name, len(args)))
+        if sentence is not None:
+            return sentence.format(*(term_to_text(a) for a in args))
     return "error: " + term_to_text(formal)

@@ -26,6 +26,17 @@ def atom_text(name: str, quoted: bool = True, operand: bool = True) -> str:
     return _quote(name)
 
 
+def integer_text(n: int) -> str:
+    """The decimal digits of ``n``, of any length (``str`` refuses more than 4,300 of them)."""
+    if n < 0:
+        return "-" + integer_text(-n)
+    if n.bit_length() <= 14_000:       # at most 4,215 digits
+        return str(n)
+    half = int(n.bit_length() * 0.30103) // 2      # about half its digits (log10 2 = 0.30103)
+    high, low = divmod(n, 10 ** half)
+    return integer_text(high) + integer_text(low).zfill(half)
+
+
 def _quote(name: str) -> str:
     escaped = name.replace("\\", "\\\\").replace("'", "\\'").replace("\n", "\\n").replace("\t", "\\t")
     return f"'{escaped}'"
@@ -102,7 +113,7 @@ class Writer:
         if isinstance(term, bool):
             raise TypeError("booleans are not Prolog terms")
         if isinstance(term, int):
-            return str(term)
+            return integer_text(term)
         if isinstance(term, float):
             return repr(term) if term == term and term not in (float("inf"), float("-inf")) else \
                 ("inf" if term > 0 else "nan" if term != term else "-inf")

@@ -6,8 +6,11 @@ peak sample (as in `benchmarks/sim_to_real.py`), how far the trace lies from its
 and in its last five samples (a spike that decays, a load that builds up), and its mean absolute
 step from sample to sample (ringing against a smooth load): the squared difference of their means in
 units of the real spread, plus the squared log ratio of their spreads, each term capped at 25, all
-averaged. The simulated sets are generated with one fixed seed for every candidate (common random
-numbers), so candidates differ only by their parameters.
+averaged. A simulated example whose detection differs from its class's in the real files (every real
+failure was detected, no real normal run was) counts as a capped term for all of them: a fault too
+faint for the guard to notice leaves no failure trace, whatever its statistics. The simulated sets
+are generated with one fixed seed for every candidate (common random numbers), so candidates differ
+only by their parameters.
 
 The search is a seeded (1+1) random search from the file's parameters: each step multiplies a few
 parameters, drawn at random, by log-normal factors (kept within the bounds below) and keeps the
@@ -56,9 +59,11 @@ BOUNDS = {
     "wrist_torsion_damping_ratio": (0.03, 0.6),
     "contact_stiffness": (3.0e4, 2.0e5),
     "contact_damping": (50.0, 1500.0),
-    "servo_kp": (5.0e3, 5.0e4),
+    "servo_kp": (5.0e3, 2.0e5),
     "servo_kd": (100.0, 1500.0),
     "quill_mass": (0.5, 6.0),
+    "stop_time": (0.02, 0.6),
+    "trip_time": (0.0, 0.3),
     "offset_drift": (0.2, 4.0),
     "collision_mass_min": (0.05, 1.0),
     "collision_mass_span": (0.2, 4.0),
@@ -68,8 +73,16 @@ BOUNDS = {
     "band_high": (0.2, 1.0),
     "obstruction_log_k_min": (3.0, 5.2),
     "obstruction_log_k_span": (0.1, 2.5),
+    "front_log_k_min": (2.8, 5.0),
+    "front_log_k_span": (0.1, 2.0),
     "obstruction_height_min": (0.001, 0.01),
     "obstruction_height_span": (0.004, 0.04),
+    "obstruction_yield_min": (30.0, 600.0),
+    "obstruction_yield_span": (0.0, 600.0),
+    "obstruction_give_max": (0.0, 0.03),
+    "obstruction_give_load": (2.0, 80.0),
+    "obstruction_offset_max": (0.0, 0.02),
+    "obstruction_slope_max": (0.0, 0.5),
 }
 
 
@@ -81,11 +94,14 @@ def trace_statistics(traces: Array) -> Array:
                      away[:, :5].mean(1), away[:, -5:].mean(1), np.abs(np.diff(traces, axis=1)).mean(1)], axis=1)
 
 
-def discrepancy(real: Array, y_real: npt.NDArray[np.str_], sim: Array, y_sim: npt.NDArray[np.str_]) -> float:
-    """Mean over classes, statistics and channels of the capped terms (module docstring)."""
+def discrepancy(real: Array, y_real: npt.NDArray[np.str_], sim: Array, y_sim: npt.NDArray[np.str_],
+                detected: npt.NDArray[np.bool_]) -> float:
+    """Mean over classes, statistics and channels of the capped terms (module docstring);
+    `detected` flags the simulated examples whose fault the guard noticed."""
     terms = []
     for c in sorted(set(y_real)):
         r, s = trace_statistics(real[y_real == c]), trace_statistics(sim[y_sim == c])
+        wrong = float(np.mean(detected[y_sim == c] == (c == "normal"))) if len(s) else 1.0
         if len(s) == 0:
             terms.append(np.full(r.shape[1:], TERM_CAP))
             continue
@@ -93,7 +109,7 @@ def discrepancy(real: Array, y_real: npt.NDArray[np.str_], sim: Array, y_sim: np
         sd_r, sd_s = r.std(0) + floor, s.std(0) + floor
         shift = ((s.mean(0) - r.mean(0)) / sd_r) ** 2
         spread = np.log(sd_s / sd_r) ** 2
-        terms.append(np.minimum(shift + spread, TERM_CAP))
+        terms.append((1.0 - wrong) * np.minimum(shift + spread, TERM_CAP) + wrong * TERM_CAP)
     return float(np.mean(terms))
 
 
@@ -112,7 +128,7 @@ class Objective:
                 sim = generate(problem, self.examples, self.seed)
                 s = np.asarray([e.trace for e in sim], dtype=float)
                 y = np.asarray([e.labels["behaviour"] for e in sim], dtype=str)
-                out[problem] = discrepancy(traces, labels, s, y)
+                out[problem] = discrepancy(traces, labels, s, y, np.asarray([e.detected for e in sim]))
         out["total"] = float(np.mean(list(out.values())))
         return out
 

@@ -13,6 +13,7 @@ with how many simulated channel means lie within one real sd of the real mean. P
     python benchmarks/sim_to_real.py [--examples 200] [--seed 5] [--data DIR]
                                      [--problems approach-grasp,approach-ungrasp]
                                      [--real approach-grasp=PATH ...] [--calibration FILE] [--no-skil]
+                                     [--figures DIR]
 
 A real file whose labels are not exactly those of its problem is refused (exit status 2, the file,
 the line and the label named).
@@ -35,6 +36,8 @@ sys.path.insert(0, str(ROOT))
 
 from cell import calibration  # noqa: E402
 from cell.dataset import PROBLEMS, generate  # noqa: E402
+from cell.errors import RenderError  # noqa: E402
+from cell.render import draw_class_envelopes  # noqa: E402
 from skil.data import MEASURED_TRACES, DataFormatError, read_examples  # noqa: E402
 from skil.induction import SKIL  # noqa: E402
 
@@ -126,8 +129,10 @@ def _rounded(v: npt.ArrayLike) -> list[float]:
     return [round(float(x), 1) for x in np.asarray(v, dtype=float)]
 
 
-def measure(problem: str, real_path: Path, examples: int, seed: int, skil: bool) -> dict[str, object]:
-    """The transfer figures of one problem."""
+def measure(problem: str, real_path: Path, examples: int, seed: int, skil: bool,
+            figure: Path | None = None) -> dict[str, object]:
+    """The transfer figures of one problem; with `figure`, also its classes' real and simulated
+    envelopes drawn to that .svg file."""
     real, y_real = read_real(real_path, problem)
     start = time.perf_counter()
     sim_examples = generate(problem, examples, seed)
@@ -154,7 +159,12 @@ def measure(problem: str, real_path: Path, examples: int, seed: int, skil: bool)
         within_total += within
         classes[c] = {"real": rs, "sim": ss, "means_within_one_real_sd": within,
                       "recall": {k: round(float(np.mean(p[y_real == c] == c)), 3) for k, p in predicted.items()}}
+    report: dict[str, object] = {"figure": str(figure)} if figure is not None else {}
+    if figure is not None:
+        draw_class_envelopes(figure, [(c, real[y_real == c], sim[y_sim == c]) for c in PROBLEMS[problem].classes],
+                             f"{problem}: {real_path.name} (grey) against the simulated cell (blue)")
     return {
+        **report,
         "real_file": str(real_path), "real_examples": len(real), "sim_examples": len(sim),
         "sim_detected": sum(e.detected for e in sim_examples), "sim_seconds": round(simulating, 2),
         "accuracy": {k: round(float(np.mean(p == y_real)), 3) for k, p in predicted.items()},
@@ -187,6 +197,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="the real file of a problem (default DATA/<uci>.data.txt)")
     parser.add_argument("--calibration", help="the cell's parameter file to simulate with (default: cell/calibration.json)")
     parser.add_argument("--no-skil", action="store_true", help="leave out the SKIL learner")
+    parser.add_argument("--figures", metavar="DIR",
+                        help="also draw each problem's class envelopes, real and simulated, to DIR/sim_to_real_<problem>.svg")
     args = parser.parse_args(argv)
     problems = [p for p in args.problems.split(",") if p]
     unknown = [p for p in problems if p not in PROBLEMS]
@@ -207,8 +219,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         report["calibration"] = str(args.calibration or calibration.PATH)
         with calibration.using(cal):
             report["problems"] = {p: measure(p, real.get(p, Path(args.data) / f"{PROBLEMS[p].uci}.data.txt"),
-                                             args.examples, args.seed, not args.no_skil) for p in problems}
-    except (RefusedFile, calibration.CalibrationError) as e:
+                                             args.examples, args.seed, not args.no_skil,
+                                             Path(args.figures) / f"sim_to_real_{p}.svg" if args.figures else None)
+                                  for p in problems}
+    except (RefusedFile, calibration.CalibrationError, RenderError) as e:
         print(f"sim_to_real: {e}", file=sys.stderr)
         return 2
     report["seconds"] = round(time.perf_counter() - start, 1)

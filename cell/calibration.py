@@ -1,8 +1,8 @@
 """The cell's trace-relevant physical parameters, read once from `calibration.json` beside this module.
 
 What the knowledge base does not describe: the lumped dynamics of the wrist, the vertical contact
-and servo, the sensor's drift of tare between runs, and the physical ranges of the injected faults
-(what a magnitude from 0 to 1 spans). The tool and part masses, the sensor's offsets and noise and
+and servo, the controller's braking on a stop, the sensor's tare drift, and the physical ranges of
+the injected faults (what a magnitude from 0 to 1 spans). The tool and part masses, the sensor's offsets and noise and
 the vertical force limit stay frames of the knowledge base (`examples/cranfield/cell.golog`).
 `benchmarks/calibrate.py` fits these parameters to the real UCI traces and rewrites the file only
 when the fit improves its objective; `using(calibration)` lets it try one without the file.
@@ -38,6 +38,8 @@ class Calibration:
     servo_kp: float                          # N/m, z servo
     servo_kd: float                          # N s/m
     quill_mass: float                        # kg, the vertical axis's moving mass without the tool
+    stop_time: float                         # s the controller's stop takes to bring the arm to rest along its path
+    trip_time: float                         # s the vertical axis may push at its force limit before the overload stop
     offset_drift: float                      # counts, sd of the sensor's tare change between runs
     collision_mass_min: float                # kg, an unexpected object at magnitude 0 ...
     collision_mass_span: float               # ... plus this times the magnitude
@@ -47,8 +49,16 @@ class Calibration:
     band_high: float                         # top lies: drawn uniformly in [band_low, band_high]
     obstruction_log_k_min: float             # log10 N/m of an obstruction at magnitude 0 ...
     obstruction_log_k_span: float            # ... plus this times the magnitude
+    front_log_k_min: float                   # log10 N/m of an object in front of a gripper going down, at magnitude 0 ...
+    front_log_k_span: float                  # ... plus this times the magnitude
     obstruction_height_min: float            # m, an obstruction under a finger at magnitude 0 ...
     obstruction_height_span: float           # ... plus this times the magnitude
+    obstruction_yield_min: float             # N a finger presses on an obstruction's edge before it slides off: at least ...
+    obstruction_yield_span: float            # ... plus this times a uniform draw
+    obstruction_give_max: float              # m an obstruction under a held part may give, lying tilted (uniform up to this) ...
+    obstruction_give_load: float             # ... resisting with up to this load (N) before it lies flat and bears
+    obstruction_offset_max: float            # m off the held part's centre an obstruction under it lies at most (uniform)
+    obstruction_slope_max: float             # sideways push per newton down of a tilted obstruction's top (uniform up to this)
 
     def __post_init__(self) -> None:
         for f in fields(self):

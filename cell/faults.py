@@ -12,12 +12,11 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pymunk
 
 from .errors import FaultError
 from .kinematics import Pose
 from .layout import PartType
-from .world import Part, Push, World
+from .world import Part, Push, World, body_of, extent_along
 
 if TYPE_CHECKING:
     from .server import OperationalServer
@@ -99,21 +98,6 @@ def _side_vector(direction: tuple[float, float], side: str) -> tuple[float, floa
     return {"front": (dx, dy), "back": (-dx, -dy), "left": (-dy, dx), "right": (dy, -dx)}[side]
 
 
-def _extent(shape: pymunk.Shape, center: pymunk.Vec2d, u: tuple[float, float]) -> float:
-    """How far the shape reaches from `center` along unit vector u."""
-    body = _body(shape)
-    if isinstance(shape, pymunk.Poly):
-        return max((body.local_to_world(v) - center).dot(u) for v in shape.get_vertices())
-    return shape.radius + (body.position - center).dot(u)
-
-
-def _body(shape: pymunk.Shape) -> pymunk.Body:
-    """The body a shape of the cell is on (every one is on one)."""
-    if shape.body is None:
-        raise FaultError("a shape of the cell is on no body")
-    return shape.body
-
-
 def _path_time(start: Pose, goals: list[Pose], vmax: float, amax: float) -> float:
     """About how long the path takes: its length at full speed, plus the time to speed up and slow
     down in each leg (a new leg where the path turns by more than 20 degrees; a transfer's points
@@ -173,7 +157,9 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
     if fault.kind == "collision":
         path = _sideways_path(start, goals)
         mass = cal.collision_mass_min + cal.collision_mass_span * m
-        if not fault.moving:
+        if not fault.moving and fault.side == "front" and w.held is None and _descends(goals):
+            info.update(_in_the_descent(w, fault, goals))
+        elif not fault.moving:
             where, direction = _along(path, fault.at)
             obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(0.03, 1.0, mass), (where.x, where.y), 0.0,
                              kind="obstacle", angle=rng.uniform(0, math.pi))
@@ -181,7 +167,7 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
             perp = (-direction[1], direction[0])
             target = w.held.shape if (fault.where != "tool" and w.held) else \
                 (w.tool_shapes[0] if w.tool else None)
-            reach = (_extent(target, _body(target).position, perp) if target is not None else 0.02) + 0.015
+            reach = (extent_along(target, body_of(target).position, perp) if target is not None else 0.02) + 0.015
             off = float(rng.choice([-1.0, 1.0])) * (1.0 - m) * 0.9 * reach
             # stand it on the path where it touches nothing else (moving back towards the start)
             for f in np.arange(fault.at, 0.2, -0.05):
@@ -209,7 +195,7 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
                 u = _side_vector(direction, fault.side)
                 target = world.held.shape if (fault.where != "tool" and world.held) else world.tool_shapes[0]
                 center = world.wrist.position
-                reach = _extent(target, center, u)
+                reach = extent_along(target, center, u)
                 lo, hi = _band(world, fault, world.z, rng)
                 size = 0.03
                 pos = (center.x + u[0] * (reach + size * 0.75 + 0.004), center.y + u[1] * (reach + size * 0.75 + 0.004))
@@ -217,17 +203,14 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
                                      kind="obstacle")
                 world._drop_friction(obj)
                 _stand(world, obj, max(0.0, hi - 0.06) if lo is None else lo, hi)
+                obj.entity.bears = False       # in flight: it bounces off the tool, nothing comes to rest on it
                 v = world.wrist.velocity
                 obj.body.velocity = (v.x - u[0] * speed_rel, v.y - u[1] * speed_rel)
-
-                def lands(wd: World, o: Part = obj) -> None:
-                    wd._add_table_friction(o)
 
                 def leaves(wd: World, o: Part = obj) -> None:
                     if o.name in wd.obstacles:
                         wd.remove_part(o.name)
 
-                world.events.append((world.t + 0.12, lands))
                 # a thrown object flies past and leaves the work area: a second after the hit it is
                 # gone (long after the 15 samples a trace keeps), where one standing in the way stays
                 world.events.append((world.t + THROWN_OBJECT_GONE, leaves))
@@ -240,17 +223,25 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
         goal = goals[-1]
         stiffness = 10 ** (cal.obstruction_log_k_min + cal.obstruction_log_k_span * m)
         held = w.held
+        give, yield_load, slope = 0.0, None, (0.0, 0.0)
         if held is not None:
             # something lies where the part is put down; no taller than the part will have come down
             # by the time it is over it, so that it is met from above
             size = 0.03
-            x, y = goal.x, goal.y
+            # under the part's footprint, not necessarily under its centre (the load then has a moment)
+            r, a = cal.obstruction_offset_max * math.sqrt(rng.uniform()), rng.uniform(0, 2 * math.pi)
+            x, y = goal.x + r * math.cos(a), goal.y + r * math.sin(a)
             bottom = goal.z - w.hang
             prev = goals[-2] if len(goals) > 1 else start
             run = math.hypot(goal.x - prev.x, goal.y - prev.y)
             reach = held.type.radius + size
             still_to_come = (prev.z - goal.z) * (1.0 if run <= reach else reach / run)
-            height = min((0.002 + 0.012 * m) * rng.uniform(0.6, 1.0), 0.7 * still_to_come)
+            rigid = min((0.002 + 0.012 * m) * rng.uniform(0.6, 1.0), 0.7 * still_to_come)
+            # it may lie tilted: its top first gives under a light load until it lies flat
+            give = min(cal.obstruction_give_max * rng.uniform(), 0.7 * still_to_come - rigid)
+            height = rigid + give
+            tilt, b = cal.obstruction_slope_max * rng.uniform(), rng.uniform(0, 2 * math.pi)
+            slope = (tilt * math.cos(b), tilt * math.sin(b))
         else:
             # something lies under a finger at the grasp position
             side = rng.choice([-1.0, 1.0])
@@ -260,14 +251,22 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
             size = 0.016
             bottom = goal.z
             height = (cal.obstruction_height_min + cal.obstruction_height_span * m) * rng.uniform(0.6, 1.0)
+            # a finger meets it on an edge, which it slides off when pressed hard enough
+            yield_load = cal.obstruction_yield_min + cal.obstruction_yield_span * rng.uniform()
         obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(size, 1.0, 2.0), (x, y), 0.0,
                          kind="obstacle")
         support = w._support(obj.shape, bottom + 1e-4, exclude=(obj.entity,))
         obj.entity.zlo, obj.entity.zhi = support, max(support, bottom) + height
-        obj.entity.stiffness = stiffness
+        obj.entity.stiffness, obj.entity.yield_load, obj.entity.slope = stiffness, yield_load, slope
+        if give > 0:
+            obj.entity.give, obj.entity.give_stiffness = give, cal.obstruction_give_load / give
         w._drop_friction(obj)
         obj.body.body_type = obj.body.KINEMATIC
         info.update(object=obj.name, stiffness=round(stiffness), top=round(obj.entity.zhi, 4))
+        if yield_load is not None:
+            info.update(yield_load=round(yield_load, 1))
+        if give > 0:
+            info.update(give_mm=round(give * 1000, 2))
     elif fault.kind == "misplaced_part":
         part = _target_part(w, fault)
         ang = rng.uniform(0, 2 * math.pi) if fault.direction is None else fault.direction
@@ -328,6 +327,29 @@ def inject(server: OperationalServer, fault: Fault, goals: list[Pose], rng: np.r
         w.jammed.add(feeder)
         info.update(feeder=feeder)
     return info
+
+
+def _descends(goals: list[Pose]) -> bool:
+    """Whether the path ends going straight down (an approach's last leg)."""
+    return len(goals) > 1 and math.hypot(goals[-1].x - goals[-2].x, goals[-1].y - goals[-2].y) < 1e-3 \
+        and goals[-2].z - goals[-1].z > 0.01
+
+
+def _in_the_descent(w: World, fault: Fault, goals: list[Pose]) -> dict[str, object]:
+    """A front collision of an empty gripper going down: a fixed object lies in front of it, on
+    what it goes down to and between the open jaws, and the palm meets its top `fault.at` of the way
+    down (early, while the descent still speeds up). Its top gives way by the calibrated stiffness."""
+    tool = w._attached("a collision in the descent")
+    top_leg, goal = goals[-2], goals[-1]
+    size = min(0.03, 0.6 * tool.jaw[1])          # clear of the fingers, which straddle it
+    obj = w.add_part(f"object_{len(w.obstacles) + 1}", _box_type(size, 1.0, 2.0), (goal.x, goal.y), 0.0,
+                     kind="obstacle", angle=goal.theta)
+    met = top_leg.z - (1.0 - fault.at) * (top_leg.z - goal.z)     # the tool centre point's height then
+    _stand(w, obj, None, met + tool.finger_length)
+    obj.entity.stiffness = 10 ** (w.cal.front_log_k_min + w.cal.front_log_k_span * fault.magnitude)
+    w._drop_friction(obj)
+    obj.body.body_type = obj.body.KINEMATIC
+    return {"object": obj.name, "stiffness": round(obj.entity.stiffness), "top": round(obj.entity.zhi, 4)}
 
 
 def _touches(world: World, obj: Part) -> bool:

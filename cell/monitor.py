@@ -161,6 +161,14 @@ class Monitor:
         else:
             self.base = np.zeros(6)
 
+    def tare(self, samples: int = 5) -> None:
+        """Zero the force/torque sensor on the mean of the most recent samples (the baseline and the
+        last reading move with the zero, so the d-conditions keep their meaning)."""
+        n = min(samples, self.count, self.capacity)
+        change = self.sensor.tare(self.window(self.count - n, self.count).mean(axis=0))
+        self.base = self.base + change
+        self.last = self.last + change
+
     # ------------------------------------------------------------ traces
     def window(self, start: int, stop: int) -> np.ndarray:
         """Samples with absolute indices [start, stop) still in the ring buffer."""

@@ -484,3 +484,53 @@ def _svg_series(panels: list[tuple[str, dict[str, list[float]]]], xlabel: str, t
     out.append(f'<text x="{left + pw / 2}" y="{len(panels) * (ph + 30) + 40}" text-anchor="middle">{escape(xlabel)}</text>')
     out.append("</svg>\n")
     return "\n".join(out)
+
+
+def draw_class_envelopes(out: str | Path, rows: Sequence[tuple[str, np.ndarray, np.ndarray]], title: str,
+                         first: str = "real", second: str = "simulated") -> dict[str, object]:
+    """Per class (a row: label, traces of the first set, traces of the second; traces are examples x
+    15 x 6) and channel (a column), the band of mean ± sd over the samples of the first set (grey)
+    with that of the second (blue) and both means, to an .svg file: how far simulated classes look
+    like real ones. Each panel has its own scale, given by its top and bottom values."""
+    out = Path(out)
+    if out.suffix.lower() != ".svg":
+        raise RenderError(f"{out}: class envelopes are drawn as .svg")
+    if not rows:
+        raise RenderError(f"{out}: no classes to draw")
+    pw, ph, gap, left, top = 128, 84, 18, 96, 44
+    width, height = left + len(CHANNELS) * (pw + gap), top + len(rows) * (ph + gap) + 24
+    svg = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif" '
+           'font-size="9">', f'<text x="8" y="14" font-size="12">{escape(title)}</text>',
+           f'<rect x="{left}" y="22" width="10" height="8" fill="#bdbdbd"/>'
+           f'<text x="{left + 14}" y="30">{escape(first)} (mean ± sd)</text>',
+           f'<rect x="{left + 150}" y="22" width="10" height="8" fill="#9ecae1" fill-opacity="0.7"/>'
+           f'<text x="{left + 164}" y="30">{escape(second)} (mean ± sd)</text>']
+    for r, (label, a, b) in enumerate(rows):
+        oy = top + r * (ph + gap)
+        svg.append(f'<text x="8" y="{oy + ph / 2}">{escape(label)}</text>')
+        svg.append(f'<text x="8" y="{oy + ph / 2 + 11}" fill="#636363">{len(a)} / {len(b)}</text>')
+        bands = [(np.asarray(t, float).mean(0), np.asarray(t, float).std(0)) for t in (a, b) if len(t)]
+        for c, channel in enumerate(CHANNELS):
+            ox = left + c * (pw + gap)
+            lo = min(float((m[:, c] - s[:, c]).min()) for m, s in bands)
+            hi = max(float((m[:, c] + s[:, c]).max()) for m, s in bands)
+            span = max(hi - lo, 1.0)
+
+            def P(i: int, v: float, ox: float = ox, oy: float = oy, lo: float = lo, span: float = span) -> str:
+                return f"{ox + i / 14 * pw:.1f},{oy + ph - (v - lo) / span * ph:.1f}"
+            svg.append(f'<rect x="{ox}" y="{oy}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>')
+            if r == 0:
+                svg.append(f'<text x="{ox + pw / 2}" y="{oy - 4}" text-anchor="middle">{escape(channel)}</text>')
+            svg.append(f'<text x="{ox + 2}" y="{oy + 9}" fill="#636363">{hi:.0f}</text>')
+            svg.append(f'<text x="{ox + 2}" y="{oy + ph - 2}" fill="#636363">{lo:.0f}</text>')
+            for (m, s), fill, line in zip(bands, ("#bdbdbd", "#9ecae1"), ("#525252", "#3182bd")):
+                n = len(m)
+                edge = [P(i, m[i, c] + s[i, c]) for i in range(n)] + [P(i, m[i, c] - s[i, c]) for i in reversed(range(n))]
+                svg.append(f'<polygon points="{" ".join(edge)}" fill="{fill}" fill-opacity="0.6" stroke="none"/>')
+                svg.append(f'<polyline points="{" ".join(P(i, m[i, c]) for i in range(n))}" fill="none" '
+                           f'stroke="{line}" stroke-width="1.2"/>')
+    svg.append(f'<text x="{left}" y="{height - 6}" fill="#636363">samples 1 to 15 ({UCI_SAMPLE_MS} ms apart) after '
+               'the detection; counts; the figures beside a class: examples of each set</text>')
+    svg.append("</svg>\n")
+    _write(out, "\n".join(svg))
+    return {"file": str(out)}

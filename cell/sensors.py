@@ -27,6 +27,7 @@ class ForceTorqueSensor:
         self.rng = rng
         scale = np.array([spec.force_resolution] * 3 + [spec.torque_resolution] * 3)
         self.inv_scale = 1.0 / scale
+        self.drift = drift
         self.offsets = np.asarray(spec.offsets) + rng.normal(0.0, drift, 6)   # tare drifts between runs
         self.noise = np.asarray(spec.noise)
         self._block = np.empty((0, 6))
@@ -46,6 +47,13 @@ class ForceTorqueSensor:
         fx, fy, fz, mx, my, mz = load
         v = np.array([fx * c + fy * s, fx * s - fy * c, fz, mx * c + my * s, mx * s - my * c, -mz])
         return np.rint(v * self.inv_scale + self.offsets + self._next_noise()).astype(np.int64)
+
+    def tare(self, counts: np.ndarray) -> np.ndarray:
+        """Zero the sensor on `counts` (a mean of readings at rest), as the controller does: the
+        load then read reads 0, up to a drift of the new zero; returns the change of the zero."""
+        change = -np.asarray(counts, float) + self.rng.normal(0.0, self.drift, 6)
+        self.offsets = self.offsets + change
+        return change
 
     def to_si(self, counts: np.ndarray) -> np.ndarray:
         """Counts back to newtons and newton metres (offsets removed)."""

@@ -63,6 +63,7 @@ AT_TOLERANCE = 0.004
 FOLLOW_START = 0.002, math.radians(2.0)   # m, rad: how near the arm a path to follow must start
 RELEASE_MARGIN = 50.0           # counts: how much harder a contact a motion leaves may press before it stops
 SETTLE_SAMPLES, SETTLED = 60, 12.0   # settle: wait at most 60 samples for the load to vary by 12 counts or less
+TARE_SAMPLES = 5                # the sensor is zeroed on the mean of this many samples
 IDLE_SAMPLES = TRACE_LENGTH     # a resource operation that moves nothing lasts one trace
 PALLET_SAMPLES = 95             # the pallet system takes 2 s to exchange a pallet
 
@@ -155,6 +156,9 @@ class OperationalServer:
             if part is None:
                 raise OperationError(f"stage: unknown part '{hold}'")
             w.teleport(self.location(hold))
+            for _ in range(TARE_SAMPLES):
+                self.monitor.sample()
+            self.monitor.tare(TARE_SAMPLES)     # as grasp does
             w.hold(part)
         if pose is not None:
             w.teleport(pose)
@@ -520,7 +524,7 @@ class OperationalServer:
         if res.ok and held is None:
             res.outcome, res.reason = Outcome.DROPPED, "the part left the jaws on the way down"
         elif res.ok and held is not None:
-            support, _ = w.held_support(SEAT_TOLERANCE)
+            support = w.held_support(SEAT_TOLERANCE).height
             gap = held.entity.zlo - support
             if gap > SEAT_TOLERANCE:
                 res.outcome, res.reason = Outcome.NOT_SEATED, (f"the target was reached, but nothing holds the part "
@@ -594,9 +598,10 @@ class OperationalServer:
         start = m.count
         m.set_baseline()
         part = self._part_between_fingers(tool)
-        for _ in range(5):
+        for _ in range(TARE_SAMPLES):
             m.sample()
         if part is not None and tool.jaw[0] <= part.type.grasp_width + part.oversize <= tool.jaw[1]:
+            m.tare(TARE_SAMPLES)     # zeroed as the jaws close, the part still in its pocket: it then reads its own load
             w.hold(part)
             if obj is None or part.name == obj:
                 outcome, reason = Outcome.HOLDING, f"holding {part.name}"
@@ -605,7 +610,7 @@ class OperationalServer:
         else:
             w.set_jaw(tool.jaw[0])
             outcome, reason = Outcome.NOTHING_GRASPED, "the jaws closed on nothing"
-        for _ in range(IDLE_SAMPLES - 5):
+        for _ in range(IDLE_SAMPLES - TARE_SAMPLES):
             m.sample()
         return self._result("grasp", tool.name, {"object": obj} if obj else {}, outcome, reason, start)
 

@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import pymunk
@@ -77,6 +77,22 @@ class Entity:
     zlo: float
     zhi: float
     stiffness: float | None = None  # N/m of its top surface when pressed down on; None: the cell's contact
+    bears: bool = True              # whether it can hold up what presses down on it (an object in flight cannot)
+    yield_load: float | None = None  # N a finger may press on its edge before it slides off and is pushed aside
+    give: float = 0.0                # m its top gives under a light load (a tilted object pressed flat) ...
+    give_stiffness: float = 0.0      # ... with this stiffness, before it bears with `stiffness`
+    slope: tuple[float, float] = (0.0, 0.0)  # sideways push (x, y) per newton pressed down on it: a tilted top
+
+
+class Support(NamedTuple):
+    """The highest surface under something that moves down: its top (m; -1 for none) and how it
+    pushes back when pressed into (N/m; the first `give` metres with `give_stiffness`)."""
+    height: float
+    stiffness: float
+    give: float = 0.0
+    give_stiffness: float = 0.0
+    point: tuple[float, float] | None = None    # where it bears (world x, y), if not under the centre
+    slope: tuple[float, float] = (0.0, 0.0)     # sideways push per newton of its vertical load
 
 
 @dataclass
@@ -256,6 +272,35 @@ class JointReference:
         return out
 
 
+class StoppingReference:
+    """A reference brought to rest along its own path: from t0 its time runs on ever slower, to a
+    standstill `braking` seconds later (the controller's stop decelerates the arm; it does not
+    freeze it where it was when the stop was asked)."""
+
+    def __init__(self, ref: MotionReference, t0: float, braking: float) -> None:
+        self.ref, self.t0, self.braking = ref, t0, braking
+        self.duration = braking
+        self.goal = ref.at(self._warp(t0 + braking)[0])[0]
+
+    def _warp(self, t: float) -> tuple[float, float]:
+        """The followed reference's time at t, and its speed factor (1 at t0, falling to 0)."""
+        tau = min(max(t - self.t0, 0.0), self.braking)
+        return self.t0 + tau - tau * tau / (2 * self.braking), 1.0 - tau / self.braking
+
+    def at(self, t: float) -> tuple[Pose, Velocity]:
+        tw, f = self._warp(t)
+        pose, v = self.ref.at(tw)
+        return pose, (v[0] * f, v[1] * f, v[2] * f)
+
+    def done(self, t: float) -> bool:
+        return t - self.t0 >= self.braking
+
+    def setpoint(self, t: float, kin: Scara, q2_now: float, q_now: tuple[float, float]) -> Setpoint:
+        tw, f = self._warp(t)
+        q1d, q2d, w1, w2, z, vz, theta = self.ref.setpoint(tw, kin, q2_now, q_now)
+        return q1d, q2d, w1 * f, w2 * f, z, vz * f, theta
+
+
 class World:
     """The simulated cell; advance it with `sample()` one sensor period at a time."""
 
@@ -296,6 +341,7 @@ class World:
         self._robot_mask = -1
         self._tops: dict[int, tuple[tuple[object, ...], float]] = {}
         self.n_part = 0.0             # vertical load on the held part's bottom (for its drag)
+        self.n_tool = 0.0             # vertical load on the fingers' tips
         self._build_static()
         self._build_arm()
         self._place_objects()
@@ -390,6 +436,8 @@ class World:
         self.grip_capacity = 0.0     # N of friction the jaws can give
         self.grip_scale = 1.0        # < 1 while a slip fault weakens the grip (until the part is let go)
         self.slip = 0.0              # m the held part has slid down in the jaws
+        self.z_saturated = 0.0       # s the vertical servo has pushed down at its force limit, without a break
+        self.z_tripped = False       # the overload stop: the vertical position loop is open until the next motion
         self.hang = 0.0              # m from the held part's bottom to the tool centre point
         self.grasp_offset = pymunk.Vec2d(0.0, 0.0)    # where the held part was in the jaws when grasped
         self.grasp_angle = 0.0                         # and its angle to them
@@ -652,23 +700,29 @@ class World:
         p = self.wrist.position
         return Pose(float(p.x), float(p.y), self.z, float(self.wrist.angle))
 
+    def _start(self, ref: MotionReference) -> None:
+        """Follow a new reference: a new motion, which also resets the overload stop."""
+        self.ref = ref
+        self.z_saturated, self.z_tripped = 0.0, False
+
     def command(self, goal: Pose, vmax: float, amax: float, what: str = "target", joint: bool = False) -> None:
         """Start a move from the current reference to `goal`: a straight line, or (joint) a
         joint-space point-to-point move."""
         self.kin.check(goal, what)
-        start = self.ref.at(self.t)[0]
+        # after the overload stop the axis is where the contact left it, not where its reference was
+        start = self.pose() if self.z_tripped else self.ref.at(self.t)[0]
         if joint:
             q_start = self.kin.inverse(start.x, start.y, near=self.joints())
-            self.ref = JointReference(self.kin, start, goal, q_start, self.t, vmax, amax)
+            self._start(JointReference(self.kin, start, goal, q_start, self.t, vmax, amax))
         else:
-            self.ref = Reference(start, goal, self.t, vmax, amax)
+            self._start(Reference(start, goal, self.t, vmax, amax))
 
     def follow(self, poses: np.ndarray) -> None:
         """Start following a path: poses (x, y, z, theta) one sensor period apart, from the current
         reference on (its first pose is where the reference is now; each is checked for reach)."""
         for x, y, z, theta in poses:
             self.kin.check(Pose(x, y, z, theta), "trajectory point")
-        self.ref = TrajectoryReference(poses, self.t, self.dt_sample)
+        self._start(TrajectoryReference(poses, self.t, self.dt_sample))
 
     def teleport(self, pose: Pose) -> None:
         """Put the arm (and what it holds) at `pose` at rest, without simulating the way there."""
@@ -676,7 +730,7 @@ class World:
         q1, q2 = self.kin.inverse(pose.x, pose.y)
         self._set_joints(q1, q2, pose.theta)
         self.z, self.vz, self.az = pose.z, 0.0, 0.0
-        self.ref = Reference(pose, pose, self.t, 0.1, 1.0)
+        self._start(Reference(pose, pose, self.t, 0.1, 1.0))
         self._last_wrist_v = (0.0, 0.0)
         if self.held:
             b = self.held.body
@@ -695,10 +749,14 @@ class World:
 
     def hold_still(self) -> None:
         """Make the current pose the reference (after the pose's meaning changed: a tool put on or off)."""
-        self.ref = Reference(self.pose(), self.pose(), self.t, 0.1, 1.0)
+        self._start(Reference(self.pose(), self.pose(), self.t, 0.1, 1.0))
 
     def stop(self) -> None:
-        """Freeze the reference where it is now (the controller's stop)."""
+        """The controller's stop: the reference decelerates along its path to rest within the
+        calibrated braking time (frozen where it is now if that is 0)."""
+        if self.cal.stop_time > 0:
+            self.ref = StoppingReference(self.ref, self.t, self.cal.stop_time)
+            return
         pose, _ = self.ref.at(self.t)
         self.ref = Reference(pose, pose, self.t, 0.1, 1.0)
 
@@ -723,29 +781,33 @@ class World:
 
     def _support(self, shape: pymunk.Shape, bottom: float, exclude: Iterable[Entity] = ()) -> float:
         """Height of the highest surface under `shape` that lies below `bottom` (the table is 0)."""
-        return self._support_k(shape, bottom, exclude)[0]
+        return self._support_under(shape, bottom, exclude).height
 
-    def _support_k(self, shape: pymunk.Shape, bottom: float, exclude: Iterable[Entity] = ()) -> tuple[float, float]:
-        """(height, stiffness) of the highest surface under `shape` below `bottom`, leaving out the
+    def _support_under(self, shape: pymunk.Shape, bottom: float, exclude: Iterable[Entity] = ()) -> Support:
+        """The highest surface under `shape` below `bottom` (the table's at 0), leaving out the
         entities in `exclude`."""
         exclude = tuple(exclude)
-        h, k, name = 0.0, self.cal.contact_stiffness, None
+        best, found = Support(0.0, self.cal.contact_stiffness), None
         for hit in self.space.shape_query(shape):
             e = getattr(hit.shape, "entity", None)
-            if e is None or e.kind in ("tool", "finger") or any(e is x for x in exclude):
+            if e is None or e.kind in ("tool", "finger") or not e.bears or any(e is x for x in exclude):
                 continue
             # a surface already pressed on stays a support however deep a soft one is pushed in
-            if (e.zhi <= bottom or e.name in self.z_contacts) and e.zhi > h:
-                h, k, name = e.zhi, self.cal.contact_stiffness if e.stiffness is None else e.stiffness, e.name
-        if name is not None:
-            self._found.add(name)
-        return h, k
+            if (e.zhi <= bottom or e.name in self.z_contacts) and e.zhi > best.height:
+                k = self.cal.contact_stiffness if e.stiffness is None else e.stiffness
+                best = Support(e.zhi, k, e.give, e.give_stiffness, _overlap_centre(shape, hit.shape), e.slope)
+                found = e.name
+        if found is not None:
+            self._found.add(found)
+        return best
 
-    def _contact(self, pen: float, v: float, k: float) -> float:
+    def _contact(self, pen: float, v: float, surface: Support) -> float:
+        """The vertical load of a surface pressed `pen` metres into at `v` m/s (up positive)."""
         if pen <= 0:
             return 0.0
-        k0 = self.cal.contact_stiffness
-        return max(0.0, k * pen - self.cal.contact_damping * math.sqrt(k / k0) * v)
+        k = surface.stiffness if pen > surface.give else surface.give_stiffness
+        elastic = surface.give_stiffness * min(pen, surface.give) + surface.stiffness * max(pen - surface.give, 0.0)
+        return max(0.0, elastic - self.cal.contact_damping * math.sqrt(k / self.cal.contact_stiffness) * v)
 
     def sample(self) -> np.ndarray:
         """Advance one sensor period; returns the mean wrist load over it (Fx Fy Fz Tx Ty Tz, SI, world z up)."""
@@ -754,7 +816,27 @@ class World:
         self._update_robot_mask()
         for _ in range(SUBSTEPS):
             self._step()
+        self._yield_under_fingers()
         return self._acc / SUBSTEPS
+
+    def _yield_under_fingers(self) -> None:
+        """An object a finger presses on harder than its yield load slides off the finger's edge:
+        it is pushed aside, out from under the tool, and stays on the table."""
+        if self.n_tool <= 0:
+            return
+        for name in sorted(self.z_contacts):
+            ob = self.obstacles.get(name)
+            if ob is None or ob.entity.yield_load is None or self.n_tool <= ob.entity.yield_load:
+                continue
+            ob.entity.yield_load = None
+            c, p = self.wrist.position, ob.body.position
+            d = p - c
+            u = d / d.length if d.length > 1e-9 else pymunk.Vec2d(1.0, 0.0)
+            reach = max(extent_along(s, c, u) for s in self.tool_shapes)
+            away = reach + ob.type.radius + 0.002 - d.dot(u)
+            ob.body.position = p + u * max(away, 0.0)
+            self.space.reindex_shapes_for_body(ob.body)
+            self.z_contacts = self.z_contacts - {name}
 
     def _step(self) -> None:
         dt, t = self.dt, self.t
@@ -798,6 +880,11 @@ class World:
         held = self.held
         if held is not None:
             if self.n_part > 0:
+                # a tilted surface pushes the part pressed on it sideways, where it bears
+                sx, sy = self._supports[1].slope
+                if sx or sy:
+                    px, py = self._supports[1].point or (held.body.position.x, held.body.position.y)
+                    held.body.apply_force_at_world_point((sx * self.n_part, sy * self.n_part), (px, py))
                 # a part pressed onto a surface drags on it while it moves
                 v = held.body.velocity
                 speed = math.hypot(v.x, v.y)
@@ -837,7 +924,7 @@ class World:
         m_p = held.type.mass if held else 0.0
         mq = self.cal.quill_mass + m_tool
         m_all = mq + m_p
-        h_tool, k_tool, h_part, k_part = self._supports
+        tool_support, part_support = self._supports
         engaged = self._mating_states() if held and self.matings else []
         h = self.dt / Z_SUBSTEPS
         cap = self.grip_capacity * self.grip_scale
@@ -846,15 +933,22 @@ class World:
         z, vz, slip, hang = self.z, self.vz, self.slip, self.hang
         fz_sum = n_t_sum = n_p_sum = 0.0
         a = 0.0
+        trip_time, saturated, tripped = self.cal.trip_time, self.z_saturated, self.z_tripped
         for _ in range(Z_SUBSTEPS):
-            servo = m_all * G + kp * (z_d - z) + kd * (vz_d - vz)
-            servo = min(max(servo, -zmax), zmax + m_all * G)
-            n_t = contact(h_tool - z, vz, k_tool) if h_tool >= 0 else 0.0
+            if tripped:
+                servo = m_all * G - kd * vz      # it holds its weight and no longer pushes
+            else:
+                servo = m_all * G + kp * (z_d - z) + kd * (vz_d - vz)
+                saturated = saturated + h if servo <= -zmax else 0.0
+                servo = min(max(servo, -zmax), zmax + m_all * G)
+                # the overload stop: an axis blocked at its force limit for trip_time opens its position loop
+                tripped = saturated >= trip_time
+            n_t = contact(tool_support.height - z, vz, tool_support) if tool_support.height >= 0 else 0.0
             n_p = f = 0.0
             if held is not None:
                 bottom = z - hang + slip
-                if h_part >= 0:
-                    n_p = contact(h_part - bottom, vz, k_part)
+                if part_support.height >= 0:
+                    n_p = contact(part_support.height - bottom, vz, part_support)
                 if engaged:
                     n_p += self._mating_resistance(engaged, bottom)
                 # assume the part sticks in the jaws; f is the friction they give it (up)
@@ -872,8 +966,10 @@ class World:
             n_t_sum += n_t
             n_p_sum += n_p
         self.z, self.vz, self.slip, self.az = z, vz, slip, a
+        self.z_saturated, self.z_tripped = saturated, tripped
         n_t, n_p = n_t_sum / Z_SUBSTEPS, n_p_sum / Z_SUBSTEPS
         self.n_part = n_p
+        self.n_tool = n_t
         self.z_contacts = self._found if (n_t > 0 or n_p > 0) else set()
         if held is not None and (slip > hang or self._past_fingertips(held)):
             self._drop_held()
@@ -884,10 +980,11 @@ class World:
             mx += dy * n_t
             my -= dx * n_t
         if held is not None:
-            d = held.body.position - self.wrist.position
-            load = n_p - m_p * G
-            mx += d.y * load
-            my -= d.x * load
+            # the part's weight acts at its centre, the load from below where the support bears
+            c, w = held.body.position, self.wrist.position
+            px, py = part_support.point or (c.x, c.y)
+            mx += (py - w.y) * n_p - (c.y - w.y) * m_p * G
+            my -= (px - w.x) * n_p - (c.x - w.x) * m_p * G
         return fz_sum / Z_SUBSTEPS, mx, my
 
     def _update_robot_mask(self) -> None:
@@ -915,41 +1012,40 @@ class World:
             self._tops[category] = (key, top)
         return self._tops[category][1]
 
-    def _find_supports(self) -> tuple[float, float, float, float]:
+    def _find_supports(self) -> tuple[Support, Support]:
         """What lies under the fingers and under the held part, looked up once per sensor sample.
 
         A surface counts as lying under when its top is below the bottom of what moves over it, with the
         margin the vertical motion can use up within one sample."""
         held = self.held
         tol = LATERAL_OVERLAP + abs(self.vz) * self.dt_sample
-        h_tool = h_part = -1.0
-        k_tool = k_part = self.cal.contact_stiffness
+        none = Support(-1.0, self.cal.contact_stiffness)
+        tool_support = part_support = none
         self._found = set()
         if self.tool and self.z < self.low_zone:
             length = self.tool.finger_length
-            h_tool, k_tool = max(self._support_k(s, self.z + tol) for s in self.tool_shapes[1:])
-            h_palm, k_palm = self._support_k(self.tool_shapes[0], self.z + length + tol,
-                                             exclude=(held.entity,) if held else ())
-            if h_palm - length > h_tool:
-                h_tool, k_tool = h_palm - length, k_palm
+            tool_support = max(self._support_under(s, self.z + tol) for s in self.tool_shapes[1:])
+            palm = self._support_under(self.tool_shapes[0], self.z + length + tol, exclude=(held.entity,) if held else ())
+            if palm.height - length > tool_support.height:
+                tool_support = palm._replace(height=palm.height - length)
         if held and held.entity.zlo < self.low_zone:
-            h_part, k_part = self.held_support(tol)
-        return h_tool, k_tool, h_part, k_part
+            part_support = self.held_support(tol)
+        return tool_support, part_support
 
-    def held_support(self, tol: float) -> tuple[float, float]:
-        """(height, stiffness) of what holds the held part up from below: the highest surface under
-        it (within `tol` above its bottom), the parts whose features have captured it letting it
-        pass, or the floor of a blind hole it is in."""
+    def held_support(self, tol: float) -> Support:
+        """What holds the held part up from below: the highest surface under it (within `tol` above
+        its bottom), the parts whose features have captured it letting it pass, or the floor of a
+        blind hole it is in."""
         held = self.held
         if held is None:
             raise OperationError("held_support: the jaws hold no part")
         bottom = held.entity.zlo + tol
         captured = [m for m, (_, _, _, ok) in zip(self.matings, self._mating_states()) if ok]
-        h, k = self._support_k(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
+        support = self._support_under(held.shape, bottom, exclude=(held.entity, *(m.host.entity for m in captured)))
         for m in captured:
-            if m.floor is not None and h < m.floor <= bottom:
-                h, k = m.floor, self.cal.contact_stiffness
-        return h, k
+            if m.floor is not None and support.height < m.floor <= bottom:
+                support = Support(m.floor, self.cal.contact_stiffness)
+        return support
 
     def _finger_load_point(self) -> tuple[float, float]:
         """Offset (world) from the axis to where the fingers bear, weighted to the lower support."""
@@ -1145,6 +1241,28 @@ class World:
     def off_table(self) -> list[str]:
         return [p.name for p in list(self.parts.values()) + list(self.obstacles.values())
                 if not self.layout.on_table(*p.position)]
+
+
+def extent_along(shape: pymunk.Shape, center: pymunk.Vec2d, u: tuple[float, float]) -> float:
+    """How far the shape reaches from `center` along unit vector u."""
+    body = body_of(shape)
+    if isinstance(shape, pymunk.Poly):
+        return max((body.local_to_world(v) - center).dot(u) for v in shape.get_vertices())
+    offset = shape.offset if isinstance(shape, pymunk.Circle) else (0.0, 0.0)
+    return shape.radius + (body.local_to_world(offset) - center).dot(u)
+
+
+def body_of(shape: pymunk.Shape) -> pymunk.Body:
+    """The body a shape of the cell is on (every one is on one)."""
+    if shape.body is None:
+        raise OperationError("a shape of the cell is on no body")
+    return shape.body
+
+
+def _overlap_centre(a: pymunk.Shape, b: pymunk.Shape) -> tuple[float, float]:
+    """The centre of where two footprints' bounding boxes overlap (where one bears on the other)."""
+    ba, bb = a.bb, b.bb
+    return ((max(ba.left, bb.left) + min(ba.right, bb.right)) / 2, (max(ba.bottom, bb.bottom) + min(ba.top, bb.top)) / 2)
 
 
 def _penetration(hit: pymunk.ShapeQueryInfo, shape: pymunk.Shape) -> float:

@@ -43,6 +43,8 @@ if TYPE_CHECKING:
     from .classification import LearnedDiagnosis
 
 ROOT_CLASSES = ("external_exception", "system_fault")
+# how far beyond its band (in band widths) a completed operation's trace may stray and still be nominal
+MARGINAL = 0.25
 
 
 @dataclass(frozen=True)
@@ -299,12 +301,13 @@ def confirmed(kb: KnowledgeBase, learned: LearnedDiagnosis | None, step: TaskOpe
     """Whether a deviation is an execution failure (seed 001: diagnosis first verifies that one
     occurred). An operation that failed, was refused or whose goals the sensors contradict is one.
     An operation that did what it should (its outcome a success) but whose trace left its
-    monitoring profile is one when the part it carried is gone from the jaws, or when the learned
-    classifier of its situation (one of seed 000's problems) calls the trace a failure, or when its
-    situation is one of those problems and no classifier was learned for it; an operation of no
-    such situation, having done what it should, is one when its trace left the band by more than
-    the band is wide, else it only met something the nominal runs never did (parts placed by a
-    recovery lie a little otherwise)."""
+    monitoring profile is one when the part it carried is gone from the jaws; when its situation is
+    one of seed 000's problems, its trace left the band by more than a quarter of the band's width
+    (MARGINAL) and the learned classifier of the situation calls it a failure, or none was learned;
+    when its situation is none of them and its trace left the band by more than the band is wide.
+    Else it only met what the nominal runs never did: parts placed by a recovery lie a little
+    otherwise, and a recovery's own motions start and end where no nominal run's do, so their
+    traces may stray just outside a band learned from 20 runs."""
     if deviation.kind is not DeviationKind.ENVELOPE or deviation.result is None or not deviation.result.ok:
         return True
     if context is not None and context.held is not None and not deviation.observation.get("held"):
@@ -315,8 +318,12 @@ def confirmed(kb: KnowledgeBase, learned: LearnedDiagnosis | None, step: TaskOpe
     position = next((i for i, o in enumerate(step.elementary) if o is op), None)
     following = step.elementary[position + 1] if position is not None and position + 1 < len(step.elementary) else None
     problems = situation(op, context or Context(), following) & set(PROBLEMS)
+    beyond = max((max(e.low - e.value, e.value - e.high) / max(e.high - e.low, 1e-9) for e in deviation.excursions),
+                 default=0.0)
     if not problems:
-        return any(max(e.low - e.value, e.value - e.high) > e.high - e.low for e in deviation.excursions)
+        return beyond > 1.0
+    if beyond <= MARGINAL:
+        return False
     if learned is None or not any(p in learned for p in problems):
         return True
     _, labels, _ = learned_failure(kb, learned, step, deviation, context or Context())

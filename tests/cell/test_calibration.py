@@ -95,3 +95,40 @@ def test_the_fit_leaves_the_file_alone_unless_the_objective_improved(tmp_path, c
     assert calibrate.main(["--data", str(DATA), "--out", str(out), "--evaluations", "0", "--examples", "10"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["improved"] is False and report["written"] is False and out.read_bytes() == before
+
+
+def test_sim_to_real_draws_each_problem_s_class_envelopes(tmp_path, capsys):
+    import xml.etree.ElementTree as ET
+
+    from benchmarks import sim_to_real
+    if not (DATA / "lp4.data.txt").exists():
+        pytest.skip(f"real data not found at {DATA}")
+    assert sim_to_real.main(["--data", str(DATA), "--problems", "approach-ungrasp", "--examples", "12",
+                             "--no-skil", "--figures", str(tmp_path)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    figure = tmp_path / "sim_to_real_approach-ungrasp.svg"
+    assert report["problems"]["approach-ungrasp"]["figure"] == str(figure)
+    texts = [t.text for t in ET.parse(figure).getroot().iter("{http://www.w3.org/2000/svg}text")]
+    assert {"normal", "collision", "obstruction", "Fz", "Tx"} <= set(texts)
+
+
+def test_class_envelopes_show_both_sets_on_each_panel_s_own_scale(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    from cell.errors import RenderError
+    from cell.render import draw_class_envelopes
+    rng = np.random.default_rng(0)
+    small, large = rng.normal(0, 1, (5, 15, 6)), rng.normal(-3000, 100, (7, 15, 6))
+    out = tmp_path / "e.svg"
+    draw_class_envelopes(out, [("quiet", small, small + 1), ("pressed", large, large), ("one set", small, small[:0])],
+                         "test")
+    root = ET.parse(out).getroot()
+    ns = "{http://www.w3.org/2000/svg}"
+    assert len(root.findall(f"{ns}polygon")) == 6 * (2 + 2 + 1)      # a band per set and panel
+    texts = [t.text for t in root.iter(f"{ns}text")]
+    assert "5 / 5" in texts and "7 / 7" in texts and "5 / 0" in texts
+    assert any(t.startswith("-3") for t in texts if t and t[1:].isdigit())   # the pressed row's own scale
+    with pytest.raises(RenderError, match="svg"):
+        draw_class_envelopes(tmp_path / "e.png", [("quiet", small, small)], "test")
+    with pytest.raises(RenderError, match="no classes"):
+        draw_class_envelopes(out, [], "test")

@@ -54,14 +54,19 @@ def test_generated_files_have_the_uci_layout_and_the_problem_labels(examples):
 
 
 def test_normal_traces_look_like_the_real_ones(examples, real_lp1):
-    """Counts of the same order as the UCI data: Fz near the gripper's weight (about 60), quiet
-    lateral channels."""
+    """Counts of the same order as the UCI data, quiet lateral channels, and Fz near the empty
+    gripper's weight (about 60, lp1) on the way to a grasp; carrying a part, near the part's weight
+    alone (the sensor is zeroed as the jaws close on it: 6 to 23 counts in the real lp4)."""
     problem, ex = examples
     normal = np.array([e.trace for e in ex if e.labels["behaviour"] == "normal"])
     assert len(normal)
     fz = normal[:, :, 2].mean()
-    assert 45 < fz < 100
     assert np.abs(np.median(normal[:, :, [0, 1, 3, 4, 5]], axis=(0, 1))).max() < 8
+    if problem != "approach-grasp":
+        # the median: a few normal approaches to ungrasp touch down early (docs/sim_to_real.md)
+        assert 3 < np.median(normal[:, :, 2]) < 30
+        return
+    assert 45 < fz < 100
     labels, traces = parse_uci(real_lp1)
     real = np.array([t for t, lab in zip(traces, labels) if lab == "normal"])
     assert abs(np.median(real[:, :, 2]) - np.median(normal[:, :, 2])) < 30

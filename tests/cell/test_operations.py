@@ -105,8 +105,12 @@ def test_the_gripper_load_tracks_tool_and_part_weight():
     assert empty[2] == pytest.approx((s.layout.robot.flange_mass + s.layout.tools["gp_1"].mass) * 9.81, abs=0.6)
     s.stage(hold="sp_o1")
     s.depart()
-    loaded = s.sensor.to_si(np.median(s.dwell(20).trace, axis=0))
-    assert loaded[2] - empty[2] == pytest.approx(s.layout.part_types["side_plate"].mass * 9.81, abs=0.5)
+    counts = np.median(s.dwell(20).trace, axis=0)
+    loaded = s.sensor.to_si(counts)
+    weight = s.layout.part_types["side_plate"].mass * 9.81
+    assert loaded[2] - empty[2] == pytest.approx(weight, abs=0.5)
+    # the sensor was zeroed as the jaws closed on the part (the real lp4 reads 6 to 23 counts)
+    assert counts[2] * s.layout.sensor.force_resolution == pytest.approx(weight, abs=1.0)
 
 
 def plate_in_fixture(seed):
@@ -160,7 +164,9 @@ def test_a_part_that_misses_its_hole_lands_on_the_plate_and_stops():
     s.transfer(tuple(target[:2]) + (200, 0))
     r = s.insert(tuple(target))
     assert r.outcome is Outcome.GUARD
-    assert s.world.held.entity.zlo == pytest.approx(s.world.parts["sp_o1"].entity.zhi, abs=1e-3)
+    # on the plate: the stop brakes the arm along its path (cell.calibration stop_time), so it
+    # presses on into the stiff penalty contact by up to the force limit over its stiffness (1.8 mm)
+    assert s.world.held.entity.zlo == pytest.approx(s.world.parts["sp_o1"].entity.zhi, abs=2e-3)
 
 
 def test_an_operation_the_cell_cannot_execute_is_refused_and_nothing_changes():

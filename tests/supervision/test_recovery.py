@@ -42,13 +42,19 @@ def supervise(kb, seed, provocations, store, tutor=True, learned=True, assume=Tr
 DEFECTIVE = [Provocation(100, "insertion", "defective", 0.9)]
 
 
+def recovered_by(recoverer):
+    """How each failure was recovered, leaving out the deviations that were no failure (a step that
+    went on: a recovery's own motion straying just outside a band, docs/supervisor.md)."""
+    return [r.by for r in recoverer.records if r.by != "unconfirmed"]
+
+
 def test_a_defective_part_is_recovered_by_the_tutor_then_by_the_episode_learned_from_it(tmp_path):
     """Without assumptions, the causes that disagree (the part or the plate it goes into) need the tutor."""
     store = EpisodeStore(tmp_path / "episodes.sqlite")
     supervisor, schedule, recoverer, report = supervise(KB_FILE, 1, DEFECTIVE, store, assume=False)
     assert schedule.injected and schedule.injected[0].fault.kind == "defective_part"
     bad = schedule.injected[0].fault.target
-    assert [r.by for r in recoverer.records] == ["tutor"]
+    assert recovered_by(recoverer) == ["tutor"]
     assert any(p.startswith(("discard_object(", "discard_displaced_object(")) and bad in p
                for p in recoverer.records[0].plan)
     assert report.completed and report.final.ok
@@ -58,7 +64,7 @@ def test_a_defective_part_is_recovered_by_the_tutor_then_by_the_episode_learned_
     assert len(store) == 1
     # the next assembly meets the same failure: the episode recovers it, the tutor is not asked
     supervisor, schedule, recoverer, report = supervise(KB_FILE, 2, DEFECTIVE, store, assume=False)
-    assert [r.by for r in recoverer.records] == ["episode"] and recoverer.tutor.calls == 0
+    assert recovered_by(recoverer) == ["episode"] and recoverer.tutor.calls == 0
     assert report.completed and store.get(1).successes == 1
 
 
@@ -72,7 +78,7 @@ def test_when_the_sensors_cannot_tell_the_causes_apart_the_likeliest_is_assumed_
     diagnosis = recoverer.diagnoses[0]
     assert not diagnosis.unique and "the sensors rule out unexpected_object" in diagnosis.notes
     assert [c.name for c in diagnosis.causes][:2] == ["defective_part", "defective_host"]
-    assert [r.by for r in recoverer.records] == ["replan"] and recoverer.tutor.calls == 0
+    assert recovered_by(recoverer) == ["replan"] and recoverer.tutor.calls == 0
     assert recoverer.records[0].note == "assumed defective_part"
     # the part jammed may have moved in the jaws: it goes into the bin all the same
     assert ("object_displaced_in_robot", bad, supervisor.cell.robot) in diagnosis.state
@@ -106,7 +112,7 @@ def test_the_camera_rules_out_an_object_in_the_way_and_a_collision_is_recovered_
     assert len(schedule.injected) == 2
     first = recoverer.diagnoses[0]
     assert first.failure == "collision" and first.unique and "the sensors rule out unexpected_object" in first.notes
-    assert [r.by for r in recoverer.records] == ["replan", "episode"] and recoverer.tutor.calls == 0
+    assert recovered_by(recoverer) == ["replan", "episode"] and recoverer.tutor.calls == 0
     assert report.completed and supervisor.account_parts() == []
 
 
@@ -164,7 +170,7 @@ def test_when_no_cause_leaves_a_trace_the_supervisor_replans_without_the_tutor(t
     supervisor, schedule, recoverer, report = supervise(kb, 1, [Provocation(40, "approach-grasp", "collision", 0.9)],
                                                         EpisodeStore())
     assert recoverer.diagnoses[0].unique
-    assert [r.by for r in recoverer.records] == ["replan"] and recoverer.tutor.calls == 0
+    assert recovered_by(recoverer) == ["replan"] and recoverer.tutor.calls == 0
     assert report.completed
 
 
@@ -192,7 +198,7 @@ def test_a_part_missing_from_its_feeder_is_replaced_by_the_next_the_feeder_prese
     assert diagnosis.step.operator == "pick_part_from_feeder" and diagnosis.failure == "grasp_failure"
     assert [c.name for c in diagnosis.causes] == ["missing_part", "feeder_jammed", "misplaced_part", "feeder_stock_empty"]
     assert {"the sensors rule out tool_breakdown", "the sensors rule out missing_tool"} <= set(diagnosis.notes)
-    assert [r.by for r in recoverer.records] == ["replan"] and recoverer.records[0].plan[0].startswith("feed_part(")
+    assert recovered_by(recoverer) == ["replan"] and recoverer.records[0].plan[0].startswith("feed_part(")
     assert report.completed and supervisor.account_parts() == []
 
 
@@ -326,7 +332,7 @@ def test_a_person_at_the_prompt_gives_the_recovery_and_it_is_learned():
                         f"discard_displaced_object(sony_scara, gp_1, {diagnosis.held})", ""])
     recoverer.on_diagnosis = script
     report = supervisor.run(faults=schedule, recoverer=recoverer)
-    assert tutor.calls == 1 and [r.by for r in recoverer.records] == ["tutor"], \
+    assert tutor.calls == 1 and recovered_by(recoverer) == ["tutor"], \
         [(r.operation, r.failure, r.by, r.plan, r.note) for r in recoverer.records]
     assert any(line.startswith("failure: mating_failure") for line in shown)
     assert any("discard_displaced_object" in line for line in shown if isinstance(line, str) and "," in line)

@@ -240,6 +240,7 @@ def install(engine: Engine) -> None:
     d("otherwise", 0, lambda e: True)
     d("fail", 0, lambda e: False)
     d("false", 0, lambda e: False)
+    d("repeat", 0, _repeat, deterministic=False)
     d("var", 1, lambda e, x: isinstance(deref(x), Var))
     d("nonvar", 1, lambda e, x: not isinstance(deref(x), Var))
     d("atom", 1, lambda e, x: isinstance(deref(x), str))
@@ -350,6 +351,12 @@ def _library() -> tuple:
     text = Path(__file__).with_name("library.pl").read_text()
     return tuple(Struct(":-", (item.head, item.body)) for item in parse(text, "golog/library.pl")
                  if isinstance(item, Clause))   # it holds only clauses
+
+
+def _repeat(engine: Engine) -> Iterator[bool]:
+    """``repeat/0``: succeeds again each time it is backtracked into."""
+    while True:
+        yield True
 
 
 def _unifiable(engine: Engine, a: Term, b: Term) -> bool:

@@ -328,15 +328,15 @@ def install(engine: Engine) -> None:
     d("current_predicate", 1, _current_predicate, deterministic=False)
 
     # output
-    d("write", 1, lambda e, t: _out(e, term_to_text(t, quoted=False)))
-    d("print", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
-    d("writeq", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
-    d("write_canonical", 1, lambda e, t: _out(e, term_to_text(t, quoted=True)))
-    d("writeln", 1, lambda e, t: _out(e, term_to_text(t, quoted=False) + "\n"))
+    d("write", 1, lambda e, t: _out(e, term_to_text(t, quoted=False, operators=e.operators)))
+    d("print", 1, lambda e, t: _out(e, term_to_text(t, quoted=True, operators=e.operators)))
+    d("writeq", 1, lambda e, t: _out(e, term_to_text(t, quoted=True, operators=e.operators)))
+    d("write_canonical", 1, lambda e, t: _out(e, term_to_text(t, quoted=True, operators=e.operators)))
+    d("writeln", 1, lambda e, t: _out(e, term_to_text(t, quoted=False, operators=e.operators) + "\n"))
     d("nl", 0, lambda e: _out(e, "\n"))
     d("tab", 1, lambda e, n: _out(e, " " * _buildable(_integer_value(n))))
-    d("format", 1, lambda e, f: _out(e, _format(_text_of(f), [])))
-    d("format", 2, lambda e, f, a: _out(e, _format(_text_of(f), _format_args(a))))
+    d("format", 1, lambda e, f: _out(e, _format(e, _text_of(f), [])))
+    d("format", 2, lambda e, f, a: _out(e, _format(e, _text_of(f), _format_args(a))))
     d("format", 3, _format_to)
 
     for clause in _library():
@@ -603,11 +603,11 @@ def _atom_string(engine: Engine, atom: Term, string: Term) -> bool:
 def _term_to_atom(engine: Engine, term: Term, atom: Term) -> bool:
     term = deref(term)
     if not isinstance(term, Var):
-        return engine.unify(atom, term_to_text(term))
-    from golog.reader import GologSyntaxError, read_term
+        return engine.unify(atom, term_to_text(term, operators=engine.operators))
+    from golog.reader import GologSyntaxError, Reader
 
     try:
-        return engine.unify(term, read_term(_text_of(atom)))
+        return engine.unify(term, Reader(engine.operators).read_term(_text_of(atom)))
     except GologSyntaxError as error:
         raise syntax_error(error.message) from None
 
@@ -975,7 +975,9 @@ def _format_args(args: Term) -> list[Term]:
     return items if items is not None else [args]
 
 
-def _format(fmt: str, args: list[Term]) -> str:
+def _format(engine: Engine, fmt: str, args: list[Term]) -> str:
+    """The text of ``format/2``; terms are written with the engine's operators."""
+    operators = engine.operators
     out, i, args = [], 0, list(args)
 
     def take() -> Term:
@@ -997,9 +999,9 @@ def _format(fmt: str, args: list[Term]) -> str:
         directive = fmt[i] if i < len(fmt) else ""
         i += 1
         if directive == "w":
-            out.append(term_to_text(take(), quoted=False))
+            out.append(term_to_text(take(), quoted=False, operators=operators))
         elif directive in ("q", "p"):
-            out.append(term_to_text(take(), quoted=True))
+            out.append(term_to_text(take(), quoted=True, operators=operators))
         elif directive == "a":
             out.append(_text_of(take()))
         elif directive == "d":
@@ -1044,7 +1046,7 @@ def _format_to(engine: Engine, sink: Term, fmt: Term, args: Term) -> bool:
     sink = deref(sink)
     if isinstance(sink, Var):
         raise instantiation_error()
-    text = _format(_text_of(fmt), _format_args(args))
+    text = _format(engine, _text_of(fmt), _format_args(args))
     if isinstance(sink, Struct) and len(sink.args) == 1 and sink.name in ("atom", "string", "codes"):
         values: dict[str, Term] = {"atom": text, "string": String(text), "codes": make_list([ord(c) for c in text])}
         value = values[sink.name]

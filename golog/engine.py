@@ -13,6 +13,7 @@ from typing import Any, NoReturn, Protocol, TypeAlias, cast
 
 from golog.compiler import compile_clause
 from golog.errors import PrologError, existence_error, instantiation_error, permission_error, resource_error, type_error
+from golog.operators import STANDARD
 from golog.terms import NIL, String, Struct, Term, Var, bind_unify, deref, rename, resolve, undo
 
 #: A continuation: the frame ``(procedure, arguments, cut barrier, next continuation)``, ended by
@@ -199,6 +200,8 @@ class Engine:
         self.fallback: Fallback | None = None
         self.inferences = 0
         self._definitions = 0
+        #: The operators of this engine's reader and writer: the standard ones, until ``op/3``.
+        self.operators = STANDARD.copy()
         from golog import builtins
 
         builtins.install(self)

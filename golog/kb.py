@@ -13,7 +13,8 @@ from golog.engine import ClauseEntry, Engine, Procedure, TextOutput
 from golog.errors import GologError, PrologError, describe, permission_error
 from golog.files import write_atomically
 from golog.frames import Demon, FrameError, FrameStore
-from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, default_reader
+from golog.operators import OperatorTable
+from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, Reader
 from golog.show import frame_text
 from golog.terms import String, Struct, Term, Var, deref, list_items, make_list, resolve, term_variables
 from golog.writer import Writer, atom_text, term_to_text
@@ -56,7 +57,8 @@ class KnowledgeBase:
     def __init__(self, output: TextOutput | None = None) -> None:
         self.engine = Engine(output)
         self.frames = FrameStore(call=self._call_procedure)
-        self.reader = default_reader()
+        #: Reads with the engine's operators: a file's ``:- op(...)`` changes how it reads on.
+        self.reader = Reader(self.engine.operators)
         self.procedures: dict[str, PythonProcedure] = {}
         self.warnings: list[str] = []
         self._loads: list[_Load] = []    # innermost last
@@ -141,7 +143,7 @@ class KnowledgeBase:
         return self.frames.get_values(frame, slot)
 
     def show_frame(self, name: Term) -> str:
-        return frame_text(self.frames.frame(name))
+        return frame_text(self.frames.frame(name), self.engine.operators)
 
     # loading
     def load(self, path: str | os.PathLike, trusted: bool = False) -> None:
@@ -300,20 +302,23 @@ class KnowledgeBase:
 
     def to_text(self) -> str:
         """The whole knowledge base as text that :meth:`load_text` reads back equal."""
+        operators = self.engine.operators
         parts = ["% Golog knowledge base"]
         relations = [r for r in self.frames.relations.values() if not r.implicit]
         if relations:
             parts.append("\n".join(
-                f":- new_relation({atom_text(r.name)}, {'transitive' if r.transitive else 'intransitive'}, "
-                f"{term_to_text(r.restriction.to_term())}, {atom_text(r.inverse) if r.inverse else 'nil'})."
+                f":- new_relation({atom_text(r.name, operators=operators)}, "
+                f"{'transitive' if r.transitive else 'intransitive'}, "
+                f"{term_to_text(r.restriction.to_term(), operators=operators)}, "
+                f"{atom_text(r.inverse, operators=operators) if r.inverse else 'nil'})."
                 for r in relations))
-        parts.extend(frame_text(frame) for frame in self.frames.frames.values())
+        parts.extend(frame_text(frame, operators) for frame in self.frames.frames.values())
         clauses = []
         for proc in self.user_procedures():
             if proc.dynamic:
-                clauses.append(f":- dynamic {atom_text(proc.name)}/{proc.arity}.")
+                clauses.append(f":- dynamic {atom_text(proc.name, operators=operators)}/{proc.arity}.")
             for entry in proc.clauses:
-                clauses.append(clause_text(entry.head, entry.body))
+                clauses.append(clause_text(entry.head, entry.body, operators))
         if clauses:
             parts.append("\n".join(clauses))
         if not self.frames.demons_enabled:
@@ -337,9 +342,10 @@ class KnowledgeBase:
         return relations, frames, clauses
 
 
-def clause_text(head: Term, body: Term) -> str:
-    """A clause as text, one body goal per line."""
-    writer = Writer()
+def clause_text(head: Term, body: Term, operators: OperatorTable | None = None) -> str:
+    """A clause as text, one body goal per line, written with ``operators`` (the standard
+    table when None)."""
+    writer = Writer(operators=operators)
     body = deref(body)
     writer.prepare(Struct(":-", (head, body)))
     if body == "true":

@@ -23,7 +23,7 @@ import sys
 from dataclasses import dataclass, field
 
 from golog.errors import GologError
-from golog.operators import infix, prefix
+from golog.operators import STANDARD, OperatorTable
 from golog.terms import NIL, String, Struct, Term, Var, make_list
 
 
@@ -160,8 +160,10 @@ def _last_line(text: str) -> tuple[int, str]:
 class _ItemParser:
     """Reads the items of one text, in order: the tokens of an item, then its terms."""
 
-    def __init__(self, text: str, filename: str) -> None:
+    def __init__(self, text: str, filename: str, operators: OperatorTable) -> None:
         self.text, self.filename = text, filename
+        #: The operators the terms are read with (a directive of the text may change them).
+        self.operators = operators
         self.pos = 0                         # where the next item's tokens start
         self.line, self.line_pos = 1, 0      # the line number at offset line_pos
         self.kinds: list[int] = []
@@ -236,7 +238,7 @@ class _ItemParser:
                     kind = FUNCTOR
                 else:                            # `name (`: a functor, unless the name is an operator
                     name = found.group(group - 1)                   # type: ignore[union-attr]
-                    if infix(name) or prefix(name):   # `X is (A+B)`: an operator, then a parenthesis
+                    if name in self.operators:     # `X is (A+B)`: an operator, then a parenthesis
                         kinds.append(NAME)
                         values.append(name)
                         starts.append(start)
@@ -343,7 +345,7 @@ class _ItemParser:
                     break
             elif kind != NAME and kind != SYMBOL:
                 break
-            op = infix(name)
+            op = self.operators.infix(name)
             if op is None:
                 break
             op_priority, op_type = op
@@ -420,11 +422,11 @@ class _ItemParser:
             return -(int(value, 0) if value[:2] in ("0x", "0o", "0b") else
                      self._code(value, self.starts[i]) if value.startswith("0'") else
                      int(value) if kind == INT else float(value)), 0
-        op = prefix(name)
+        op = self.operators.prefix(name)
         if kind == END or kind == SLOT or kind == PUNCT and value in _CLOSING:
             return name, 0                       # an atom, even an operator's: `f(-, +)`, `X = (is)`
         if op is None:
-            if infix(name) is None:
+            if self.operators.infix(name) is None:
                 return name, 0
             self.i = i - 1                       # `X = / a`: an operator as an operand of another
             raise self.unexpected("a term (an operator is an atom alone between brackets or "
@@ -443,7 +445,7 @@ class _ItemParser:
         i = self.i
         kind, value = self.kinds[i], self.values[i]
         if kind in (NAME, SYMBOL, PUNCT) and self.kinds[i + 1] == PUNCT and self.values[i + 1] == ")" \
-                and (infix(value) or prefix(value)):  # `(,)`, `(-)`: an operator as an atom
+                and value in self.operators:  # `(,)`, `(-)`: an operator as an atom
             self.i = i + 2
             return value
         term = self.term(1200, False)
@@ -487,7 +489,11 @@ class _ItemParser:
 
 
 class Reader:
-    """Parses knowledge-base text."""
+    """Parses knowledge-base text with the operators of ``operators`` (the standard table when
+    None): an engine's table, which ``op/3`` changes, for a reader of its knowledge base."""
+
+    def __init__(self, operators: OperatorTable | None = None) -> None:
+        self.operators = operators if operators is not None else STANDARD
 
     def parse(self, text: str, filename: str = "<text>") -> list[Item]:
         """All items of ``text``: Clause, Directive, Query and FrameDef objects."""
@@ -496,7 +502,7 @@ class Reader:
         # recursion without growing the C stack, so a deep term needs only a higher limit.
         sys.setrecursionlimit(max(limit, 1_000_000))
         try:
-            return _ItemParser(text, filename).items()
+            return _ItemParser(text, filename, self.operators).items()
         finally:
             sys.setrecursionlimit(limit)
 

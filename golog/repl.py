@@ -22,6 +22,7 @@ from typing import Protocol, TextIO
 from golog.errors import PrologError
 from golog.frames import FrameError, FrameStore
 from golog.kb import KnowledgeBase, LoadError
+from golog.operators import OperatorTable
 from golog.reader import Directive, GologSyntaxError, Query
 from golog.terms import Struct, Term, Var, deref
 from golog.writer import Writer, term_to_text
@@ -219,7 +220,7 @@ class Browser:
                 if not variables:
                     yield []
                     return
-                yield binding_lines(variables) or ["true"]
+                yield binding_lines(variables, self.kb.engine.operators) or ["true"]
         finally:
             solutions.close()
 
@@ -303,7 +304,7 @@ class Browser:
         if not argument:
             self._error("usage: :slots FRAME")
             return
-        self._say("\n".join(slot_lines(self.kb.frames, argument)))
+        self._say("\n".join(slot_lines(self.kb.frames, argument, self.kb.engine.operators)))
 
     def list_frames(self, argument: str) -> None:
         pattern = argument or "*"
@@ -441,10 +442,11 @@ def syntax_error_text(message: str, filename: str, line: int, column: int, sourc
     return f"{filename}:{line}:{column}: syntax error: {message}\n  {source_line}\n  {caret}"
 
 
-def binding_lines(variables: dict[str, Var]) -> list[str]:
+def binding_lines(variables: dict[str, Var], operators: OperatorTable | None = None) -> list[str]:
     """``Name = value`` for each query variable that is bound, in the query's order; unbound
-    variables print by their query names, fresh ones as ``_`` (or ``_G``n when shared)."""
-    writer = Writer(names={var: name for name, var in variables.items()})
+    variables print by their query names, fresh ones as ``_`` (or ``_G``n when shared). Values
+    are written with ``operators`` (the standard table when None)."""
+    writer = Writer(names={var: name for name, var in variables.items()}, operators=operators)
     bound = [(name, var) for name, var in variables.items() if deref(var) is not var]
     cyclic = {name for name, var in bound if is_cyclic(var)}
     for name, var in bound:
@@ -506,15 +508,16 @@ def taxonomy_lines(store: FrameStore, root: str | None = None) -> list[str]:
     return lines
 
 
-def slot_lines(store: FrameStore, frame: str) -> list[str]:
-    """A table of the slots ``frame`` has: name, the frame it comes from, its values."""
+def slot_lines(store: FrameStore, frame: str, operators: OperatorTable | None = None) -> list[str]:
+    """A table of the slots ``frame`` has: name, the frame it comes from, its values (written
+    with ``operators``, the standard table when None)."""
     name = store.frame(frame).name
     rows = []
     for slot, origin in store.all_slots(name):
         try:
             values = store.get_values(name, slot)
             text = "(read vetoed by a demon)" if values is None else \
-                ", ".join(term_to_text(value) for value in values)
+                ", ".join(term_to_text(value, operators=operators) for value in values)
         except (FrameError, PrologError) as error:
             text = f"(error: {error})"
         text = " ".join(text.split())

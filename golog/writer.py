@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from golog.operators import OPERATORS, infix, prefix
+from golog.operators import STANDARD, OperatorTable
 from golog.terms import CONS, NIL, String, Struct, Term, Var, deref
 
 _LETTER_ATOM = re.compile(r"[a-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)*\Z")
@@ -13,11 +13,12 @@ _SOLO = {"[]", "!", "{}", ";"}
 _NO_SPACE_INFIX = {"^", "**"}
 
 
-def atom_text(name: str, quoted: bool = True, operand: bool = True) -> str:
-    """An atom as it must be written to read back as the same atom."""
+def atom_text(name: str, quoted: bool = True, operand: bool = True, operators: OperatorTable | None = None) -> str:
+    """An atom as it must be written to read back as the same atom (with ``operators``, the
+    standard table when None)."""
     if not quoted or not operand:
         return name
-    is_operator = name in OPERATORS or name == "|"
+    is_operator = name in (operators if operators is not None else STANDARD) or name == "|"
     if name in _SOLO and name != ";":
         return name
     if (_LETTER_ATOM.match(name) or _SYMBOL_ATOM.match(name)) and not (operand and is_operator) \
@@ -82,10 +83,13 @@ def _count_vars(term: Term, counts: dict[int, int]) -> None:
 
 
 class Writer:
-    """Formats terms; ``quoted`` writes atoms and strings so that they read back unchanged."""
+    """Formats terms; ``quoted`` writes atoms and strings so that they read back unchanged, with
+    the operators of ``operators`` (the standard table when None)."""
 
-    def __init__(self, quoted: bool = True, names: dict[Var, str] | None = None) -> None:
+    def __init__(self, quoted: bool = True, names: dict[Var, str] | None = None,
+                 operators: OperatorTable | None = None) -> None:
         self.quoted = quoted
+        self.operators = operators if operators is not None else STANDARD
         self.namer = _Namer(names)
         self.counts: dict[int, int] = {}
 
@@ -106,10 +110,7 @@ class Writer:
         if isinstance(term, Var):
             return self.namer.name(term, self.counts.get(id(term), 0) <= 1)
         if isinstance(term, str):
-            text = atom_text(term, self.quoted)
-            if not self.quoted and term in OPERATORS and priority < 1200:
-                return text
-            return text
+            return atom_text(term, self.quoted, operators=self.operators)
         if isinstance(term, bool):
             raise TypeError("booleans are not Prolog terms")
         if isinstance(term, int):
@@ -132,7 +133,7 @@ class Writer:
             return self._write_list(term)
         if name == "{}" and len(args) == 1:
             return "{" + self._write(args[0], 1200) + "}"
-        if len(args) == 2 and (op := infix(name)):
+        if len(args) == 2 and (op := self.operators.infix(name)):
             op_priority, kind = op
             left_max = op_priority if kind == "yfx" else op_priority - 1
             right_max = op_priority if kind == "xfy" else op_priority - 1
@@ -146,7 +147,7 @@ class Writer:
             else:
                 text = f"{left} {symbol} {right}"
             return f"({text})" if op_priority > priority else text
-        if len(args) == 1 and (op := prefix(name)) and not _is_number(deref(args[0])):
+        if len(args) == 1 and (op := self.operators.prefix(name)) and not _is_number(deref(args[0])):
             op_priority, kind = op
             operand_max = op_priority if kind == "fy" else op_priority - 1
             operand = self._write(args[0], operand_max)
@@ -177,6 +178,8 @@ def _is_number(term: Term) -> bool:
     return isinstance(term, (int, float)) and not isinstance(term, bool)
 
 
-def term_to_text(term: Term, quoted: bool = True, names: dict[Var, str] | None = None, priority: int = 1200) -> str:
-    """``term`` in Prolog syntax; ``names`` maps variables to the names to print them with."""
-    return Writer(quoted, names).text(term, priority)
+def term_to_text(term: Term, quoted: bool = True, names: dict[Var, str] | None = None, priority: int = 1200,
+                 operators: OperatorTable | None = None) -> str:
+    """``term`` in Prolog syntax; ``names`` maps variables to the names to print them with;
+    ``operators`` is the table to write operators with (the standard one when None)."""
+    return Writer(quoted, names, operators).text(term, priority)

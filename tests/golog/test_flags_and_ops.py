@@ -11,7 +11,8 @@ import pytest
 
 from golog.engine import Engine
 from golog.errors import PrologError
-from golog.reader import Reader
+from golog.operators import STANDARD
+from golog.reader import GologSyntaxError, Reader
 from golog.terms import Struct, Term, deref, resolve
 from golog.writer import term_to_text
 
@@ -60,3 +61,20 @@ def test_repeat_succeeds_again_on_each_backtrack():
     assert run(engine, "assertz(c(0)), repeat, retract(c(N)), N1 is N + 1, assertz(c(N1)), N1 >= 3, !") \
         == [{"N": "2", "N1": "3"}]
     assert run(engine, "findall(X, (repeat, retract(c(X)), !), L)") == [{"X": "X", "L": "[3]"}]
+
+
+# operator tables
+
+def test_each_engine_reads_and_writes_with_its_own_operator_table():
+    a, b = new_engine(), new_engine()
+    assert a.operators is not b.operators and a.operators is not STANDARD
+    a.operators.add(700, "xfx", "likes")
+    likes = Struct("likes", ("x", "y"))
+    assert Reader(a.operators).read_term("x likes y") == likes
+    with pytest.raises(GologSyntaxError):
+        Reader(b.operators).read_term("x likes y")
+    assert term_to_text(likes, operators=a.operators) == "x likes y"
+    assert term_to_text(likes, operators=b.operators) == term_to_text(likes) == "likes(x, y)"
+    assert "likes" not in STANDARD and "likes" not in b.operators
+    a.operators.add(0, "xfx", "likes")
+    assert "likes" not in a.operators

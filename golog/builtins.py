@@ -327,6 +327,10 @@ def install(engine: Engine) -> None:
     d("abolish", 1, _abolish)
     d("current_predicate", 1, _current_predicate, deterministic=False)
 
+    # operators
+    d("op", 3, _op)
+    d("current_op", 3, _current_op, deterministic=False)
+
     # output
     d("write", 1, lambda e, t: _out(e, term_to_text(t, quoted=False, operators=e.operators)))
     d("print", 1, lambda e, t: _out(e, term_to_text(t, quoted=True, operators=e.operators)))
@@ -955,6 +959,83 @@ def _current_predicate(engine: Engine, spec: Term) -> Iterator[bool]:
             if engine.unify(pattern, Struct("/", (pname, parity))):
                 yield True
             engine.undo(mark)
+
+
+def _op(engine: Engine, priority: Term, specifier: Term, operator: Term) -> bool:
+    """``op/3``: declare (or, with priority 0, remove) operators of the engine's table, with
+    ISO's checks (8.14.3.3 and Cor. 2) in ISO's order; every name is checked before any changes."""
+    from golog.operators import KINDS
+
+    if any(isinstance(deref(term), Var) for term in (priority, specifier, operator)):
+        raise instantiation_error()
+    value = _integer(priority)
+    if not 0 <= value <= 1200:
+        raise domain_error("operator_priority", value)
+    type_ = deref(specifier)
+    if not isinstance(type_, str):
+        raise type_error("atom", type_)
+    kind = KINDS.get(type_)
+    if kind is None:
+        raise domain_error("operator_specifier", type_)
+    names = _operator_names(operator)
+    table = engine.operators
+    for name in names:
+        if name == ",":
+            raise permission_error("modify", "operator", name)
+        if name == "{}" or name == "|" and (kind != "infix" or 0 < value < 1001):
+            raise permission_error("create", "operator", name)
+        # ISO 6.3.4.2: no name is both an infix and a postfix operator
+        other = {"infix": "postfix", "postfix": "infix"}.get(kind)
+        if value > 0 and other is not None and table.get(other, name) is not None:
+            raise permission_error("create", "operator", name)
+    for name in names:
+        table.add(value, type_, name)
+    return True
+
+
+def _operator_names(operator: Term) -> list[str]:
+    """The names of ``op/3``'s third argument: an atom or a list of atoms (``[]`` is the
+    empty list, as in SWI-Prolog 7 and later)."""
+    operator = deref(operator)
+    if isinstance(operator, str) and operator != NIL:
+        return [operator]
+    if not isinstance(operator, (str, Struct)):
+        raise type_error("list", operator)
+    items, tail = _list_parts(operator)         # a type error for what is not a list
+    if isinstance(tail, Var):
+        raise instantiation_error()
+    names = []
+    for item in map(deref, items):
+        if isinstance(item, Var):
+            raise instantiation_error()
+        if not isinstance(item, str):
+            raise type_error("atom", item)
+        names.append(item)
+    return names
+
+
+def _current_op(engine: Engine, priority: Term, specifier: Term, operator: Term) -> Iterator[bool]:
+    """``current_op/3``: the operators of the engine's table, on backtracking; its checks are
+    SWI-Prolog's (a priority must be an integer and a specifier an atom; ISO asks domain errors)."""
+    from golog.operators import KINDS
+
+    name = deref(operator)
+    if not isinstance(name, (Var, str)):
+        raise type_error("atom", name)
+    _optional_integer(priority)
+    type_ = deref(specifier)
+    if not isinstance(type_, Var):
+        if not isinstance(type_, str):
+            raise type_error("atom", type_)
+        if type_ not in KINDS:
+            raise domain_error("operator_specifier", type_)
+    for p, t, n in list(engine.operators.operators()):
+        if isinstance(name, str) and n != name:
+            continue
+        mark = len(engine.trail)
+        if engine.unify(operator, n) and engine.unify(priority, p) and engine.unify(specifier, t):
+            yield True
+        engine.undo(mark)
 
 
 def _indicator_pattern(term: Term) -> bool:

@@ -13,7 +13,7 @@ from golog.engine import ClauseEntry, Engine, Procedure, TextOutput
 from golog.errors import GologError, PrologError, describe, permission_error
 from golog.files import write_atomically
 from golog.frames import Demon, FrameError, FrameStore
-from golog.operators import OperatorTable
+from golog.operators import STANDARD, OperatorTable
 from golog.reader import Clause, Directive, FrameDef, GologSyntaxError, Query, Reader
 from golog.show import frame_text
 from golog.terms import String, Struct, Term, Var, deref, list_items, make_list, resolve, term_variables
@@ -204,29 +204,31 @@ class KnowledgeBase:
         self._load_text(text, str(path), load)
 
     def _load_text(self, text: str, filename: str, load: _Load) -> None:
-        items = self.reader.parse(text, filename)
+        # Each item is read after the directives before it ran: `:- op(...)` changes how the
+        # rest of the file reads. A syntax error further on undoes what they did, as any error.
+        items = self.reader.iter_parse(text, filename)
         saved = self._clause_snapshot()
+        operators = self.engine.operators.copy()
         self._loads.append(load)
         try:
             with self.frames.transaction():
                 self._load_items(items, filename)
         except BaseException:
             self._restore_clauses(saved)
+            self.engine.operators.restore(operators)
             raise
         finally:
             self._loads.pop()
 
-    def _load_items(self, items: list[Clause | Directive | Query | FrameDef], filename: str) -> None:
+    def _load_items(self, items: Iterable[Clause | Directive | Query | FrameDef], filename: str) -> None:
         defined: dict[str, int] = {}
+        pending: list[FrameDef] = []
         for item in items:
             if isinstance(item, FrameDef):
                 if item.name in defined:
                     raise LoadError(filename, item.line, f"frame {item.name} is defined twice "
                                                          f"(first at line {defined[item.name]})")
                 defined[item.name] = item.line
-        pending: list[FrameDef] = []
-        for item in items:
-            if isinstance(item, FrameDef):
                 pending.append(item)
                 continue
             self._define_frames(pending, filename)
@@ -304,6 +306,9 @@ class KnowledgeBase:
         """The whole knowledge base as text that :meth:`load_text` reads back equal."""
         operators = self.engine.operators
         parts = ["% Golog knowledge base"]
+        changes = operators.changes_from(STANDARD)      # first: the rest is written with them
+        if changes:
+            parts.append("\n".join(f":- op({p}, {t}, {atom_text(n)})." for p, t, n in changes))
         relations = [r for r in self.frames.relations.values() if not r.implicit]
         if relations:
             parts.append("\n".join(

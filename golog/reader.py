@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import re
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from golog.errors import GologError
@@ -276,17 +277,22 @@ class _ItemParser:
     # items
     def items(self) -> list[Item]:
         items: list[Item] = []
-        while self.tokenize_item():
-            line = self.line_of(self.starts[0])
-            if self.kinds[0] == FRAME:
-                items.append(self.frame(line))
-                continue
-            self.scope = {}
-            term = self.term(1200, False)
-            if self.kinds[self.i] != END:
-                raise self.unexpected("an operator or '.'")
-            items.append(self.item(term, line))
+        while (item := self.next_item()) is not None:
+            items.append(item)
         return items
+
+    def next_item(self) -> Item | None:
+        """The next item, read with the operators as they are now; None at the end of the text."""
+        if not self.tokenize_item():
+            return None
+        line = self.line_of(self.starts[0])
+        if self.kinds[0] == FRAME:
+            return self.frame(line)
+        self.scope = {}
+        term = self.term(1200, False)
+        if self.kinds[self.i] != END:
+            raise self.unexpected("an operator or '.'")
+        return self.item(term, line)
 
     def item(self, term: Term, line: int) -> Clause | Directive | Query:
         if isinstance(term, Struct) and len(term.args) == 1 and term.name == ":-":
@@ -347,7 +353,15 @@ class _ItemParser:
                 break
             op = self.operators.infix(name)
             if op is None:
-                break
+                op = self.operators.postfix(name) if kind == NAME or kind == SYMBOL else None
+                if op is None:
+                    break
+                op_priority, op_type = op        # a postfix operator: `X is_true`
+                if op_priority > max_priority or priority > (op_priority if op_type == "yf" else op_priority - 1):
+                    break
+                self.i = i + 1
+                left, priority = Struct(name, (left,)), op_priority
+                continue
             op_priority, op_type = op
             if op_priority > max_priority or priority > (op_priority if op_type == "yfx" else op_priority - 1):
                 break
@@ -426,7 +440,7 @@ class _ItemParser:
         if kind == END or kind == SLOT or kind == PUNCT and value in _CLOSING:
             return name, 0                       # an atom, even an operator's: `f(-, +)`, `X = (is)`
         if op is None:
-            if self.operators.infix(name) is None:
+            if self.operators.infix(name) is None and self.operators.postfix(name) is None:
                 return name, 0
             self.i = i - 1                       # `X = / a`: an operator as an operand of another
             raise self.unexpected("a term (an operator is an atom alone between brackets or "
@@ -505,6 +519,21 @@ class Reader:
             return _ItemParser(text, filename, self.operators).items()
         finally:
             sys.setrecursionlimit(limit)
+
+    def iter_parse(self, text: str, filename: str = "<text>") -> Iterator[Item]:
+        """The items of ``text`` one at a time, each read when it is asked for: with the
+        operators (and flags) that the directives before it left, as a file loads."""
+        parser = _ItemParser(text, filename, self.operators)
+        while True:
+            limit = sys.getrecursionlimit()
+            sys.setrecursionlimit(max(limit, 1_000_000))     # as parse does, for one item
+            try:
+                item = parser.next_item()
+            finally:
+                sys.setrecursionlimit(limit)
+            if item is None:
+                return
+            yield item
 
     def read_term(self, text: str, filename: str = "<text>") -> Term:
         """One term; a final full stop is optional."""

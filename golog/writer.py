@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 
 from golog.operators import STANDARD, OperatorTable
@@ -133,7 +134,7 @@ class Writer:
             return self._write_list(term)
         if name == "{}" and len(args) == 1:
             return "{" + self._write(args[0], 1200) + "}"
-        if len(args) == 2 and (op := self.operators.infix(name)):
+        if len(args) == 2 and (op := self.operators.infix(name)) and _operator_name(name):
             op_priority, kind = op
             left_max = op_priority if kind == "yfx" else op_priority - 1
             right_max = op_priority if kind == "xfy" else op_priority - 1
@@ -147,7 +148,8 @@ class Writer:
             else:
                 text = f"{left} {symbol} {right}"
             return f"({text})" if op_priority > priority else text
-        if len(args) == 1 and (op := self.operators.prefix(name)) and not _is_number(deref(args[0])):
+        if len(args) == 1 and (op := self.operators.prefix(name)) and not _is_number(deref(args[0])) \
+                and _operator_name(name):
             op_priority, kind = op
             operand_max = op_priority if kind == "fy" else op_priority - 1
             operand = self._write(args[0], operand_max)
@@ -156,6 +158,11 @@ class Writer:
             if operand.startswith("("):
                 joiner = " "
             text = f"{symbol}{joiner}{operand}"
+            return f"({text})" if op_priority > priority else text
+        if len(args) == 1 and (op := self.operators.postfix(name)) and _operator_name(name):
+            op_priority, kind = op
+            operand = self._write(args[0], op_priority if kind == "yf" else op_priority - 1)
+            text = f"{operand} {atom_text(name, self.quoted, operand=False)}"
             return f"({text})" if op_priority > priority else text
         functor = name if not self.quoted or _LETTER_ATOM.match(name) else _quote(name)
         return functor + "(" + ", ".join(self._write(a, 999) for a in args) + ")"
@@ -172,6 +179,14 @@ class Writer:
         if tail == NIL:
             return "[" + ", ".join(items) + "]"
         return "[" + ", ".join(items) + "|" + self._write(tail, 999) + "]"
+
+
+@functools.lru_cache(maxsize=4096)
+def _operator_name(name: str) -> bool:
+    """True when the reader takes ``name`` as an operator: a name or a symbol atom written
+    unquoted, or the comma, bar or semicolon (an operator declared with another name, as
+    ``op(700, xfx, 'my op')``, is written in canonical form)."""
+    return bool(_LETTER_ATOM.match(name) or _SYMBOL_ATOM.match(name)) or name in (",", "|", ";")
 
 
 def _is_number(term: Term) -> bool:

@@ -11,6 +11,7 @@ import pytest
 
 from golog.engine import Engine
 from golog.errors import PrologError
+from golog.kb import KnowledgeBase, LoadError
 from golog.operators import STANDARD
 from golog.reader import GologSyntaxError, Reader
 from golog.terms import Struct, Term, deref, resolve
@@ -23,14 +24,20 @@ def new_engine() -> Engine:
     return Engine(io.StringIO())
 
 
+def KnowledgeBank() -> KnowledgeBase:   # noqa: N802 - a knowledge base that prints nowhere
+    return KnowledgeBase(io.StringIO())
+
+
 def run(engine: Engine, query: str, limit: int = 20) -> list[dict[str, str]]:
-    """The answers (at most ``limit``) to ``query``, each variable's value as text."""
-    parsed = Reader().read_query(query)
+    """The answers (at most ``limit``) to ``query``, read with the engine's operators, each
+    variable's value as text written with them."""
+    parsed = Reader(engine.operators).read_query(query)
     found = []
     solutions = engine.solve(parsed.goal)
     try:
         for _ in itertools.islice(solutions, limit):
-            found.append({name: term_to_text(resolve(var)) for name, var in parsed.variables.items()})
+            found.append({name: term_to_text(resolve(var), operators=engine.operators)
+                          for name, var in parsed.variables.items()})
     finally:
         solutions.close()
     return found
@@ -78,3 +85,194 @@ def test_each_engine_reads_and_writes_with_its_own_operator_table():
     assert "likes" not in STANDARD and "likes" not in b.operators
     a.operators.add(0, "xfx", "likes")
     assert "likes" not in a.operators
+
+
+# op/3 and current_op/3
+
+def test_op_declares_operators_that_read_and_write():
+    engine = new_engine()
+    assert run(engine, "op(700, xfx, likes)") == [{}]
+    assert run(engine, "X = (alice likes bob), X =.. L") == [{"X": "alice likes bob", "L": "['likes', alice, bob]"}]
+    assert run(engine, "X = likes(a + b, c), Y = likes(a, b) + c") == [{"X": "a + b likes c", "Y": "(a likes b) + c"}]
+    assert run(engine, "X = (a likes b + c), X = likes(_, _ + _)") == [{"X": "a likes b + c"}]
+    assert run(engine, "writeq(likes(a, b)), format(' ~w ~q', [likes(c, d), likes(e, f)])") == [{}]
+    assert engine.output.getvalue() == "a likes b c likes d e likes f"   # type: ignore[attr-defined]
+    assert run(engine, "term_to_atom(likes(a, b), A), term_to_atom(T, 'x likes y')") \
+        == [{"A": "'a likes b'", "T": "x likes y"}]
+    with pytest.raises(GologSyntaxError):      # xfx: not associative
+        run(engine, "X = (a likes b likes c)")
+    # removed with priority 0: canonical form again
+    assert run(engine, "op(0, xfx, likes), X = likes(a, b)") == [{"X": "likes(a, b)"}]
+    with pytest.raises(GologSyntaxError):
+        run(engine, "X = (a likes b)")
+
+
+@pytest.mark.parametrize(("declaration", "text", "canonical", "written"), [
+    ("op(200, xfy, ~>)", "a ~> b ~> c", "~>(a, ~>(b, c))", "a ~> b ~> c"),
+    ("op(200, yfx, <~)", "a <~ b <~ c", "<~(<~(a, b), c)", "a <~ b <~ c"),
+    ("op(200, yfx, <~)", "a <~ (b <~ c)", "<~(a, <~(b, c))", "a <~ (b <~ c)"),
+    ("op(200, fy, ~)", "~ ~ a", "~(~(a))", "~ ~a"),
+    ("op(200, fx, ?)", "? a", "?(a)", "?a"),
+    ("op(200, fx, ?)", "?(?(a))", "?(?(a))", "? (?a)"),
+    ("op(200, xf, is_true)", "a is_true", "is_true(a)", "a is_true"),
+    ("op(200, yf, ++)", "a ++ ++", "++(++(a))", "a ++ ++"),
+    ("op(200, xf, is_true)", "a + b is_true", "+(a, is_true(b))", "a + b is_true"),
+    ("op(700, xf, is_true)", "a + b is_true", "is_true(+(a, b))", "a + b is_true"),
+    ("op(200, xf, is_true)", "(a + b) is_true", "is_true(+(a, b))", "(a + b) is_true"),
+    ("op(700, xfx, [likes, hates])", "a likes b", "likes(a, b)", "a likes b"),
+    ("op(700, xfx, [likes, hates])", "a hates b", "hates(a, b)", "a hates b"),
+])
+def test_each_operator_type_reads_and_writes_back(declaration, text, canonical, written):
+    engine = new_engine()
+    assert run(engine, declaration) == [{}]
+    expected = Reader().read_term(f"'$'({canonical})").args[0]      # canonical: no new operators
+    read = Reader(engine.operators).read_term(text)
+    assert read == expected
+    assert term_to_text(read, operators=engine.operators) == written
+    assert Reader(engine.operators).read_term(written) == read
+
+
+@pytest.mark.parametrize("text", ["a ~~ b ~~ c", "a is_ok is_ok", "- a is_ok is_ok"])
+def test_non_associative_operators_do_not_chain(text):
+    engine = new_engine()
+    assert run(engine, "op(200, xfx, ~~), op(200, xf, is_ok)") == [{}]
+    with pytest.raises(GologSyntaxError):
+        Reader(engine.operators).read_term(text)
+
+
+def test_an_operator_name_the_reader_takes_only_quoted_is_written_canonically():
+    engine = new_engine()
+    assert run(engine, "op(700, xfx, 'my op'), current_op(P, T, 'my op')") == [{"P": "700", "T": "xfx"}]
+    assert run(engine, "X = 'my op'(a, b)") == [{"X": "'my op'(a, b)"}]
+
+
+def test_op_of_one_engine_or_knowledge_base_is_no_operator_of_another():
+    a, b = new_engine(), new_engine()
+    run(a, "op(700, xfx, likes)")
+    assert run(b, "current_op(P, T, likes)") == []
+    with pytest.raises(GologSyntaxError):
+        run(b, "X = (alice likes bob)")
+    kb1, kb2 = KnowledgeBase(io.StringIO()), KnowledgeBase(io.StringIO())
+    kb1.load_text(":- op(700, xfx, likes).\nalice likes bob.\n")
+    assert [str(answer["X"]) for answer in kb1.query("X likes bob")] == ["alice"]
+    with pytest.raises(GologSyntaxError):
+        list(kb2.query("X likes bob"))
+    assert "likes" not in STANDARD
+
+
+def test_a_file_reads_its_later_clauses_and_frames_with_its_operators():
+    kb = KnowledgeBank()
+    kb.load_text(
+        "likes(carol, dave).\n"
+        ":- op(700, xfx, likes).\n"
+        "alice likes bob.\n"
+        "friends(X, Y) :- X likes Y ; Y likes X.\n"
+        ":- op(200, xf, is_done).\n"
+        "Frame: task { state: assembly is_done  pairs: [a likes b] }\n")
+    assert [term_to_text(a["Y"]) for a in kb.query("friends(bob, Y)")] == ["alice"]
+    assert [term_to_text(a["X"]) for a in kb.query("friends(X, dave)")] == ["carol"]
+    assert kb.get_values("task", "state") == [Struct("is_done", ("assembly",))]
+    assert kb.show_frame("task") == "Frame: task {\nstate: assembly is_done\npairs: [a likes b]\n}"
+    # a directive reads with the operators declared before it, too
+    kb.load_text(":- op(700, xfx, hates).\n:- X = (a hates b), assertz(fact(X)).\n")
+    assert [term_to_text(a["X"], operators=kb.engine.operators) for a in kb.query("fact(X)")] == ["a hates b"]
+
+
+def test_a_failed_load_takes_back_its_operators():
+    kb = KnowledgeBank()
+    with pytest.raises(GologSyntaxError):
+        kb.load_text(":- op(700, xfx, likes).\nalice likes bob.\nfoo(.\n")
+    assert "likes" not in kb.engine.operators
+    with pytest.raises(LoadError):
+        kb.load_text(":- op(700, xfx, likes), op(0, yfx, -).\n:- fail_with_an_error.\n")
+    assert "likes" not in kb.engine.operators and kb.engine.operators.infix("-") == (500, "yfx")
+    assert list(kb.query("current_predicate(likes/2)")) == []
+
+
+def test_a_saved_knowledge_base_declares_its_operators_first():
+    kb = KnowledgeBank()
+    kb.load_text(":- op(700, xfx, likes), op(200, xf, is_done), op(0, fy, \\).\n"
+                 "alice likes bob.\nFrame: task { state: assembly is_done }\n")
+    text = kb.to_text()
+    assert text.index(":- op(200, xf, is_done).") < text.index("Frame: task") < text.index("alice likes bob.")
+    assert r":- op(0, fy, '\\')." in text and ":- op(700, xfx, likes)." in text
+    again = KnowledgeBank()
+    again.load_text(text)
+    assert again.snapshot() == kb.snapshot()
+    assert again.to_text() == text
+
+
+OP_ERRORS = [
+    ("op(_, xfx, foo)", "instantiation_error"),
+    ("op(700, _, foo)", "instantiation_error"),
+    ("op(700, xfx, _)", "instantiation_error"),
+    ("op(700, xfx, [foo|_])", "instantiation_error"),
+    ("op(700, xfx, [foo, _])", "instantiation_error"),
+    ("op(a, xfx, foo)", "type_error(integer, a)"),
+    ("op(700.0, xfx, foo)", "type_error(integer, 700.0)"),
+    ("op(1201, xfx, foo)", "domain_error(operator_priority, 1201)"),
+    ("op(-1, xfx, foo)", "domain_error(operator_priority, -1)"),
+    ("op(700, 1, foo)", "type_error(atom, 1)"),
+    ("op(700, yfy, foo)", "domain_error(operator_specifier, yfy)"),
+    ("op(700, xfx, 1)", "type_error(list, 1)"),
+    ("op(700, xfx, f(x))", "type_error(list, f(x))"),
+    ("op(700, xfx, [foo|bar])", "type_error(list, [foo|bar])"),
+    ("op(700, xfx, [foo, 1])", "type_error(atom, 1)"),
+    ("op(700, xfx, \"foo\")", "type_error(list, \"foo\")"),
+    ("op(1000, xfy, ',')", "permission_error(modify, operator, ',')"),
+    ("op(0, xfy, ',')", "permission_error(modify, operator, ',')"),
+    ("op(700, xfx, [foo, ','])", "permission_error(modify, operator, ',')"),
+    ("op(700, xfx, '|')", "permission_error(create, operator, '|')"),
+    ("op(1100, fy, '|')", "permission_error(create, operator, '|')"),
+    ("op(700, xfx, {})", "permission_error(create, operator, {})"),
+    ("op(200, xf, +)", "permission_error(create, operator, +)"),          # + is infix
+    ("op(200, xf, foo), op(700, xfx, foo)", "permission_error(create, operator, foo)"),
+    # ISO's order: the priority is checked before the specifier, the specifier before the names
+    ("op(1201, yfy, 1)", "domain_error(operator_priority, 1201)"),
+    ("op(700, yfy, 1)", "domain_error(operator_specifier, yfy)"),
+]
+
+
+@pytest.mark.parametrize(("goal", "formal"), OP_ERRORS)
+def test_op_raises_the_iso_errors(goal, formal):
+    assert_error(new_engine(), goal, formal)
+
+
+def test_op_changes_nothing_when_it_raises_and_allows_what_iso_allows():
+    engine = new_engine()
+    assert_error(engine, "op(700, xfx, [foo, ','])", "permission_error(modify, operator, ',')")
+    assert "foo" not in engine.operators
+    # the bar may be an infix operator of priority 1001 or more, or be removed; [] declares nothing
+    assert run(engine, "op(1150, xfx, '|'), current_op(P, T, '|')") == [{"P": "1150", "T": "xfx"}]
+    assert run(engine, "op(700, xfx, [])") == [{}]
+    # once + is no infix operator, it may be a postfix one
+    assert run(engine, "op(0, yfx, +), op(200, xf, +), findall(P-T, current_op(P, T, +), L)") \
+        == [{"P": "P", "T": "T", "L": "[200 - fy, 200 - xf]"}]
+
+
+def test_current_op_enumerates_the_table():
+    engine = new_engine()
+    assert run(engine, "current_op(P, T, +)") == [{"P": "200", "T": "fy"}, {"P": "500", "T": "yfx"}]
+    assert run(engine, "current_op(700, xfx, =)") == [{}]
+    assert run(engine, "current_op(1201, T, N)") == []
+    assert run(engine, "current_op(P, xfx, likes)") == []
+    count = run(engine, "findall(P-T-N, current_op(P, T, N), L), length(L, C)")[0]["C"]
+    assert int(count) == len(list(engine.operators.operators())) > 40
+    run(engine, "op(700, xfx, likes)")
+    assert run(engine, "current_op(P, T, likes)") == [{"P": "700", "T": "xfx"}]
+    assert run(engine, "findall(N-T, current_op(1200, T, N), L), msort(L, S)")[0]["S"] \
+        == "['-->' - xfx, ':-' - fx, ':-' - xfx, '?-' - fy]"
+
+
+CURRENT_OP_ERRORS = [      # SWI-Prolog's (its tests, src/Tests/core/test_op.pl)
+    ("current_op(_, _, 1)", "type_error(atom, 1)"),
+    ("current_op(_, 1, _)", "type_error(atom, 1)"),
+    ("current_op(_, xxx, _)", "domain_error(operator_specifier, xxx)"),
+    ("current_op(x, _, _)", "type_error(integer, x)"),
+    ("current_op(1.2, _, _)", "type_error(integer, 1.2)"),
+]
+
+
+@pytest.mark.parametrize(("goal", "formal"), CURRENT_OP_ERRORS)
+def test_current_op_raises_swi_prologs_errors(goal, formal):
+    assert_error(new_engine(), goal, formal)

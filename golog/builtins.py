@@ -327,9 +327,11 @@ def install(engine: Engine) -> None:
     d("abolish", 1, _abolish)
     d("current_predicate", 1, _current_predicate, deterministic=False)
 
-    # operators
+    # operators and flags
     d("op", 3, _op)
     d("current_op", 3, _current_op, deterministic=False)
+    d("set_prolog_flag", 2, _set_prolog_flag)
+    d("current_prolog_flag", 2, _current_prolog_flag, deterministic=False)
 
     # output
     d("write", 1, lambda e, t: _out(e, term_to_text(t, quoted=False, operators=e.operators)))
@@ -368,7 +370,7 @@ def _unifiable(engine: Engine, a: Term, b: Term) -> bool:
 
     mark = len(engine.trail)
     try:
-        return bind_unify(a, b, engine.trail)
+        return bind_unify(a, b, engine.trail, engine.occurs)
     finally:
         undo(engine.trail, mark)
 
@@ -611,7 +613,7 @@ def _term_to_atom(engine: Engine, term: Term, atom: Term) -> bool:
     from golog.reader import GologSyntaxError, Reader
 
     try:
-        return engine.unify(term, Reader(engine.operators).read_term(_text_of(atom)))
+        return engine.unify(term, Reader(engine.operators, engine.flags).read_term(_text_of(atom)))
     except GologSyntaxError as error:
         raise syntax_error(error.message) from None
 
@@ -882,7 +884,7 @@ def _retractall(engine: Engine, head: Term) -> bool:
     keep = []
     for entry in proc.clauses:
         mark = len(engine.trail)
-        if not bind_unify(head, rename(entry.head), engine.trail):
+        if not bind_unify(head, rename(entry.head), engine.trail, engine.occurs):
             keep.append(entry)
         undo(engine.trail, mark)
     proc.clauses = keep
@@ -1034,6 +1036,33 @@ def _current_op(engine: Engine, priority: Term, specifier: Term, operator: Term)
             continue
         mark = len(engine.trail)
         if engine.unify(operator, n) and engine.unify(priority, p) and engine.unify(specifier, t):
+            yield True
+        engine.undo(mark)
+
+
+def _set_prolog_flag(engine: Engine, flag: Term, value: Term) -> bool:
+    """``set_prolog_flag/2`` with ISO's errors (8.17.1.3); a read-only flag is a permission
+    error whatever the value, as in SWI-Prolog."""
+    name, value = deref(flag), deref(value)
+    if isinstance(name, Var) or isinstance(value, Var):
+        raise instantiation_error()
+    if not isinstance(name, str):
+        raise type_error("atom", name)
+    engine.flags.set(name, value)
+    return True
+
+
+def _current_prolog_flag(engine: Engine, flag: Term, value: Term) -> Iterator[bool]:
+    """``current_prolog_flag/2``: the flags and their values, on backtracking when the flag is
+    unbound; an atom that names no flag fails, as in SWI-Prolog (ISO: a domain error)."""
+    name = deref(flag)
+    if not isinstance(name, (Var, str)):
+        raise type_error("atom", name)
+    for key, current in engine.flags:
+        if isinstance(name, str) and key != name:
+            continue
+        mark = len(engine.trail)
+        if engine.unify(flag, key) and engine.unify(value, current):
             yield True
         engine.undo(mark)
 

@@ -15,14 +15,16 @@ import textwrap
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from golog.terms import Struct, Term, Var, bind_unify, deref
+from golog.terms import Struct, Term, Var, bind_unify, check_occurs, deref
 
 if TYPE_CHECKING:
     from golog.engine import ClauseFunction, Procedure
 
 
 class _Emitter:
-    def __init__(self) -> None:
+    def __init__(self, occurs_check: bool | str = False) -> None:
+        #: The ``occurs_check`` flag as ``bind_unify`` takes it: a binding of the head checks it.
+        self.occurs_check = occurs_check
         self.lines: list[str] = []
         self.constants: list[Term] = []
         self.procedures: list[Procedure] = []
@@ -138,6 +140,8 @@ def _head_arg(em: _Emitter, term: Term, x: str, depth: int, level: int = 0) -> N
     saved = dict(em.names)
     em.emit(depth, f"if type({x}) is Var:")
     built = _build(em, term, depth + 1)
+    if em.occurs_check:     # the term built may hold the variable (`p(X, f(X))` called as `p(Y, Y)`)
+        em.emit(depth + 1, f"if occurs({x}, {built}): return None")
     em.emit(depth + 1, f"{x}.ref = {built}; trail.append({x})")
     write_names = em.names
     em.names = saved
@@ -171,24 +175,29 @@ def flatten_conjunction(body: Term) -> list[Term]:
 
 
 @functools.lru_cache(maxsize=4096)
-def _clause_maker(source: str) -> Callable[[tuple[Term, ...], tuple[Procedure, ...]], ClauseFunction]:
+def _clause_maker(source: str, occurs_check: bool | str = False
+                  ) -> Callable[[tuple[Term, ...], tuple[Procedure, ...]], ClauseFunction]:
     """Clauses of the same shape (a table of facts) share one code object: the function returned
     makes a clause's function from its constants ``K`` and procedures ``P``. They reach it as a
-    closure's cells, cheaper than a namespace dictionary for each clause."""
-    namespace: dict[str, Any] = {"Var": Var, "Struct": Struct, "unify": bind_unify}
+    closure's cells, cheaper than a namespace dictionary for each clause. ``occurs_check`` is
+    the mode the head's unifications check in."""
+    unify = functools.partial(bind_unify, occurs_check=occurs_check) if occurs_check else bind_unify
+    namespace: dict[str, Any] = {"Var": Var, "Struct": Struct, "unify": unify,
+                                 "occurs": functools.partial(check_occurs, mode=occurs_check)}
     maker = "def make(K, P):\n" + textwrap.indent(source, "    ") + "\n    return try_clause\n"
     exec(compile(maker, "<golog clause>", "exec"), namespace)  # noqa: S102 - generated code
     return namespace["make"]
 
 
 def compile_clause(head: Term, body: Term, resolve_procedure: Callable[[str, int], Procedure],
-                   call_procedure: Procedure) -> ClauseFunction:
+                   call_procedure: Procedure, occurs_check: bool | str = False) -> ClauseFunction:
     """The Python function for clause ``head :- body``.
 
     ``resolve_procedure(name, arity)`` gives the procedure object for a body goal;
-    ``call_procedure`` is the procedure of ``call/1`` used for variable goals.
+    ``call_procedure`` is the procedure of ``call/1`` used for variable goals; the head
+    unifies with the occurs check when ``occurs_check`` is True (fails) or ``"error"`` (raises).
     """
-    em = _Emitter()
+    em = _Emitter(occurs_check)
     head = deref(head)
     args = head.args if isinstance(head, Struct) else ()
     em.emit(0, "def try_clause(args, trail, cont, cb):")
@@ -217,4 +226,4 @@ def compile_clause(head: Term, body: Term, resolve_procedure: Callable[[str, int
     for i, (proc, built_args) in enumerate(reversed(frames)):
         rest = "cont" if i == 0 else "c"
         em.emit(1, f"{'return' if i == len(frames) - 1 else 'c ='} ({proc}, {built_args}, cb, {rest})")
-    return _clause_maker("\n".join(em.lines))(tuple(em.constants), tuple(em.procedures))
+    return _clause_maker("\n".join(em.lines), occurs_check)(tuple(em.constants), tuple(em.procedures))

@@ -13,6 +13,7 @@ from typing import Any, NoReturn, Protocol, TypeAlias, cast
 
 from golog.compiler import compile_clause
 from golog.errors import PrologError, existence_error, instantiation_error, permission_error, resource_error, type_error
+from golog.flags import PrologFlags
 from golog.operators import STANDARD
 from golog.terms import NIL, String, Struct, Term, Var, bind_unify, deref, rename, resolve, undo
 
@@ -130,6 +131,10 @@ class ClauseEntry:
             function = self._function = self._compile(self.head, self.body)
         return function
 
+    def forget(self) -> None:
+        """Drop the compiled function: the clause compiles again when it is next tried."""
+        self._function = None
+
 
 def first_argument_key(head: Term) -> ClauseKey | None:
     head = deref(head)
@@ -202,6 +207,11 @@ class Engine:
         self._definitions = 0
         #: The operators of this engine's reader and writer: the standard ones, until ``op/3``.
         self.operators = STANDARD.copy()
+        #: The Prolog flags (``set_prolog_flag/2``); ``occurs`` is the ``occurs_check`` flag as
+        #: ``bind_unify`` takes it: False, True or "error".
+        self.flags = PrologFlags()
+        self.flags.on_change = self._flag_changed
+        self.occurs: bool | str = False
         from golog import builtins
 
         builtins.install(self)
@@ -227,7 +237,17 @@ class Engine:
         return proc
 
     def _compile(self, head: Term, body: Term) -> ClauseFunction:
-        return compile_clause(head, body, self.procedure, self.procedure("call", 1))
+        return compile_clause(head, body, self.procedure, self.procedure("call", 1), self.occurs)
+
+    def _flag_changed(self, name: str) -> None:
+        if name != "occurs_check":
+            return
+        value = self.flags["occurs_check"]
+        self.occurs = value == "true" or ("error" if value == "error" else False)
+        for proc in self.procedures.values():     # compiled heads unify as the flag says
+            for entry in proc.clauses:
+                entry.forget()
+            proc.changed()
 
     def add_clause(self, clause: Term, at_end: bool = True, fresh: bool = False) -> None:
         """Add ``Head :- Body`` (or a fact) to the database: a copy of it, unless it is ``fresh``
@@ -380,7 +400,13 @@ class Engine:
             if solutions is not None:
                 chps.append([_GENERATOR, len(self.trail), iter(solutions), cont])
                 return self._next_from_generator(chps)
-        raise existence_error("procedure", proc.indicator)
+        unknown = self.flags["unknown"]          # ISO 7.7.7: error, fail, or warn and fail
+        if unknown == "error":
+            raise existence_error("procedure", proc.indicator)
+        if unknown == "warning":
+            print(f"warning: unknown procedure {proc.name}/{proc.arity} (the unknown flag is warning: "
+                  f"the call fails)", file=sys.stderr)
+        return self._backtrack(chps)
 
     def _next_from_generator(self, chps: list[Choicepoint]) -> Continuation:
         """Resume the generator on top of the choicepoint stack; it undoes its own bindings
@@ -435,7 +461,7 @@ class Engine:
             if entry[0] == _CATCH and entry[6]:
                 undo(self.trail, entry[1])
                 mark = len(self.trail)
-                if bind_unify(entry[2], ball, self.trail):
+                if bind_unify(entry[2], ball, self.trail, bool(self.occurs)):   # a catcher fails, never raises
                     _, _, _, recovery, cb, cont, _ = entry
                     proc, args = self._called(recovery)
                     return (proc, args, cb, cont)
@@ -461,7 +487,7 @@ class Engine:
     def unify(self, a: Term, b: Term) -> bool:
         """Unify, keeping the bindings on success and undoing partial ones on failure."""
         mark = len(self.trail)
-        if bind_unify(a, b, self.trail):
+        if bind_unify(a, b, self.trail, self.occurs):
             return True
         undo(self.trail, mark)
         return False

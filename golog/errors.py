@@ -102,6 +102,7 @@ _SENTENCES = {
     ("resource_error", 1): "resource error: out of {0}",
     ("syntax_error", 1): "syntax error: {0}",
     ("permission_error", 3): "permission error: cannot {0} {1} {2}",
+    ("occurs_check", 2): "occurs check: {0} cannot be bound to {1}, which contains it",
 }
 
 

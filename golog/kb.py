@@ -57,8 +57,9 @@ class KnowledgeBase:
     def __init__(self, output: TextOutput | None = None) -> None:
         self.engine = Engine(output)
         self.frames = FrameStore(call=self._call_procedure)
-        #: Reads with the engine's operators: a file's ``:- op(...)`` changes how it reads on.
-        self.reader = Reader(self.engine.operators)
+        #: Reads with the engine's operators and flags: a file's ``:- op(...)`` (or
+        #: ``set_prolog_flag(double_quotes, ...)``) changes how the rest of it reads.
+        self.reader = Reader(self.engine.operators, self.engine.flags)
         self.procedures: dict[str, PythonProcedure] = {}
         self.warnings: list[str] = []
         self._loads: list[_Load] = []    # innermost last
@@ -205,10 +206,11 @@ class KnowledgeBase:
 
     def _load_text(self, text: str, filename: str, load: _Load) -> None:
         # Each item is read after the directives before it ran: `:- op(...)` changes how the
-        # rest of the file reads. A syntax error further on undoes what they did, as any error.
+        # rest of the file reads. A syntax error further on undoes what they did, as any error
+        # does (the operators and the flags too).
         items = self.reader.iter_parse(text, filename)
         saved = self._clause_snapshot()
-        operators = self.engine.operators.copy()
+        operators, flags = self.engine.operators.copy(), self.engine.flags.copy()
         self._loads.append(load)
         try:
             with self.frames.transaction():
@@ -216,6 +218,7 @@ class KnowledgeBase:
         except BaseException:
             self._restore_clauses(saved)
             self.engine.operators.restore(operators)
+            self.engine.flags.restore(flags)
             raise
         finally:
             self._loads.pop()

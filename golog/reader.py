@@ -24,6 +24,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from golog.errors import GologError
+from golog.flags import PrologFlags
 from golog.operators import STANDARD, OperatorTable
 from golog.terms import NIL, String, Struct, Term, Var, make_list
 
@@ -161,10 +162,12 @@ def _last_line(text: str) -> tuple[int, str]:
 class _ItemParser:
     """Reads the items of one text, in order: the tokens of an item, then its terms."""
 
-    def __init__(self, text: str, filename: str, operators: OperatorTable) -> None:
+    def __init__(self, text: str, filename: str, operators: OperatorTable, flags: PrologFlags | None = None) -> None:
         self.text, self.filename = text, filename
-        #: The operators the terms are read with (a directive of the text may change them).
+        #: The operators the terms are read with, and the flags (``double_quotes``): a directive
+        #: of the text may change them.
         self.operators = operators
+        self.flags = flags
         self.pos = 0                         # where the next item's tokens start
         self.line, self.line_pos = 1, 0      # the line number at offset line_pos
         self.kinds: list[int] = []
@@ -402,7 +405,7 @@ class _ItemParser:
         if kind == QUOTED:
             return self.unquoted(value[1:-1], "'", self.starts[i]), 0
         if kind == STRING:
-            return String(self.unquoted(value[1:-1], '"', self.starts[i])), 0
+            return self.double_quoted(self.unquoted(value[1:-1], '"', self.starts[i])), 0
         if kind == PUNCT:
             if value == "(":
                 return self.parenthesized(), 0
@@ -421,6 +424,17 @@ class _ItemParser:
                 return self.name(value, max_priority, argument)
         self.i = i
         raise self.unexpected("a term")
+
+    def double_quoted(self, text: str) -> Term:
+        """What double-quoted text stands for, as the ``double_quotes`` flag says."""
+        mode = self.flags["double_quotes"] if self.flags is not None else "string"
+        if mode == "codes":
+            return make_list([ord(c) for c in text])
+        if mode == "chars":
+            return make_list(list(text))
+        if mode == "atom":
+            return text
+        return String(text)
 
     def _code(self, token: str, start: int) -> int:
         """The character code a ``0'c`` token stands for."""
@@ -504,10 +518,13 @@ class _ItemParser:
 
 class Reader:
     """Parses knowledge-base text with the operators of ``operators`` (the standard table when
-    None): an engine's table, which ``op/3`` changes, for a reader of its knowledge base."""
+    None) and the ``double_quotes`` flag of ``flags`` (a String for each double-quoted text when
+    None): an engine's, which ``op/3`` and ``set_prolog_flag/2`` change, for a reader of its
+    knowledge base."""
 
-    def __init__(self, operators: OperatorTable | None = None) -> None:
+    def __init__(self, operators: OperatorTable | None = None, flags: PrologFlags | None = None) -> None:
         self.operators = operators if operators is not None else STANDARD
+        self.flags = flags
 
     def parse(self, text: str, filename: str = "<text>") -> list[Item]:
         """All items of ``text``: Clause, Directive, Query and FrameDef objects."""
@@ -516,14 +533,14 @@ class Reader:
         # recursion without growing the C stack, so a deep term needs only a higher limit.
         sys.setrecursionlimit(max(limit, 1_000_000))
         try:
-            return _ItemParser(text, filename, self.operators).items()
+            return _ItemParser(text, filename, self.operators, self.flags).items()
         finally:
             sys.setrecursionlimit(limit)
 
     def iter_parse(self, text: str, filename: str = "<text>") -> Iterator[Item]:
         """The items of ``text`` one at a time, each read when it is asked for: with the
         operators (and flags) that the directives before it left, as a file loads."""
-        parser = _ItemParser(text, filename, self.operators)
+        parser = _ItemParser(text, filename, self.operators, self.flags)
         while True:
             limit = sys.getrecursionlimit()
             sys.setrecursionlimit(max(limit, 1_000_000))     # as parse does, for one item

@@ -265,9 +265,23 @@ def occurs_in(var: Var, term: Term) -> bool:
     return False
 
 
-def bind_unify(a: Term, b: Term, trail: list[Var], occurs_check: bool = False) -> bool:
+def check_occurs(var: Var, term: Term, mode: bool | str = True) -> bool:
+    """True when ``var`` occurs in ``term``; in mode ``"error"`` that raises ISO's
+    ``error(occurs_check(Var, Term), _)`` instead."""
+    if not occurs_in(var, term):
+        return False
+    if mode == "error":
+        from golog.errors import PrologError
+
+        raise PrologError(Struct("error", (Struct("occurs_check", (var, term)), Var())))
+    return True
+
+
+def bind_unify(a: Term, b: Term, trail: list[Var], occurs_check: bool | str = False) -> bool:
     """Unify destructively, recording bound variables on ``trail``; False leaves partial bindings
-    on the trail for the caller to undo."""
+    on the trail for the caller to undo. ``occurs_check``: True fails where a variable would be
+    bound to a term that contains it, ``"error"`` raises ``occurs_check(Var, Term)`` there (as
+    SWI-Prolog's flag does)."""
     stack = [(a, b)]
     while stack:
         x, y = stack.pop()
@@ -275,12 +289,12 @@ def bind_unify(a: Term, b: Term, trail: list[Var], occurs_check: bool = False) -
         if x is y:
             continue
         if isinstance(x, Var):
-            if occurs_check and occurs_in(x, y):
+            if occurs_check and check_occurs(x, y, occurs_check):
                 return False
             x.ref = y
             trail.append(x)
         elif isinstance(y, Var):
-            if occurs_check and occurs_in(y, x):
+            if occurs_check and check_occurs(y, x, occurs_check):
                 return False
             y.ref = x
             trail.append(y)

@@ -29,9 +29,9 @@ def KnowledgeBank() -> KnowledgeBase:   # noqa: N802 - a knowledge base that pri
 
 
 def run(engine: Engine, query: str, limit: int = 20) -> list[dict[str, str]]:
-    """The answers (at most ``limit``) to ``query``, read with the engine's operators, each
-    variable's value as text written with them."""
-    parsed = Reader(engine.operators).read_query(query)
+    """The answers (at most ``limit``) to ``query``, read with the engine's operators and flags,
+    each variable's value as text written with its operators."""
+    parsed = Reader(engine.operators, engine.flags).read_query(query)
     found = []
     solutions = engine.solve(parsed.goal)
     try:
@@ -276,3 +276,119 @@ CURRENT_OP_ERRORS = [      # SWI-Prolog's (its tests, src/Tests/core/test_op.pl)
 @pytest.mark.parametrize(("goal", "formal"), CURRENT_OP_ERRORS)
 def test_current_op_raises_swi_prologs_errors(goal, formal):
     assert_error(new_engine(), goal, formal)
+
+
+# set_prolog_flag/2 and current_prolog_flag/2
+
+def test_current_prolog_flag_reports_and_enumerates_the_flags():
+    engine = new_engine()
+    assert run(engine, "current_prolog_flag(bounded, B), current_prolog_flag(max_integer, Max), "
+                       "current_prolog_flag(min_integer, Min)") \
+        == [{"B": "false", "Max": "9223372036854775807", "Min": "-9223372036854775808"}]
+    assert run(engine, "current_prolog_flag(unknown, U), current_prolog_flag(double_quotes, D), "
+                       "current_prolog_flag(occurs_check, O)") == [{"U": "error", "D": "string", "O": "false"}]
+    flags = [answer["F"] for answer in run(engine, "current_prolog_flag(F, _)")]
+    assert flags == ["bounded", "max_integer", "min_integer", "integer_rounding_function", "max_arity",
+                     "unknown", "double_quotes", "occurs_check"]
+    assert run(engine, "current_prolog_flag(F, error)") == [{"F": "unknown"}]
+    assert run(engine, "current_prolog_flag(no_such_flag, _)") == []      # SWI-Prolog fails; ISO raises
+    assert run(engine, "set_prolog_flag(unknown, fail), current_prolog_flag(unknown, V)") == [{"V": "fail"}]
+    assert run(new_engine(), "current_prolog_flag(unknown, V)") == [{"V": "error"}]   # flags are per engine
+
+
+FLAG_ERRORS = [
+    ("set_prolog_flag(_, true)", "instantiation_error"),
+    ("set_prolog_flag(unknown, _)", "instantiation_error"),
+    ("set_prolog_flag(1, true)", "type_error(atom, 1)"),
+    ("set_prolog_flag(f(x), true)", "type_error(atom, f(x))"),
+    ("set_prolog_flag(no_such_flag, true)", "domain_error(prolog_flag, no_such_flag)"),
+    ("set_prolog_flag(unknown, maybe)", "domain_error(flag_value, unknown+maybe)"),
+    ("set_prolog_flag(unknown, 1)", "domain_error(flag_value, unknown+1)"),
+    ("set_prolog_flag(double_quotes, text)", "domain_error(flag_value, double_quotes+text)"),
+    ("set_prolog_flag(occurs_check, yes)", "domain_error(flag_value, occurs_check+yes)"),
+    ("set_prolog_flag(bounded, true)", "permission_error(modify, flag, bounded)"),
+    ("set_prolog_flag(bounded, false)", "permission_error(modify, flag, bounded)"),
+    ("set_prolog_flag(max_integer, 5)", "permission_error(modify, flag, max_integer)"),
+    ("set_prolog_flag(min_integer, 5)", "permission_error(modify, flag, min_integer)"),
+    ("set_prolog_flag(max_arity, 5)", "permission_error(modify, flag, max_arity)"),
+    ("current_prolog_flag(1, _)", "type_error(atom, 1)"),
+    ("current_prolog_flag(f(x), _)", "type_error(atom, f(x))"),
+]
+
+
+@pytest.mark.parametrize(("goal", "formal"), FLAG_ERRORS)
+def test_the_flag_builtins_raise_the_iso_errors(goal, formal):
+    assert_error(new_engine(), goal, formal)
+
+
+def test_the_unknown_flag_decides_what_an_unknown_procedure_does(capsys):
+    engine = new_engine()
+    assert_error(engine, "no_such_procedure(1)", "existence_error(procedure, no_such_procedure/1)")
+    run(engine, "set_prolog_flag(unknown, fail)")
+    assert run(engine, "no_such_procedure(1)") == []
+    assert run(engine, "catch(no_such_procedure(1), _, true)") == []
+    assert run(engine, "\\+ no_such_procedure(1)") == [{}]
+    assert capsys.readouterr().err == ""
+    run(engine, "set_prolog_flag(unknown, warning)")
+    assert run(engine, "no_such_procedure(1)") == []
+    assert "unknown procedure no_such_procedure/1" in capsys.readouterr().err
+    run(engine, "set_prolog_flag(unknown, error)")
+    assert_error(engine, "call(no_such_procedure, 1)", "existence_error(procedure, no_such_procedure/1)")
+    # a dynamic procedure is known, clauses or not
+    assert run(engine, "dynamic(known/1), \\+ known(_)") == [{}]
+
+
+def test_the_unknown_flag_leaves_slots_answered_from_frames():
+    kb = KnowledgeBank()
+    kb.load_text(":- set_prolog_flag(unknown, fail).\nFrame: gripper { weight: 3 }\n")
+    assert [a["W"] for a in kb.query("weight(gripper, W)")] == [3]
+    assert list(kb.query("colour(gripper, C)")) == []
+
+
+@pytest.mark.parametrize(("mode", "value"), [
+    ("codes", "[97, 98, 99]"), ("chars", "[a, b, c]"), ("atom", "abc"), ("string", '"abc"')])
+def test_the_reader_honours_the_double_quotes_flag(mode, value):
+    engine = new_engine()
+    run(engine, f"set_prolog_flag(double_quotes, {mode})")
+    assert run(engine, 'X = "abc"') == [{"X": value}]
+    assert run(engine, "term_to_atom(T, '\"abc\"')") == [{"T": value}]
+    kb = KnowledgeBank()
+    kb.load_text(f':- set_prolog_flag(double_quotes, {mode}).\np("abc").\nFrame: f {{ s: "abc" }}\n')
+    assert [term_to_text(a["X"]) for a in kb.query("p(X)")] == [value]
+    assert [term_to_text(v) for v in kb.get_values("f", "s") or []] == [value]
+
+
+def test_double_quotes_hold_from_the_directive_on_and_a_failed_load_takes_them_back():
+    kb = KnowledgeBank()
+    kb.load_text('p("ab").\n:- set_prolog_flag(double_quotes, codes).\nq("ab").\n')
+    assert [term_to_text(a["X"]) for a in kb.query("p(X)")] == ['"ab"']
+    assert [term_to_text(a["X"]) for a in kb.query("q(X)")] == ["[97, 98]"]
+    assert [term_to_text(a["X"]) for a in kb.query('X = "ab"')] == ["[97, 98]"]
+    with pytest.raises(GologSyntaxError):
+        kb.load_text(":- set_prolog_flag(double_quotes, atom), set_prolog_flag(unknown, fail).\nfoo(.\n")
+    assert kb.engine.flags["double_quotes"] == "codes" and kb.engine.flags["unknown"] == "error"
+
+
+def test_the_occurs_check_flag_holds_for_every_unification():
+    engine = new_engine()
+    for clause in ("u(X, X)", "p(X, f(X))", "my_unify(X, s(X)) :- fail", "my_unify(_, _) :- fail"):
+        engine.add_clause(Reader().read_term(clause))
+    # false, the default: cyclic terms are made (and the clauses get compiled); \+ \+ undoes
+    # them before they are written
+    cyclic = "\\+ \\+ (X = f(X), u(Y, f(Y)), p(Z, Z), append([], W, f(W)))"
+    assert len(run(engine, cyclic)) == 1
+    run(engine, "set_prolog_flag(occurs_check, true)")
+    for goal in ("X = f(X)", "u(Y, f(Y))", "p(Z, Z)", "append([], W, f(W))", "X = f(Y), Y = g(X)",
+                 "f(X, Y) = f(Y, g(X))", "retractall(u(X, f(X))), fail"):
+        assert run(engine, f"\\+ \\+ ({goal})") == [], goal     # (a cyclic answer is never written)
+    assert run(engine, "X \\= f(X), unify_with_occurs_check(Y, g(Z)), u(A, b)") \
+        == [{"X": "X", "Y": "g(Z)", "Z": "Z", "A": "b"}]
+    run(engine, "set_prolog_flag(occurs_check, error)")
+    for goal, culprit in (("X = f(X)", "f(_)"), ("u(Y, f(Y))", "f(_)"), ("my_unify(X, X)", "s(_)"),
+                          ("p(Z, Z)", "f(_)")):
+        formal = error_of(engine, f"\\+ \\+ ({goal})")
+        assert is_instance(formal, Reader().read_term(f"occurs_check(_, {culprit})")), goal
+        assert isinstance(formal, Struct) and deref(formal.args[1]).args[0] is deref(formal.args[0])   # X, f(X)
+    assert run(engine, "catch(X = f(X), error(occurs_check(_, _), _), true)") == [{"X": "X"}]
+    run(engine, "set_prolog_flag(occurs_check, false)")
+    assert len(run(engine, cyclic)) == 1

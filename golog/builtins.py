@@ -347,6 +347,7 @@ def install(engine: Engine) -> None:
 
     for clause in _library():
         engine.add_clause(clause, fresh=True)      # read once, shared by every engine, never bound
+    engine.library = frozenset(_library_keys())
 
 
 @functools.lru_cache(maxsize=1)
@@ -363,6 +364,12 @@ def _repeat(engine: Engine) -> Iterator[bool]:
     """``repeat/0``: succeeds again each time it is backtracked into."""
     while True:
         yield True
+
+
+@functools.lru_cache(maxsize=1)
+def _library_keys() -> frozenset[tuple[str, int]]:
+    """The name and arity of each predicate of library.pl."""
+    return frozenset(_key(_clause_parts(clause)[0]) for clause in _library())
 
 
 def _unifiable(engine: Engine, a: Term, b: Term) -> bool:
@@ -950,17 +957,32 @@ def _abolish(engine: Engine, spec: Term) -> bool:
 
 
 def _current_predicate(engine: Engine, spec: Term) -> Iterator[bool]:
+    """``current_predicate/1``: the user's predicates, ``Name/Arity`` (or ``Name//Arity``, a
+    grammar rule's, two arguments fewer), on backtracking: those with clauses or declared
+    dynamic, not built-ins nor the library's (ISO 8.8.2). Its checks are SWI-Prolog's."""
     pattern = deref(spec)
-    if not isinstance(pattern, Var) and not _indicator_pattern(pattern):
+    if isinstance(pattern, Var):
+        pattern = Struct("/", (Var(), Var()))      # bound to spec with each answer
+    if not isinstance(pattern, Struct) or not _indicator_pattern(pattern):
         raise type_error("predicate_indicator", pattern)
+    name, arity = deref(pattern.args[0]), deref(pattern.args[1])
+    if isinstance(arity, int) and arity < 0:
+        raise domain_error("not_less_than_zero", arity)
+    extra = 2 if pattern.name == "//" else 0
     from golog.engine import USER
 
-    for (pname, parity), proc in sorted(engine.procedures.items()):
-        if proc.kind == USER and proc.clauses and not pname.startswith("$"):
-            mark = len(engine.trail)
-            if engine.unify(pattern, Struct("/", (pname, parity))):
-                yield True
-            engine.undo(mark)
+    if isinstance(name, str) and isinstance(arity, int):
+        candidates = [((name, arity + extra), engine.procedures.get((name, arity + extra)))]
+    else:
+        candidates = sorted(engine.procedures.items(), key=lambda item: item[0])
+    for (pname, parity), proc in candidates:
+        if proc is None or proc.kind != USER or not (proc.clauses or proc.dynamic) or parity < extra \
+                or pname.startswith("$") or (pname, parity) in engine.library:
+            continue
+        mark = len(engine.trail)
+        if engine.unify(spec, pattern) and engine.unify(name, pname) and engine.unify(arity, parity - extra):
+            yield True
+        engine.undo(mark)
 
 
 def _op(engine: Engine, priority: Term, specifier: Term, operator: Term) -> bool:
@@ -1068,8 +1090,8 @@ def _current_prolog_flag(engine: Engine, flag: Term, value: Term) -> Iterator[bo
 
 
 def _indicator_pattern(term: Term) -> bool:
-    """True for ``Name/Arity`` with each part unbound or of its type."""
-    if not (isinstance(term, Struct) and term.name == "/" and len(term.args) == 2):
+    """True for ``Name/Arity`` (or ``Name//Arity``) with each part unbound or of its type."""
+    if not (isinstance(term, Struct) and term.name in ("/", "//") and len(term.args) == 2):
         return False
     name, arity = deref(term.args[0]), deref(term.args[1])
     return isinstance(name, (Var, str)) and isinstance(arity, (Var, int))

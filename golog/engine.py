@@ -212,6 +212,8 @@ class Engine:
         self.flags = PrologFlags()
         self.flags.on_change = self._flag_changed
         self.occurs: bool | str = False
+        #: The predicates of the library (library.pl): the solver's, not the user's.
+        self.library: frozenset[tuple[str, int]] = frozenset()
         from golog import builtins
 
         builtins.install(self)

@@ -392,3 +392,44 @@ def test_the_occurs_check_flag_holds_for_every_unification():
     assert run(engine, "catch(X = f(X), error(occurs_check(_, _), _), true)") == [{"X": "X"}]
     run(engine, "set_prolog_flag(occurs_check, false)")
     assert len(run(engine, cyclic)) == 1
+
+
+# current_predicate/1
+
+def test_current_predicate_enumerates_the_users_predicates_only():
+    engine = new_engine()
+    assert run(engine, "current_predicate(P)") == []           # the library's and built-ins are not the user's
+    for goal in ("current_predicate(append/3)", "current_predicate(atom/1)", "current_predicate(call/1)",
+                 "current_predicate(member/_)", "current_predicate(_/_)"):
+        assert run(engine, goal) == [], goal
+    run(engine, "assertz(edge(a, b)), assertz(edge(b, c)), assertz((path(X, Y) :- edge(X, Y))), dynamic(seen/1)")
+    engine.add_clause(Reader().read_term("greeting(S0, S) :- S0 = [hello|S]"))   # greeting --> [hello]
+    engine.add_clause(Reader().read_term("caller :- never_defined"))     # a mere reference defines nothing
+    assert [a["P"] for a in run(engine, "current_predicate(P)")] \
+        == ["caller / 0", "edge / 2", "greeting / 2", "path / 2", "seen / 1"]
+    assert run(engine, "current_predicate(edge/A)") == [{"A": "2"}]
+    assert run(engine, "current_predicate(N/2)") == [{"N": "edge"}, {"N": "greeting"}, {"N": "path"}]
+    assert run(engine, "current_predicate(seen/1)") == [{}]      # dynamic, with no clauses
+    assert run(engine, "current_predicate(edge/3)") == []
+    assert run(engine, "current_predicate(never_defined/0)") == []
+    assert run(engine, "current_predicate(greeting//0)") == [{}]   # a grammar rule's, two arguments fewer
+    assert run(engine, "current_predicate(N//A)") == [{"N": "edge", "A": "0"}, {"N": "greeting", "A": "0"},
+                                                        {"N": "path", "A": "0"}]
+    assert run(engine, "retract(edge(a, b)), retract(edge(b, c)), current_predicate(edge/2)") == [{}]
+    assert run(engine, "abolish(edge/2), current_predicate(edge/2)") == []
+
+
+CURRENT_PREDICATE_ERRORS = [       # SWI-Prolog's (pl-proc.c): the whole indicator is named
+    ("current_predicate(4)", "type_error(predicate_indicator, 4)"),
+    ("current_predicate(foo)", "type_error(predicate_indicator, foo)"),
+    ("current_predicate(foo(1, 2))", "type_error(predicate_indicator, foo(1, 2))"),
+    ("current_predicate(1/2)", "type_error(predicate_indicator, 1/2)"),
+    ("current_predicate(foo/bar)", "type_error(predicate_indicator, foo/bar)"),
+    ("current_predicate(foo/1.0)", "type_error(predicate_indicator, foo/1.0)"),
+    ("current_predicate(foo/(-1))", "domain_error(not_less_than_zero, -1)"),
+]
+
+
+@pytest.mark.parametrize(("goal", "formal"), CURRENT_PREDICATE_ERRORS)
+def test_current_predicate_raises_swi_prologs_errors(goal, formal):
+    assert_error(new_engine(), goal, formal)

@@ -433,3 +433,15 @@ CURRENT_PREDICATE_ERRORS = [       # SWI-Prolog's (pl-proc.c): the whole indicat
 @pytest.mark.parametrize(("goal", "formal"), CURRENT_PREDICATE_ERRORS)
 def test_current_predicate_raises_swi_prologs_errors(goal, formal):
     assert_error(new_engine(), goal, formal)
+
+
+def test_the_browser_reads_and_answers_with_the_knowledge_bases_operators_and_flags():
+    from golog.repl import Browser
+
+    kb, out, err = KnowledgeBank(), io.StringIO(), io.StringIO()
+    text = (":- op(700, xfx, likes).\n?- X = likes(a, b), Y = (c likes d).\n"
+            ":- set_prolog_flag(double_quotes, chars).\n?- X = \"ab\".\n")
+    Browser(kb, io.StringIO(text), out, err).run()
+    assert err.getvalue() == ""
+    assert out.getvalue().splitlines() == ["Yes", "X = (a likes b)", "Y = (c likes d)", "Yes", "Yes", "X = [a, b]",
+                                          "Yes"]

@@ -244,8 +244,8 @@ class Engine:
     def _flag_changed(self, name: str) -> None:
         if name != "occurs_check":
             return
-        value = self.flags["occurs_check"]
-        self.occurs = value == "true" or ("error" if value == "error" else False)
+        modes: dict[str, bool | str] = {"true": True, "error": "error"}
+        self.occurs = modes.get(str(self.flags["occurs_check"]), False)
         for proc in self.procedures.values():     # compiled heads unify as the flag says
             for entry in proc.clauses:
                 entry.forget()

@@ -2,8 +2,9 @@
 
 A hand-written reader, in two steps. A tokenizer (one regular expression, below) cuts the text
 into tokens an item at a time; an operator-precedence parser builds each item's terms, with the
-priorities and types of the operator table in operators.py. It reads in time and memory
-proportional to the text, and terms nested to any depth.
+priorities and types of an operator table (operators.py: the standard one, or an engine's, which
+``op/3`` changes; prefix, infix and postfix operators). It reads in time and memory proportional
+to the text, and terms nested to any depth.
 
 The syntax is standard Prolog's (ISO 13211-1) with golog's additions:
 

@@ -266,7 +266,7 @@ def occurs_in(var: Var, term: Term) -> bool:
 
 
 def check_occurs(var: Var, term: Term, mode: bool | str = True) -> bool:
-    """True when ``var`` occurs in ``term``; in mode ``"error"`` that raises ISO's
+    """True when ``var`` occurs in ``term``; in mode ``"error"`` that raises SWI-Prolog's
     ``error(occurs_check(Var, Term), _)`` instead."""
     if not occurs_in(var, term):
         return False

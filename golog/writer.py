@@ -154,7 +154,9 @@ class Writer:
             operand_max = op_priority if kind == "fy" else op_priority - 1
             operand = self._write(args[0], operand_max)
             symbol = atom_text(name, self.quoted, operand=False)
-            joiner = " " if (symbol[-1].isalpha() or not operand[:1].isalnum() or name == "\\+") else ""
+            # `- 2**3`: written against the minus, the digit would make a negative number, (-2)**3
+            joiner = " " if (symbol[-1].isalpha() or not operand[:1].isalnum() or name == "\\+"
+                             or name == "-" and operand[:1].isdigit()) else ""
             if operand.startswith("("):
                 joiner = " "
             text = f"{symbol}{joiner}{operand}"

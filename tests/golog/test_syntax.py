@@ -189,3 +189,13 @@ def test_a_list_of_a_hundred_thousand_elements_reads():
         assert term.args[0] == count
         term, count = term.args[1], count + 1
     assert count == 100_000 and term == "[]"
+
+
+@pytest.mark.parametrize("term", [
+    Struct("-", (Struct("**", (2, 3)),)),      # was written -2**3, which reads as (-2)**3
+    Struct("-", (Struct("^", (2.5, 3)),)),
+    Struct("-", (Struct("^", ("a", 3)),)),
+])
+def test_a_minus_before_a_term_that_starts_with_a_digit_is_no_negative_number(term):
+    text = term_to_text(term)
+    assert read_term(text) == term, text

@@ -8,6 +8,8 @@ import io
 import itertools
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from golog.engine import Engine
 from golog.errors import PrologError
@@ -445,3 +447,24 @@ def test_the_browser_reads_and_answers_with_the_knowledge_bases_operators_and_fl
     assert err.getvalue() == ""
     assert out.getvalue().splitlines() == ["Yes", "X = (a likes b)", "Y = (c likes d)", "Yes", "Yes", "X = [a, b]",
                                           "Yes"]
+
+
+USER_OPERATORS = [(700, "xfx", "likes"), (200, "xfy", "~>"), (400, "yfx", "<~"), (200, "fy", "~"),
+                  (900, "fx", "??"), (200, "xf", "is_done"), (150, "yf", "++"), (1150, "fx", "rule")]
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.recursive(
+    st.one_of(st.sampled_from(["a", "b", "likes", "~", "++", "is_done", "-", "rule"]), st.integers(-5, 5)),
+    lambda children: st.one_of(
+        st.builds(lambda name, args: Struct(name, tuple(args)),
+                  st.sampled_from(["likes", "~>", "<~", "~", "??", "is_done", "++", "rule", "-", "+", "f"]),
+                  st.lists(children, min_size=1, max_size=2)),
+        st.lists(children, max_size=2).map(lambda items: Struct(".", (items[0], "[]")) if items else "[]")),
+    max_leaves=10))
+def test_terms_written_with_user_operators_read_back_equal(term):
+    engine = new_engine()
+    for priority, type_, name in USER_OPERATORS:
+        engine.operators.add(priority, type_, name)
+    text = term_to_text(term, operators=engine.operators)
+    assert Reader(engine.operators).read_term(text) == term, text

@@ -310,13 +310,23 @@ def test_report_says_what_guided_the_search_and_what_it_proved(capsys):
     status, out = run(capsys)
     assert status == 0
     assert "search: astar guided by the sequencing estimate, symmetric states merged, 54 states" in out
-    # (the limit counts from the command's start, the loading of the knowledge base included)
-    status, out = run(capsys, "--knowledge", "none", "--heuristic", "lmcut", "--time-limit", "4")
+    # the limit counts from the command's start, the loading of the knowledge base included: a
+    # loaded machine may spend a short one before the search starts, so longer ones follow
+    status, out = cut_short(capsys, "--knowledge", "none", "--heuristic", "lmcut")
     assert status == 1 and "search: astar guided by lmcut (" in out
     bound = int(re.search(r"the optimal cost is at least (\d+)", out).group(1))
     assert 31 <= bound <= 53  # LM-cut gives the initial state 31; the optimum is 53
-    status, out = run(capsys, "--search", "bfs", "--knowledge", "none", "--time-limit", "4")
+    status, out = cut_short(capsys, "--search", "bfs", "--knowledge", "none")
     assert "search: bfs unguided," in out and "at least" not in out
+
+
+def cut_short(capsys, *args):
+    """A search stopped by its time limit: 4 s, or 8 or 16 if the limit ran out before the search began."""
+    for limit in ("4", "8", "16"):
+        status, out = run(capsys, *args, "--time-limit", limit)
+        if "search:" in out:
+            break
+    return status, out
 
 
 @pytest.mark.parametrize("variant", ["pegs_and_a_pin", "both_plates"])

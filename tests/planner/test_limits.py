@@ -75,7 +75,9 @@ def test_the_time_limit_holds_while_grounding(files, capsys):
 def test_the_text_report_says_which_limit_stopped_the_run_and_where(files, capsys):
     assert main([str(files["pairs-domain"]), str(files["pairs-1000"]), "--time-limit", str(LIMIT)]) == 1
     out = capsys.readouterr().out.splitlines()
-    assert out[0] == f"status: out_of_time (time limit of {LIMIT:g} s reached while grounding)"
+    # where it ran out: grounding, or on a loaded machine already parsing (the JSON tests pin each phase)
+    assert out[0] in (f"status: out_of_time (time limit of {LIMIT:g} s reached while {phase})"
+                      for phase in ("grounding", "parsing"))
     assert out[1].startswith("expanded 0, generated 0, ")
 
 

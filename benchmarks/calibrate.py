@@ -73,7 +73,7 @@ BOUNDS = {
     "band_high": (0.2, 1.0),
     "obstruction_log_k_min": (3.0, 5.2),
     "obstruction_log_k_span": (0.1, 2.5),
-    "front_log_k_min": (2.8, 5.0),
+    "front_log_k_min": (2.0, 5.0),
     "front_log_k_span": (0.1, 2.0),
     "obstruction_height_min": (0.001, 0.01),
     "obstruction_height_span": (0.004, 0.04),

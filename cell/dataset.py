@@ -52,7 +52,7 @@ SCENE_PALLET = "pal_2"
 SCENE_FEED = (("feeder_sp", "sp_o1"), ("feeder_cb", "cb_o1"))
 GRASP_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"), ("gp_3", "p_o4"))
 CARRY_SCENES = (("gp_1", "sp_o1"), ("gp_2", "cb_o1"), ("gp_3", "peg_o2"))
-PLACES = ("fix_1", {"x": 110, "y": 290}, {"x": -20, "y": 225}, {"x": 200, "y": 160})   # clear spots on the table
+PLACES = ("fix_1", {"x": 110, "y": 290}, {"x": -20, "y": 225}, {"x": 160, "y": 150})   # clear spots on the table
 
 
 @dataclass

@@ -53,6 +53,15 @@ def test_generated_files_have_the_uci_layout_and_the_problem_labels(examples):
     assert "\n\n\n" in text and not text.endswith("\n\n")
 
 
+@pytest.mark.parametrize("problem", ["approach-ungrasp", "transfer"])
+def test_a_normal_run_carrying_a_part_to_a_clear_spot_touches_nothing(problem):
+    """The spots a part is carried to are clear of every resource for every carried part (a side
+    plate put down at (200, 160) used to rest its end on the side-plate feeder: 5 of 60 normal
+    approaches to ungrasp tripped the guard)."""
+    runs = generate(problem, 40, 5, classes=["normal"])
+    assert [e.info["result"] for e in runs if e.detected] == []
+
+
 def test_normal_traces_look_like_the_real_ones(examples, real_lp1):
     """Counts of the same order as the UCI data, quiet lateral channels, and Fz near the empty
     gripper's weight (about 60, lp1) on the way to a grasp; carrying a part, near the part's weight
@@ -63,7 +72,6 @@ def test_normal_traces_look_like_the_real_ones(examples, real_lp1):
     fz = normal[:, :, 2].mean()
     assert np.abs(np.median(normal[:, :, [0, 1, 3, 4, 5]], axis=(0, 1))).max() < 8
     if problem != "approach-grasp":
-        # the median: a few normal approaches to ungrasp touch down early (docs/sim_to_real.md)
         assert 3 < np.median(normal[:, :, 2]) < 30
         return
     assert 45 < fz < 100
